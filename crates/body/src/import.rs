@@ -1,0 +1,100 @@
+//! Bodies given as meshes (a scan, an SMPL export, GarmentCode's mean_all): checked, put on the
+//! floor and segmented from an optional GarmentCode-format segmentation.
+
+use crate::part::{part_from_label, BodyPart};
+use crate::sample::align_to_floor;
+use crate::BodyError;
+use garmentgen_core::mesh::Topology;
+use garmentgen_core::TriMesh;
+use std::collections::BTreeMap;
+
+/// An imported body, floor-aligned, with its segmentation.
+#[derive(Clone, Debug)]
+pub struct ImportedBody {
+    pub mesh: TriMesh,
+    pub parts: Vec<BodyPart>,
+    pub height_m: f64,
+    /// How far the mesh was moved up to stand on y = 0 (metres).
+    pub floor_shift_m: f64,
+    pub topology: Topology,
+    /// Vertices the segmentation did not label, labelled from their neighbours.
+    pub unlabelled_vertices: usize,
+}
+
+/// Checks units, up axis and manifoldness, aligns to the floor and segments. `name` names the
+/// source in errors; `segmentation` is `{label: [vertex, ...]}` (GarmentCode's layout, its labels
+/// or ours).
+pub fn import_body(
+    name: &str,
+    mut mesh: TriMesh,
+    segmentation: Option<&BTreeMap<String, Vec<u32>>>,
+) -> Result<ImportedBody, BodyError> {
+    let err = |m: String| BodyError::Import(format!("{name}: {m}"));
+    let (lo, hi) = mesh.bounds();
+    let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+    let height = ext[1];
+    if height > 3.0 {
+        let unit = if height > 300.0 { "millimetres" } else if height > 30.0 { "centimetres" } else { "an unknown unit" };
+        return Err(err(format!(
+            "the body is {height:.1} units tall: it looks like {unit}; bodies must be in metres (y up)"
+        )));
+    }
+    if height < 0.5 {
+        return Err(err(format!("the body is only {height:.3} units tall; bodies must be in metres with y up")));
+    }
+    if ext[2] > height || ext[0] > height * 1.2 {
+        return Err(err(format!(
+            "extent (x {:.2}, y {:.2}, z {:.2}) m: y is not the tallest axis; bodies must have y up",
+            ext[0], ext[1], ext[2]
+        )));
+    }
+    let topology = mesh.topology();
+    if topology.non_manifold_edges > 0 || topology.non_manifold_vertices > 0 {
+        return Err(err(format!(
+            "not a 2-manifold: {} edges with more than two faces, {} vertices where surfaces touch",
+            topology.non_manifold_edges, topology.non_manifold_vertices
+        )));
+    }
+    if topology.degenerate_faces > 0 {
+        return Err(err(format!("{} faces repeat a vertex", topology.degenerate_faces)));
+    }
+    let nv = mesh.positions.len();
+    let mut parts: Vec<Option<BodyPart>> = vec![None; nv];
+    if let Some(seg) = segmentation {
+        for (label, vertices) in seg {
+            let part = part_from_label(label).ok_or_else(|| err(format!("segmentation: unknown label {label:?}")))?;
+            for &v in vertices {
+                if v as usize >= nv {
+                    return Err(err(format!(
+                        "segmentation: label {label:?} names vertex {v}, the mesh has {nv} (was it made for another topology?)"
+                    )));
+                }
+                parts[v as usize] = Some(part);
+            }
+        }
+    } else {
+        parts.iter_mut().for_each(|p| *p = Some(BodyPart::Trunk));
+    }
+    let unlabelled = parts.iter().filter(|p| p.is_none()).count();
+    // fill gaps from labelled neighbours, breadth first
+    if unlabelled > 0 {
+        let nb = mesh.vertex_neighbours();
+        let mut frontier: Vec<usize> = (0..nv).filter(|&v| parts[v].is_some()).collect();
+        while !frontier.is_empty() {
+            let mut next = Vec::new();
+            for v in frontier {
+                let p = parts[v];
+                for &u in &nb[v] {
+                    if parts[u as usize].is_none() {
+                        parts[u as usize] = p;
+                        next.push(u as usize);
+                    }
+                }
+            }
+            frontier = next;
+        }
+    }
+    let parts: Vec<BodyPart> = parts.into_iter().map(|p| p.unwrap_or(BodyPart::Trunk)).collect();
+    let floor_shift = align_to_floor(&mut mesh.positions);
+    Ok(ImportedBody { mesh, parts, height_m: height, floor_shift_m: floor_shift, topology, unlabelled_vertices: unlabelled })
+}

@@ -1,0 +1,27 @@
+//! Human bodies for garmentgen: a statistical body model (a PCA of adult bodies drawn from the
+//! Anny model's phenotype distribution), shape sampling, arm posing by linear-blend skinning,
+//! body-part segmentation, imported meshes and the geometric checks a body must pass.
+//!
+//! Units: metres; y up, +z forward (the body faces +z), the body's left is +x.
+//! Nothing here touches files: the model comes in as bytes, meshes go out as values.
+
+pub mod intersect;
+pub mod model;
+pub mod part;
+pub mod sample;
+pub mod import;
+mod model_file;
+
+pub use model::{BodyModel, BodyShape, Side};
+pub use part::BodyPart;
+
+/// Errors of the body domain.
+#[derive(Debug, thiserror::Error)]
+pub enum BodyError {
+    #[error("body model: {0}")]
+    Model(String),
+    #[error("{0}")]
+    Import(String),
+    #[error("no valid body after {attempts} draws: {last_reason}")]
+    Exhausted { attempts: u32, last_reason: String },
+}

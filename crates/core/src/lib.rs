@@ -1,0 +1,17 @@
+//! Shared types of garmentgen.
+//!
+//! - [`mesh`]: indexed triangle meshes and their topology checks;
+//! - [`obj`]: Wavefront OBJ reading and writing;
+//! - [`artifact`]: content hashes and atomic file writes;
+//! - [`table`]: rows of stage tables and their Parquet files;
+//! - [`stage`]: the contract between a stage and the runner.
+//!
+//! Nothing here knows about a particular stage.
+
+pub mod artifact;
+pub mod mesh;
+pub mod obj;
+pub mod stage;
+pub mod table;
+
+pub use mesh::TriMesh;

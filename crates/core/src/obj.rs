@@ -1,0 +1,124 @@
+//! Wavefront OBJ: triangle meshes in and out.
+//!
+//! Reading accepts `v` and `f` records (with `v/vt/vn` index forms and negative indices) and skips
+//! the rest (`vt`, `vn`, `o`, `g`, `s`, `usemtl`, comments). A face with more than three vertices
+//! is an error that names the line: garmentgen's bodies and garments are triangle meshes.
+
+use crate::mesh::TriMesh;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ObjError {
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}:{line}: {message}")]
+    Parse { path: PathBuf, line: usize, message: String },
+    #[error("{path}: no triangles")]
+    Empty { path: PathBuf },
+}
+
+/// Reads an OBJ file into a triangle mesh.
+pub fn read_obj_file(path: &Path) -> Result<TriMesh, ObjError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ObjError::Io { path: path.to_path_buf(), source })?;
+    parse_obj(&text, path)
+}
+
+/// Parses OBJ text; `path` only names the source in errors.
+pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
+    let err = |line: usize, message: String| ObjError::Parse { path: path.to_path_buf(), line, message };
+    let mut positions = Vec::new();
+    let mut faces = Vec::new();
+    for (ln, raw) in text.lines().enumerate() {
+        let line_no = ln + 1;
+        let line = raw.split('#').next().unwrap_or("").trim();
+        let mut it = line.split_ascii_whitespace();
+        match it.next() {
+            Some("v") => {
+                let mut p = [0.0f64; 3];
+                for (k, slot) in p.iter_mut().enumerate() {
+                    let tok = it.next().ok_or_else(|| err(line_no, format!("vertex has {k} coordinates, expected 3")))?;
+                    *slot = tok.parse().map_err(|_| err(line_no, format!("bad vertex coordinate {tok:?}")))?;
+                    if !slot.is_finite() {
+                        return Err(err(line_no, format!("vertex coordinate {tok:?} is not finite")));
+                    }
+                }
+                positions.push(p);
+            }
+            Some("f") => {
+                let idx: Vec<&str> = it.collect();
+                if idx.len() != 3 {
+                    return Err(err(
+                        line_no,
+                        format!("face with {} vertices; only triangles are accepted (triangulate the mesh first)", idx.len()),
+                    ));
+                }
+                let mut f = [0u32; 3];
+                for (k, tok) in idx.iter().enumerate() {
+                    let first = tok.split('/').next().unwrap_or("");
+                    let i: i64 = first.parse().map_err(|_| err(line_no, format!("bad face index {tok:?}")))?;
+                    let n = positions.len() as i64;
+                    let resolved = if i > 0 { i - 1 } else { n + i };
+                    if i == 0 || resolved < 0 || resolved >= n {
+                        return Err(err(line_no, format!("face index {i} out of range (1..={n} vertices so far)")));
+                    }
+                    f[k] = resolved as u32;
+                }
+                faces.push(f);
+            }
+            _ => {}
+        }
+    }
+    if faces.is_empty() {
+        return Err(ObjError::Empty { path: path.to_path_buf() });
+    }
+    Ok(TriMesh::new(positions, faces))
+}
+
+/// Writes a mesh as OBJ text, with `header` lines as comments. Coordinates keep 7 significant
+/// digits after the point for metre-scale data (0.1 µm).
+pub fn write_obj(mesh: &TriMesh, header: &[String]) -> String {
+    let mut s = String::with_capacity(mesh.positions.len() * 36 + mesh.faces.len() * 24);
+    for h in header {
+        let _ = writeln!(s, "# {h}");
+    }
+    for p in &mesh.positions {
+        let _ = writeln!(s, "v {:.7} {:.7} {:.7}", p[0], p[1], p[2]);
+    }
+    for f in &mesh.faces {
+        let _ = writeln!(s, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_index_forms() {
+        let text = "# c\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1/1 2//1 -1\n";
+        let m = parse_obj(text, Path::new("t.obj")).unwrap();
+        assert_eq!(m.faces, vec![[0, 1, 2]]);
+        let again = parse_obj(&write_obj(&m, &["hello".into()]), Path::new("t.obj")).unwrap();
+        assert_eq!(again, m);
+    }
+
+    #[test]
+    fn quad_is_rejected_with_line() {
+        let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n";
+        let e = parse_obj(text, Path::new("q.obj")).unwrap_err().to_string();
+        assert!(e.contains("q.obj:5") && e.contains("only triangles"), "{e}");
+    }
+
+    #[test]
+    fn bad_numbers_and_ranges_are_rejected() {
+        assert!(parse_obj("v 0 x 0\n", Path::new("a")).unwrap_err().to_string().contains("a:1"));
+        assert!(parse_obj("v 0 0 0\nf 1 2 3\n", Path::new("a")).unwrap_err().to_string().contains("out of range"));
+        assert!(matches!(parse_obj("v 0 0 0\n", Path::new("a")), Err(ObjError::Empty { .. })));
+    }
+}

@@ -1,0 +1,141 @@
+//! The contract between a stage and the runner.
+//!
+//! A stage is a thin adapter: it declares its upstream stages, its parameters (hashed into every
+//! fingerprint), its table and its samples; it turns one sample's inputs into output files and a
+//! table row by calling domain code. The runner alone decides what is up to date, runs samples
+//! in parallel, writes files atomically, keeps the ledger and assembles the table.
+
+use crate::table::{ColumnSpec, Row};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// A reference to one sample of one stage.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct SampleRef {
+    pub stage: String,
+    pub sample: String,
+}
+
+/// One unit of work of a stage, as planned before running.
+#[derive(Clone, Debug)]
+pub struct SamplePlan {
+    /// Stable id; also the name of the sample's folder under the stage folder.
+    pub id: String,
+    /// The upstream samples this one reads.
+    pub inputs: Vec<SampleRef>,
+    /// Everything specific to this sample that decides its output (its seed, the hash of an
+    /// imported file, ...). Hashed into the fingerprint together with the stage parameters.
+    pub params: serde_json::Value,
+}
+
+/// One file a sample produces, relative to the sample's folder.
+#[derive(Clone, Debug)]
+pub struct OutputFile {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+/// What a sample returns: its files and its row in the stage table.
+#[derive(Clone, Debug, Default)]
+pub struct SampleOutput {
+    pub files: Vec<OutputFile>,
+    pub row: Row,
+}
+
+/// A file a stage writes per sample, for the documentation.
+#[derive(Clone, Debug)]
+pub struct FileSpec {
+    pub name: &'static str,
+    pub doc: &'static str,
+}
+
+/// The stage table: its file name (under the stage folder) and columns. The runner adds no
+/// columns of its own; a stage lists `sample_id` itself.
+#[derive(Clone, Debug)]
+pub struct TableSpec {
+    pub file: &'static str,
+    pub columns: Vec<ColumnSpec>,
+}
+
+/// What a stage sees while planning.
+pub struct PlanContext<'a> {
+    /// `dataset.size` from pipeline.toml.
+    pub dataset_size: usize,
+    /// `dataset.seed` from pipeline.toml.
+    pub seed: u64,
+    /// The samples of each upstream stage that are (or, in a dry run, will be) available.
+    pub upstream_samples: &'a dyn Fn(&str) -> Vec<String>,
+}
+
+/// What a sample sees while running.
+pub struct SampleContext<'a> {
+    /// The dataset root.
+    pub root: &'a Path,
+    cancel: &'a AtomicBool,
+}
+
+impl<'a> SampleContext<'a> {
+    pub fn new(root: &'a Path, cancel: &'a AtomicBool) -> Self {
+        Self { root, cancel }
+    }
+
+    /// The path of a file of an upstream sample.
+    pub fn input_file(&self, input: &SampleRef, name: &str) -> PathBuf {
+        self.root.join(&input.stage).join(&input.sample).join(name)
+    }
+
+    /// Whether the runner has given up on this sample (its time limit passed). Long loops in
+    /// domain code should poll this through [`SampleContext::check_cancelled`].
+    pub fn is_cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+
+    pub fn check_cancelled(&self) -> anyhow::Result<()> {
+        if self.is_cancelled() {
+            anyhow::bail!("cancelled: time limit passed")
+        }
+        Ok(())
+    }
+}
+
+/// A pipeline stage.
+pub trait Stage: Send + Sync {
+    /// The stage's name: its folder, its `[stages.<name>]` table in pipeline.toml, its ledger.
+    fn name(&self) -> &'static str;
+    /// Bump when the stage's code changes its outputs: every sample is then out of date.
+    fn code_version(&self) -> &'static str;
+    /// Upstream stages whose samples this stage reads.
+    fn inputs(&self) -> &'static [&'static str];
+    /// The stage's parameters as JSON; any change makes every sample out of date.
+    fn params(&self) -> serde_json::Value;
+    /// The stage table.
+    fn table(&self) -> TableSpec;
+    /// The files each sample writes (documentation).
+    fn files(&self) -> Vec<FileSpec>;
+    /// The samples to produce.
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>>;
+    /// Produces one sample.
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput>;
+}
+
+/// A sample's own seed (63 bits), derived from the master seed, the stage and the sample id: stable when the
+/// dataset grows, different for every sample.
+pub fn sample_seed(master_seed: u64, stage: &str, sample_id: &str) -> u64 {
+    let mut h = blake3::Hasher::new();
+    h.update(b"garmentgen sample seed v1\0");
+    h.update(&master_seed.to_le_bytes());
+    h.update(stage.as_bytes());
+    h.update(b"\0");
+    h.update(sample_id.as_bytes());
+    let bytes = h.finalize();
+    // 63 bits, so the seed fits a signed 64-bit Parquet column unchanged
+    u64::from_le_bytes(bytes.as_bytes()[..8].try_into().expect("8 bytes")) >> 1
+}
+
+/// Sample ids are folder names: letters, digits, `-`, `_` and `.`, not starting with `.`.
+pub fn is_valid_sample_id(id: &str) -> bool {
+    !id.is_empty()
+        && !id.starts_with('.')
+        && id.len() <= 128
+        && id.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}

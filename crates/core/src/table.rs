@@ -1,0 +1,218 @@
+//! Rows of stage tables and their Parquet files.
+//!
+//! A stage declares its table's columns ([`ColumnSpec`]); each sample returns a [`Row`]; the runner
+//! turns the rows of all finished samples into one Parquet file. The column list is also what the
+//! dataset documentation is checked against.
+
+use polars::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Cursor;
+use std::path::Path;
+
+/// The type of a table column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColumnType {
+    Str,
+    I64,
+    F64,
+    Bool,
+    /// A list of f64 per row.
+    F64List,
+}
+
+impl ColumnType {
+    pub fn parquet_name(self) -> &'static str {
+        match self {
+            ColumnType::Str => "string",
+            ColumnType::I64 => "int64",
+            ColumnType::F64 => "float64",
+            ColumnType::Bool => "bool",
+            ColumnType::F64List => "list<float64>",
+        }
+    }
+}
+
+/// One column of a stage table: name, type, unit and meaning.
+#[derive(Clone, Debug)]
+pub struct ColumnSpec {
+    pub name: &'static str,
+    pub dtype: ColumnType,
+    /// Unit ("m", "deg", "s", "" for none).
+    pub unit: &'static str,
+    pub doc: &'static str,
+}
+
+impl ColumnSpec {
+    pub const fn new(name: &'static str, dtype: ColumnType, unit: &'static str, doc: &'static str) -> Self {
+        Self { name, dtype, unit, doc }
+    }
+}
+
+/// A value in a row. `Null` stands for a missing value in any column type.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Value {
+    Bool(bool),
+    I64(i64),
+    F64(f64),
+    Str(String),
+    F64List(Vec<f64>),
+    Null,
+}
+
+/// One row of a stage table: column name to value.
+pub type Row = BTreeMap<String, Value>;
+
+#[derive(Debug, thiserror::Error)]
+pub enum TableError {
+    #[error("column `{column}`: expected {expected}, got {got:?}")]
+    Type { column: String, expected: &'static str, got: Value },
+    #[error("row has column `{0}` that the table does not declare")]
+    Undeclared(String),
+    #[error(transparent)]
+    Polars(#[from] PolarsError),
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+}
+
+/// Builds a DataFrame with exactly the declared columns, in their order. Missing values are null.
+pub fn rows_to_dataframe(columns: &[ColumnSpec], rows: &[Row]) -> Result<DataFrame, TableError> {
+    for row in rows {
+        if let Some(k) = row.keys().find(|k| !columns.iter().any(|c| c.name == k.as_str())) {
+            return Err(TableError::Undeclared(k.clone()));
+        }
+    }
+    let mut cols = Vec::with_capacity(columns.len());
+    let type_err = |c: &ColumnSpec, v: &Value| TableError::Type {
+        column: c.name.to_string(),
+        expected: c.dtype.parquet_name(),
+        got: v.clone(),
+    };
+    for c in columns {
+        let values = rows.iter().map(|r| r.get(c.name).unwrap_or(&Value::Null));
+        let name = PlSmallStr::from_static(c.name);
+        let col = match c.dtype {
+            ColumnType::Str => {
+                let v: Result<Vec<Option<&str>>, _> = values
+                    .map(|v| match v {
+                        Value::Str(s) => Ok(Some(s.as_str())),
+                        Value::Null => Ok(None),
+                        o => Err(type_err(c, o)),
+                    })
+                    .collect();
+                Column::new(name, v?)
+            }
+            ColumnType::I64 => {
+                let v: Result<Vec<Option<i64>>, _> = values
+                    .map(|v| match v {
+                        Value::I64(x) => Ok(Some(*x)),
+                        Value::Null => Ok(None),
+                        o => Err(type_err(c, o)),
+                    })
+                    .collect();
+                Column::new(name, v?)
+            }
+            ColumnType::F64 => {
+                let v: Result<Vec<Option<f64>>, _> = values
+                    .map(|v| match v {
+                        Value::F64(x) => Ok(Some(*x)),
+                        Value::I64(x) => Ok(Some(*x as f64)),
+                        Value::Null => Ok(None),
+                        o => Err(type_err(c, o)),
+                    })
+                    .collect();
+                Column::new(name, v?)
+            }
+            ColumnType::Bool => {
+                let v: Result<Vec<Option<bool>>, _> = values
+                    .map(|v| match v {
+                        Value::Bool(x) => Ok(Some(*x)),
+                        Value::Null => Ok(None),
+                        o => Err(type_err(c, o)),
+                    })
+                    .collect();
+                Column::new(name, v?)
+            }
+            ColumnType::F64List => {
+                let mut series = Vec::with_capacity(rows.len());
+                for v in values {
+                    series.push(match v {
+                        Value::F64List(x) => Some(Series::new(PlSmallStr::EMPTY, x.as_slice())),
+                        Value::Null => None,
+                        o => return Err(type_err(c, o)),
+                    });
+                }
+                let mut s: Series = series.into_iter().collect::<ListChunked>().into_series();
+                if s.dtype() != &DataType::List(Box::new(DataType::Float64)) {
+                    s = s.cast(&DataType::List(Box::new(DataType::Float64)))?;
+                }
+                s.rename(name);
+                s.into_column()
+            }
+        };
+        cols.push(col);
+    }
+    Ok(DataFrame::new(rows.len(), cols)?)
+}
+
+/// Serialises a DataFrame to Parquet bytes (zstd).
+pub fn dataframe_to_parquet(df: &mut DataFrame) -> Result<Vec<u8>, TableError> {
+    let mut buf = Cursor::new(Vec::new());
+    ParquetWriter::new(&mut buf).finish(df)?;
+    Ok(buf.into_inner())
+}
+
+/// Reads a Parquet file into a DataFrame.
+pub fn read_parquet(path: &Path) -> Result<DataFrame, TableError> {
+    let file = std::fs::File::open(path).map_err(|source| TableError::Io { path: path.display().to_string(), source })?;
+    Ok(ParquetReader::new(file).finish()?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const COLS: &[ColumnSpec] = &[
+        ColumnSpec::new("id", ColumnType::Str, "", "id"),
+        ColumnSpec::new("n", ColumnType::I64, "", "n"),
+        ColumnSpec::new("x", ColumnType::F64, "m", "x"),
+        ColumnSpec::new("ok", ColumnType::Bool, "", "ok"),
+        ColumnSpec::new("w", ColumnType::F64List, "", "w"),
+    ];
+
+    #[test]
+    fn rows_round_trip_through_parquet() {
+        let mut rows = Vec::new();
+        for i in 0..3 {
+            let mut r = Row::new();
+            r.insert("id".into(), Value::Str(format!("s{i}")));
+            r.insert("n".into(), Value::I64(i));
+            r.insert("x".into(), if i == 1 { Value::Null } else { Value::F64(i as f64 * 0.5) });
+            r.insert("ok".into(), Value::Bool(i % 2 == 0));
+            r.insert("w".into(), Value::F64List(vec![i as f64; i as usize + 1]));
+            rows.push(r);
+        }
+        let mut df = rows_to_dataframe(COLS, &rows).unwrap();
+        let bytes = dataframe_to_parquet(&mut df).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.parquet");
+        std::fs::write(&p, bytes).unwrap();
+        let back = read_parquet(&p).unwrap();
+        assert_eq!(back.height(), 3);
+        assert_eq!(back.column("x").unwrap().null_count(), 1);
+        let w = back.column("w").unwrap().list().unwrap().get_as_series(2).unwrap();
+        assert_eq!(w.len(), 3);
+        assert!(back.equals_missing(&df));
+    }
+
+    #[test]
+    fn wrong_types_and_undeclared_columns_are_errors() {
+        let mut r = Row::new();
+        r.insert("n".into(), Value::Str("x".into()));
+        assert!(matches!(rows_to_dataframe(COLS, &[r]), Err(TableError::Type { .. })));
+        let mut r = Row::new();
+        r.insert("zzz".into(), Value::I64(1));
+        assert!(matches!(rows_to_dataframe(COLS, &[r]), Err(TableError::Undeclared(_))));
+    }
+}

@@ -1,0 +1,9 @@
+//! garmentgen: synthetic datasets of draped made-to-measure garments.
+//!
+//! The root package is the runner and the command line: [`config`] reads pipeline.toml,
+//! [`registry`] builds the stages it names, [`runner`] brings their artifacts up to date.
+
+pub mod config;
+pub mod docs;
+pub mod registry;
+pub mod runner;

@@ -1,0 +1,261 @@
+//! The per-stage ledger: every sample's status, fingerprint, duration and output hashes.
+//!
+//! Two files under `<root>/.garmentgen/ledger/`: `<stage>.parquet` (the compacted ledger, one row
+//! per planned sample, readable by polars or pandas) and `<stage>.journal.jsonl` (events since the
+//! last compaction, one JSON line each, appended and flushed as samples start and finish). Loading
+//! reads the Parquet file and replays the journal; a torn last line (kill -9 during a write) is
+//! ignored, so a crash loses at most the samples in flight.
+
+use anyhow::Context;
+use garmentgen_core::artifact::write_atomic;
+use garmentgen_core::table::{dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Ok,
+    Failed,
+    Pending,
+}
+
+impl Status {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Failed => "failed",
+            Status::Pending => "pending",
+        }
+    }
+}
+
+/// One output file of a sample: path relative to the dataset root and content hash.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct OutputRecord {
+    pub path: String,
+    pub hash: String,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LedgerEntry {
+    pub sample_id: String,
+    pub status: Status,
+    pub reason: Option<String>,
+    pub fingerprint: String,
+    pub duration_s: f64,
+    pub attempts: u32,
+    pub finished_unix: f64,
+    pub outputs: Vec<OutputRecord>,
+    pub row: Row,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "lowercase")]
+enum JournalEvent {
+    Start { sample_id: String, fingerprint: String },
+    Done { entry: LedgerEntry },
+}
+
+pub const LEDGER_COLUMNS: &[ColumnSpec] = &[
+    ColumnSpec::new("sample_id", T::Str, "", "sample id"),
+    ColumnSpec::new("status", T::Str, "", "ok, failed or pending (planned, not finished: never run, interrupted or out of date)"),
+    ColumnSpec::new("reason", T::Str, "", "why it failed (error, panic or time limit), or why it is pending"),
+    ColumnSpec::new("fingerprint", T::Str, "", "hash of stage name, code version, stage and sample parameters and input fingerprints"),
+    ColumnSpec::new("duration_s", T::F64, "s", "wall time of the last attempt"),
+    ColumnSpec::new("attempts", T::I64, "", "times the sample was run with this fingerprint"),
+    ColumnSpec::new("finished_unix", T::F64, "s", "when the last attempt ended (Unix time)"),
+    ColumnSpec::new("outputs", T::Str, "", "JSON list of {path, hash}: output files relative to the dataset root, BLAKE3 hashes"),
+    ColumnSpec::new("row", T::Str, "", "JSON of the sample's row in the stage table"),
+];
+
+pub struct Ledger {
+    pub stage: String,
+    parquet_path: PathBuf,
+    journal_path: PathBuf,
+    journal: Option<File>,
+    /// Finished samples (ok or failed).
+    pub entries: BTreeMap<String, LedgerEntry>,
+    /// Samples whose last event is a start without an end: interrupted.
+    pub interrupted: BTreeMap<String, String>,
+    since_compaction: usize,
+}
+
+impl Ledger {
+    pub fn dir(root: &Path) -> PathBuf {
+        root.join(".garmentgen").join("ledger")
+    }
+
+    pub fn paths(root: &Path, stage: &str) -> (PathBuf, PathBuf) {
+        let d = Self::dir(root);
+        (d.join(format!("{stage}.parquet")), d.join(format!("{stage}.journal.jsonl")))
+    }
+
+    /// Loads the ledger of `stage` (empty if none).
+    pub fn load(root: &Path, stage: &str) -> anyhow::Result<Self> {
+        let (parquet_path, journal_path) = Self::paths(root, stage);
+        let mut entries = BTreeMap::new();
+        let mut interrupted = BTreeMap::new();
+        if parquet_path.exists() {
+            let df = read_parquet(&parquet_path).with_context(|| format!("ledger {}", parquet_path.display()))?;
+            let s = |name: &str| df.column(name).and_then(|c| c.str().cloned()).with_context(|| format!("ledger column {name}"));
+            let f = |name: &str| df.column(name).and_then(|c| c.f64().cloned()).with_context(|| format!("ledger column {name}"));
+            let (ids, status, reason, fp, outputs, rows) = (s("sample_id")?, s("status")?, s("reason")?, s("fingerprint")?, s("outputs")?, s("row")?);
+            let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
+            let attempts = df.column("attempts").and_then(|c| c.i64().cloned())?;
+            for i in 0..df.height() {
+                let id = ids.get(i).unwrap_or_default().to_string();
+                let st = match status.get(i) {
+                    Some("ok") => Status::Ok,
+                    Some("failed") => Status::Failed,
+                    _ => Status::Pending,
+                };
+                if st == Status::Pending {
+                    if reason.get(i) == Some("interrupted") {
+                        interrupted.insert(id, fp.get(i).unwrap_or_default().to_string());
+                    }
+                    continue;
+                }
+                let entry = LedgerEntry {
+                    sample_id: id.clone(),
+                    status: st,
+                    reason: reason.get(i).map(str::to_string),
+                    fingerprint: fp.get(i).unwrap_or_default().to_string(),
+                    duration_s: dur.get(i).unwrap_or(0.0),
+                    attempts: attempts.get(i).unwrap_or(1) as u32,
+                    finished_unix: fin.get(i).unwrap_or(0.0),
+                    outputs: serde_json::from_str(outputs.get(i).unwrap_or("[]")).unwrap_or_default(),
+                    row: serde_json::from_str(rows.get(i).unwrap_or("{}")).unwrap_or_default(),
+                };
+                entries.insert(id, entry);
+            }
+        }
+        if journal_path.exists() {
+            let file = File::open(&journal_path)?;
+            for line in BufReader::new(file).lines() {
+                let Ok(line) = line else { break };
+                // a torn or garbled line (crash mid-write) ends the usable journal
+                let Ok(ev) = serde_json::from_str::<JournalEvent>(&line) else { break };
+                match ev {
+                    JournalEvent::Start { sample_id, fingerprint } => {
+                        interrupted.insert(sample_id, fingerprint);
+                    }
+                    JournalEvent::Done { entry } => {
+                        interrupted.remove(&entry.sample_id);
+                        entries.insert(entry.sample_id.clone(), entry);
+                    }
+                }
+            }
+        }
+        Ok(Self { stage: stage.to_string(), parquet_path, journal_path, journal: None, entries, interrupted, since_compaction: 0 })
+    }
+
+    fn append(&mut self, ev: &JournalEvent) -> anyhow::Result<()> {
+        if self.journal.is_none() {
+            std::fs::create_dir_all(self.journal_path.parent().expect("ledger dir"))?;
+            // a torn tail from a crash would hide later lines: cut it before appending
+            truncate_torn_tail(&self.journal_path)?;
+            self.journal = Some(OpenOptions::new().create(true).append(true).open(&self.journal_path)?);
+        }
+        let mut line = serde_json::to_string(ev)?;
+        line.push('\n');
+        let j = self.journal.as_mut().expect("open");
+        j.write_all(line.as_bytes())?;
+        j.flush()?;
+        Ok(())
+    }
+
+    pub fn record_start(&mut self, sample_id: &str, fingerprint: &str) -> anyhow::Result<()> {
+        self.interrupted.insert(sample_id.to_string(), fingerprint.to_string());
+        self.append(&JournalEvent::Start { sample_id: sample_id.into(), fingerprint: fingerprint.into() })
+    }
+
+    /// Records a finished sample; returns true when a compaction is due.
+    pub fn record_done(&mut self, entry: LedgerEntry, compact_every: usize) -> anyhow::Result<bool> {
+        self.interrupted.remove(&entry.sample_id);
+        self.append(&JournalEvent::Done { entry: entry.clone() })?;
+        self.entries.insert(entry.sample_id.clone(), entry);
+        self.since_compaction += 1;
+        Ok(compact_every > 0 && self.since_compaction >= compact_every)
+    }
+
+    /// Attempts so far with this fingerprint.
+    pub fn attempts(&self, sample_id: &str, fingerprint: &str) -> u32 {
+        self.entries.get(sample_id).filter(|e| e.fingerprint == fingerprint).map(|e| e.attempts).unwrap_or(0)
+    }
+
+    /// Writes the Parquet ledger (finished entries, plus `pending` rows for the planned samples
+    /// given, with their reason) and empties the journal.
+    pub fn compact(&mut self, pending: &BTreeMap<String, (String, String)>) -> anyhow::Result<()> {
+        let mut rows = Vec::with_capacity(self.entries.len() + pending.len());
+        let mut ids: Vec<&String> = self.entries.keys().chain(pending.keys()).chain(self.interrupted.keys()).collect();
+        ids.sort();
+        ids.dedup();
+        for id in ids {
+            let mut r = Row::new();
+            r.insert("sample_id".into(), Value::Str(id.clone()));
+            let interrupted = self.interrupted.get(id);
+            match (self.entries.get(id), pending.get(id), interrupted) {
+                (_, Some((fp, why)), _) => {
+                    r.insert("status".into(), Value::Str("pending".into()));
+                    r.insert("reason".into(), Value::Str(why.clone()));
+                    r.insert("fingerprint".into(), Value::Str(fp.clone()));
+                }
+                (_, None, Some(fp)) => {
+                    r.insert("status".into(), Value::Str("pending".into()));
+                    r.insert("reason".into(), Value::Str("interrupted".into()));
+                    r.insert("fingerprint".into(), Value::Str(fp.clone()));
+                }
+                (Some(e), None, None) => {
+                    r.insert("status".into(), Value::Str(e.status.as_str().into()));
+                    if let Some(reason) = &e.reason {
+                        r.insert("reason".into(), Value::Str(reason.clone()));
+                    }
+                    r.insert("fingerprint".into(), Value::Str(e.fingerprint.clone()));
+                    r.insert("duration_s".into(), Value::F64(e.duration_s));
+                    r.insert("attempts".into(), Value::I64(e.attempts as i64));
+                    r.insert("finished_unix".into(), Value::F64(e.finished_unix));
+                    r.insert("outputs".into(), Value::Str(serde_json::to_string(&e.outputs)?));
+                    r.insert("row".into(), Value::Str(serde_json::to_string(&e.row)?));
+                }
+                (None, None, None) => continue,
+            }
+            rows.push(r);
+        }
+        let mut df = rows_to_dataframe(LEDGER_COLUMNS, &rows)?;
+        let bytes = dataframe_to_parquet(&mut df)?;
+        write_atomic(&self.parquet_path, &bytes)?;
+        // only after the Parquet file holds everything: empty the journal
+        self.journal = None;
+        write_atomic(&self.journal_path, b"")?;
+        self.since_compaction = 0;
+        Ok(())
+    }
+
+    /// Removes both ledger files of a stage.
+    pub fn remove(root: &Path, stage: &str) -> std::io::Result<()> {
+        let (p, j) = Self::paths(root, stage);
+        for f in [p, j] {
+            if f.exists() {
+                std::fs::remove_file(f)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Cuts a journal after its last complete line.
+fn truncate_torn_tail(path: &Path) -> std::io::Result<()> {
+    if !path.exists() {
+        return Ok(());
+    }
+    let bytes = std::fs::read(path)?;
+    if bytes.is_empty() || bytes.ends_with(b"\n") {
+        return Ok(());
+    }
+    let keep = bytes.iter().rposition(|&b| b == b'\n').map(|i| i + 1).unwrap_or(0);
+    write_atomic(path, &bytes[..keep])
+}

@@ -1,0 +1,458 @@
+//! The DAG runner. It knows stages and artifacts, nothing of bodies or garments.
+//!
+//! A sample's output is up to date when its ledger entry is `ok`, its fingerprint (a hash of the
+//! stage name and code version, the stage's parameters, the sample's own parameters and the
+//! fingerprints of the upstream samples it reads) matches, and every output file still has its
+//! recorded content hash. Everything else runs, and nothing else does.
+
+pub mod ledger;
+pub mod pool;
+mod progress;
+
+use anyhow::{bail, Context};
+use garmentgen_core::artifact::{hash_bytes, hash_file, write_atomic};
+use garmentgen_core::stage::{is_valid_sample_id, PlanContext, SamplePlan, Stage};
+use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe};
+use ledger::{Ledger, LedgerEntry, Status};
+use pool::{Event, Job, Outcome};
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime};
+
+/// Why a sample runs (or does not).
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Decision {
+    UpToDate,
+    /// Failed before with this fingerprint; kept until `--retry-failed`.
+    KeptFailure,
+    /// An upstream sample it needs is not available.
+    Waiting,
+    New,
+    Interrupted,
+    Changed,
+    OutputMissing,
+    OutputModified,
+    RetryFailed,
+}
+
+impl Decision {
+    pub fn runs(&self) -> bool {
+        !matches!(self, Decision::UpToDate | Decision::KeptFailure | Decision::Waiting)
+    }
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Decision::UpToDate => "up to date",
+            Decision::KeptFailure => "failed before (run with --retry-failed to retry)",
+            Decision::Waiting => "waiting on upstream samples",
+            Decision::New => "new (never run)",
+            Decision::Interrupted => "interrupted (started, never finished)",
+            Decision::Changed => "out of date (parameters, code or inputs changed)",
+            Decision::OutputMissing => "output file missing",
+            Decision::OutputModified => "output file modified or truncated (hash mismatch)",
+            Decision::RetryFailed => "failed before, retried (--retry-failed)",
+        }
+    }
+}
+
+/// Options of `run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub targets: Vec<String>,
+    pub dry_run: bool,
+    pub retry_failed: bool,
+    pub jobs: usize,
+    pub sample_timeout: Duration,
+    pub compact_every: usize,
+}
+
+/// Counts per stage for the summary.
+#[derive(Clone, Debug, Default)]
+pub struct StageSummary {
+    pub stage: String,
+    pub planned: usize,
+    pub done: usize,
+    pub skipped: usize,
+    pub failed: usize,
+    pub waiting: usize,
+    pub wall: Duration,
+}
+
+/// A set of stages over one dataset root.
+pub struct Pipeline {
+    pub root: PathBuf,
+    pub dataset_size: usize,
+    pub seed: u64,
+    stages: Vec<Arc<dyn Stage>>,
+}
+
+pub fn fingerprint(stage: &dyn Stage, params_hash: &str, plan: &SamplePlan, input_fps: &[String]) -> String {
+    let mut h = blake3::Hasher::new();
+    h.update(b"garmentgen fingerprint v1\0");
+    h.update(stage.name().as_bytes());
+    h.update(b"\0");
+    h.update(stage.code_version().as_bytes());
+    h.update(b"\0");
+    h.update(params_hash.as_bytes());
+    h.update(b"\0");
+    h.update(plan.id.as_bytes());
+    h.update(b"\0");
+    h.update(canonical_json(&plan.params).as_bytes());
+    for (r, fp) in plan.inputs.iter().zip(input_fps) {
+        h.update(format!("\0{}/{}={}", r.stage, r.sample, fp).as_bytes());
+    }
+    h.finalize().to_hex()[..32].to_string()
+}
+
+/// JSON with sorted keys (serde_json's map is a BTreeMap here), so hashes are stable.
+fn canonical_json(v: &serde_json::Value) -> String {
+    serde_json::to_string(v).unwrap_or_default()
+}
+
+struct PlannedSample {
+    plan: SamplePlan,
+    fingerprint: String,
+    decision: Decision,
+}
+
+impl Pipeline {
+    pub fn new(root: PathBuf, dataset_size: usize, seed: u64, stages: Vec<Arc<dyn Stage>>) -> anyhow::Result<Self> {
+        let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
+        for s in &stages {
+            for i in s.inputs() {
+                if !names.contains(i) {
+                    bail!("stage {} reads unknown stage {i}", s.name());
+                }
+            }
+        }
+        let p = Self { root, dataset_size, seed, stages };
+        p.order(&[])?; // rejects cycles
+        Ok(p)
+    }
+
+    pub fn stage_names(&self) -> Vec<&'static str> {
+        self.stages.iter().map(|s| s.name()).collect()
+    }
+
+    pub fn stage(&self, name: &str) -> Option<&Arc<dyn Stage>> {
+        self.stages.iter().find(|s| s.name() == name)
+    }
+
+    /// Stages in dependency order: the targets and everything upstream of them (all stages when
+    /// `targets` is empty).
+    pub fn order(&self, targets: &[String]) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
+        for t in targets {
+            if self.stage(t).is_none() {
+                bail!("unknown stage {t:?}; stages are: {}", self.stage_names().join(", "));
+            }
+        }
+        let mut wanted: Vec<&str> = if targets.is_empty() { self.stage_names() } else { targets.iter().map(String::as_str).collect() };
+        let mut i = 0;
+        while i < wanted.len() {
+            let s = self.stage(wanted[i]).expect("known");
+            for inp in s.inputs() {
+                if !wanted.contains(inp) {
+                    wanted.push(inp);
+                }
+            }
+            i += 1;
+        }
+        // Kahn's algorithm, ties in registration order
+        let mut order: Vec<Arc<dyn Stage>> = Vec::new();
+        let mut placed: Vec<&str> = Vec::new();
+        while placed.len() < wanted.len() {
+            let next = self
+                .stages
+                .iter()
+                .find(|s| wanted.contains(&s.name()) && !placed.contains(&s.name()) && s.inputs().iter().all(|i| placed.contains(i)));
+            match next {
+                Some(s) => {
+                    placed.push(s.name());
+                    order.push(s.clone());
+                }
+                None => bail!("the stages form a cycle"),
+            }
+        }
+        Ok(order)
+    }
+
+    fn stage_dir(&self, stage: &str) -> PathBuf {
+        self.root.join(stage)
+    }
+
+    /// Plans one stage and decides per sample. `available` holds upstream samples' fingerprints.
+    fn plan_stage(
+        &self,
+        stage: &dyn Stage,
+        ledger: &Ledger,
+        available: &HashMap<String, BTreeMap<String, String>>,
+        retry_failed: bool,
+    ) -> anyhow::Result<Vec<PlannedSample>> {
+        let upstream = |name: &str| available.get(name).map(|m| m.keys().cloned().collect()).unwrap_or_default();
+        let ctx = PlanContext { dataset_size: self.dataset_size, seed: self.seed, upstream_samples: &upstream };
+        let plans = stage.plan(&ctx).with_context(|| format!("planning stage {}", stage.name()))?;
+        let params_hash = hash_bytes(canonical_json(&stage.params()).as_bytes());
+        let mut seen = std::collections::HashSet::new();
+        // verify output hashes in parallel: they are most of the cost of a no-op run
+        let candidates: Vec<(usize, &LedgerEntry)> = Vec::new();
+        let _ = candidates;
+        let mut out = Vec::with_capacity(plans.len());
+        for plan in plans {
+            if !is_valid_sample_id(&plan.id) || !seen.insert(plan.id.clone()) {
+                bail!("stage {}: bad or repeated sample id {:?}", stage.name(), plan.id);
+            }
+            let mut input_fps = Vec::with_capacity(plan.inputs.len());
+            let mut waiting = false;
+            for r in &plan.inputs {
+                match available.get(&r.stage).and_then(|m| m.get(&r.sample)) {
+                    Some(fp) => input_fps.push(fp.clone()),
+                    None => {
+                        waiting = true;
+                        input_fps.push(String::new());
+                    }
+                }
+            }
+            let fp = fingerprint(stage, &params_hash, &plan, &input_fps);
+            let decision = if waiting {
+                Decision::Waiting
+            } else {
+                match ledger.entries.get(&plan.id) {
+                    _ if ledger.interrupted.contains_key(&plan.id) => Decision::Interrupted,
+                    None => Decision::New,
+                    Some(e) if e.fingerprint != fp => Decision::Changed,
+                    Some(e) if e.status == Status::Failed => {
+                        if retry_failed {
+                            Decision::RetryFailed
+                        } else {
+                            Decision::KeptFailure
+                        }
+                    }
+                    Some(_) => Decision::UpToDate, // files verified below
+                }
+            };
+            out.push(PlannedSample { plan, fingerprint: fp, decision });
+        }
+        self.verify_outputs(ledger, &mut out);
+        Ok(out)
+    }
+
+    /// Checks that every output of an up-to-date sample exists with its recorded hash.
+    fn verify_outputs(&self, ledger: &Ledger, samples: &mut [PlannedSample]) {
+        let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+        let chunk = samples.len().div_ceil(threads).max(1);
+        let root = &self.root;
+        std::thread::scope(|scope| {
+            for part in samples.chunks_mut(chunk) {
+                scope.spawn(move || {
+                    for s in part.iter_mut().filter(|s| s.decision == Decision::UpToDate) {
+                        let entry = &ledger.entries[&s.plan.id];
+                        for o in &entry.outputs {
+                            match hash_file(&root.join(&o.path)) {
+                                Err(_) => {
+                                    s.decision = Decision::OutputMissing;
+                                    break;
+                                }
+                                Ok(h) if h != o.hash => {
+                                    s.decision = Decision::OutputModified;
+                                    break;
+                                }
+                                Ok(_) => {}
+                            }
+                        }
+                    }
+                });
+            }
+        });
+    }
+
+    /// `run`: brings the targets and their upstream stages up to date.
+    pub fn run(&self, opts: &RunOptions) -> anyhow::Result<Vec<StageSummary>> {
+        let order = self.order(&opts.targets)?;
+        let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
+        let mut summaries = Vec::new();
+        for stage in order {
+            let t0 = Instant::now();
+            let name = stage.name();
+            let mut ledger = Ledger::load(&self.root, name)?;
+            let planned = self.plan_stage(stage.as_ref(), &ledger, &available, opts.retry_failed)?;
+            let mut summary = StageSummary { stage: name.into(), planned: planned.len(), ..Default::default() };
+            if opts.dry_run {
+                print_decisions(name, &planned);
+                let avail: BTreeMap<String, String> = planned
+                    .iter()
+                    .filter(|s| !matches!(s.decision, Decision::KeptFailure | Decision::Waiting))
+                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+                    .collect();
+                summary.skipped = planned.iter().filter(|s| !s.decision.runs()).count();
+                summary.done = planned.len() - summary.skipped;
+                available.insert(name.into(), avail);
+                summaries.push(summary);
+                continue;
+            }
+            let mut jobs = Vec::new();
+            for s in &planned {
+                match s.decision {
+                    Decision::UpToDate | Decision::KeptFailure => summary.skipped += 1,
+                    Decision::Waiting => summary.waiting += 1,
+                    _ => jobs.push(Job { plan: s.plan.clone(), fingerprint: s.fingerprint.clone() }),
+                }
+            }
+            summary.failed = planned.iter().filter(|s| s.decision == Decision::KeptFailure).count();
+            let workers = if opts.jobs == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { opts.jobs };
+            let mut bar = progress::StageProgress::new(name, jobs.len(), summary.skipped);
+            let mut compact_due = false;
+            let result = pool::execute(stage.clone(), self.root.clone(), jobs, workers, opts.sample_timeout, |ev| {
+                match ev {
+                    Event::Started { sample_id, fingerprint } => ledger.record_start(&sample_id, &fingerprint)?,
+                    Event::Finished { sample_id, fingerprint, duration, outcome } => {
+                        let attempts = ledger.attempts(&sample_id, &fingerprint) + 1;
+                        let finished_unix = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0);
+                        let (status, reason, outputs, row) = match outcome {
+                            Outcome::Ok { outputs, row } => {
+                                summary.done += 1;
+                                bar.finished(true, &sample_id, None);
+                                (Status::Ok, None, outputs, row)
+                            }
+                            Outcome::Failed { reason } => {
+                                summary.failed += 1;
+                                bar.finished(false, &sample_id, Some(&reason));
+                                (Status::Failed, Some(reason), Vec::new(), Default::default())
+                            }
+                        };
+                        let entry = LedgerEntry { sample_id, status, reason, fingerprint, duration_s: duration.as_secs_f64(), attempts, finished_unix, outputs, row };
+                        compact_due |= ledger.record_done(entry, opts.compact_every)?;
+                        if compact_due {
+                            ledger.compact(&BTreeMap::new())?;
+                            compact_due = false;
+                        }
+                    }
+                }
+                Ok(())
+            });
+            bar.finish();
+            result?;
+            // what downstream may read: ok samples with the fingerprint planned now
+            let avail: BTreeMap<String, String> = planned
+                .iter()
+                .filter(|s| ledger.entries.get(&s.plan.id).is_some_and(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint))
+                .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+                .collect();
+            let pending: BTreeMap<String, (String, String)> = planned
+                .iter()
+                .filter(|s| s.decision == Decision::Waiting)
+                .map(|s| (s.plan.id.clone(), (s.fingerprint.clone(), Decision::Waiting.describe().to_string())))
+                .collect();
+            self.write_table(stage.as_ref(), &planned, &ledger)?;
+            ledger.compact(&pending)?;
+            available.insert(name.into(), avail);
+            summary.wall = t0.elapsed();
+            summaries.push(summary);
+        }
+        Ok(summaries)
+    }
+
+    /// Writes the stage table from the rows of its ok samples, in plan order, when it changed.
+    fn write_table(&self, stage: &dyn Stage, planned: &[PlannedSample], ledger: &Ledger) -> anyhow::Result<()> {
+        let spec = stage.table();
+        let rows: Vec<_> = planned
+            .iter()
+            .filter_map(|s| ledger.entries.get(&s.plan.id).filter(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint))
+            .map(|e| e.row.clone())
+            .collect();
+        let mut df = rows_to_dataframe(&spec.columns, &rows).with_context(|| format!("stage {} table", stage.name()))?;
+        let bytes = dataframe_to_parquet(&mut df)?;
+        let path = self.stage_dir(stage.name()).join(spec.file);
+        if hash_file(&path).ok().as_deref() != Some(hash_bytes(&bytes).as_str()) {
+            write_atomic(&path, &bytes)?;
+        }
+        Ok(())
+    }
+
+    /// `status`: per stage, what is up to date and what would run, without running anything.
+    pub fn status(&self) -> anyhow::Result<Vec<(String, BTreeMap<Decision, Vec<String>>, Vec<(String, String)>)>> {
+        let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
+        let mut out = Vec::new();
+        for stage in self.order(&[])? {
+            let ledger = Ledger::load(&self.root, stage.name())?;
+            let planned = self.plan_stage(stage.as_ref(), &ledger, &available, false)?;
+            let mut by: BTreeMap<Decision, Vec<String>> = BTreeMap::new();
+            let mut failures = Vec::new();
+            for s in &planned {
+                by.entry(s.decision.clone()).or_default().push(s.plan.id.clone());
+                if s.decision == Decision::KeptFailure {
+                    let reason = ledger.entries[&s.plan.id].reason.clone().unwrap_or_default();
+                    failures.push((s.plan.id.clone(), reason));
+                }
+            }
+            available.insert(
+                stage.name().into(),
+                planned.iter().filter(|s| s.decision == Decision::UpToDate).map(|s| (s.plan.id.clone(), s.fingerprint.clone())).collect(),
+            );
+            out.push((stage.name().to_string(), by, failures));
+        }
+        Ok(out)
+    }
+
+    /// `clean`: removes the named stages' folders and ledgers (all stages when empty).
+    pub fn clean(&self, targets: &[String]) -> anyhow::Result<Vec<PathBuf>> {
+        for t in targets {
+            if self.stage(t).is_none() {
+                bail!("unknown stage {t:?}; stages are: {}", self.stage_names().join(", "));
+            }
+        }
+        let names: Vec<String> = if targets.is_empty() { self.stage_names().into_iter().map(String::from).collect() } else { targets.to_vec() };
+        let mut removed = Vec::new();
+        for n in &names {
+            let dir = self.stage_dir(n);
+            if dir.exists() {
+                std::fs::remove_dir_all(&dir).with_context(|| format!("removing {}", dir.display()))?;
+                removed.push(dir);
+            }
+            let (p, j) = Ledger::paths(&self.root, n);
+            if p.exists() || j.exists() {
+                Ledger::remove(&self.root, n)?;
+                removed.push(p);
+            }
+        }
+        Ok(removed)
+    }
+}
+
+fn print_decisions(stage: &str, planned: &[PlannedSample]) {
+    let mut by: BTreeMap<&Decision, Vec<&str>> = BTreeMap::new();
+    for s in planned {
+        by.entry(&s.decision).or_default().push(&s.plan.id);
+    }
+    let runs: usize = planned.iter().filter(|s| s.decision.runs()).count();
+    println!("{stage}: {} planned, {runs} would run", planned.len());
+    for (d, ids) in by {
+        let shown: Vec<&str> = ids.iter().take(5).copied().collect();
+        let more = if ids.len() > 5 { format!(", … {} more", ids.len() - 5) } else { String::new() };
+        let verb = if d.runs() { "run" } else { "skip" };
+        println!("  {verb} {:>6}  {}: {}{more}", ids.len(), d.describe(), shown.join(", "));
+    }
+}
+
+/// The end-of-run table.
+pub fn format_summary(summaries: &[StageSummary], total: Duration) -> String {
+    let mut s = format!("{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}\n", "stage", "planned", "done", "skipped", "failed", "waiting", "wall");
+    for x in summaries {
+        s += &format!(
+            "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9.2}s\n",
+            x.stage,
+            x.planned,
+            x.done,
+            x.skipped,
+            x.failed,
+            x.waiting,
+            x.wall.as_secs_f64()
+        );
+    }
+    s += &format!("total wall time {:.2} s\n", total.as_secs_f64());
+    s
+}
+
+/// The dataset root's state folder.
+pub fn state_dir(root: &Path) -> PathBuf {
+    root.join(".garmentgen")
+}

@@ -1,0 +1,362 @@
+//! The bodies stage: N bodies sampled from the statistical body model (or imported OBJ files) and
+//! the mean body, each as an OBJ (metres, y up, feet on y = 0, facing +z) with its per-vertex
+//! segmentation, and one row per body in bodies.parquet.
+
+use anyhow::{bail, Context};
+use garmentgen_body::import::import_body;
+use garmentgen_body::part::{garmentcode_segmentation_json, segmentation_json};
+use garmentgen_body::sample::{mean_body, sample_body, SampledBody, SamplerConfig, ShapeDistribution};
+use garmentgen_body::{BodyModel, BodyPart};
+use garmentgen_core::artifact::hash_bytes;
+use garmentgen_core::obj::{read_obj_file, write_obj};
+use garmentgen_core::stage::{
+    is_valid_sample_id, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, Stage, TableSpec,
+};
+use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The model shipped in data/body_model (see data/body_model/README.md).
+pub const EMBEDDED_MODEL: &[u8] = include_bytes!("../../../data/body_model/anny_adult_pca.ggbm");
+
+/// The id of the mean (neutral) body.
+pub const MEAN_ID: &str = "mean";
+
+/// `[stages.bodies]` in pipeline.toml.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct BodiesParams {
+    /// "embedded" (data/body_model/anny_adult_pca.ggbm, compiled in) or the path of a model file.
+    pub model: String,
+    /// "model": sample `dataset.size` bodies from the model; "import": use the OBJ files of `import`.
+    pub source: String,
+    /// "empirical" (Anny's calibrated phenotype distribution, kernel density) or "gaussian"
+    /// (every coefficient ~ N(0, sigma²), GarmentCodeData's rule).
+    pub distribution: String,
+    /// Kernel width of the empirical distribution, in standard deviations per component.
+    pub bandwidth: f64,
+    /// Standard deviation of the Gaussian distribution, in standard deviations per component.
+    pub sigma: f64,
+    /// Arm angles are uniform within the model's default ± this (degrees).
+    pub arm_angle_range_deg: f64,
+    /// Bodies outside [min, max] height are redrawn (metres).
+    pub height_range_m: [f64; 2],
+    /// Draws per body before the sample fails.
+    pub max_draws: u32,
+    /// Bodies to import when `source = "import"`.
+    pub import: Vec<ImportSpec>,
+    /// A body that replaces the model's mean body.
+    pub mean: Option<ImportSpec>,
+}
+
+impl Default for BodiesParams {
+    fn default() -> Self {
+        Self {
+            model: "embedded".into(),
+            source: "model".into(),
+            distribution: "empirical".into(),
+            bandwidth: 0.3,
+            sigma: 0.7,
+            arm_angle_range_deg: 15.0,
+            height_range_m: [1.45, 2.05],
+            max_draws: 50,
+            import: Vec::new(),
+            mean: None,
+        }
+    }
+}
+
+/// An OBJ body (metres, y up) with an optional segmentation in GarmentCode's JSON layout.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ImportSpec {
+    pub obj: PathBuf,
+    #[serde(default)]
+    pub segmentation: Option<PathBuf>,
+    /// Sample id; defaults to the OBJ file's stem.
+    #[serde(default)]
+    pub id: Option<String>,
+}
+
+struct ResolvedImport {
+    id: String,
+    obj: PathBuf,
+    segmentation: Option<PathBuf>,
+    content_hash: String,
+}
+
+pub struct BodiesStage {
+    params: BodiesParams,
+    model: BodyModel,
+    model_hash: String,
+    sampler: SamplerConfig,
+    imports: Vec<ResolvedImport>,
+    mean_import: Option<ResolvedImport>,
+}
+
+fn resolve_import(spec: &ImportSpec, field: &str, base_dir: &Path) -> anyhow::Result<ResolvedImport> {
+    let obj = base_dir.join(&spec.obj);
+    let mut hasher = blake3::Hasher::new();
+    let bytes = std::fs::read(&obj).with_context(|| format!("{field}.obj: cannot read {}", obj.display()))?;
+    hasher.update(&bytes);
+    let segmentation = match &spec.segmentation {
+        Some(s) => {
+            let p = base_dir.join(s);
+            let b = std::fs::read(&p).with_context(|| format!("{field}.segmentation: cannot read {}", p.display()))?;
+            hasher.update(&b);
+            Some(p)
+        }
+        None => None,
+    };
+    let id = match &spec.id {
+        Some(id) => id.clone(),
+        None => obj.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+    };
+    if !is_valid_sample_id(&id) {
+        bail!("{field}: {id:?} is not a usable sample id (letters, digits, '-', '_', '.'); set `id`");
+    }
+    Ok(ResolvedImport { id, obj, segmentation, content_hash: hasher.finalize().to_hex().to_string() })
+}
+
+impl BodiesStage {
+    /// Checks the parameters and loads the model. Relative paths resolve against `base_dir`.
+    pub fn new(params: BodiesParams, base_dir: &Path) -> anyhow::Result<Self> {
+        let bytes: Vec<u8> = if params.model == "embedded" {
+            EMBEDDED_MODEL.to_vec()
+        } else {
+            let p = base_dir.join(&params.model);
+            std::fs::read(&p).with_context(|| format!("stages.bodies.model: cannot read {}", p.display()))?
+        };
+        let model = BodyModel::from_bytes(&bytes).context("stages.bodies.model")?;
+        let distribution = match params.distribution.as_str() {
+            "empirical" => ShapeDistribution::Empirical { bandwidth: params.bandwidth },
+            "gaussian" => ShapeDistribution::Gaussian { sigma: params.sigma },
+            other => bail!("stages.bodies.distribution: {other:?}; expected \"empirical\" or \"gaussian\""),
+        };
+        if !(params.bandwidth >= 0.0 && params.sigma >= 0.0) {
+            bail!("stages.bodies.bandwidth and sigma must be >= 0");
+        }
+        if !(0.0..=45.0).contains(&params.arm_angle_range_deg) {
+            bail!("stages.bodies.arm_angle_range_deg: {} is outside [0, 45]", params.arm_angle_range_deg);
+        }
+        let [lo, hi] = params.height_range_m;
+        if !(lo > 0.0 && lo < hi) {
+            bail!("stages.bodies.height_range_m: [{lo}, {hi}] is not an increasing range of positive heights (metres)");
+        }
+        if !matches!(params.source.as_str(), "model" | "import") {
+            bail!("stages.bodies.source: {:?}; expected \"model\" or \"import\"", params.source);
+        }
+        if params.source == "import" && params.import.is_empty() {
+            bail!("stages.bodies.source = \"import\" but stages.bodies.import lists no bodies");
+        }
+        let imports = params
+            .import
+            .iter()
+            .enumerate()
+            .map(|(i, s)| resolve_import(s, &format!("stages.bodies.import[{i}]"), base_dir))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let mut seen = std::collections::HashSet::new();
+        for imp in &imports {
+            if imp.id == MEAN_ID || !seen.insert(imp.id.clone()) {
+                bail!("stages.bodies.import: sample id {:?} is used twice (or is reserved); set `id`", imp.id);
+            }
+        }
+        let mean_import = params.mean.as_ref().map(|m| resolve_import(m, "stages.bodies.mean", base_dir)).transpose()?;
+        let sampler = SamplerConfig {
+            distribution,
+            arm_angle_range_deg: params.arm_angle_range_deg,
+            height_range_m: (lo, hi),
+            max_draws: params.max_draws,
+        };
+        Ok(Self { model_hash: hash_bytes(&bytes), params, model, sampler, imports, mean_import })
+    }
+
+    pub fn model(&self) -> &BodyModel {
+        &self.model
+    }
+
+    fn outputs(&self, id: &str, mesh: &garmentgen_core::TriMesh, parts: &[BodyPart], header: Vec<String>, meta: serde_json::Value) -> anyhow::Result<Vec<OutputFile>> {
+        let _ = id;
+        Ok(vec![
+            OutputFile { name: "body.obj".into(), bytes: write_obj(mesh, &header).into_bytes() },
+            OutputFile { name: "segmentation.json".into(), bytes: serde_json::to_vec(&segmentation_json(parts))? },
+            OutputFile { name: "segmentation_ggg.json".into(), bytes: serde_json::to_vec(&garmentcode_segmentation_json(parts))? },
+            OutputFile { name: "meta.json".into(), bytes: serde_json::to_vec_pretty(&meta)? },
+        ])
+    }
+
+    fn run_import(&self, imp: &ResolvedImport, kind: &str) -> anyhow::Result<SampleOutput> {
+        let mesh = read_obj_file(&imp.obj)?;
+        let seg: Option<BTreeMap<String, Vec<u32>>> = match &imp.segmentation {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
+                Some(serde_json::from_str(&text).with_context(|| format!("{}: not a segmentation {{label: [vertex, ...]}}", p.display()))?)
+            }
+            None => None,
+        };
+        let body = import_body(&imp.obj.display().to_string(), mesh, seg.as_ref())?;
+        let header = vec![
+            format!("garmentgen body {} imported from {}", imp.id, imp.obj.display()),
+            "units: metres, y up, feet on y = 0, facing +z".into(),
+        ];
+        let meta = json!({
+            "sample_id": imp.id, "kind": kind, "source_obj": imp.obj.display().to_string(),
+            "height_m": body.height_m, "floor_shift_m": body.floor_shift_m,
+            "boundary_edges": body.topology.boundary_edges, "unlabelled_vertices": body.unlabelled_vertices,
+        });
+        let files = self.outputs(&imp.id, &body.mesh, &body.parts, header, meta)?;
+        let mut row = base_row(&imp.id, kind);
+        row.insert("height_m".into(), Value::F64(body.height_m));
+        row.insert("vertices".into(), Value::I64(body.mesh.positions.len() as i64));
+        row.insert("faces".into(), Value::I64(body.mesh.faces.len() as i64));
+        row.insert("closed".into(), Value::Bool(body.topology.is_closed_manifold()));
+        row.insert("source_obj".into(), Value::Str(imp.obj.display().to_string()));
+        row.insert("draws".into(), Value::I64(1));
+        Ok(SampleOutput { files, row })
+    }
+
+    fn run_sampled(&self, id: &str, kind: &str, seed: Option<u64>, body: SampledBody) -> anyhow::Result<SampleOutput> {
+        let header = vec![
+            format!("garmentgen body {id} ({kind}) from {}", self.model.meta.source),
+            "units: metres, y up, feet on y = 0, facing +z".into(),
+            format!("arm_pose_angle {:.4} deg", body.arm_angle_deg),
+        ];
+        let meta = json!({
+            "sample_id": id, "kind": kind, "seed": seed,
+            "pca_weights": body.coefficients, "arm_inclination": body.arm_angle_deg,
+            "arm_angle_deg": body.arm_angle_deg, "arm_angle_left_deg": body.arm_angle_left_deg,
+            "arm_offset_deg": body.arm_offset_deg, "shoulder_rotation_deg": body.shoulder_rotation_deg,
+            "height_m": body.height_m, "rejected_draws": body.rejected,
+        });
+        let files = self.outputs(id, &body.mesh, self.model.parts(), header, meta)?;
+        let mut row = base_row(id, kind);
+        if let Some(s) = seed {
+            row.insert("seed".into(), Value::I64(s as i64));
+        }
+        row.insert("shape_coefficients".into(), Value::F64List(body.coefficients.clone()));
+        row.insert("arm_angle_deg".into(), Value::F64(body.arm_angle_deg));
+        row.insert("arm_angle_left_deg".into(), Value::F64(body.arm_angle_left_deg));
+        row.insert("arm_offset_deg".into(), Value::F64(body.arm_offset_deg));
+        row.insert("height_m".into(), Value::F64(body.height_m));
+        row.insert("vertices".into(), Value::I64(body.mesh.positions.len() as i64));
+        row.insert("faces".into(), Value::I64(body.mesh.faces.len() as i64));
+        row.insert("closed".into(), Value::Bool(true));
+        row.insert("draws".into(), Value::I64(body.rejected.len() as i64 + 1));
+        if !body.rejected.is_empty() {
+            row.insert("rejected_draws".into(), Value::Str(body.rejected.join("; ")));
+        }
+        Ok(SampleOutput { files, row })
+    }
+}
+
+fn base_row(id: &str, kind: &str) -> Row {
+    let mut row = Row::new();
+    row.insert("sample_id".into(), Value::Str(id.into()));
+    row.insert("kind".into(), Value::Str(kind.into()));
+    row.insert("mesh_path".into(), Value::Str(format!("bodies/{id}/body.obj")));
+    row.insert("segmentation_path".into(), Value::Str(format!("bodies/{id}/segmentation.json")));
+    row
+}
+
+impl Stage for BodiesStage {
+    fn name(&self) -> &'static str {
+        "bodies"
+    }
+    fn code_version(&self) -> &'static str {
+        "bodies-1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &[]
+    }
+    fn params(&self) -> serde_json::Value {
+        // imports enter per sample (with their content hash), not here
+        json!({
+            "model_hash": self.model_hash,
+            "distribution": self.params.distribution,
+            "bandwidth": self.params.bandwidth,
+            "sigma": self.params.sigma,
+            "arm_angle_range_deg": self.params.arm_angle_range_deg,
+            "height_range_m": self.params.height_range_m,
+            "max_draws": self.params.max_draws,
+        })
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "bodies.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", T::Str, "", "body id: `mean`, a 5-digit index, or an imported body's id; its folder is bodies/<sample_id>/"),
+                ColumnSpec::new("kind", T::Str, "", "`mean` (the neutral body), `sampled` (from the body model) or `imported`"),
+                ColumnSpec::new("seed", T::I64, "", "the sample's own seed (derived from dataset.seed and sample_id); null for mean and imported bodies"),
+                ColumnSpec::new("shape_coefficients", T::F64List, "std. dev.", "PCA shape coefficients, in standard deviations of each component; null for imported bodies"),
+                ColumnSpec::new("arm_angle_deg", T::F64, "deg", "GarmentCode's arm_pose_angle on the right arm: elevation of the shoulder→wrist line below the horizontal"),
+                ColumnSpec::new("arm_angle_left_deg", T::F64, "deg", "the same on the left arm (the pose is symmetric)"),
+                ColumnSpec::new("arm_offset_deg", T::F64, "deg", "sampled offset from the model's default arm angle, uniform in ±arm_angle_range_deg"),
+                ColumnSpec::new("height_m", T::F64, "m", "bounding-box height (feet on y = 0)"),
+                ColumnSpec::new("vertices", T::I64, "", "vertex count of body.obj"),
+                ColumnSpec::new("faces", T::I64, "", "triangle count of body.obj"),
+                ColumnSpec::new("closed", T::Bool, "", "whether the mesh is a closed, consistently oriented 2-manifold"),
+                ColumnSpec::new("draws", T::I64, "", "shape draws needed (draws after the first were rejected: height range, arm through the body)"),
+                ColumnSpec::new("rejected_draws", T::Str, "", "why earlier draws were rejected, `; `-separated; null when none"),
+                ColumnSpec::new("source_obj", T::Str, "", "the imported OBJ file; null for model bodies"),
+                ColumnSpec::new("mesh_path", T::Str, "", "body.obj, relative to the dataset root"),
+                ColumnSpec::new("segmentation_path", T::Str, "", "segmentation.json, relative to the dataset root"),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![
+            FileSpec { name: "body.obj", doc: "triangle mesh, metres, y up, feet on y = 0, facing +z, body's left = +x" },
+            FileSpec { name: "segmentation.json", doc: "`{part: [vertex index, ...]}` with parts trunk, head, left/right_arm, left/right_hand, left/right_leg, left/right_foot, internal (0-based indices into body.obj)" },
+            FileSpec { name: "segmentation_ggg.json", doc: "the same with GarmentCode's labels (body, left_arm, right_arm, left_leg, right_leg, face_internal), the layout of GarmentCode's ggg_body_segmentation.json" },
+            FileSpec { name: "meta.json", doc: "seed, pca_weights, arm_inclination (as GarmentCodeData's NNNNN_meta.json) and the draw history" },
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        let mut plans = Vec::new();
+        match &self.mean_import {
+            Some(imp) => plans.push(SamplePlan {
+                id: MEAN_ID.into(),
+                inputs: vec![],
+                params: json!({"kind": "mean", "import": imp.obj.display().to_string(), "content_hash": imp.content_hash}),
+            }),
+            None => plans.push(SamplePlan { id: MEAN_ID.into(), inputs: vec![], params: json!({"kind": "mean"}) }),
+        }
+        if self.params.source == "import" {
+            for imp in &self.imports {
+                plans.push(SamplePlan {
+                    id: imp.id.clone(),
+                    inputs: vec![],
+                    params: json!({"kind": "imported", "import": imp.obj.display().to_string(), "content_hash": imp.content_hash}),
+                });
+            }
+        } else {
+            for i in 0..ctx.dataset_size {
+                let id = format!("{i:05}");
+                let seed = sample_seed(ctx.seed, "bodies", &id);
+                plans.push(SamplePlan { id, inputs: vec![], params: json!({"kind": "sampled", "seed": seed}) });
+            }
+        }
+        Ok(plans)
+    }
+    fn run_sample(&self, sample: &SamplePlan, _ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let kind = sample.params["kind"].as_str().unwrap_or_default();
+        match kind {
+            "mean" => match &self.mean_import {
+                Some(imp) => self.run_import(imp, "mean"),
+                None => self.run_sampled(&sample.id, "mean", None, mean_body(&self.model)),
+            },
+            "imported" => {
+                let imp = self.imports.iter().find(|i| i.id == sample.id).context("import vanished from the plan")?;
+                self.run_import(imp, "imported")
+            }
+            "sampled" => {
+                let seed = sample.params["seed"].as_u64().context("sampled body without seed")?;
+                let body = sample_body(&self.model, &self.sampler, seed)?;
+                self.run_sampled(&sample.id, "sampled", Some(seed), body)
+            }
+            other => bail!("unknown body kind {other:?}"),
+        }
+    }
+}
