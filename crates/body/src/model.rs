@@ -52,8 +52,8 @@ pub struct BodyModel {
     parts: Vec<BodyPart>,
     arm_weights: [Vec<f32>; 2],
     training: Vec<f32>,
-    /// Per side: the top of the shoulder (the highest vertex where trunk meets arm: GarmentCode's
-    /// `shoulder_*`) and the wrist (centroid of the ring where arm meets hand).
+    /// Per side: the top of the shoulder (the skin vertex right above the shoulder joint:
+    /// GarmentCode's `shoulder_*`) and the wrist (centroid of the ring where arm meets hand).
     shoulder: [Landmark; 2],
     wrist: [Landmark; 2],
     default_arm_angle_deg: f64,
@@ -108,10 +108,17 @@ impl BodyModel {
             if wrist.len() < 4 || armscye.len() < 4 {
                 return Err(BodyError::Model(format!("{side:?} arm: no wrist or armscye ring")));
             }
-            let top = *armscye
-                .iter()
-                .max_by(|&&a, &&b| mean_shape.vertices[a as usize][1].total_cmp(&mean_shape.vertices[b as usize][1]))
-                .expect("non-empty");
+            // the acromion: the trunk or arm vertex closest to the vertical line through the
+            // shoulder joint, above it
+            let joint = mean_shape.joints[side as usize][0];
+            let horizontal = |v: u32| {
+                let p = mean_shape.vertices[v as usize];
+                (p[0] - joint[0]).hypot(p[2] - joint[2])
+            };
+            let top = (0..model.n_vertices as u32)
+                .filter(|&v| mean_shape.vertices[v as usize][1] > joint[1] && matches!(model.parts[v as usize], p if p == BodyPart::Trunk || p == arm))
+                .min_by(|&a, &b| horizontal(a).total_cmp(&horizontal(b)))
+                .ok_or_else(|| BodyError::Model(format!("{side:?} arm: no skin above the shoulder joint")))?;
             model.shoulder[side as usize] = Landmark { vertices: vec![top] };
             model.wrist[side as usize] = Landmark { vertices: wrist };
         }
