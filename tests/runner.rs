@@ -1,0 +1,324 @@
+//! The runner end to end: up-to-date detection, incremental growth, invalidation through the DAG,
+//! failures, time limits, retries, corrupted artifacts and kill -9.
+
+use garmentgen::config::{load_config, parse_config, LoadedConfig};
+use garmentgen::registry::{build_pipeline, build_stages};
+use garmentgen::runner::ledger::{Ledger, Status};
+use garmentgen::runner::{Pipeline, RunOptions, StageSummary};
+use garmentgen_core::stage::{FileSpec, OutputFile, PlanContext, SampleContext, SamplePlan, SampleRef, Stage, TableSpec};
+use garmentgen_core::table::{read_parquet, ColumnSpec, ColumnType, Row, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+use std::time::Duration;
+
+fn config(dir: &Path, size: usize, extra: &str) -> LoadedConfig {
+    let text = format!("[dataset]\nsize = {size}\nseed = 7\nout = \"ds\"\n[stages.bodies]\n{extra}\n");
+    let path = dir.join("pipeline.toml");
+    std::fs::write(&path, text).unwrap();
+    load_config(Some(&path)).unwrap()
+}
+
+fn opts() -> RunOptions {
+    RunOptions {
+        targets: vec![],
+        dry_run: false,
+        retry_failed: false,
+        jobs: 2,
+        sample_timeout: Duration::from_secs(60),
+        compact_every: 4,
+    }
+}
+
+fn get<'a>(s: &'a [StageSummary], stage: &str) -> &'a StageSummary {
+    s.iter().find(|x| x.stage == stage).unwrap()
+}
+
+/// A downstream test stage: reads each body's OBJ, writes its vertex count; fails or panics or
+/// hangs on request, to exercise the runner.
+struct CountVertices {
+    offset: i64,
+    fail: Vec<String>,
+    panic: Vec<String>,
+    hang: Vec<String>,
+}
+
+impl Stage for CountVertices {
+    fn name(&self) -> &'static str {
+        "counts"
+    }
+    fn code_version(&self) -> &'static str {
+        "1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["bodies"]
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::json!({ "offset": self.offset })
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "counts.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", ColumnType::Str, "", ""),
+                ColumnSpec::new("count", ColumnType::I64, "", ""),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        Ok((ctx.upstream_samples)("bodies")
+            .into_iter()
+            .map(|id| SamplePlan {
+                inputs: vec![SampleRef { stage: "bodies".into(), sample: id.clone() }],
+                id,
+                params: serde_json::json!({}),
+            })
+            .collect())
+    }
+    fn run_sample(&self, s: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<garmentgen_core::stage::SampleOutput> {
+        if self.fail.contains(&s.id) {
+            anyhow::bail!("asked to fail");
+        }
+        if self.panic.contains(&s.id) {
+            panic!("asked to panic");
+        }
+        if self.hang.contains(&s.id) {
+            while !ctx.is_cancelled() {
+                std::thread::sleep(Duration::from_millis(10));
+            }
+            anyhow::bail!("cancelled");
+        }
+        let text = std::fs::read_to_string(ctx.input_file(&s.inputs[0], "body.obj"))?;
+        let n = text.lines().filter(|l| l.starts_with("v ")).count() as i64 + self.offset;
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(s.id.clone()));
+        row.insert("count".into(), Value::I64(n));
+        Ok(garmentgen_core::stage::SampleOutput { files: vec![OutputFile { name: "count.txt".into(), bytes: n.to_string().into_bytes() }], row })
+    }
+}
+
+fn pipeline(cfg: &LoadedConfig, counts: CountVertices) -> Pipeline {
+    let mut stages = build_stages(cfg).unwrap();
+    stages.push(Arc::new(counts));
+    Pipeline::new(cfg.base_dir.join("ds"), cfg.config.dataset.size, cfg.config.dataset.seed, stages).unwrap()
+}
+
+fn counts(offset: i64) -> CountVertices {
+    CountVertices { offset, fail: vec![], panic: vec![], hang: vec![] }
+}
+
+#[test]
+fn reruns_only_what_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), 4, "");
+    let p = pipeline(&cfg, counts(0));
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "bodies").done, 5, "4 sampled + mean");
+    assert_eq!(get(&s, "counts").done, 5);
+    // nothing to do
+    let s = p.run(&opts()).unwrap();
+    assert_eq!((get(&s, "bodies").done, get(&s, "bodies").skipped), (0, 5));
+    assert_eq!(get(&s, "counts").done, 0);
+    let table = read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap();
+    assert_eq!(table.height(), 5);
+    let before = std::fs::read(p.root.join("bodies/00002/body.obj")).unwrap();
+
+    // a downstream parameter: bodies untouched
+    let p = pipeline(&cfg, counts(1));
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "bodies").done, 0);
+    assert_eq!(get(&s, "counts").done, 5);
+
+    // growing the dataset computes only the new samples, upstream and downstream
+    let cfg = config(dir.path(), 7, "");
+    let p = pipeline(&cfg, counts(1));
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "bodies").done, 3);
+    assert_eq!(get(&s, "counts").done, 3);
+    assert_eq!(std::fs::read(p.root.join("bodies/00002/body.obj")).unwrap(), before, "old bodies unchanged");
+    assert_eq!(read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap().height(), 8);
+    assert_eq!(read_parquet(&p.root.join("counts/counts.parquet")).unwrap().height(), 8);
+
+    // a truncated artifact is detected by its hash and recomputed, with its downstream kept
+    let obj = p.root.join("bodies/00004/body.obj");
+    let full = std::fs::read(&obj).unwrap();
+    std::fs::write(&obj, &full[..full.len() / 2]).unwrap();
+    let dry = RunOptions { dry_run: true, ..opts() };
+    let s = p.run(&dry).unwrap();
+    assert_eq!(get(&s, "bodies").done, 1, "dry run counts what would run");
+    assert_eq!(std::fs::read(&obj).unwrap().len(), full.len() / 2, "dry run touches nothing");
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "bodies").done, 1);
+    assert_eq!(get(&s, "counts").done, 0, "same fingerprint: downstream stays valid");
+    assert_eq!(std::fs::read(&obj).unwrap(), full, "deterministic recomputation");
+    // an edited table is rewritten
+    std::fs::write(p.root.join("bodies/bodies.parquet"), b"garbage").unwrap();
+    p.run(&opts()).unwrap();
+    assert_eq!(read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap().height(), 8);
+
+    // a body parameter: everything downstream of it reruns
+    let cfg = config(dir.path(), 7, "arm_angle_range_deg = 5.0");
+    let p = pipeline(&cfg, counts(1));
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "bodies").done, 8);
+    assert_eq!(get(&s, "counts").done, 8);
+}
+
+#[test]
+fn failures_panics_and_time_limits_are_recorded_and_retried() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), 5, "");
+    let bad = CountVertices { offset: 0, fail: vec!["00001".into()], panic: vec!["00003".into()], hang: vec!["00004".into()] };
+    let p = pipeline(&cfg, bad);
+    let o = RunOptions { sample_timeout: Duration::from_millis(1500), ..opts() };
+    let s = p.run(&o).unwrap();
+    assert_eq!(get(&s, "counts").done, 3);
+    assert_eq!(get(&s, "counts").failed, 3);
+    let ledger = Ledger::load(&p.root, "counts").unwrap();
+    let reason = |id: &str| ledger.entries[id].reason.clone().unwrap_or_default();
+    assert_eq!(ledger.entries["00001"].status, Status::Failed);
+    assert!(reason("00001").contains("asked to fail"));
+    assert!(reason("00003").contains("panic") && reason("00003").contains("asked to panic"), "{}", reason("00003"));
+    assert!(reason("00004").contains("time limit"), "{}", reason("00004"));
+    // the ledger Parquet file says the same to any reader
+    let df = read_parquet(&Ledger::paths(&p.root, "counts").0).unwrap();
+    let status = df.column("status").unwrap().str().unwrap().clone();
+    assert_eq!((0..status.len()).filter(|&i| status.get(i) == Some("failed")).count(), 3);
+    assert_eq!(read_parquet(&p.root.join("counts/counts.parquet")).unwrap().height(), 3);
+
+    // a plain rerun keeps failures; --retry-failed reruns exactly them
+    let s = p.run(&o).unwrap();
+    assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (0, 3));
+    let p = pipeline(&cfg, counts(0));
+    let s = p.run(&RunOptions { retry_failed: true, ..o.clone() }).unwrap();
+    assert_eq!(get(&s, "counts").done, 3);
+    assert_eq!(get(&s, "counts").failed, 0);
+    assert_eq!(get(&s, "bodies").done, 0);
+    assert_eq!(read_parquet(&p.root.join("counts/counts.parquet")).unwrap().height(), 6);
+}
+
+fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_garmentgen"))
+}
+
+#[test]
+fn kill_9_loses_only_samples_in_flight() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg_path = dir.path().join("pipeline.toml");
+    std::fs::write(&cfg_path, "[dataset]\nsize = 400\nseed = 3\nout = \"ds\"\n[runner]\nledger_compact_every = 50\n").unwrap();
+    let mut child = Command::new(bin())
+        .args(["--config", cfg_path.to_str().unwrap(), "run", "bodies", "--jobs", "2"])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let root = dir.path().join("ds");
+    let done_before = loop {
+        std::thread::sleep(Duration::from_millis(100));
+        let l = Ledger::load(&root, "bodies").unwrap();
+        if l.entries.len() >= 60 {
+            break l.entries.len();
+        }
+        assert!(child.try_wait().unwrap().is_none(), "finished before it could be killed");
+    };
+    // SIGKILL: no destructor, no flush
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let after_kill = Ledger::load(&root, "bodies").unwrap();
+    let recorded = after_kill.entries.len();
+    assert!(recorded >= done_before);
+    // nothing half-written is visible: every recorded output has its hash
+    for e in after_kill.entries.values() {
+        for o in &e.outputs {
+            let h = garmentgen_core::artifact::hash_file(&root.join(&o.path)).unwrap();
+            assert_eq!(h, o.hash, "{}", o.path);
+        }
+    }
+    let out = Command::new(bin()).args(["--config", cfg_path.to_str().unwrap(), "run"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().find(|l| l.starts_with("bodies ")).expect("summary line");
+    let cols: Vec<usize> = line.split_whitespace().skip(1).take(5).map(|x| x.parse().unwrap()).collect();
+    let (planned, done, skipped) = (cols[0], cols[1], cols[2]);
+    assert_eq!(planned, 401);
+    assert_eq!(skipped, recorded, "every sample recorded before the kill is kept");
+    assert_eq!(done, 401 - recorded, "only the rest is computed");
+    assert_eq!(read_parquet(&root.join("bodies/bodies.parquet")).unwrap().height(), 401);
+    // and a third run does nothing
+    let out = Command::new(bin()).args(["--config", cfg_path.to_str().unwrap(), "run", "--dry-run"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("401 planned, 0 would run"));
+}
+
+#[test]
+fn cli_reports_bad_configuration_and_inputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |toml: &str| {
+        let p = dir.path().join("bad.toml");
+        std::fs::write(&p, toml).unwrap();
+        let out = Command::new(bin()).args(["--config", p.to_str().unwrap(), "run", "--dry-run"]).output().unwrap();
+        assert!(!out.status.success());
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.bodies]\nmax_draws = 3\narm_range = 2\n");
+    assert!(e.contains("bad.toml:6") && e.contains("stages.bodies.arm_range"), "{e}");
+    let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.bodies]\nsource = \"import\"\nimport = [{ obj = \"missing.obj\" }]\n");
+    assert!(e.contains("stages.bodies.import[0].obj") && e.contains("missing.obj"), "{e}");
+    let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.drapes]\nx = 1\n");
+    assert!(e.contains("stages.drapes"), "{e}");
+    let out = Command::new(bin()).args(["--config", "/nonexistent/p.toml", "status"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/p.toml"));
+    // an unknown stage name
+    let ok = dir.path().join("ok.toml");
+    std::fs::write(&ok, "[dataset]\nsize = 1\nseed = 1\n").unwrap();
+    let out = Command::new(bin()).args(["--config", ok.to_str().unwrap(), "run", "bodys", "--dry-run"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown stage \"bodys\""));
+}
+
+#[test]
+fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode/bodies");
+    let dir = tempfile::tempdir().unwrap();
+    let s = |f: &str| shared.join(f).display().to_string();
+    let extra = format!(
+        "source = \"import\"\nimport = [{{ obj = \"{}\", segmentation = \"{}\" }}, {{ obj = \"{}\" }}]\nmean = {{ obj = \"{}\", segmentation = \"{}\" }}\n",
+        s("mean_female.obj"),
+        s("ggg_body_segmentation.json"),
+        s("mean_male.obj"),
+        s("mean_all.obj"),
+        s("ggg_body_segmentation.json")
+    );
+    let cfg = config(dir.path(), 10, &extra);
+    let p = build_pipeline(&cfg, None).unwrap();
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "bodies").done, 3, "mean + two imports, dataset.size ignored");
+    let df = read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap();
+    let kind = df.column("kind").unwrap().str().unwrap().clone();
+    let kinds: Vec<String> = (0..kind.len()).map(|i| kind.get(i).unwrap().to_string()).collect();
+    assert_eq!(kinds, ["mean", "imported", "imported"]);
+    let seg: serde_json::Value = serde_json::from_slice(&std::fs::read(p.root.join("bodies/mean_female/segmentation_ggg.json")).unwrap()).unwrap();
+    assert!(seg["left_arm"].as_array().unwrap().len() >= 3094);
+    let mesh = garmentgen_core::obj::read_obj_file(&p.root.join("bodies/mean/body.obj")).unwrap();
+    assert_eq!(mesh.bounds().0[1], 0.0, "feet on the floor");
+}
+
+#[test]
+fn docs_list_every_column() {
+    let cfg = parse_config(garmentgen::config::DEFAULT_PIPELINE_TOML, "default").unwrap();
+    let loaded = LoadedConfig { config: cfg, source: "default".into(), base_dir: PathBuf::from(".") };
+    let p = build_pipeline(&loaded, Some(PathBuf::from("/nonexistent"))).unwrap();
+    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/dataset.md")).unwrap();
+    for name in p.stage_names() {
+        let st = p.stage(name).unwrap();
+        for c in st.table().columns {
+            assert!(doc.contains(&format!("`{}`", c.name)), "docs/dataset.md lacks column {name}.{}", c.name);
+        }
+        for f in st.files() {
+            assert!(doc.contains(&format!("`{}`", f.name)), "docs/dataset.md lacks file {}", f.name);
+        }
+    }
+    for c in garmentgen::runner::ledger::LEDGER_COLUMNS {
+        assert!(doc.contains(&format!("`{}`", c.name)), "docs lack ledger column {}", c.name);
+    }
+}
