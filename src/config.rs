@@ -48,7 +48,11 @@ pub struct RunnerConfig {
 
 impl Default for RunnerConfig {
     fn default() -> Self {
-        Self { jobs: 0, sample_timeout_s: 600.0, ledger_compact_every: 500 }
+        Self {
+            jobs: 0,
+            sample_timeout_s: 600.0,
+            ledger_compact_every: 500,
+        }
     }
 }
 
@@ -72,11 +76,14 @@ pub struct LoadedConfig {
 /// Parses pipeline.toml text. Errors name `source`, the line and the key's full path.
 pub fn parse_config(text: &str, source: &str) -> anyhow::Result<PipelineConfig> {
     let de = toml::Deserializer::new(text);
-    let result: Result<PipelineConfig, serde_path_to_error::Error<toml::de::Error>> = serde_path_to_error::deserialize(de);
+    let result: Result<PipelineConfig, serde_path_to_error::Error<toml::de::Error>> =
+        serde_path_to_error::deserialize(de);
     result.map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
-        let line = inner.span().map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let line = inner
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
         let message = inner.message().trim().to_string();
         let at = match line {
             Some(l) => format!("{source}:{l}"),
@@ -98,11 +105,20 @@ pub fn load_config(path: Option<&Path>) -> anyhow::Result<LoadedConfig> {
     };
     match chosen {
         Some(p) => {
-            let text = std::fs::read_to_string(&p).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", p.display()))?;
+            let text = std::fs::read_to_string(&p)
+                .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", p.display()))?;
             let source = p.display().to_string();
             let config = parse_config(&text, &source)?;
-            let base_dir = p.parent().map(Path::to_path_buf).filter(|d| !d.as_os_str().is_empty()).unwrap_or_else(|| PathBuf::from("."));
-            Ok(LoadedConfig { config, source, base_dir })
+            let base_dir = p
+                .parent()
+                .map(Path::to_path_buf)
+                .filter(|d| !d.as_os_str().is_empty())
+                .unwrap_or_else(|| PathBuf::from("."));
+            Ok(LoadedConfig {
+                config,
+                source,
+                base_dir,
+            })
         }
         None => Ok(LoadedConfig {
             config: parse_config(DEFAULT_PIPELINE_TOML, "<embedded pipeline.toml>")?,

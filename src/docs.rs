@@ -16,13 +16,25 @@ pub fn columns_markdown(p: &Pipeline) -> String {
         }
         s += &format!("\n`{name}/{}`, one row per finished sample:\n\n| column | type | unit | meaning |\n|---|---|---|---|\n", t.file);
         for c in &t.columns {
-            s += &format!("| `{}` | {} | {} | {} |\n", c.name, c.dtype.parquet_name(), c.unit, c.doc);
+            s += &format!(
+                "| `{}` | {} | {} | {} |\n",
+                c.name,
+                c.dtype.parquet_name(),
+                c.unit,
+                c.doc
+            );
         }
         s += "\n";
     }
     s += "### `.garmentgen/ledger/<stage>.parquet`\n\n| column | type | unit | meaning |\n|---|---|---|---|\n";
     for c in LEDGER_COLUMNS {
-        s += &format!("| `{}` | {} | {} | {} |\n", c.name, c.dtype.parquet_name(), c.unit, c.doc);
+        s += &format!(
+            "| `{}` | {} | {} | {} |\n",
+            c.name,
+            c.dtype.parquet_name(),
+            c.unit,
+            c.doc
+        );
     }
     s
 }

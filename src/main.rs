@@ -55,7 +55,10 @@ fn main() {
 
 fn real_main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).with_writer(std::io::stderr).init();
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     if let Command::DefaultConfig = cli.command {
         print!("{}", garmentgen::config::DEFAULT_PIPELINE_TOML);
         return Ok(());
@@ -63,18 +66,26 @@ fn real_main() -> anyhow::Result<()> {
     let cfg = load_config(cli.config.as_deref())?;
     let pipeline = build_pipeline(&cfg, cli.out.clone())?;
     match cli.command {
-        Command::Run { stages, dry_run, retry_failed, jobs } => {
+        Command::Run {
+            stages,
+            dry_run,
+            retry_failed,
+            jobs,
+        } => {
             let t0 = Instant::now();
             let opts = RunOptions {
                 targets: stages,
                 dry_run,
                 retry_failed,
                 jobs: jobs.unwrap_or(cfg.config.runner.jobs),
-                sample_timeout: Duration::from_secs_f64(cfg.config.runner.sample_timeout_s.max(0.001)),
+                sample_timeout: Duration::from_secs_f64(
+                    cfg.config.runner.sample_timeout_s.max(0.001),
+                ),
                 compact_every: cfg.config.runner.ledger_compact_every,
             };
             if !dry_run {
-                std::fs::create_dir_all(&pipeline.root).with_context(|| format!("creating {}", pipeline.root.display()))?;
+                std::fs::create_dir_all(&pipeline.root)
+                    .with_context(|| format!("creating {}", pipeline.root.display()))?;
             }
             let summaries = pipeline.run(&opts)?;
             if !dry_run {
@@ -83,16 +94,30 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Status => {
-            println!("dataset: {} (config {})", pipeline.root.display(), cfg.source);
-            for (stage, by, failures) in pipeline.status()? {
+            println!(
+                "dataset: {} (config {})",
+                pipeline.root.display(),
+                cfg.source
+            );
+            for st in pipeline.status()? {
+                let (stage, by, failures) = (&st.stage, &st.by_decision, &st.failures);
                 let total: usize = by.values().map(Vec::len).sum();
                 let ok = by.get(&Decision::UpToDate).map_or(0, Vec::len);
                 let failed = by.get(&Decision::KeptFailure).map_or(0, Vec::len);
-                println!("{stage}: {total} planned, {ok} done, {failed} failed, {} pending", total - ok - failed);
-                for (d, ids) in &by {
+                println!(
+                    "{stage}: {total} planned, {ok} done, {failed} failed, {} pending",
+                    total - ok - failed
+                );
+                for (d, ids) in by {
                     if *d != Decision::UpToDate && *d != Decision::KeptFailure {
                         let shown: Vec<&str> = ids.iter().take(5).map(String::as_str).collect();
-                        println!("  {:>6}  {}: {}{}", ids.len(), d.describe(), shown.join(", "), if ids.len() > 5 { ", …" } else { "" });
+                        println!(
+                            "  {:>6}  {}: {}{}",
+                            ids.len(),
+                            d.describe(),
+                            shown.join(", "),
+                            if ids.len() > 5 { ", …" } else { "" }
+                        );
                     }
                 }
                 for (id, reason) in failures.iter().take(10) {

@@ -11,12 +11,18 @@ use std::sync::Arc;
 /// Every stage, in pipeline order.
 pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     let base = &cfg.base_dir;
-    let bodies = BodiesStage::new(cfg.config.stages.bodies.clone(), base).with_context(|| cfg.source.clone())?;
+    let bodies = BodiesStage::new(cfg.config.stages.bodies.clone(), base)
+        .with_context(|| cfg.source.clone())?;
     Ok(vec![Arc::new(bodies)])
 }
 
 /// The pipeline over `out` (or the configured dataset root).
 pub fn build_pipeline(cfg: &LoadedConfig, out: Option<PathBuf>) -> anyhow::Result<Pipeline> {
     let root = out.unwrap_or_else(|| cfg.base_dir.join(&cfg.config.dataset.out));
-    Pipeline::new(root, cfg.config.dataset.size, cfg.config.dataset.seed, build_stages(cfg)?)
+    Pipeline::new(
+        root,
+        cfg.config.dataset.size,
+        cfg.config.dataset.seed,
+        build_stages(cfg)?,
+    )
 }

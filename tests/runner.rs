@@ -5,7 +5,9 @@ use garmentgen::config::{load_config, parse_config, LoadedConfig};
 use garmentgen::registry::{build_pipeline, build_stages};
 use garmentgen::runner::ledger::{Ledger, Status};
 use garmentgen::runner::{Pipeline, RunOptions, StageSummary};
-use garmentgen_core::stage::{FileSpec, OutputFile, PlanContext, SampleContext, SamplePlan, SampleRef, Stage, TableSpec};
+use garmentgen_core::stage::{
+    FileSpec, OutputFile, PlanContext, SampleContext, SamplePlan, SampleRef, Stage, TableSpec,
+};
 use garmentgen_core::table::{read_parquet, ColumnSpec, ColumnType, Row, Value};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,7 +15,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 fn config(dir: &Path, size: usize, extra: &str) -> LoadedConfig {
-    let text = format!("[dataset]\nsize = {size}\nseed = 7\nout = \"ds\"\n[stages.bodies]\n{extra}\n");
+    let text =
+        format!("[dataset]\nsize = {size}\nseed = 7\nout = \"ds\"\n[stages.bodies]\n{extra}\n");
     let path = dir.join("pipeline.toml");
     std::fs::write(&path, text).unwrap();
     load_config(Some(&path)).unwrap()
@@ -72,13 +75,20 @@ impl Stage for CountVertices {
         Ok((ctx.upstream_samples)("bodies")
             .into_iter()
             .map(|id| SamplePlan {
-                inputs: vec![SampleRef { stage: "bodies".into(), sample: id.clone() }],
+                inputs: vec![SampleRef {
+                    stage: "bodies".into(),
+                    sample: id.clone(),
+                }],
                 id,
                 params: serde_json::json!({}),
             })
             .collect())
     }
-    fn run_sample(&self, s: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<garmentgen_core::stage::SampleOutput> {
+    fn run_sample(
+        &self,
+        s: &SamplePlan,
+        ctx: &SampleContext,
+    ) -> anyhow::Result<garmentgen_core::stage::SampleOutput> {
         if self.fail.contains(&s.id) {
             anyhow::bail!("asked to fail");
         }
@@ -96,18 +106,35 @@ impl Stage for CountVertices {
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(s.id.clone()));
         row.insert("count".into(), Value::I64(n));
-        Ok(garmentgen_core::stage::SampleOutput { files: vec![OutputFile { name: "count.txt".into(), bytes: n.to_string().into_bytes() }], row })
+        Ok(garmentgen_core::stage::SampleOutput {
+            files: vec![OutputFile {
+                name: "count.txt".into(),
+                bytes: n.to_string().into_bytes(),
+            }],
+            row,
+        })
     }
 }
 
 fn pipeline(cfg: &LoadedConfig, counts: CountVertices) -> Pipeline {
     let mut stages = build_stages(cfg).unwrap();
     stages.push(Arc::new(counts));
-    Pipeline::new(cfg.base_dir.join("ds"), cfg.config.dataset.size, cfg.config.dataset.seed, stages).unwrap()
+    Pipeline::new(
+        cfg.base_dir.join("ds"),
+        cfg.config.dataset.size,
+        cfg.config.dataset.seed,
+        stages,
+    )
+    .unwrap()
 }
 
 fn counts(offset: i64) -> CountVertices {
-    CountVertices { offset, fail: vec![], panic: vec![], hang: vec![] }
+    CountVertices {
+        offset,
+        fail: vec![],
+        panic: vec![],
+        hang: vec![],
+    }
 }
 
 #[test]
@@ -138,26 +165,60 @@ fn reruns_only_what_changed() {
     let s = p.run(&opts()).unwrap();
     assert_eq!(get(&s, "bodies").done, 3);
     assert_eq!(get(&s, "counts").done, 3);
-    assert_eq!(std::fs::read(p.root.join("bodies/00002/body.obj")).unwrap(), before, "old bodies unchanged");
-    assert_eq!(read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap().height(), 8);
-    assert_eq!(read_parquet(&p.root.join("counts/counts.parquet")).unwrap().height(), 8);
+    assert_eq!(
+        std::fs::read(p.root.join("bodies/00002/body.obj")).unwrap(),
+        before,
+        "old bodies unchanged"
+    );
+    assert_eq!(
+        read_parquet(&p.root.join("bodies/bodies.parquet"))
+            .unwrap()
+            .height(),
+        8
+    );
+    assert_eq!(
+        read_parquet(&p.root.join("counts/counts.parquet"))
+            .unwrap()
+            .height(),
+        8
+    );
 
     // a truncated artifact is detected by its hash and recomputed, with its downstream kept
     let obj = p.root.join("bodies/00004/body.obj");
     let full = std::fs::read(&obj).unwrap();
     std::fs::write(&obj, &full[..full.len() / 2]).unwrap();
-    let dry = RunOptions { dry_run: true, ..opts() };
+    let dry = RunOptions {
+        dry_run: true,
+        ..opts()
+    };
     let s = p.run(&dry).unwrap();
     assert_eq!(get(&s, "bodies").done, 1, "dry run counts what would run");
-    assert_eq!(std::fs::read(&obj).unwrap().len(), full.len() / 2, "dry run touches nothing");
+    assert_eq!(
+        std::fs::read(&obj).unwrap().len(),
+        full.len() / 2,
+        "dry run touches nothing"
+    );
     let s = p.run(&opts()).unwrap();
     assert_eq!(get(&s, "bodies").done, 1);
-    assert_eq!(get(&s, "counts").done, 0, "same fingerprint: downstream stays valid");
-    assert_eq!(std::fs::read(&obj).unwrap(), full, "deterministic recomputation");
+    assert_eq!(
+        get(&s, "counts").done,
+        0,
+        "same fingerprint: downstream stays valid"
+    );
+    assert_eq!(
+        std::fs::read(&obj).unwrap(),
+        full,
+        "deterministic recomputation"
+    );
     // an edited table is rewritten
     std::fs::write(p.root.join("bodies/bodies.parquet"), b"garbage").unwrap();
     p.run(&opts()).unwrap();
-    assert_eq!(read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap().height(), 8);
+    assert_eq!(
+        read_parquet(&p.root.join("bodies/bodies.parquet"))
+            .unwrap()
+            .height(),
+        8
+    );
 
     // a body parameter: everything downstream of it reruns
     let cfg = config(dir.path(), 7, "arm_angle_range_deg = 5.0");
@@ -171,9 +232,17 @@ fn reruns_only_what_changed() {
 fn failures_panics_and_time_limits_are_recorded_and_retried() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = config(dir.path(), 5, "");
-    let bad = CountVertices { offset: 0, fail: vec!["00001".into()], panic: vec!["00003".into()], hang: vec!["00004".into()] };
+    let bad = CountVertices {
+        offset: 0,
+        fail: vec!["00001".into()],
+        panic: vec!["00003".into()],
+        hang: vec!["00004".into()],
+    };
     let p = pipeline(&cfg, bad);
-    let o = RunOptions { sample_timeout: Duration::from_millis(1500), ..opts() };
+    let o = RunOptions {
+        sample_timeout: Duration::from_millis(1500),
+        ..opts()
+    };
     let s = p.run(&o).unwrap();
     assert_eq!(get(&s, "counts").done, 3);
     assert_eq!(get(&s, "counts").failed, 3);
@@ -181,23 +250,51 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
     let reason = |id: &str| ledger.entries[id].reason.clone().unwrap_or_default();
     assert_eq!(ledger.entries["00001"].status, Status::Failed);
     assert!(reason("00001").contains("asked to fail"));
-    assert!(reason("00003").contains("panic") && reason("00003").contains("asked to panic"), "{}", reason("00003"));
-    assert!(reason("00004").contains("time limit"), "{}", reason("00004"));
+    assert!(
+        reason("00003").contains("panic") && reason("00003").contains("asked to panic"),
+        "{}",
+        reason("00003")
+    );
+    assert!(
+        reason("00004").contains("time limit"),
+        "{}",
+        reason("00004")
+    );
     // the ledger Parquet file says the same to any reader
     let df = read_parquet(&Ledger::paths(&p.root, "counts").0).unwrap();
     let status = df.column("status").unwrap().str().unwrap().clone();
-    assert_eq!((0..status.len()).filter(|&i| status.get(i) == Some("failed")).count(), 3);
-    assert_eq!(read_parquet(&p.root.join("counts/counts.parquet")).unwrap().height(), 3);
+    assert_eq!(
+        (0..status.len())
+            .filter(|&i| status.get(i) == Some("failed"))
+            .count(),
+        3
+    );
+    assert_eq!(
+        read_parquet(&p.root.join("counts/counts.parquet"))
+            .unwrap()
+            .height(),
+        3
+    );
 
     // a plain rerun keeps failures; --retry-failed reruns exactly them
     let s = p.run(&o).unwrap();
     assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (0, 3));
     let p = pipeline(&cfg, counts(0));
-    let s = p.run(&RunOptions { retry_failed: true, ..o.clone() }).unwrap();
+    let s = p
+        .run(&RunOptions {
+            retry_failed: true,
+            ..o.clone()
+        })
+        .unwrap();
     assert_eq!(get(&s, "counts").done, 3);
     assert_eq!(get(&s, "counts").failed, 0);
     assert_eq!(get(&s, "bodies").done, 0);
-    assert_eq!(read_parquet(&p.root.join("counts/counts.parquet")).unwrap().height(), 6);
+    assert_eq!(
+        read_parquet(&p.root.join("counts/counts.parquet"))
+            .unwrap()
+            .height(),
+        6
+    );
 }
 
 fn bin() -> PathBuf {
@@ -208,9 +305,20 @@ fn bin() -> PathBuf {
 fn kill_9_loses_only_samples_in_flight() {
     let dir = tempfile::tempdir().unwrap();
     let cfg_path = dir.path().join("pipeline.toml");
-    std::fs::write(&cfg_path, "[dataset]\nsize = 400\nseed = 3\nout = \"ds\"\n[runner]\nledger_compact_every = 50\n").unwrap();
+    std::fs::write(
+        &cfg_path,
+        "[dataset]\nsize = 400\nseed = 3\nout = \"ds\"\n[runner]\nledger_compact_every = 50\n",
+    )
+    .unwrap();
     let mut child = Command::new(bin())
-        .args(["--config", cfg_path.to_str().unwrap(), "run", "bodies", "--jobs", "2"])
+        .args([
+            "--config",
+            cfg_path.to_str().unwrap(),
+            "run",
+            "bodies",
+            "--jobs",
+            "2",
+        ])
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
@@ -221,7 +329,10 @@ fn kill_9_loses_only_samples_in_flight() {
         if l.entries.len() >= 60 {
             break l.entries.len();
         }
-        assert!(child.try_wait().unwrap().is_none(), "finished before it could be killed");
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "finished before it could be killed"
+        );
     };
     // SIGKILL: no destructor, no flush
     child.kill().unwrap();
@@ -236,18 +347,44 @@ fn kill_9_loses_only_samples_in_flight() {
             assert_eq!(h, o.hash, "{}", o.path);
         }
     }
-    let out = Command::new(bin()).args(["--config", cfg_path.to_str().unwrap(), "run"]).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(bin())
+        .args(["--config", cfg_path.to_str().unwrap(), "run"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
-    let line = text.lines().find(|l| l.starts_with("bodies ")).expect("summary line");
-    let cols: Vec<usize> = line.split_whitespace().skip(1).take(5).map(|x| x.parse().unwrap()).collect();
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("bodies "))
+        .expect("summary line");
+    let cols: Vec<usize> = line
+        .split_whitespace()
+        .skip(1)
+        .take(5)
+        .map(|x| x.parse().unwrap())
+        .collect();
     let (planned, done, skipped) = (cols[0], cols[1], cols[2]);
     assert_eq!(planned, 401);
-    assert_eq!(skipped, recorded, "every sample recorded before the kill is kept");
+    assert_eq!(
+        skipped, recorded,
+        "every sample recorded before the kill is kept"
+    );
     assert_eq!(done, 401 - recorded, "only the rest is computed");
-    assert_eq!(read_parquet(&root.join("bodies/bodies.parquet")).unwrap().height(), 401);
+    assert_eq!(
+        read_parquet(&root.join("bodies/bodies.parquet"))
+            .unwrap()
+            .height(),
+        401
+    );
     // and a third run does nothing
-    let out = Command::new(bin()).args(["--config", cfg_path.to_str().unwrap(), "run", "--dry-run"]).output().unwrap();
+    let out = Command::new(bin())
+        .args(["--config", cfg_path.to_str().unwrap(), "run", "--dry-run"])
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&out.stdout).contains("401 planned, 0 would run"));
 }
 
@@ -257,28 +394,50 @@ fn cli_reports_bad_configuration_and_inputs() {
     let run = |toml: &str| {
         let p = dir.path().join("bad.toml");
         std::fs::write(&p, toml).unwrap();
-        let out = Command::new(bin()).args(["--config", p.to_str().unwrap(), "run", "--dry-run"]).output().unwrap();
+        let out = Command::new(bin())
+            .args(["--config", p.to_str().unwrap(), "run", "--dry-run"])
+            .output()
+            .unwrap();
         assert!(!out.status.success());
         String::from_utf8_lossy(&out.stderr).to_string()
     };
     let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.bodies]\nmax_draws = 3\narm_range = 2\n");
-    assert!(e.contains("bad.toml:6") && e.contains("stages.bodies.arm_range"), "{e}");
+    assert!(
+        e.contains("bad.toml:6") && e.contains("stages.bodies.arm_range"),
+        "{e}"
+    );
     let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.bodies]\nsource = \"import\"\nimport = [{ obj = \"missing.obj\" }]\n");
-    assert!(e.contains("stages.bodies.import[0].obj") && e.contains("missing.obj"), "{e}");
+    assert!(
+        e.contains("stages.bodies.import[0].obj") && e.contains("missing.obj"),
+        "{e}"
+    );
     let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.drapes]\nx = 1\n");
     assert!(e.contains("stages.drapes"), "{e}");
-    let out = Command::new(bin()).args(["--config", "/nonexistent/p.toml", "status"]).output().unwrap();
+    let out = Command::new(bin())
+        .args(["--config", "/nonexistent/p.toml", "status"])
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/p.toml"));
     // an unknown stage name
     let ok = dir.path().join("ok.toml");
     std::fs::write(&ok, "[dataset]\nsize = 1\nseed = 1\n").unwrap();
-    let out = Command::new(bin()).args(["--config", ok.to_str().unwrap(), "run", "bodys", "--dry-run"]).output().unwrap();
+    let out = Command::new(bin())
+        .args([
+            "--config",
+            ok.to_str().unwrap(),
+            "run",
+            "bodys",
+            "--dry-run",
+        ])
+        .output()
+        .unwrap();
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown stage \"bodys\""));
 }
 
 #[test]
 fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode/bodies");
+    let shared =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode/bodies");
     let dir = tempfile::tempdir().unwrap();
     let s = |f: &str| shared.join(f).display().to_string();
     let extra = format!(
@@ -292,12 +451,21 @@ fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
     let cfg = config(dir.path(), 10, &extra);
     let p = build_pipeline(&cfg, None).unwrap();
     let s = p.run(&opts()).unwrap();
-    assert_eq!(get(&s, "bodies").done, 3, "mean + two imports, dataset.size ignored");
+    assert_eq!(
+        get(&s, "bodies").done,
+        3,
+        "mean + two imports, dataset.size ignored"
+    );
     let df = read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap();
     let kind = df.column("kind").unwrap().str().unwrap().clone();
-    let kinds: Vec<String> = (0..kind.len()).map(|i| kind.get(i).unwrap().to_string()).collect();
+    let kinds: Vec<String> = (0..kind.len())
+        .map(|i| kind.get(i).unwrap().to_string())
+        .collect();
     assert_eq!(kinds, ["mean", "imported", "imported"]);
-    let seg: serde_json::Value = serde_json::from_slice(&std::fs::read(p.root.join("bodies/mean_female/segmentation_ggg.json")).unwrap()).unwrap();
+    let seg: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(p.root.join("bodies/mean_female/segmentation_ggg.json")).unwrap(),
+    )
+    .unwrap();
     assert!(seg["left_arm"].as_array().unwrap().len() >= 3094);
     let mesh = garmentgen_core::obj::read_obj_file(&p.root.join("bodies/mean/body.obj")).unwrap();
     assert_eq!(mesh.bounds().0[1], 0.0, "feet on the floor");
@@ -306,19 +474,37 @@ fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
 #[test]
 fn docs_list_every_column() {
     let cfg = parse_config(garmentgen::config::DEFAULT_PIPELINE_TOML, "default").unwrap();
-    let loaded = LoadedConfig { config: cfg, source: "default".into(), base_dir: PathBuf::from(".") };
+    let loaded = LoadedConfig {
+        config: cfg,
+        source: "default".into(),
+        base_dir: PathBuf::from("."),
+    };
     let p = build_pipeline(&loaded, Some(PathBuf::from("/nonexistent"))).unwrap();
-    let doc = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/dataset.md")).unwrap();
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/dataset.md"))
+            .unwrap();
     for name in p.stage_names() {
         let st = p.stage(name).unwrap();
         for c in st.table().columns {
-            assert!(doc.contains(&format!("`{}`", c.name)), "docs/dataset.md lacks column {name}.{}", c.name);
+            assert!(
+                doc.contains(&format!("`{}`", c.name)),
+                "docs/dataset.md lacks column {name}.{}",
+                c.name
+            );
         }
         for f in st.files() {
-            assert!(doc.contains(&format!("`{}`", f.name)), "docs/dataset.md lacks file {}", f.name);
+            assert!(
+                doc.contains(&format!("`{}`", f.name)),
+                "docs/dataset.md lacks file {}",
+                f.name
+            );
         }
     }
     for c in garmentgen::runner::ledger::LEDGER_COLUMNS {
-        assert!(doc.contains(&format!("`{}`", c.name)), "docs lack ledger column {}", c.name);
+        assert!(
+            doc.contains(&format!("`{}`", c.name)),
+            "docs lack ledger column {}",
+            c.name
+        );
     }
 }

@@ -8,7 +8,9 @@
 
 use anyhow::Context;
 use garmentgen_core::artifact::write_atomic;
-use garmentgen_core::table::{dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value};
+use garmentgen_core::table::{
+    dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
@@ -56,20 +58,60 @@ pub struct LedgerEntry {
 #[derive(Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "lowercase")]
 enum JournalEvent {
-    Start { sample_id: String, fingerprint: String },
-    Done { entry: LedgerEntry },
+    Start {
+        sample_id: String,
+        fingerprint: String,
+    },
+    Done {
+        entry: LedgerEntry,
+    },
 }
 
 pub const LEDGER_COLUMNS: &[ColumnSpec] = &[
     ColumnSpec::new("sample_id", T::Str, "", "sample id"),
-    ColumnSpec::new("status", T::Str, "", "ok, failed or pending (planned, not finished: never run, interrupted or out of date)"),
-    ColumnSpec::new("reason", T::Str, "", "why it failed (error, panic or time limit), or why it is pending"),
-    ColumnSpec::new("fingerprint", T::Str, "", "hash of stage name, code version, stage and sample parameters and input fingerprints"),
+    ColumnSpec::new(
+        "status",
+        T::Str,
+        "",
+        "ok, failed or pending (planned, not finished: never run, interrupted or out of date)",
+    ),
+    ColumnSpec::new(
+        "reason",
+        T::Str,
+        "",
+        "why it failed (error, panic or time limit), or why it is pending",
+    ),
+    ColumnSpec::new(
+        "fingerprint",
+        T::Str,
+        "",
+        "hash of stage name, code version, stage and sample parameters and input fingerprints",
+    ),
     ColumnSpec::new("duration_s", T::F64, "s", "wall time of the last attempt"),
-    ColumnSpec::new("attempts", T::I64, "", "times the sample was run with this fingerprint"),
-    ColumnSpec::new("finished_unix", T::F64, "s", "when the last attempt ended (Unix time)"),
-    ColumnSpec::new("outputs", T::Str, "", "JSON list of {path, hash}: output files relative to the dataset root, BLAKE3 hashes"),
-    ColumnSpec::new("row", T::Str, "", "JSON of the sample's row in the stage table"),
+    ColumnSpec::new(
+        "attempts",
+        T::I64,
+        "",
+        "times the sample was run with this fingerprint",
+    ),
+    ColumnSpec::new(
+        "finished_unix",
+        T::F64,
+        "s",
+        "when the last attempt ended (Unix time)",
+    ),
+    ColumnSpec::new(
+        "outputs",
+        T::Str,
+        "",
+        "JSON list of {path, hash}: output files relative to the dataset root, BLAKE3 hashes",
+    ),
+    ColumnSpec::new(
+        "row",
+        T::Str,
+        "",
+        "JSON of the sample's row in the stage table",
+    ),
 ];
 
 pub struct Ledger {
@@ -91,7 +133,10 @@ impl Ledger {
 
     pub fn paths(root: &Path, stage: &str) -> (PathBuf, PathBuf) {
         let d = Self::dir(root);
-        (d.join(format!("{stage}.parquet")), d.join(format!("{stage}.journal.jsonl")))
+        (
+            d.join(format!("{stage}.parquet")),
+            d.join(format!("{stage}.journal.jsonl")),
+        )
     }
 
     /// Loads the ledger of `stage` (empty if none).
@@ -100,10 +145,26 @@ impl Ledger {
         let mut entries = BTreeMap::new();
         let mut interrupted = BTreeMap::new();
         if parquet_path.exists() {
-            let df = read_parquet(&parquet_path).with_context(|| format!("ledger {}", parquet_path.display()))?;
-            let s = |name: &str| df.column(name).and_then(|c| c.str().cloned()).with_context(|| format!("ledger column {name}"));
-            let f = |name: &str| df.column(name).and_then(|c| c.f64().cloned()).with_context(|| format!("ledger column {name}"));
-            let (ids, status, reason, fp, outputs, rows) = (s("sample_id")?, s("status")?, s("reason")?, s("fingerprint")?, s("outputs")?, s("row")?);
+            let df = read_parquet(&parquet_path)
+                .with_context(|| format!("ledger {}", parquet_path.display()))?;
+            let s = |name: &str| {
+                df.column(name)
+                    .and_then(|c| c.str().cloned())
+                    .with_context(|| format!("ledger column {name}"))
+            };
+            let f = |name: &str| {
+                df.column(name)
+                    .and_then(|c| c.f64().cloned())
+                    .with_context(|| format!("ledger column {name}"))
+            };
+            let (ids, status, reason, fp, outputs, rows) = (
+                s("sample_id")?,
+                s("status")?,
+                s("reason")?,
+                s("fingerprint")?,
+                s("outputs")?,
+                s("row")?,
+            );
             let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
             let attempts = df.column("attempts").and_then(|c| c.i64().cloned())?;
             for i in 0..df.height() {
@@ -127,7 +188,8 @@ impl Ledger {
                     duration_s: dur.get(i).unwrap_or(0.0),
                     attempts: attempts.get(i).unwrap_or(1) as u32,
                     finished_unix: fin.get(i).unwrap_or(0.0),
-                    outputs: serde_json::from_str(outputs.get(i).unwrap_or("[]")).unwrap_or_default(),
+                    outputs: serde_json::from_str(outputs.get(i).unwrap_or("[]"))
+                        .unwrap_or_default(),
                     row: serde_json::from_str(rows.get(i).unwrap_or("{}")).unwrap_or_default(),
                 };
                 entries.insert(id, entry);
@@ -138,9 +200,14 @@ impl Ledger {
             for line in BufReader::new(file).lines() {
                 let Ok(line) = line else { break };
                 // a torn or garbled line (crash mid-write) ends the usable journal
-                let Ok(ev) = serde_json::from_str::<JournalEvent>(&line) else { break };
+                let Ok(ev) = serde_json::from_str::<JournalEvent>(&line) else {
+                    break;
+                };
                 match ev {
-                    JournalEvent::Start { sample_id, fingerprint } => {
+                    JournalEvent::Start {
+                        sample_id,
+                        fingerprint,
+                    } => {
                         interrupted.insert(sample_id, fingerprint);
                     }
                     JournalEvent::Done { entry } => {
@@ -150,7 +217,15 @@ impl Ledger {
                 }
             }
         }
-        Ok(Self { stage: stage.to_string(), parquet_path, journal_path, journal: None, entries, interrupted, since_compaction: 0 })
+        Ok(Self {
+            stage: stage.to_string(),
+            parquet_path,
+            journal_path,
+            journal: None,
+            entries,
+            interrupted,
+            since_compaction: 0,
+        })
     }
 
     fn append(&mut self, ev: &JournalEvent) -> anyhow::Result<()> {
@@ -158,7 +233,12 @@ impl Ledger {
             std::fs::create_dir_all(self.journal_path.parent().expect("ledger dir"))?;
             // a torn tail from a crash would hide later lines: cut it before appending
             truncate_torn_tail(&self.journal_path)?;
-            self.journal = Some(OpenOptions::new().create(true).append(true).open(&self.journal_path)?);
+            self.journal = Some(
+                OpenOptions::new()
+                    .create(true)
+                    .append(true)
+                    .open(&self.journal_path)?,
+            );
         }
         let mut line = serde_json::to_string(ev)?;
         line.push('\n');
@@ -169,14 +249,24 @@ impl Ledger {
     }
 
     pub fn record_start(&mut self, sample_id: &str, fingerprint: &str) -> anyhow::Result<()> {
-        self.interrupted.insert(sample_id.to_string(), fingerprint.to_string());
-        self.append(&JournalEvent::Start { sample_id: sample_id.into(), fingerprint: fingerprint.into() })
+        self.interrupted
+            .insert(sample_id.to_string(), fingerprint.to_string());
+        self.append(&JournalEvent::Start {
+            sample_id: sample_id.into(),
+            fingerprint: fingerprint.into(),
+        })
     }
 
     /// Records a finished sample; returns true when a compaction is due.
-    pub fn record_done(&mut self, entry: LedgerEntry, compact_every: usize) -> anyhow::Result<bool> {
+    pub fn record_done(
+        &mut self,
+        entry: LedgerEntry,
+        compact_every: usize,
+    ) -> anyhow::Result<bool> {
         self.interrupted.remove(&entry.sample_id);
-        self.append(&JournalEvent::Done { entry: entry.clone() })?;
+        self.append(&JournalEvent::Done {
+            entry: entry.clone(),
+        })?;
         self.entries.insert(entry.sample_id.clone(), entry);
         self.since_compaction += 1;
         Ok(compact_every > 0 && self.since_compaction >= compact_every)
@@ -184,14 +274,23 @@ impl Ledger {
 
     /// Attempts so far with this fingerprint.
     pub fn attempts(&self, sample_id: &str, fingerprint: &str) -> u32 {
-        self.entries.get(sample_id).filter(|e| e.fingerprint == fingerprint).map(|e| e.attempts).unwrap_or(0)
+        self.entries
+            .get(sample_id)
+            .filter(|e| e.fingerprint == fingerprint)
+            .map(|e| e.attempts)
+            .unwrap_or(0)
     }
 
     /// Writes the Parquet ledger (finished entries, plus `pending` rows for the planned samples
     /// given, with their reason) and empties the journal.
     pub fn compact(&mut self, pending: &BTreeMap<String, (String, String)>) -> anyhow::Result<()> {
         let mut rows = Vec::with_capacity(self.entries.len() + pending.len());
-        let mut ids: Vec<&String> = self.entries.keys().chain(pending.keys()).chain(self.interrupted.keys()).collect();
+        let mut ids: Vec<&String> = self
+            .entries
+            .keys()
+            .chain(pending.keys())
+            .chain(self.interrupted.keys())
+            .collect();
         ids.sort();
         ids.dedup();
         for id in ids {
@@ -218,7 +317,10 @@ impl Ledger {
                     r.insert("duration_s".into(), Value::F64(e.duration_s));
                     r.insert("attempts".into(), Value::I64(e.attempts as i64));
                     r.insert("finished_unix".into(), Value::F64(e.finished_unix));
-                    r.insert("outputs".into(), Value::Str(serde_json::to_string(&e.outputs)?));
+                    r.insert(
+                        "outputs".into(),
+                        Value::Str(serde_json::to_string(&e.outputs)?),
+                    );
                     r.insert("row".into(), Value::Str(serde_json::to_string(&e.row)?));
                 }
                 (None, None, None) => continue,
@@ -256,6 +358,10 @@ fn truncate_torn_tail(path: &Path) -> std::io::Result<()> {
     if bytes.is_empty() || bytes.ends_with(b"\n") {
         return Ok(());
     }
-    let keep = bytes.iter().rposition(|&b| b == b'\n').map(|i| i + 1).unwrap_or(0);
+    let keep = bytes
+        .iter()
+        .rposition(|&b| b == b'\n')
+        .map(|i| i + 1)
+        .unwrap_or(0);
     write_atomic(path, &bytes[..keep])
 }

@@ -38,7 +38,10 @@ pub enum Decision {
 
 impl Decision {
     pub fn runs(&self) -> bool {
-        !matches!(self, Decision::UpToDate | Decision::KeptFailure | Decision::Waiting)
+        !matches!(
+            self,
+            Decision::UpToDate | Decision::KeptFailure | Decision::Waiting
+        )
     }
     pub fn describe(&self) -> &'static str {
         match self {
@@ -78,6 +81,16 @@ pub struct StageSummary {
     pub wall: Duration,
 }
 
+/// What `status` reports for one stage.
+#[derive(Clone, Debug)]
+pub struct StageStatus {
+    pub stage: String,
+    /// Sample ids by decision.
+    pub by_decision: BTreeMap<Decision, Vec<String>>,
+    /// Kept failures: sample id and reason.
+    pub failures: Vec<(String, String)>,
+}
+
 /// A set of stages over one dataset root.
 pub struct Pipeline {
     pub root: PathBuf,
@@ -86,7 +99,12 @@ pub struct Pipeline {
     stages: Vec<Arc<dyn Stage>>,
 }
 
-pub fn fingerprint(stage: &dyn Stage, params_hash: &str, plan: &SamplePlan, input_fps: &[String]) -> String {
+pub fn fingerprint(
+    stage: &dyn Stage,
+    params_hash: &str,
+    plan: &SamplePlan,
+    input_fps: &[String],
+) -> String {
     let mut h = blake3::Hasher::new();
     h.update(b"garmentgen fingerprint v1\0");
     h.update(stage.name().as_bytes());
@@ -116,7 +134,12 @@ struct PlannedSample {
 }
 
 impl Pipeline {
-    pub fn new(root: PathBuf, dataset_size: usize, seed: u64, stages: Vec<Arc<dyn Stage>>) -> anyhow::Result<Self> {
+    pub fn new(
+        root: PathBuf,
+        dataset_size: usize,
+        seed: u64,
+        stages: Vec<Arc<dyn Stage>>,
+    ) -> anyhow::Result<Self> {
         let names: Vec<&str> = stages.iter().map(|s| s.name()).collect();
         for s in &stages {
             for i in s.inputs() {
@@ -125,7 +148,12 @@ impl Pipeline {
                 }
             }
         }
-        let p = Self { root, dataset_size, seed, stages };
+        let p = Self {
+            root,
+            dataset_size,
+            seed,
+            stages,
+        };
         p.order(&[])?; // rejects cycles
         Ok(p)
     }
@@ -143,10 +171,17 @@ impl Pipeline {
     pub fn order(&self, targets: &[String]) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         for t in targets {
             if self.stage(t).is_none() {
-                bail!("unknown stage {t:?}; stages are: {}", self.stage_names().join(", "));
+                bail!(
+                    "unknown stage {t:?}; stages are: {}",
+                    self.stage_names().join(", ")
+                );
             }
         }
-        let mut wanted: Vec<&str> = if targets.is_empty() { self.stage_names() } else { targets.iter().map(String::as_str).collect() };
+        let mut wanted: Vec<&str> = if targets.is_empty() {
+            self.stage_names()
+        } else {
+            targets.iter().map(String::as_str).collect()
+        };
         let mut i = 0;
         while i < wanted.len() {
             let s = self.stage(wanted[i]).expect("known");
@@ -161,10 +196,11 @@ impl Pipeline {
         let mut order: Vec<Arc<dyn Stage>> = Vec::new();
         let mut placed: Vec<&str> = Vec::new();
         while placed.len() < wanted.len() {
-            let next = self
-                .stages
-                .iter()
-                .find(|s| wanted.contains(&s.name()) && !placed.contains(&s.name()) && s.inputs().iter().all(|i| placed.contains(i)));
+            let next = self.stages.iter().find(|s| {
+                wanted.contains(&s.name())
+                    && !placed.contains(&s.name())
+                    && s.inputs().iter().all(|i| placed.contains(i))
+            });
             match next {
                 Some(s) => {
                     placed.push(s.name());
@@ -188,18 +224,30 @@ impl Pipeline {
         available: &HashMap<String, BTreeMap<String, String>>,
         retry_failed: bool,
     ) -> anyhow::Result<Vec<PlannedSample>> {
-        let upstream = |name: &str| available.get(name).map(|m| m.keys().cloned().collect()).unwrap_or_default();
-        let ctx = PlanContext { dataset_size: self.dataset_size, seed: self.seed, upstream_samples: &upstream };
-        let plans = stage.plan(&ctx).with_context(|| format!("planning stage {}", stage.name()))?;
+        let upstream = |name: &str| {
+            available
+                .get(name)
+                .map(|m| m.keys().cloned().collect())
+                .unwrap_or_default()
+        };
+        let ctx = PlanContext {
+            dataset_size: self.dataset_size,
+            seed: self.seed,
+            upstream_samples: &upstream,
+        };
+        let plans = stage
+            .plan(&ctx)
+            .with_context(|| format!("planning stage {}", stage.name()))?;
         let params_hash = hash_bytes(canonical_json(&stage.params()).as_bytes());
         let mut seen = std::collections::HashSet::new();
-        // verify output hashes in parallel: they are most of the cost of a no-op run
-        let candidates: Vec<(usize, &LedgerEntry)> = Vec::new();
-        let _ = candidates;
         let mut out = Vec::with_capacity(plans.len());
         for plan in plans {
             if !is_valid_sample_id(&plan.id) || !seen.insert(plan.id.clone()) {
-                bail!("stage {}: bad or repeated sample id {:?}", stage.name(), plan.id);
+                bail!(
+                    "stage {}: bad or repeated sample id {:?}",
+                    stage.name(),
+                    plan.id
+                );
             }
             let mut input_fps = Vec::with_capacity(plan.inputs.len());
             let mut waiting = false;
@@ -230,7 +278,11 @@ impl Pipeline {
                     Some(_) => Decision::UpToDate, // files verified below
                 }
             };
-            out.push(PlannedSample { plan, fingerprint: fp, decision });
+            out.push(PlannedSample {
+                plan,
+                fingerprint: fp,
+                decision,
+            });
         }
         self.verify_outputs(ledger, &mut out);
         Ok(out)
@@ -238,7 +290,9 @@ impl Pipeline {
 
     /// Checks that every output of an up-to-date sample exists with its recorded hash.
     fn verify_outputs(&self, ledger: &Ledger, samples: &mut [PlannedSample]) {
-        let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+        let threads = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
         let chunk = samples.len().div_ceil(threads).max(1);
         let root = &self.root;
         std::thread::scope(|scope| {
@@ -274,8 +328,13 @@ impl Pipeline {
             let t0 = Instant::now();
             let name = stage.name();
             let mut ledger = Ledger::load(&self.root, name)?;
-            let planned = self.plan_stage(stage.as_ref(), &ledger, &available, opts.retry_failed)?;
-            let mut summary = StageSummary { stage: name.into(), planned: planned.len(), ..Default::default() };
+            let planned =
+                self.plan_stage(stage.as_ref(), &ledger, &available, opts.retry_failed)?;
+            let mut summary = StageSummary {
+                stage: name.into(),
+                planned: planned.len(),
+                ..Default::default()
+            };
             if opts.dry_run {
                 print_decisions(name, &planned);
                 let avail: BTreeMap<String, String> = planned
@@ -294,53 +353,106 @@ impl Pipeline {
                 match s.decision {
                     Decision::UpToDate | Decision::KeptFailure => summary.skipped += 1,
                     Decision::Waiting => summary.waiting += 1,
-                    _ => jobs.push(Job { plan: s.plan.clone(), fingerprint: s.fingerprint.clone() }),
+                    _ => jobs.push(Job {
+                        plan: s.plan.clone(),
+                        fingerprint: s.fingerprint.clone(),
+                    }),
                 }
             }
-            summary.failed = planned.iter().filter(|s| s.decision == Decision::KeptFailure).count();
-            let workers = if opts.jobs == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { opts.jobs };
+            summary.failed = planned
+                .iter()
+                .filter(|s| s.decision == Decision::KeptFailure)
+                .count();
+            let workers = if opts.jobs == 0 {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            } else {
+                opts.jobs
+            };
             let mut bar = progress::StageProgress::new(name, jobs.len(), summary.skipped);
             let mut compact_due = false;
-            let result = pool::execute(stage.clone(), self.root.clone(), jobs, workers, opts.sample_timeout, |ev| {
-                match ev {
-                    Event::Started { sample_id, fingerprint } => ledger.record_start(&sample_id, &fingerprint)?,
-                    Event::Finished { sample_id, fingerprint, duration, outcome } => {
-                        let attempts = ledger.attempts(&sample_id, &fingerprint) + 1;
-                        let finished_unix = SystemTime::now().duration_since(SystemTime::UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0);
-                        let (status, reason, outputs, row) = match outcome {
-                            Outcome::Ok { outputs, row } => {
-                                summary.done += 1;
-                                bar.finished(true, &sample_id, None);
-                                (Status::Ok, None, outputs, row)
+            let result = pool::execute(
+                stage.clone(),
+                self.root.clone(),
+                jobs,
+                workers,
+                opts.sample_timeout,
+                |ev| {
+                    match ev {
+                        Event::Started {
+                            sample_id,
+                            fingerprint,
+                        } => ledger.record_start(&sample_id, &fingerprint)?,
+                        Event::Finished {
+                            sample_id,
+                            fingerprint,
+                            duration,
+                            outcome,
+                        } => {
+                            let attempts = ledger.attempts(&sample_id, &fingerprint) + 1;
+                            let finished_unix = SystemTime::now()
+                                .duration_since(SystemTime::UNIX_EPOCH)
+                                .map(|d| d.as_secs_f64())
+                                .unwrap_or(0.0);
+                            let (status, reason, outputs, row) = match outcome {
+                                Outcome::Ok { outputs, row } => {
+                                    summary.done += 1;
+                                    bar.finished(true, &sample_id, None);
+                                    (Status::Ok, None, outputs, row)
+                                }
+                                Outcome::Failed { reason } => {
+                                    summary.failed += 1;
+                                    bar.finished(false, &sample_id, Some(&reason));
+                                    (Status::Failed, Some(reason), Vec::new(), Default::default())
+                                }
+                            };
+                            let entry = LedgerEntry {
+                                sample_id,
+                                status,
+                                reason,
+                                fingerprint,
+                                duration_s: duration.as_secs_f64(),
+                                attempts,
+                                finished_unix,
+                                outputs,
+                                row,
+                            };
+                            compact_due |= ledger.record_done(entry, opts.compact_every)?;
+                            if compact_due {
+                                ledger.compact(&BTreeMap::new())?;
+                                compact_due = false;
                             }
-                            Outcome::Failed { reason } => {
-                                summary.failed += 1;
-                                bar.finished(false, &sample_id, Some(&reason));
-                                (Status::Failed, Some(reason), Vec::new(), Default::default())
-                            }
-                        };
-                        let entry = LedgerEntry { sample_id, status, reason, fingerprint, duration_s: duration.as_secs_f64(), attempts, finished_unix, outputs, row };
-                        compact_due |= ledger.record_done(entry, opts.compact_every)?;
-                        if compact_due {
-                            ledger.compact(&BTreeMap::new())?;
-                            compact_due = false;
                         }
                     }
-                }
-                Ok(())
-            });
+                    Ok(())
+                },
+            );
             bar.finish();
             result?;
             // what downstream may read: ok samples with the fingerprint planned now
             let avail: BTreeMap<String, String> = planned
                 .iter()
-                .filter(|s| ledger.entries.get(&s.plan.id).is_some_and(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint))
+                .filter(|s| {
+                    ledger
+                        .entries
+                        .get(&s.plan.id)
+                        .is_some_and(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint)
+                })
                 .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
                 .collect();
             let pending: BTreeMap<String, (String, String)> = planned
                 .iter()
                 .filter(|s| s.decision == Decision::Waiting)
-                .map(|s| (s.plan.id.clone(), (s.fingerprint.clone(), Decision::Waiting.describe().to_string())))
+                .map(|s| {
+                    (
+                        s.plan.id.clone(),
+                        (
+                            s.fingerprint.clone(),
+                            Decision::Waiting.describe().to_string(),
+                        ),
+                    )
+                })
                 .collect();
             self.write_table(stage.as_ref(), &planned, &ledger)?;
             ledger.compact(&pending)?;
@@ -352,14 +464,25 @@ impl Pipeline {
     }
 
     /// Writes the stage table from the rows of its ok samples, in plan order, when it changed.
-    fn write_table(&self, stage: &dyn Stage, planned: &[PlannedSample], ledger: &Ledger) -> anyhow::Result<()> {
+    fn write_table(
+        &self,
+        stage: &dyn Stage,
+        planned: &[PlannedSample],
+        ledger: &Ledger,
+    ) -> anyhow::Result<()> {
         let spec = stage.table();
         let rows: Vec<_> = planned
             .iter()
-            .filter_map(|s| ledger.entries.get(&s.plan.id).filter(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint))
+            .filter_map(|s| {
+                ledger
+                    .entries
+                    .get(&s.plan.id)
+                    .filter(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint)
+            })
             .map(|e| e.row.clone())
             .collect();
-        let mut df = rows_to_dataframe(&spec.columns, &rows).with_context(|| format!("stage {} table", stage.name()))?;
+        let mut df = rows_to_dataframe(&spec.columns, &rows)
+            .with_context(|| format!("stage {} table", stage.name()))?;
         let bytes = dataframe_to_parquet(&mut df)?;
         let path = self.stage_dir(stage.name()).join(spec.file);
         if hash_file(&path).ok().as_deref() != Some(hash_bytes(&bytes).as_str()) {
@@ -369,26 +492,40 @@ impl Pipeline {
     }
 
     /// `status`: per stage, what is up to date and what would run, without running anything.
-    pub fn status(&self) -> anyhow::Result<Vec<(String, BTreeMap<Decision, Vec<String>>, Vec<(String, String)>)>> {
+    pub fn status(&self) -> anyhow::Result<Vec<StageStatus>> {
         let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
         let mut out = Vec::new();
         for stage in self.order(&[])? {
             let ledger = Ledger::load(&self.root, stage.name())?;
             let planned = self.plan_stage(stage.as_ref(), &ledger, &available, false)?;
-            let mut by: BTreeMap<Decision, Vec<String>> = BTreeMap::new();
+            let mut by_decision: BTreeMap<Decision, Vec<String>> = BTreeMap::new();
             let mut failures = Vec::new();
             for s in &planned {
-                by.entry(s.decision.clone()).or_default().push(s.plan.id.clone());
+                by_decision
+                    .entry(s.decision.clone())
+                    .or_default()
+                    .push(s.plan.id.clone());
                 if s.decision == Decision::KeptFailure {
-                    let reason = ledger.entries[&s.plan.id].reason.clone().unwrap_or_default();
+                    let reason = ledger.entries[&s.plan.id]
+                        .reason
+                        .clone()
+                        .unwrap_or_default();
                     failures.push((s.plan.id.clone(), reason));
                 }
             }
             available.insert(
                 stage.name().into(),
-                planned.iter().filter(|s| s.decision == Decision::UpToDate).map(|s| (s.plan.id.clone(), s.fingerprint.clone())).collect(),
+                planned
+                    .iter()
+                    .filter(|s| s.decision == Decision::UpToDate)
+                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+                    .collect(),
             );
-            out.push((stage.name().to_string(), by, failures));
+            out.push(StageStatus {
+                stage: stage.name().to_string(),
+                by_decision,
+                failures,
+            });
         }
         Ok(out)
     }
@@ -397,15 +534,23 @@ impl Pipeline {
     pub fn clean(&self, targets: &[String]) -> anyhow::Result<Vec<PathBuf>> {
         for t in targets {
             if self.stage(t).is_none() {
-                bail!("unknown stage {t:?}; stages are: {}", self.stage_names().join(", "));
+                bail!(
+                    "unknown stage {t:?}; stages are: {}",
+                    self.stage_names().join(", ")
+                );
             }
         }
-        let names: Vec<String> = if targets.is_empty() { self.stage_names().into_iter().map(String::from).collect() } else { targets.to_vec() };
+        let names: Vec<String> = if targets.is_empty() {
+            self.stage_names().into_iter().map(String::from).collect()
+        } else {
+            targets.to_vec()
+        };
         let mut removed = Vec::new();
         for n in &names {
             let dir = self.stage_dir(n);
             if dir.exists() {
-                std::fs::remove_dir_all(&dir).with_context(|| format!("removing {}", dir.display()))?;
+                std::fs::remove_dir_all(&dir)
+                    .with_context(|| format!("removing {}", dir.display()))?;
                 removed.push(dir);
             }
             let (p, j) = Ledger::paths(&self.root, n);
@@ -427,15 +572,27 @@ fn print_decisions(stage: &str, planned: &[PlannedSample]) {
     println!("{stage}: {} planned, {runs} would run", planned.len());
     for (d, ids) in by {
         let shown: Vec<&str> = ids.iter().take(5).copied().collect();
-        let more = if ids.len() > 5 { format!(", … {} more", ids.len() - 5) } else { String::new() };
+        let more = if ids.len() > 5 {
+            format!(", … {} more", ids.len() - 5)
+        } else {
+            String::new()
+        };
         let verb = if d.runs() { "run" } else { "skip" };
-        println!("  {verb} {:>6}  {}: {}{more}", ids.len(), d.describe(), shown.join(", "));
+        println!(
+            "  {verb} {:>6}  {}: {}{more}",
+            ids.len(),
+            d.describe(),
+            shown.join(", ")
+        );
     }
 }
 
 /// The end-of-run table.
 pub fn format_summary(summaries: &[StageSummary], total: Duration) -> String {
-    let mut s = format!("{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}\n", "stage", "planned", "done", "skipped", "failed", "waiting", "wall");
+    let mut s = format!(
+        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}\n",
+        "stage", "planned", "done", "skipped", "failed", "waiting", "wall"
+    );
     for x in summaries {
         s += &format!(
             "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9.2}s\n",

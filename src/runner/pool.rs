@@ -23,13 +23,26 @@ pub struct Job {
 }
 
 pub enum Outcome {
-    Ok { outputs: Vec<OutputRecord>, row: Row },
-    Failed { reason: String },
+    Ok {
+        outputs: Vec<OutputRecord>,
+        row: Row,
+    },
+    Failed {
+        reason: String,
+    },
 }
 
 pub enum Event {
-    Started { sample_id: String, fingerprint: String },
-    Finished { sample_id: String, fingerprint: String, duration: Duration, outcome: Outcome },
+    Started {
+        sample_id: String,
+        fingerprint: String,
+    },
+    Finished {
+        sample_id: String,
+        fingerprint: String,
+        duration: Duration,
+        outcome: Outcome,
+    },
 }
 
 struct Running {
@@ -40,8 +53,18 @@ struct Running {
 }
 
 enum Msg {
-    Started { worker: usize, sample_id: String, fingerprint: String },
-    Done { worker: usize, sample_id: String, fingerprint: String, duration: Duration, outcome: Outcome },
+    Started {
+        worker: usize,
+        sample_id: String,
+        fingerprint: String,
+    },
+    Done {
+        worker: usize,
+        sample_id: String,
+        fingerprint: String,
+        duration: Duration,
+        outcome: Outcome,
+    },
 }
 
 thread_local! {
@@ -54,9 +77,13 @@ fn install_panic_hook() {
     ONCE.call_once(|| {
         let default = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            let is_worker = std::thread::current().name().is_some_and(|n| n.starts_with("gg-worker"));
+            let is_worker = std::thread::current()
+                .name()
+                .is_some_and(|n| n.starts_with("gg-worker"));
             if is_worker {
-                let loc = info.location().map(|l| format!("{}:{}", l.file(), l.line()));
+                let loc = info
+                    .location()
+                    .map(|l| format!("{}:{}", l.file(), l.line()));
                 PANIC_LOCATION.with(|p| *p.borrow_mut() = loc);
             } else {
                 default(info);
@@ -75,28 +102,52 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-fn run_one(stage: &dyn Stage, root: &std::path::Path, plan: &SamplePlan, cancel: &AtomicBool) -> Outcome {
+fn run_one(
+    stage: &dyn Stage,
+    root: &std::path::Path,
+    plan: &SamplePlan,
+    cancel: &AtomicBool,
+) -> Outcome {
     let ctx = SampleContext::new(root, cancel);
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| stage.run_sample(plan, &ctx)));
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        stage.run_sample(plan, &ctx)
+    }));
     match result {
         Ok(Ok(out)) => {
             if cancel.load(Ordering::Relaxed) {
-                return Outcome::Failed { reason: "time limit passed".into() };
+                return Outcome::Failed {
+                    reason: "time limit passed".into(),
+                };
             }
             let mut outputs = Vec::with_capacity(out.files.len());
             for f in &out.files {
                 let rel = format!("{}/{}/{}", stage.name(), plan.id, f.name);
                 if let Err(e) = write_atomic(&root.join(&rel), &f.bytes) {
-                    return Outcome::Failed { reason: format!("cannot write {rel}: {e}") };
+                    return Outcome::Failed {
+                        reason: format!("cannot write {rel}: {e}"),
+                    };
                 }
-                outputs.push(OutputRecord { path: rel, hash: hash_bytes(&f.bytes) });
+                outputs.push(OutputRecord {
+                    path: rel,
+                    hash: hash_bytes(&f.bytes),
+                });
             }
-            Outcome::Ok { outputs, row: out.row }
+            Outcome::Ok {
+                outputs,
+                row: out.row,
+            }
         }
-        Ok(Err(e)) => Outcome::Failed { reason: format!("{e:#}") },
+        Ok(Err(e)) => Outcome::Failed {
+            reason: format!("{e:#}"),
+        },
         Err(payload) => {
-            let loc = PANIC_LOCATION.with(|p| p.borrow_mut().take()).map(|l| format!(" at {l}")).unwrap_or_default();
-            Outcome::Failed { reason: format!("panic{loc}: {}", panic_message(payload.as_ref())) }
+            let loc = PANIC_LOCATION
+                .with(|p| p.borrow_mut().take())
+                .map(|l| format!(" at {l}"))
+                .unwrap_or_default();
+            Outcome::Failed {
+                reason: format!("panic{loc}: {}", panic_message(payload.as_ref())),
+            }
         }
     }
 }
@@ -122,37 +173,62 @@ pub fn execute(
     let retired: Arc<Mutex<Vec<bool>>> = Arc::new(Mutex::new(Vec::new()));
     let next_worker = AtomicU64::new(0);
 
-    let spawn = |slots: &Arc<Mutex<Vec<Option<Running>>>>, retired: &Arc<Mutex<Vec<bool>>>| -> anyhow::Result<()> {
+    let spawn = |slots: &Arc<Mutex<Vec<Option<Running>>>>,
+                 retired: &Arc<Mutex<Vec<bool>>>|
+     -> anyhow::Result<()> {
         let id = next_worker.fetch_add(1, Ordering::Relaxed) as usize;
         slots.lock().expect("slots").push(None);
         retired.lock().expect("retired").push(false);
-        let (queue, tx, slots, retired, stage, root) =
-            (queue.clone(), tx.clone(), slots.clone(), retired.clone(), stage.clone(), root.clone());
-        std::thread::Builder::new().name(format!("gg-worker-{id}")).spawn(move || loop {
-            if retired.lock().map(|r| r[id]).unwrap_or(true) {
-                return;
-            }
-            let Some(job) = queue.lock().ok().and_then(|mut q| q.pop_front()) else { return };
-            let cancel = Arc::new(AtomicBool::new(false));
-            if let Ok(mut s) = slots.lock() {
-                s[id] = Some(Running {
+        let (queue, tx, slots, retired, stage, root) = (
+            queue.clone(),
+            tx.clone(),
+            slots.clone(),
+            retired.clone(),
+            stage.clone(),
+            root.clone(),
+        );
+        std::thread::Builder::new()
+            .name(format!("gg-worker-{id}"))
+            .spawn(move || loop {
+                if retired.lock().map(|r| r[id]).unwrap_or(true) {
+                    return;
+                }
+                let Some(job) = queue.lock().ok().and_then(|mut q| q.pop_front()) else {
+                    return;
+                };
+                let cancel = Arc::new(AtomicBool::new(false));
+                if let Ok(mut s) = slots.lock() {
+                    s[id] = Some(Running {
+                        sample_id: job.plan.id.clone(),
+                        fingerprint: job.fingerprint.clone(),
+                        started: Instant::now(),
+                        cancel: cancel.clone(),
+                    });
+                }
+                let _ = tx.send(Msg::Started {
+                    worker: id,
                     sample_id: job.plan.id.clone(),
                     fingerprint: job.fingerprint.clone(),
-                    started: Instant::now(),
-                    cancel: cancel.clone(),
                 });
-            }
-            let _ = tx.send(Msg::Started { worker: id, sample_id: job.plan.id.clone(), fingerprint: job.fingerprint.clone() });
-            let t0 = Instant::now();
-            let outcome = run_one(stage.as_ref(), &root, &job.plan, &cancel);
-            let duration = t0.elapsed();
-            if let Ok(mut s) = slots.lock() {
-                s[id] = None;
-            }
-            if tx.send(Msg::Done { worker: id, sample_id: job.plan.id, fingerprint: job.fingerprint, duration, outcome }).is_err() {
-                return;
-            }
-        })?;
+                let t0 = Instant::now();
+                let outcome = run_one(stage.as_ref(), &root, &job.plan, &cancel);
+                let duration = t0.elapsed();
+                if let Ok(mut s) = slots.lock() {
+                    s[id] = None;
+                }
+                if tx
+                    .send(Msg::Done {
+                        worker: id,
+                        sample_id: job.plan.id,
+                        fingerprint: job.fingerprint,
+                        duration,
+                        outcome,
+                    })
+                    .is_err()
+                {
+                    return;
+                }
+            })?;
         Ok(())
     };
 
@@ -162,19 +238,39 @@ pub fn execute(
     let mut finished = 0usize;
     while finished < total {
         match rx.recv_timeout(Duration::from_millis(100)) {
-            Ok(Msg::Started { worker, sample_id, fingerprint }) => {
+            Ok(Msg::Started {
+                worker,
+                sample_id,
+                fingerprint,
+            }) => {
                 if !retired.lock().expect("retired")[worker] {
-                    on_event(Event::Started { sample_id, fingerprint })?;
+                    on_event(Event::Started {
+                        sample_id,
+                        fingerprint,
+                    })?;
                 }
             }
-            Ok(Msg::Done { worker, sample_id, fingerprint, duration, outcome }) => {
+            Ok(Msg::Done {
+                worker,
+                sample_id,
+                fingerprint,
+                duration,
+                outcome,
+            }) => {
                 if !retired.lock().expect("retired")[worker] {
                     finished += 1;
-                    on_event(Event::Finished { sample_id, fingerprint, duration, outcome })?;
+                    on_event(Event::Finished {
+                        sample_id,
+                        fingerprint,
+                        duration,
+                        outcome,
+                    })?;
                 }
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
-            Err(mpsc::RecvTimeoutError::Disconnected) => anyhow::bail!("all workers ended with samples left"),
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                anyhow::bail!("all workers ended with samples left")
+            }
         }
         // time limits
         let mut expired = Vec::new();
@@ -186,7 +282,11 @@ pub fn execute(
                     if !r[id] && run.started.elapsed() > timeout {
                         run.cancel.store(true, Ordering::Relaxed);
                         r[id] = true;
-                        expired.push((run.sample_id.clone(), run.fingerprint.clone(), run.started.elapsed()));
+                        expired.push((
+                            run.sample_id.clone(),
+                            run.fingerprint.clone(),
+                            run.started.elapsed(),
+                        ));
                         *slot = None;
                     }
                 }
@@ -194,8 +294,17 @@ pub fn execute(
         }
         for (sample_id, fingerprint, duration) in expired {
             finished += 1;
-            let reason = format!("time limit passed ({:.1} s > runner.sample_timeout_s = {:.1} s)", duration.as_secs_f64(), timeout.as_secs_f64());
-            on_event(Event::Finished { sample_id, fingerprint, duration, outcome: Outcome::Failed { reason } })?;
+            let reason = format!(
+                "time limit passed ({:.1} s > runner.sample_timeout_s = {:.1} s)",
+                duration.as_secs_f64(),
+                timeout.as_secs_f64()
+            );
+            on_event(Event::Finished {
+                sample_id,
+                fingerprint,
+                duration,
+                outcome: Outcome::Failed { reason },
+            })?;
             if !queue.lock().expect("queue").is_empty() {
                 spawn(&slots, &retired)?;
             }

@@ -19,9 +19,11 @@ impl StageProgress {
         let bar = if std::io::stdout().is_terminal() && total > 0 {
             let b = ProgressBar::new(total as u64);
             b.set_style(
-                ProgressStyle::with_template("{prefix:>12} [{bar:32}] {pos}/{len} {per_sec} ETA {eta} {msg}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar())
-                    .progress_chars("=> "),
+                ProgressStyle::with_template(
+                    "{prefix:>12} [{bar:32}] {pos}/{len} {per_sec} ETA {eta} {msg}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
             );
             b.set_prefix(stage.to_string());
             b.enable_steady_tick(Duration::from_millis(250));
@@ -32,7 +34,15 @@ impl StageProgress {
             }
             None
         };
-        Self { stage: stage.into(), bar, total, done: 0, failed: 0, started: Instant::now(), last_line: Instant::now() }
+        Self {
+            stage: stage.into(),
+            bar,
+            total,
+            done: 0,
+            failed: 0,
+            started: Instant::now(),
+            last_line: Instant::now(),
+        }
     }
 
     pub fn finished(&mut self, ok: bool, sample: &str, reason: Option<&str>) {
@@ -44,7 +54,11 @@ impl StageProgress {
             Some(b) => {
                 b.inc(1);
                 if !ok {
-                    b.println(format!("{}: {sample} failed: {}", self.stage, reason.unwrap_or("")));
+                    b.println(format!(
+                        "{}: {sample} failed: {}",
+                        self.stage,
+                        reason.unwrap_or("")
+                    ));
                     b.set_message(format!("{} failed", self.failed));
                 }
             }
@@ -53,7 +67,10 @@ impl StageProgress {
                     println!("{}: {sample} failed: {}", self.stage, reason.unwrap_or(""));
                 }
                 let step = (self.total / 10).max(1);
-                if self.done == self.total || self.done % step == 0 || self.last_line.elapsed() > Duration::from_secs(10) {
+                if self.done == self.total
+                    || self.done % step == 0
+                    || self.last_line.elapsed() > Duration::from_secs(10)
+                {
                     let el = self.started.elapsed().as_secs_f64();
                     let rate = self.done as f64 / el.max(1e-9);
                     let eta = (self.total - self.done) as f64 / rate.max(1e-9);

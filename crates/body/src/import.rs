@@ -34,13 +34,21 @@ pub fn import_body(
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     let height = ext[1];
     if height > 3.0 {
-        let unit = if height > 300.0 { "millimetres" } else if height > 30.0 { "centimetres" } else { "an unknown unit" };
+        let unit = if height > 300.0 {
+            "millimetres"
+        } else if height > 30.0 {
+            "centimetres"
+        } else {
+            "an unknown unit"
+        };
         return Err(err(format!(
             "the body is {height:.1} units tall: it looks like {unit}; bodies must be in metres (y up)"
         )));
     }
     if height < 0.5 {
-        return Err(err(format!("the body is only {height:.3} units tall; bodies must be in metres with y up")));
+        return Err(err(format!(
+            "the body is only {height:.3} units tall; bodies must be in metres with y up"
+        )));
     }
     if ext[2] > height || ext[0] > height * 1.2 {
         return Err(err(format!(
@@ -56,13 +64,17 @@ pub fn import_body(
         )));
     }
     if topology.degenerate_faces > 0 {
-        return Err(err(format!("{} faces repeat a vertex", topology.degenerate_faces)));
+        return Err(err(format!(
+            "{} faces repeat a vertex",
+            topology.degenerate_faces
+        )));
     }
     let nv = mesh.positions.len();
     let mut parts: Vec<Option<BodyPart>> = vec![None; nv];
     if let Some(seg) = segmentation {
         for (label, vertices) in seg {
-            let part = part_from_label(label).ok_or_else(|| err(format!("segmentation: unknown label {label:?}")))?;
+            let part = part_from_label(label)
+                .ok_or_else(|| err(format!("segmentation: unknown label {label:?}")))?;
             for &v in vertices {
                 if v as usize >= nv {
                     return Err(err(format!(
@@ -94,7 +106,17 @@ pub fn import_body(
             frontier = next;
         }
     }
-    let parts: Vec<BodyPart> = parts.into_iter().map(|p| p.unwrap_or(BodyPart::Trunk)).collect();
+    let parts: Vec<BodyPart> = parts
+        .into_iter()
+        .map(|p| p.unwrap_or(BodyPart::Trunk))
+        .collect();
     let floor_shift = align_to_floor(&mut mesh.positions);
-    Ok(ImportedBody { mesh, parts, height_m: height, floor_shift_m: floor_shift, topology, unlabelled_vertices: unlabelled })
+    Ok(ImportedBody {
+        mesh,
+        parts,
+        height_m: height,
+        floor_shift_m: floor_shift,
+        topology,
+        unlabelled_vertices: unlabelled,
+    })
 }

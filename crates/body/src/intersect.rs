@@ -21,8 +21,12 @@ pub fn count_part_intersections(
             a
         }
     };
-    let a_faces: Vec<usize> = (0..mesh.faces.len()).filter(|&i| group_a(face_part(&mesh.faces[i]))).collect();
-    let b_faces: Vec<usize> = (0..mesh.faces.len()).filter(|&i| group_b(face_part(&mesh.faces[i]))).collect();
+    let a_faces: Vec<usize> = (0..mesh.faces.len())
+        .filter(|&i| group_a(face_part(&mesh.faces[i])))
+        .collect();
+    let b_faces: Vec<usize> = (0..mesh.faces.len())
+        .filter(|&i| group_b(face_part(&mesh.faces[i])))
+        .collect();
     if a_faces.is_empty() || b_faces.is_empty() {
         return 0;
     }
@@ -90,7 +94,8 @@ pub fn count_part_intersections(
 /// Whether two triangles cross: some edge of one passes through the other. Touching and coplanar
 /// configurations are not counted.
 pub fn triangles_intersect(a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]) -> bool {
-    (0..3).any(|k| segment_hits_triangle(a[k], a[(k + 1) % 3], b)) || (0..3).any(|k| segment_hits_triangle(b[k], b[(k + 1) % 3], a))
+    (0..3).any(|k| segment_hits_triangle(a[k], a[(k + 1) % 3], b))
+        || (0..3).any(|k| segment_hits_triangle(b[k], b[(k + 1) % 3], a))
 }
 
 /// Möller–Trumbore for a segment p→q against triangle t (strict interior).

@@ -5,12 +5,12 @@
 //! Units: metres; y up, +z forward (the body faces +z), the body's left is +x.
 //! Nothing here touches files: the model comes in as bytes, meshes go out as values.
 
+pub mod import;
 pub mod intersect;
 pub mod model;
+mod model_file;
 pub mod part;
 pub mod sample;
-pub mod import;
-mod model_file;
 
 pub use model::{BodyModel, BodyShape, Side};
 pub use part::BodyPart;

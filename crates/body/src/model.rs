@@ -64,16 +64,23 @@ impl BodyModel {
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, BodyError> {
         let raw = model_file::parse(bytes)?;
         if raw.n_joints != 6 {
-            return Err(BodyError::Model(format!("expected 6 arm joints, found {}", raw.n_joints)));
+            return Err(BodyError::Model(format!(
+                "expected 6 arm joints, found {}",
+                raw.n_joints
+            )));
         }
         let parts: Vec<BodyPart> = raw
             .parts
             .iter()
-            .map(|&p| BodyPart::from_index(p).ok_or_else(|| BodyError::Model(format!("unknown part {p}"))))
+            .map(|&p| {
+                BodyPart::from_index(p).ok_or_else(|| BodyError::Model(format!("unknown part {p}")))
+            })
             .collect::<Result<_, _>>()?;
         let mesh = TriMesh::new(vec![[0.0; 3]; raw.n_vertices], raw.faces.clone());
         let neighbours = mesh.vertex_neighbours();
-        let arm_weights = raw.arm_weights.map(|w| smooth_blend_weights(&w, &neighbours, 3));
+        let arm_weights = raw
+            .arm_weights
+            .map(|w| smooth_blend_weights(&w, &neighbours, 3));
         let mut model = BodyModel {
             meta: raw.meta,
             faces: raw.faces,
@@ -97,7 +104,10 @@ impl BodyModel {
             let ring = |a: BodyPart, b: BodyPart| -> Vec<u32> {
                 let mut out: Vec<u32> = (0..model.n_vertices as u32)
                     .filter(|&v| {
-                        model.parts[v as usize] == a && neighbours[v as usize].iter().any(|&n| model.parts[n as usize] == b)
+                        model.parts[v as usize] == a
+                            && neighbours[v as usize]
+                                .iter()
+                                .any(|&n| model.parts[n as usize] == b)
                     })
                     .collect();
                 out.sort_unstable();
@@ -106,7 +116,9 @@ impl BodyModel {
             let wrist = ring(arm, hand);
             let armscye = ring(BodyPart::Trunk, arm);
             if wrist.len() < 4 || armscye.len() < 4 {
-                return Err(BodyError::Model(format!("{side:?} arm: no wrist or armscye ring")));
+                return Err(BodyError::Model(format!(
+                    "{side:?} arm: no wrist or armscye ring"
+                )));
             }
             // the acromion: the trunk or arm vertex closest to the vertical line through the
             // shoulder joint, above it
@@ -116,10 +128,17 @@ impl BodyModel {
                 (p[0] - joint[0]).hypot(p[2] - joint[2])
             };
             let top = (0..model.n_vertices as u32)
-                .filter(|&v| mean_shape.vertices[v as usize][1] > joint[1] && matches!(model.parts[v as usize], p if p == BodyPart::Trunk || p == arm))
+                .filter(|&v| {
+                    mean_shape.vertices[v as usize][1] > joint[1]
+                        && matches!(model.parts[v as usize], p if p == BodyPart::Trunk || p == arm)
+                })
                 .min_by(|&a, &b| horizontal(a).total_cmp(&horizontal(b)))
-                .ok_or_else(|| BodyError::Model(format!("{side:?} arm: no skin above the shoulder joint")))?;
-            model.shoulder[side as usize] = Landmark { vertices: vec![top] };
+                .ok_or_else(|| {
+                    BodyError::Model(format!("{side:?} arm: no skin above the shoulder joint"))
+                })?;
+            model.shoulder[side as usize] = Landmark {
+                vertices: vec![top],
+            };
             model.wrist[side as usize] = Landmark { vertices: wrist };
         }
         model.default_arm_angle_deg = model.arm_angle_deg(&mean_shape.vertices, Side::Right);
@@ -176,15 +195,23 @@ impl BodyModel {
             }
         }
         let nv = self.n_vertices;
-        let vertices = (0..nv).map(|i| [x[3 * i], x[3 * i + 1], x[3 * i + 2]]).collect();
+        let vertices = (0..nv)
+            .map(|i| [x[3 * i], x[3 * i + 1], x[3 * i + 2]])
+            .collect();
         let j = |i: usize| [x[3 * (nv + i)], x[3 * (nv + i) + 1], x[3 * (nv + i) + 2]];
-        BodyShape { vertices, joints: [[j(0), j(1), j(2)], [j(3), j(4), j(5)]] }
+        BodyShape {
+            vertices,
+            joints: [[j(0), j(1), j(2)], [j(3), j(4), j(5)]],
+        }
     }
 
     /// GarmentCode's `arm_pose_angle` on one side: the elevation of the line from the shoulder
     /// landmark to the wrist landmark below the horizontal, in degrees.
     pub fn arm_angle_deg(&self, vertices: &[[f64; 3]], side: Side) -> f64 {
-        arm_angle_from_points(self.shoulder[side as usize].position(vertices), self.wrist[side as usize].position(vertices))
+        arm_angle_from_points(
+            self.shoulder[side as usize].position(vertices),
+            self.wrist[side as usize].position(vertices),
+        )
     }
 
     /// Poses both arms so that each side's arm angle is `target_deg`: rotates the arm about the
@@ -202,7 +229,14 @@ impl BodyModel {
                 let moved = |lm: &Landmark| {
                     let mut p = [0.0; 3];
                     for &v in &lm.vertices {
-                        p = add(p, rot.apply(shape.vertices[v as usize], weights[v as usize] as f64, delta));
+                        p = add(
+                            p,
+                            rot.apply(
+                                shape.vertices[v as usize],
+                                weights[v as usize] as f64,
+                                delta,
+                            ),
+                        );
                     }
                     scale(p, 1.0 / lm.vertices.len() as f64)
                 };
@@ -262,7 +296,10 @@ impl ArmRotation {
         let h = [v[0], 0.0, v[2]];
         let d = scale(h, 1.0 / norm(h));
         let axis = cross([0.0, 1.0, 0.0], d);
-        Self { pivot: shoulder_joint, axis: scale(axis, 1.0 / norm(axis)) }
+        Self {
+            pivot: shoulder_joint,
+            axis: scale(axis, 1.0 / norm(axis)),
+        }
     }
 
     /// `p` moved by `weight` times the rotation of `delta_deg` (LBS with two transforms).
@@ -271,7 +308,10 @@ impl ArmRotation {
         let r = sub(p, self.pivot);
         let k = self.axis;
         // Rodrigues
-        let rotated = add(add(scale(r, c), scale(cross(k, r), s)), scale(k, dot(k, r) * (1.0 - c)));
+        let rotated = add(
+            add(scale(r, c), scale(cross(k, r), s)),
+            scale(k, dot(k, r) * (1.0 - c)),
+        );
         let q = add(rotated, self.pivot);
         add(p, scale(sub(q, p), weight))
     }
@@ -294,7 +334,8 @@ fn smooth_blend_weights(w: &[f32], neighbours: &[Vec<u32>], iterations: usize) -
         let prev = cur.clone();
         for v in 0..n {
             if zone[v] && !neighbours[v].is_empty() {
-                let avg: f32 = neighbours[v].iter().map(|&u| prev[u as usize]).sum::<f32>() / neighbours[v].len() as f32;
+                let avg: f32 = neighbours[v].iter().map(|&u| prev[u as usize]).sum::<f32>()
+                    / neighbours[v].len() as f32;
                 cur[v] = 0.5 * prev[v] + 0.5 * avg;
             }
         }

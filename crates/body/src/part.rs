@@ -68,20 +68,31 @@ impl BodyPart {
     }
 
     pub fn is_arm(self) -> bool {
-        matches!(self, BodyPart::LeftArm | BodyPart::RightArm | BodyPart::LeftHand | BodyPart::RightHand)
+        matches!(
+            self,
+            BodyPart::LeftArm | BodyPart::RightArm | BodyPart::LeftHand | BodyPart::RightHand
+        )
     }
 
     pub fn is_leg(self) -> bool {
-        matches!(self, BodyPart::LeftLeg | BodyPart::RightLeg | BodyPart::LeftFoot | BodyPart::RightFoot)
+        matches!(
+            self,
+            BodyPart::LeftLeg | BodyPart::RightLeg | BodyPart::LeftFoot | BodyPart::RightFoot
+        )
     }
 }
 
 /// Vertex lists per label, in GarmentCode's segmentation layout (`{label: [vertex, ...]}`), with
 /// garmentgen's fine labels.
 pub fn segmentation_json(parts: &[BodyPart]) -> BTreeMap<&'static str, Vec<u32>> {
-    let mut map: BTreeMap<&'static str, Vec<u32>> = BodyPart::ALL.iter().map(|p| (p.name(), Vec::new())).collect();
+    let mut map: BTreeMap<&'static str, Vec<u32>> = BodyPart::ALL
+        .iter()
+        .map(|p| (p.name(), Vec::new()))
+        .collect();
     for (i, p) in parts.iter().enumerate() {
-        map.get_mut(p.name()).expect("all labels present").push(i as u32);
+        map.get_mut(p.name())
+            .expect("all labels present")
+            .push(i as u32);
     }
     map
 }
@@ -90,11 +101,20 @@ pub fn segmentation_json(parts: &[BodyPart]) -> BTreeMap<&'static str, Vec<u32>>
 /// right_leg, face_internal), so GarmentCode's simulator reads our bodies unchanged.
 pub fn garmentcode_segmentation_json(parts: &[BodyPart]) -> BTreeMap<&'static str, Vec<u32>> {
     let mut map: BTreeMap<&'static str, Vec<u32>> = BTreeMap::new();
-    for label in ["body", "left_arm", "right_arm", "left_leg", "right_leg", "face_internal"] {
+    for label in [
+        "body",
+        "left_arm",
+        "right_arm",
+        "left_leg",
+        "right_leg",
+        "face_internal",
+    ] {
         map.insert(label, Vec::new());
     }
     for (i, p) in parts.iter().enumerate() {
-        map.get_mut(p.garmentcode_label()).expect("label present").push(i as u32);
+        map.get_mut(p.garmentcode_label())
+            .expect("label present")
+            .push(i as u32);
     }
     map
 }

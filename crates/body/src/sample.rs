@@ -68,7 +68,8 @@ pub fn arm_intersections(mesh: &TriMesh, parts: &[BodyPart]) -> usize {
     let right = |p: BodyPart| matches!(p, BodyPart::RightArm | BodyPart::RightHand);
     let not_left = |p: BodyPart| !left(p) && p != BodyPart::Internal;
     let not_right = |p: BodyPart| !right(p) && p != BodyPart::Internal;
-    count_part_intersections(mesh, parts, &left, &not_left) + count_part_intersections(mesh, parts, &right, &not_right)
+    count_part_intersections(mesh, parts, &left, &not_left)
+        + count_part_intersections(mesh, parts, &right, &not_right)
 }
 
 /// Number of face pairs where one leg passes through the other.
@@ -98,29 +99,42 @@ pub fn mean_body(model: &BodyModel) -> SampledBody {
 }
 
 fn bounds_y(v: &[[f64; 3]]) -> (f64, f64) {
-    v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p[1]), hi.max(p[1])))
+    v.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(p[1]), hi.max(p[1]))
+        })
 }
 
 /// Draws one body from `seed`. The same seed and model give bit-identical output.
-pub fn sample_body(model: &BodyModel, cfg: &SamplerConfig, seed: u64) -> Result<SampledBody, BodyError> {
+pub fn sample_body(
+    model: &BodyModel,
+    cfg: &SamplerConfig,
+    seed: u64,
+) -> Result<SampledBody, BodyError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let k = model.components();
     let mut rejected = Vec::new();
     for _ in 0..cfg.max_draws.max(1) {
         let coefficients: Vec<f64> = match cfg.distribution {
             ShapeDistribution::Gaussian { sigma } => {
-                let n = Normal::new(0.0, sigma.max(0.0)).map_err(|e| BodyError::Model(e.to_string()))?;
+                let n = Normal::new(0.0, sigma.max(0.0))
+                    .map_err(|e| BodyError::Model(e.to_string()))?;
                 (0..k).map(|_| n.sample(&mut rng)).collect()
             }
             ShapeDistribution::Empirical { bandwidth } => {
-                let n = Normal::new(0.0, bandwidth.max(0.0)).map_err(|e| BodyError::Model(e.to_string()))?;
+                let n = Normal::new(0.0, bandwidth.max(0.0))
+                    .map_err(|e| BodyError::Model(e.to_string()))?;
                 let count = model.training_count();
                 if count == 0 {
-                    return Err(BodyError::Model("the model has no training bodies for the empirical distribution".into()));
+                    return Err(BodyError::Model(
+                        "the model has no training bodies for the empirical distribution".into(),
+                    ));
                 }
                 let pick = rng.random_range(0..count);
                 let base = model.training_coefficients().nth(pick).expect("in range");
-                base.iter().map(|&c| c as f64 + n.sample(&mut rng)).collect()
+                base.iter()
+                    .map(|&c| c as f64 + n.sample(&mut rng))
+                    .collect()
             }
         };
         let offset = if cfg.arm_angle_range_deg > 0.0 {
@@ -135,7 +149,10 @@ pub fn sample_body(model: &BodyModel, cfg: &SamplerConfig, seed: u64) -> Result<
         let (lo, hi) = bounds_y(&vertices);
         let height = hi - lo;
         if !(cfg.height_range_m.0..=cfg.height_range_m.1).contains(&height) {
-            rejected.push(format!("height {height:.3} m outside [{}, {}]", cfg.height_range_m.0, cfg.height_range_m.1));
+            rejected.push(format!(
+                "height {height:.3} m outside [{}, {}]",
+                cfg.height_range_m.0, cfg.height_range_m.1
+            ));
             continue;
         }
         if vertices.iter().any(|p| !p.iter().all(|x| x.is_finite())) {
@@ -159,5 +176,8 @@ pub fn sample_body(model: &BodyModel, cfg: &SamplerConfig, seed: u64) -> Result<
             rejected,
         });
     }
-    Err(BodyError::Exhausted { attempts: cfg.max_draws, last_reason: rejected.pop().unwrap_or_default() })
+    Err(BodyError::Exhausted {
+        attempts: cfg.max_draws,
+        last_reason: rejected.pop().unwrap_or_default(),
+    })
 }

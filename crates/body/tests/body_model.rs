@@ -2,7 +2,9 @@
 
 use garmentgen_body::import::import_body;
 use garmentgen_body::model::arm_angle_from_points;
-use garmentgen_body::sample::{arm_intersections, mean_body, sample_body, SamplerConfig, ShapeDistribution};
+use garmentgen_body::sample::{
+    arm_intersections, mean_body, sample_body, SamplerConfig, ShapeDistribution,
+};
 use garmentgen_body::{BodyError, BodyModel, BodyPart, Side};
 use garmentgen_core::obj::{parse_obj, read_obj_file, write_obj};
 use std::collections::BTreeMap;
@@ -12,13 +14,21 @@ use std::sync::OnceLock;
 fn model() -> &'static BodyModel {
     static M: OnceLock<BodyModel> = OnceLock::new();
     M.get_or_init(|| {
-        let p = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/body_model/anny_adult_pca.ggbm");
+        let p = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data/body_model/anny_adult_pca.ggbm"
+        );
         BodyModel::from_bytes(&std::fs::read(p).expect("model file")).expect("model parses")
     })
 }
 
 fn cfg(distribution: ShapeDistribution) -> SamplerConfig {
-    SamplerConfig { distribution, arm_angle_range_deg: 15.0, height_range_m: (1.45, 2.05), max_draws: 50 }
+    SamplerConfig {
+        distribution,
+        arm_angle_range_deg: 15.0,
+        height_range_m: (1.45, 2.05),
+        max_draws: 50,
+    }
 }
 
 fn shared() -> PathBuf {
@@ -28,17 +38,28 @@ fn shared() -> PathBuf {
 #[test]
 fn sampled_bodies_are_closed_manifolds_without_arm_intersections() {
     let m = model();
-    for dist in [ShapeDistribution::Empirical { bandwidth: 0.3 }, ShapeDistribution::Gaussian { sigma: 1.0 }] {
+    for dist in [
+        ShapeDistribution::Empirical { bandwidth: 0.3 },
+        ShapeDistribution::Gaussian { sigma: 1.0 },
+    ] {
         for seed in 0..12u64 {
             let b = sample_body(m, &cfg(dist), seed).unwrap();
             let t = b.mesh.topology();
             assert!(t.is_closed_manifold(), "seed {seed}: {t:?}");
             assert_eq!(t.components, 1);
             assert_eq!(t.euler_characteristic(), 2, "genus 0");
-            assert!(b.mesh.signed_volume() > 0.03, "outward faces, plausible volume");
+            assert!(
+                b.mesh.signed_volume() > 0.03,
+                "outward faces, plausible volume"
+            );
             assert_eq!(arm_intersections(&b.mesh, m.parts()), 0, "seed {seed}");
             assert!(b.mesh.positions.iter().flatten().all(|x| x.is_finite()));
-            let min_y = b.mesh.positions.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+            let min_y = b
+                .mesh
+                .positions
+                .iter()
+                .map(|p| p[1])
+                .fold(f64::INFINITY, f64::min);
             assert_eq!(min_y, 0.0, "feet on the floor");
         }
     }
@@ -60,28 +81,49 @@ fn heights_and_proportions_over_1000_bodies() {
         assert!((1.45..=2.05).contains(&h), "seed {seed}: height {h}");
         let p = &b.mesh.positions;
         // top of the legs (hip joint level) over height: 0.44-0.56 in adults
-        let leg_top = (0..p.len()).filter(|&i| parts[i].is_leg()).map(|i| p[i][1]).fold(0.0, f64::max);
+        let leg_top = (0..p.len())
+            .filter(|&i| parts[i].is_leg())
+            .map(|i| p[i][1])
+            .fold(0.0, f64::max);
         let r = leg_top / h;
-        assert!((0.40..=0.58).contains(&r), "seed {seed}: leg top / height {r}");
+        assert!(
+            (0.40..=0.58).contains(&r),
+            "seed {seed}: leg top / height {r}"
+        );
         // shoulder breadth (trunk width above the armpits) over height: 0.17-0.29
         let arm_pit = 0.75 * h;
         let (lo, hi) = (0..p.len())
             .filter(|&i| parts[i] == BodyPart::Trunk && p[i][1] > arm_pit)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| (lo.min(p[i][0]), hi.max(p[i][0])));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
+                (lo.min(p[i][0]), hi.max(p[i][0]))
+            });
         let sb = (hi - lo) / h;
-        assert!((0.15..=0.30).contains(&sb), "seed {seed}: shoulder breadth / height {sb}");
+        assert!(
+            (0.15..=0.30).contains(&sb),
+            "seed {seed}: shoulder breadth / height {sb}"
+        );
         // hip breadth (widest trunk/leg point below the waist) over height
         let hip = (0..p.len())
-            .filter(|&i| matches!(parts[i], BodyPart::Trunk | BodyPart::LeftLeg | BodyPart::RightLeg) && p[i][1] < 0.6 * h && p[i][1] > 0.4 * h)
+            .filter(|&i| {
+                matches!(
+                    parts[i],
+                    BodyPart::Trunk | BodyPart::LeftLeg | BodyPart::RightLeg
+                ) && p[i][1] < 0.6 * h
+                    && p[i][1] > 0.4 * h
+            })
             .map(|i| p[i][0].abs())
             .fold(0.0, f64::max)
             * 2.0
             / h;
-        assert!((0.15..=0.30).contains(&hip), "seed {seed}: hip breadth / height {hip}");
+        assert!(
+            (0.15..=0.30).contains(&hip),
+            "seed {seed}: hip breadth / height {hip}"
+        );
         heights.push(h);
     }
     let mean = heights.iter().sum::<f64>() / heights.len() as f64;
-    let sd = (heights.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / heights.len() as f64).sqrt();
+    let sd =
+        (heights.iter().map(|h| (h - mean).powi(2)).sum::<f64>() / heights.len() as f64).sqrt();
     // adults of both sexes: mean about 1.70 m, spread about 0.09-0.10 m
     assert!((1.62..=1.78).contains(&mean), "mean height {mean}");
     assert!((0.05..=0.14).contains(&sd), "height sd {sd}");
@@ -114,13 +156,19 @@ fn arm_angle_on_the_mesh_matches_the_sampled_one() {
             let s = m.shoulder_landmark(side).position(&mesh.positions);
             let w = m.wrist_landmark(side).position(&mesh.positions);
             let measured = arm_angle_from_points(s, w);
-            assert!((measured - target).abs() < 1.0, "seed {seed} {side:?}: measured {measured}, sampled {target}");
+            assert!(
+                (measured - target).abs() < 1.0,
+                "seed {seed} {side:?}: measured {measured}, sampled {target}"
+            );
         }
         assert!((b.arm_angle_deg - target).abs() < 0.01);
         offsets.push(b.arm_offset_deg);
     }
     assert!(offsets.iter().all(|o| o.abs() <= 15.0));
-    assert!(offsets.iter().any(|&o| o > 7.0) && offsets.iter().any(|&o| o < -7.0), "offsets spread over ±15°");
+    assert!(
+        offsets.iter().any(|&o| o > 7.0) && offsets.iter().any(|&o| o < -7.0),
+        "offsets spread over ±15°"
+    );
     // the default angle is an A-pose
     assert!((35.0..=55.0).contains(&m.default_arm_angle_deg()));
 }
@@ -167,12 +215,23 @@ fn garmentcode_bodies_import_with_their_segmentation() {
     for name in ["mean_all", "mean_female", "mean_male"] {
         let mesh = read_obj_file(&dir.join(format!("{name}.obj"))).unwrap();
         let body = import_body(name, mesh, Some(&seg)).unwrap();
-        assert!(body.topology.is_closed_manifold(), "{name}: {:?}", body.topology);
-        assert_eq!(body.unlabelled_vertices, 17, "GarmentCode leaves 17 vertices unlabelled");
+        assert!(
+            body.topology.is_closed_manifold(),
+            "{name}: {:?}",
+            body.topology
+        );
+        assert_eq!(
+            body.unlabelled_vertices, 17,
+            "GarmentCode leaves 17 vertices unlabelled"
+        );
         assert!((1.5..1.9).contains(&body.height_m));
-        let arm = body.parts.iter().filter(|p| **p == BodyPart::LeftArm).count();
+        let arm = body
+            .parts
+            .iter()
+            .filter(|p| **p == BodyPart::LeftArm)
+            .count();
         assert!(arm >= 3094, "left arm vertices {arm}");
-        assert!(body.parts.iter().any(|p| *p == BodyPart::Internal));
+        assert!(body.parts.contains(&BodyPart::Internal));
     }
 }
 
@@ -182,37 +241,78 @@ fn bad_bodies_get_clear_errors() {
     let mesh = read_obj_file(&dir.join("mean_all.obj")).unwrap();
     // millimetres
     let mut mm = mesh.clone();
-    mm.positions.iter_mut().for_each(|p| p.iter_mut().for_each(|x| *x *= 1000.0));
+    mm.positions
+        .iter_mut()
+        .for_each(|p| p.iter_mut().for_each(|x| *x *= 1000.0));
     let e = import_body("mm.obj", mm, None).unwrap_err().to_string();
     assert!(e.contains("mm.obj") && e.contains("millimetres"), "{e}");
     // centimetres
     let mut cm = mesh.clone();
-    cm.positions.iter_mut().for_each(|p| p.iter_mut().for_each(|x| *x *= 100.0));
-    assert!(import_body("cm.obj", cm, None).unwrap_err().to_string().contains("centimetres"));
+    cm.positions
+        .iter_mut()
+        .for_each(|p| p.iter_mut().for_each(|x| *x *= 100.0));
+    assert!(import_body("cm.obj", cm, None)
+        .unwrap_err()
+        .to_string()
+        .contains("centimetres"));
     // z up
     let mut zup = mesh.clone();
-    zup.positions.iter_mut().for_each(|p| *p = [p[0], p[2], p[1]]);
-    assert!(import_body("z.obj", zup, None).unwrap_err().to_string().contains("y up"));
+    zup.positions
+        .iter_mut()
+        .for_each(|p| *p = [p[0], p[2], p[1]]);
+    assert!(import_body("z.obj", zup, None)
+        .unwrap_err()
+        .to_string()
+        .contains("y up"));
     // non-manifold: a face repeated three times on one edge
     let mut nm = mesh.clone();
     let f = nm.faces[0];
     nm.positions.push([0.0, 1.0, 0.5]);
     nm.faces.push([f[0], f[1], nm.positions.len() as u32 - 1]);
-    assert!(import_body("nm.obj", nm, None).unwrap_err().to_string().contains("not a 2-manifold"));
+    assert!(import_body("nm.obj", nm, None)
+        .unwrap_err()
+        .to_string()
+        .contains("not a 2-manifold"));
     // a segmentation for another topology
     let mut seg = BTreeMap::new();
     seg.insert("body".to_string(), vec![1_000_000u32]);
-    assert!(import_body("s.obj", mesh.clone(), Some(&seg)).unwrap_err().to_string().contains("another topology"));
+    assert!(import_body("s.obj", mesh.clone(), Some(&seg))
+        .unwrap_err()
+        .to_string()
+        .contains("another topology"));
     let mut seg = BTreeMap::new();
     seg.insert("tail".to_string(), vec![0u32]);
-    assert!(import_body("s.obj", mesh, Some(&seg)).unwrap_err().to_string().contains("unknown label"));
+    assert!(import_body("s.obj", mesh, Some(&seg))
+        .unwrap_err()
+        .to_string()
+        .contains("unknown label"));
     // non-triangle face and missing file
-    let e = parse_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n", Path::new("quad.obj")).unwrap_err().to_string();
-    assert!(e.contains("quad.obj:5") && e.contains("only triangles"), "{e}");
-    let e = read_obj_file(Path::new("/nonexistent/body.obj")).unwrap_err().to_string();
+    let e = parse_obj(
+        "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n",
+        Path::new("quad.obj"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("quad.obj:5") && e.contains("only triangles"),
+        "{e}"
+    );
+    let e = read_obj_file(Path::new("/nonexistent/body.obj"))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("/nonexistent/body.obj"), "{e}");
     // a broken model file
-    assert!(matches!(BodyModel::from_bytes(b"GGBODY\0\0short"), Err(BodyError::Model(_))));
-    let full = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/body_model/anny_adult_pca.ggbm")).unwrap();
-    assert!(BodyModel::from_bytes(&full[..full.len() - 10]).is_err(), "truncated model is rejected");
+    assert!(matches!(
+        BodyModel::from_bytes(b"GGBODY\0\0short"),
+        Err(BodyError::Model(_))
+    ));
+    let full = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data/body_model/anny_adult_pca.ggbm"
+    ))
+    .unwrap();
+    assert!(
+        BodyModel::from_bytes(&full[..full.len() - 10]).is_err(),
+        "truncated model is rejected"
+    );
 }

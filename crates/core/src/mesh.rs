@@ -113,7 +113,8 @@ impl TriMesh {
     pub fn topology(&self) -> Topology {
         let nv = self.positions.len();
         // directed edge -> count; undirected edge -> faces
-        let mut undirected: HashMap<(u32, u32), (u32, u32)> = HashMap::with_capacity(self.faces.len() * 2);
+        let mut undirected: HashMap<(u32, u32), (u32, u32)> =
+            HashMap::with_capacity(self.faces.len() * 2);
         let mut degenerate = 0;
         let mut referenced = vec![false; nv];
         for f in &self.faces {
@@ -241,7 +242,11 @@ pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 #[inline]
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 #[inline]
 pub fn norm(a: [f64; 3]) -> f64 {
@@ -254,7 +259,12 @@ mod tests {
 
     fn tetra() -> TriMesh {
         TriMesh::new(
-            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+                [0.0, 0.0, 1.0],
+            ],
             vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
         )
     }

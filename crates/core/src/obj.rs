@@ -17,20 +17,31 @@ pub enum ObjError {
         source: std::io::Error,
     },
     #[error("{path}:{line}: {message}")]
-    Parse { path: PathBuf, line: usize, message: String },
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
     #[error("{path}: no triangles")]
     Empty { path: PathBuf },
 }
 
 /// Reads an OBJ file into a triangle mesh.
 pub fn read_obj_file(path: &Path) -> Result<TriMesh, ObjError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ObjError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ObjError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse_obj(&text, path)
 }
 
 /// Parses OBJ text; `path` only names the source in errors.
 pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
-    let err = |line: usize, message: String| ObjError::Parse { path: path.to_path_buf(), line, message };
+    let err = |line: usize, message: String| ObjError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
     let mut positions = Vec::new();
     let mut faces = Vec::new();
     for (ln, raw) in text.lines().enumerate() {
@@ -41,10 +52,17 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
             Some("v") => {
                 let mut p = [0.0f64; 3];
                 for (k, slot) in p.iter_mut().enumerate() {
-                    let tok = it.next().ok_or_else(|| err(line_no, format!("vertex has {k} coordinates, expected 3")))?;
-                    *slot = tok.parse().map_err(|_| err(line_no, format!("bad vertex coordinate {tok:?}")))?;
+                    let tok = it.next().ok_or_else(|| {
+                        err(line_no, format!("vertex has {k} coordinates, expected 3"))
+                    })?;
+                    *slot = tok
+                        .parse()
+                        .map_err(|_| err(line_no, format!("bad vertex coordinate {tok:?}")))?;
                     if !slot.is_finite() {
-                        return Err(err(line_no, format!("vertex coordinate {tok:?} is not finite")));
+                        return Err(err(
+                            line_no,
+                            format!("vertex coordinate {tok:?} is not finite"),
+                        ));
                     }
                 }
                 positions.push(p);
@@ -60,11 +78,16 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
                 let mut f = [0u32; 3];
                 for (k, tok) in idx.iter().enumerate() {
                     let first = tok.split('/').next().unwrap_or("");
-                    let i: i64 = first.parse().map_err(|_| err(line_no, format!("bad face index {tok:?}")))?;
+                    let i: i64 = first
+                        .parse()
+                        .map_err(|_| err(line_no, format!("bad face index {tok:?}")))?;
                     let n = positions.len() as i64;
                     let resolved = if i > 0 { i - 1 } else { n + i };
                     if i == 0 || resolved < 0 || resolved >= n {
-                        return Err(err(line_no, format!("face index {i} out of range (1..={n} vertices so far)")));
+                        return Err(err(
+                            line_no,
+                            format!("face index {i} out of range (1..={n} vertices so far)"),
+                        ));
                     }
                     f[k] = resolved as u32;
                 }
@@ -74,7 +97,9 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
         }
     }
     if faces.is_empty() {
-        return Err(ObjError::Empty { path: path.to_path_buf() });
+        return Err(ObjError::Empty {
+            path: path.to_path_buf(),
+        });
     }
     Ok(TriMesh::new(positions, faces))
 }
@@ -117,8 +142,17 @@ mod tests {
 
     #[test]
     fn bad_numbers_and_ranges_are_rejected() {
-        assert!(parse_obj("v 0 x 0\n", Path::new("a")).unwrap_err().to_string().contains("a:1"));
-        assert!(parse_obj("v 0 0 0\nf 1 2 3\n", Path::new("a")).unwrap_err().to_string().contains("out of range"));
-        assert!(matches!(parse_obj("v 0 0 0\n", Path::new("a")), Err(ObjError::Empty { .. })));
+        assert!(parse_obj("v 0 x 0\n", Path::new("a"))
+            .unwrap_err()
+            .to_string()
+            .contains("a:1"));
+        assert!(parse_obj("v 0 0 0\nf 1 2 3\n", Path::new("a"))
+            .unwrap_err()
+            .to_string()
+            .contains("out of range"));
+        assert!(matches!(
+            parse_obj("v 0 0 0\n", Path::new("a")),
+            Err(ObjError::Empty { .. })
+        ));
     }
 }

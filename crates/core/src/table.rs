@@ -44,8 +44,18 @@ pub struct ColumnSpec {
 }
 
 impl ColumnSpec {
-    pub const fn new(name: &'static str, dtype: ColumnType, unit: &'static str, doc: &'static str) -> Self {
-        Self { name, dtype, unit, doc }
+    pub const fn new(
+        name: &'static str,
+        dtype: ColumnType,
+        unit: &'static str,
+        doc: &'static str,
+    ) -> Self {
+        Self {
+            name,
+            dtype,
+            unit,
+            doc,
+        }
     }
 }
 
@@ -67,19 +77,29 @@ pub type Row = BTreeMap<String, Value>;
 #[derive(Debug, thiserror::Error)]
 pub enum TableError {
     #[error("column `{column}`: expected {expected}, got {got:?}")]
-    Type { column: String, expected: &'static str, got: Value },
+    Type {
+        column: String,
+        expected: &'static str,
+        got: Value,
+    },
     #[error("row has column `{0}` that the table does not declare")]
     Undeclared(String),
     #[error(transparent)]
     Polars(#[from] PolarsError),
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
 }
 
 /// Builds a DataFrame with exactly the declared columns, in their order. Missing values are null.
 pub fn rows_to_dataframe(columns: &[ColumnSpec], rows: &[Row]) -> Result<DataFrame, TableError> {
     for row in rows {
-        if let Some(k) = row.keys().find(|k| !columns.iter().any(|c| c.name == k.as_str())) {
+        if let Some(k) = row
+            .keys()
+            .find(|k| !columns.iter().any(|c| c.name == k.as_str()))
+        {
             return Err(TableError::Undeclared(k.clone()));
         }
     }
@@ -165,7 +185,10 @@ pub fn dataframe_to_parquet(df: &mut DataFrame) -> Result<Vec<u8>, TableError> {
 
 /// Reads a Parquet file into a DataFrame.
 pub fn read_parquet(path: &Path) -> Result<DataFrame, TableError> {
-    let file = std::fs::File::open(path).map_err(|source| TableError::Io { path: path.display().to_string(), source })?;
+    let file = std::fs::File::open(path).map_err(|source| TableError::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
     Ok(ParquetReader::new(file).finish()?)
 }
 
@@ -188,7 +211,14 @@ mod tests {
             let mut r = Row::new();
             r.insert("id".into(), Value::Str(format!("s{i}")));
             r.insert("n".into(), Value::I64(i));
-            r.insert("x".into(), if i == 1 { Value::Null } else { Value::F64(i as f64 * 0.5) });
+            r.insert(
+                "x".into(),
+                if i == 1 {
+                    Value::Null
+                } else {
+                    Value::F64(i as f64 * 0.5)
+                },
+            );
             r.insert("ok".into(), Value::Bool(i % 2 == 0));
             r.insert("w".into(), Value::F64List(vec![i as f64; i as usize + 1]));
             rows.push(r);
@@ -201,7 +231,13 @@ mod tests {
         let back = read_parquet(&p).unwrap();
         assert_eq!(back.height(), 3);
         assert_eq!(back.column("x").unwrap().null_count(), 1);
-        let w = back.column("w").unwrap().list().unwrap().get_as_series(2).unwrap();
+        let w = back
+            .column("w")
+            .unwrap()
+            .list()
+            .unwrap()
+            .get_as_series(2)
+            .unwrap();
         assert_eq!(w.len(), 3);
         assert!(back.equals_missing(&df));
     }
@@ -210,9 +246,15 @@ mod tests {
     fn wrong_types_and_undeclared_columns_are_errors() {
         let mut r = Row::new();
         r.insert("n".into(), Value::Str("x".into()));
-        assert!(matches!(rows_to_dataframe(COLS, &[r]), Err(TableError::Type { .. })));
+        assert!(matches!(
+            rows_to_dataframe(COLS, &[r]),
+            Err(TableError::Type { .. })
+        ));
         let mut r = Row::new();
         r.insert("zzz".into(), Value::I64(1));
-        assert!(matches!(rows_to_dataframe(COLS, &[r]), Err(TableError::Undeclared(_))));
+        assert!(matches!(
+            rows_to_dataframe(COLS, &[r]),
+            Err(TableError::Undeclared(_))
+        ));
     }
 }

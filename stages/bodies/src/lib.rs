@@ -5,12 +5,15 @@
 use anyhow::{bail, Context};
 use garmentgen_body::import::import_body;
 use garmentgen_body::part::{garmentcode_segmentation_json, segmentation_json};
-use garmentgen_body::sample::{mean_body, sample_body, SampledBody, SamplerConfig, ShapeDistribution};
+use garmentgen_body::sample::{
+    mean_body, sample_body, SampledBody, SamplerConfig, ShapeDistribution,
+};
 use garmentgen_body::{BodyModel, BodyPart};
 use garmentgen_core::artifact::hash_bytes;
 use garmentgen_core::obj::{read_obj_file, write_obj};
 use garmentgen_core::stage::{
-    is_valid_sample_id, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, Stage, TableSpec,
+    is_valid_sample_id, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext,
+    SampleOutput, SamplePlan, Stage, TableSpec,
 };
 use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
 use serde::{Deserialize, Serialize};
@@ -96,15 +99,21 @@ pub struct BodiesStage {
     mean_import: Option<ResolvedImport>,
 }
 
-fn resolve_import(spec: &ImportSpec, field: &str, base_dir: &Path) -> anyhow::Result<ResolvedImport> {
+fn resolve_import(
+    spec: &ImportSpec,
+    field: &str,
+    base_dir: &Path,
+) -> anyhow::Result<ResolvedImport> {
     let obj = base_dir.join(&spec.obj);
     let mut hasher = blake3::Hasher::new();
-    let bytes = std::fs::read(&obj).with_context(|| format!("{field}.obj: cannot read {}", obj.display()))?;
+    let bytes = std::fs::read(&obj)
+        .with_context(|| format!("{field}.obj: cannot read {}", obj.display()))?;
     hasher.update(&bytes);
     let segmentation = match &spec.segmentation {
         Some(s) => {
             let p = base_dir.join(s);
-            let b = std::fs::read(&p).with_context(|| format!("{field}.segmentation: cannot read {}", p.display()))?;
+            let b = std::fs::read(&p)
+                .with_context(|| format!("{field}.segmentation: cannot read {}", p.display()))?;
             hasher.update(&b);
             Some(p)
         }
@@ -112,12 +121,22 @@ fn resolve_import(spec: &ImportSpec, field: &str, base_dir: &Path) -> anyhow::Re
     };
     let id = match &spec.id {
         Some(id) => id.clone(),
-        None => obj.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        None => obj
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default(),
     };
     if !is_valid_sample_id(&id) {
-        bail!("{field}: {id:?} is not a usable sample id (letters, digits, '-', '_', '.'); set `id`");
+        bail!(
+            "{field}: {id:?} is not a usable sample id (letters, digits, '-', '_', '.'); set `id`"
+        );
     }
-    Ok(ResolvedImport { id, obj, segmentation, content_hash: hasher.finalize().to_hex().to_string() })
+    Ok(ResolvedImport {
+        id,
+        obj,
+        segmentation,
+        content_hash: hasher.finalize().to_hex().to_string(),
+    })
 }
 
 impl BodiesStage {
@@ -127,26 +146,39 @@ impl BodiesStage {
             EMBEDDED_MODEL.to_vec()
         } else {
             let p = base_dir.join(&params.model);
-            std::fs::read(&p).with_context(|| format!("stages.bodies.model: cannot read {}", p.display()))?
+            std::fs::read(&p)
+                .with_context(|| format!("stages.bodies.model: cannot read {}", p.display()))?
         };
         let model = BodyModel::from_bytes(&bytes).context("stages.bodies.model")?;
         let distribution = match params.distribution.as_str() {
-            "empirical" => ShapeDistribution::Empirical { bandwidth: params.bandwidth },
-            "gaussian" => ShapeDistribution::Gaussian { sigma: params.sigma },
-            other => bail!("stages.bodies.distribution: {other:?}; expected \"empirical\" or \"gaussian\""),
+            "empirical" => ShapeDistribution::Empirical {
+                bandwidth: params.bandwidth,
+            },
+            "gaussian" => ShapeDistribution::Gaussian {
+                sigma: params.sigma,
+            },
+            other => bail!(
+                "stages.bodies.distribution: {other:?}; expected \"empirical\" or \"gaussian\""
+            ),
         };
         if !(params.bandwidth >= 0.0 && params.sigma >= 0.0) {
             bail!("stages.bodies.bandwidth and sigma must be >= 0");
         }
         if !(0.0..=45.0).contains(&params.arm_angle_range_deg) {
-            bail!("stages.bodies.arm_angle_range_deg: {} is outside [0, 45]", params.arm_angle_range_deg);
+            bail!(
+                "stages.bodies.arm_angle_range_deg: {} is outside [0, 45]",
+                params.arm_angle_range_deg
+            );
         }
         let [lo, hi] = params.height_range_m;
         if !(lo > 0.0 && lo < hi) {
             bail!("stages.bodies.height_range_m: [{lo}, {hi}] is not an increasing range of positive heights (metres)");
         }
         if !matches!(params.source.as_str(), "model" | "import") {
-            bail!("stages.bodies.source: {:?}; expected \"model\" or \"import\"", params.source);
+            bail!(
+                "stages.bodies.source: {:?}; expected \"model\" or \"import\"",
+                params.source
+            );
         }
         if params.source == "import" && params.import.is_empty() {
             bail!("stages.bodies.source = \"import\" but stages.bodies.import lists no bodies");
@@ -160,30 +192,61 @@ impl BodiesStage {
         let mut seen = std::collections::HashSet::new();
         for imp in &imports {
             if imp.id == MEAN_ID || !seen.insert(imp.id.clone()) {
-                bail!("stages.bodies.import: sample id {:?} is used twice (or is reserved); set `id`", imp.id);
+                bail!(
+                    "stages.bodies.import: sample id {:?} is used twice (or is reserved); set `id`",
+                    imp.id
+                );
             }
         }
-        let mean_import = params.mean.as_ref().map(|m| resolve_import(m, "stages.bodies.mean", base_dir)).transpose()?;
+        let mean_import = params
+            .mean
+            .as_ref()
+            .map(|m| resolve_import(m, "stages.bodies.mean", base_dir))
+            .transpose()?;
         let sampler = SamplerConfig {
             distribution,
             arm_angle_range_deg: params.arm_angle_range_deg,
             height_range_m: (lo, hi),
             max_draws: params.max_draws,
         };
-        Ok(Self { model_hash: hash_bytes(&bytes), params, model, sampler, imports, mean_import })
+        Ok(Self {
+            model_hash: hash_bytes(&bytes),
+            params,
+            model,
+            sampler,
+            imports,
+            mean_import,
+        })
     }
 
     pub fn model(&self) -> &BodyModel {
         &self.model
     }
 
-    fn outputs(&self, id: &str, mesh: &garmentgen_core::TriMesh, parts: &[BodyPart], header: Vec<String>, meta: serde_json::Value) -> anyhow::Result<Vec<OutputFile>> {
-        let _ = id;
+    fn outputs(
+        &self,
+        mesh: &garmentgen_core::TriMesh,
+        parts: &[BodyPart],
+        header: Vec<String>,
+        meta: serde_json::Value,
+    ) -> anyhow::Result<Vec<OutputFile>> {
         Ok(vec![
-            OutputFile { name: "body.obj".into(), bytes: write_obj(mesh, &header).into_bytes() },
-            OutputFile { name: "segmentation.json".into(), bytes: serde_json::to_vec(&segmentation_json(parts))? },
-            OutputFile { name: "segmentation_ggg.json".into(), bytes: serde_json::to_vec(&garmentcode_segmentation_json(parts))? },
-            OutputFile { name: "meta.json".into(), bytes: serde_json::to_vec_pretty(&meta)? },
+            OutputFile {
+                name: "body.obj".into(),
+                bytes: write_obj(mesh, &header).into_bytes(),
+            },
+            OutputFile {
+                name: "segmentation.json".into(),
+                bytes: serde_json::to_vec(&segmentation_json(parts))?,
+            },
+            OutputFile {
+                name: "segmentation_ggg.json".into(),
+                bytes: serde_json::to_vec(&garmentcode_segmentation_json(parts))?,
+            },
+            OutputFile {
+                name: "meta.json".into(),
+                bytes: serde_json::to_vec_pretty(&meta)?,
+            },
         ])
     }
 
@@ -191,14 +254,24 @@ impl BodiesStage {
         let mesh = read_obj_file(&imp.obj)?;
         let seg: Option<BTreeMap<String, Vec<u32>>> = match &imp.segmentation {
             Some(p) => {
-                let text = std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?;
-                Some(serde_json::from_str(&text).with_context(|| format!("{}: not a segmentation {{label: [vertex, ...]}}", p.display()))?)
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("cannot read {}", p.display()))?;
+                Some(serde_json::from_str(&text).with_context(|| {
+                    format!(
+                        "{}: not a segmentation {{label: [vertex, ...]}}",
+                        p.display()
+                    )
+                })?)
             }
             None => None,
         };
         let body = import_body(&imp.obj.display().to_string(), mesh, seg.as_ref())?;
         let header = vec![
-            format!("garmentgen body {} imported from {}", imp.id, imp.obj.display()),
+            format!(
+                "garmentgen body {} imported from {}",
+                imp.id,
+                imp.obj.display()
+            ),
             "units: metres, y up, feet on y = 0, facing +z".into(),
         ];
         let meta = json!({
@@ -206,20 +279,38 @@ impl BodiesStage {
             "height_m": body.height_m, "floor_shift_m": body.floor_shift_m,
             "boundary_edges": body.topology.boundary_edges, "unlabelled_vertices": body.unlabelled_vertices,
         });
-        let files = self.outputs(&imp.id, &body.mesh, &body.parts, header, meta)?;
+        let files = self.outputs(&body.mesh, &body.parts, header, meta)?;
         let mut row = base_row(&imp.id, kind);
         row.insert("height_m".into(), Value::F64(body.height_m));
-        row.insert("vertices".into(), Value::I64(body.mesh.positions.len() as i64));
+        row.insert(
+            "vertices".into(),
+            Value::I64(body.mesh.positions.len() as i64),
+        );
         row.insert("faces".into(), Value::I64(body.mesh.faces.len() as i64));
-        row.insert("closed".into(), Value::Bool(body.topology.is_closed_manifold()));
-        row.insert("source_obj".into(), Value::Str(imp.obj.display().to_string()));
+        row.insert(
+            "closed".into(),
+            Value::Bool(body.topology.is_closed_manifold()),
+        );
+        row.insert(
+            "source_obj".into(),
+            Value::Str(imp.obj.display().to_string()),
+        );
         row.insert("draws".into(), Value::I64(1));
         Ok(SampleOutput { files, row })
     }
 
-    fn run_sampled(&self, id: &str, kind: &str, seed: Option<u64>, body: SampledBody) -> anyhow::Result<SampleOutput> {
+    fn run_sampled(
+        &self,
+        id: &str,
+        kind: &str,
+        seed: Option<u64>,
+        body: SampledBody,
+    ) -> anyhow::Result<SampleOutput> {
         let header = vec![
-            format!("garmentgen body {id} ({kind}) from {}", self.model.meta.source),
+            format!(
+                "garmentgen body {id} ({kind}) from {}",
+                self.model.meta.source
+            ),
             "units: metres, y up, feet on y = 0, facing +z".into(),
             format!("arm_pose_angle {:.4} deg", body.arm_angle_deg),
         ];
@@ -230,22 +321,34 @@ impl BodiesStage {
             "arm_offset_deg": body.arm_offset_deg, "shoulder_rotation_deg": body.shoulder_rotation_deg,
             "height_m": body.height_m, "rejected_draws": body.rejected,
         });
-        let files = self.outputs(id, &body.mesh, self.model.parts(), header, meta)?;
+        let files = self.outputs(&body.mesh, self.model.parts(), header, meta)?;
         let mut row = base_row(id, kind);
         if let Some(s) = seed {
             row.insert("seed".into(), Value::I64(s as i64));
         }
-        row.insert("shape_coefficients".into(), Value::F64List(body.coefficients.clone()));
+        row.insert(
+            "shape_coefficients".into(),
+            Value::F64List(body.coefficients.clone()),
+        );
         row.insert("arm_angle_deg".into(), Value::F64(body.arm_angle_deg));
-        row.insert("arm_angle_left_deg".into(), Value::F64(body.arm_angle_left_deg));
+        row.insert(
+            "arm_angle_left_deg".into(),
+            Value::F64(body.arm_angle_left_deg),
+        );
         row.insert("arm_offset_deg".into(), Value::F64(body.arm_offset_deg));
         row.insert("height_m".into(), Value::F64(body.height_m));
-        row.insert("vertices".into(), Value::I64(body.mesh.positions.len() as i64));
+        row.insert(
+            "vertices".into(),
+            Value::I64(body.mesh.positions.len() as i64),
+        );
         row.insert("faces".into(), Value::I64(body.mesh.faces.len() as i64));
         row.insert("closed".into(), Value::Bool(true));
         row.insert("draws".into(), Value::I64(body.rejected.len() as i64 + 1));
         if !body.rejected.is_empty() {
-            row.insert("rejected_draws".into(), Value::Str(body.rejected.join("; ")));
+            row.insert(
+                "rejected_draws".into(),
+                Value::Str(body.rejected.join("; ")),
+            );
         }
         Ok(SampleOutput { files, row })
     }
@@ -255,8 +358,14 @@ fn base_row(id: &str, kind: &str) -> Row {
     let mut row = Row::new();
     row.insert("sample_id".into(), Value::Str(id.into()));
     row.insert("kind".into(), Value::Str(kind.into()));
-    row.insert("mesh_path".into(), Value::Str(format!("bodies/{id}/body.obj")));
-    row.insert("segmentation_path".into(), Value::Str(format!("bodies/{id}/segmentation.json")));
+    row.insert(
+        "mesh_path".into(),
+        Value::Str(format!("bodies/{id}/body.obj")),
+    );
+    row.insert(
+        "segmentation_path".into(),
+        Value::Str(format!("bodies/{id}/segmentation.json")),
+    );
     row
 }
 
@@ -335,12 +444,20 @@ impl Stage for BodiesStage {
             for i in 0..ctx.dataset_size {
                 let id = format!("{i:05}");
                 let seed = sample_seed(ctx.seed, "bodies", &id);
-                plans.push(SamplePlan { id, inputs: vec![], params: json!({"kind": "sampled", "seed": seed}) });
+                plans.push(SamplePlan {
+                    id,
+                    inputs: vec![],
+                    params: json!({"kind": "sampled", "seed": seed}),
+                });
             }
         }
         Ok(plans)
     }
-    fn run_sample(&self, sample: &SamplePlan, _ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+    fn run_sample(
+        &self,
+        sample: &SamplePlan,
+        _ctx: &SampleContext,
+    ) -> anyhow::Result<SampleOutput> {
         let kind = sample.params["kind"].as_str().unwrap_or_default();
         match kind {
             "mean" => match &self.mean_import {
@@ -348,11 +465,17 @@ impl Stage for BodiesStage {
                 None => self.run_sampled(&sample.id, "mean", None, mean_body(&self.model)),
             },
             "imported" => {
-                let imp = self.imports.iter().find(|i| i.id == sample.id).context("import vanished from the plan")?;
+                let imp = self
+                    .imports
+                    .iter()
+                    .find(|i| i.id == sample.id)
+                    .context("import vanished from the plan")?;
                 self.run_import(imp, "imported")
             }
             "sampled" => {
-                let seed = sample.params["seed"].as_u64().context("sampled body without seed")?;
+                let seed = sample.params["seed"]
+                    .as_u64()
+                    .context("sampled body without seed")?;
                 let body = sample_body(&self.model, &self.sampler, seed)?;
                 self.run_sampled(&sample.id, "sampled", Some(seed), body)
             }
