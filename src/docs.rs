@@ -3,6 +3,24 @@
 
 use crate::runner::ledger::LEDGER_COLUMNS;
 use crate::runner::Pipeline;
+use garmentgen_core::table::ColumnSpec;
+
+const COLUMN_HEADER: &str = "| column | type | unit | meaning |\n|---|---|---|---|\n";
+
+fn column_rows(columns: &[ColumnSpec]) -> String {
+    columns
+        .iter()
+        .map(|c| {
+            format!(
+                "| `{}` | {} | {} | {} |\n",
+                c.name,
+                c.dtype.parquet_name(),
+                c.unit,
+                c.doc
+            )
+        })
+        .collect()
+}
 
 /// Markdown tables of every stage's files and table columns, and of the ledger.
 pub fn columns_markdown(p: &Pipeline) -> String {
@@ -14,27 +32,14 @@ pub fn columns_markdown(p: &Pipeline) -> String {
         for f in st.files() {
             s += &format!("| `{}` | {} |\n", f.name, f.doc);
         }
-        s += &format!("\n`{name}/{}`, one row per finished sample:\n\n| column | type | unit | meaning |\n|---|---|---|---|\n", t.file);
-        for c in &t.columns {
-            s += &format!(
-                "| `{}` | {} | {} | {} |\n",
-                c.name,
-                c.dtype.parquet_name(),
-                c.unit,
-                c.doc
-            );
-        }
+        s += &format!(
+            "\n`{name}/{}`, one row per finished sample:\n\n{COLUMN_HEADER}",
+            t.file
+        );
+        s += &column_rows(&t.columns);
         s += "\n";
     }
-    s += "### `.garmentgen/ledger/<stage>.parquet`\n\n| column | type | unit | meaning |\n|---|---|---|---|\n";
-    for c in LEDGER_COLUMNS {
-        s += &format!(
-            "| `{}` | {} | {} | {} |\n",
-            c.name,
-            c.dtype.parquet_name(),
-            c.unit,
-            c.doc
-        );
-    }
+    s += &format!("### `.garmentgen/ledger/<stage>.parquet`\n\n{COLUMN_HEADER}");
+    s += &column_rows(LEDGER_COLUMNS);
     s
 }
