@@ -16,7 +16,7 @@ use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe};
 use ledger::{Ledger, LedgerEntry, Status};
 use pool::{Event, Job, Outcome};
 use std::collections::{BTreeMap, HashMap};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
@@ -351,7 +351,8 @@ impl Pipeline {
             let mut jobs = Vec::new();
             for s in &planned {
                 match s.decision {
-                    Decision::UpToDate | Decision::KeptFailure => summary.skipped += 1,
+                    Decision::UpToDate => summary.skipped += 1,
+                    Decision::KeptFailure => summary.failed += 1,
                     Decision::Waiting => summary.waiting += 1,
                     _ => jobs.push(Job {
                         plan: s.plan.clone(),
@@ -359,10 +360,6 @@ impl Pipeline {
                     }),
                 }
             }
-            summary.failed = planned
-                .iter()
-                .filter(|s| s.decision == Decision::KeptFailure)
-                .count();
             let workers = if opts.jobs == 0 {
                 std::thread::available_parallelism()
                     .map(|n| n.get())
@@ -607,9 +604,4 @@ pub fn format_summary(summaries: &[StageSummary], total: Duration) -> String {
     }
     s += &format!("total wall time {:.2} s\n", total.as_secs_f64());
     s
-}
-
-/// The dataset root's state folder.
-pub fn state_dir(root: &Path) -> PathBuf {
-    root.join(".garmentgen")
 }
