@@ -70,6 +70,71 @@ impl TriMesh {
         (lo, hi)
     }
 
+    /// One step of Loop subdivision (Loop 1987): every triangle becomes four, new edge points
+    /// are 3/8 of the edge's ends plus 1/8 of the two opposite vertices, old vertices move to
+    /// Warren's weights. Vertices and edges on a boundary keep midpoints and positions.
+    pub fn loop_subdivide(&self) -> TriMesh {
+        let nv = self.positions.len();
+        let mut edge_index: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut opposite: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+        for f in &self.faces {
+            for e in 0..3 {
+                let (a, b, c) = (f[e], f[(e + 1) % 3], f[(e + 2) % 3]);
+                opposite.entry((a.min(b), a.max(b))).or_default().push(c);
+            }
+        }
+        let mut positions = self.positions.clone();
+        let neighbours = self.vertex_neighbours();
+        let mut on_boundary = vec![false; nv];
+        for (&(a, b), opp) in &opposite {
+            if opp.len() != 2 {
+                on_boundary[a as usize] = true;
+                on_boundary[b as usize] = true;
+            }
+        }
+        for v in 0..nv {
+            let ring = &neighbours[v];
+            let n = ring.len();
+            if n < 3 || on_boundary[v] {
+                continue;
+            }
+            let nf = n as f64;
+            let t = 3.0 / 8.0 + 0.25 * (2.0 * std::f64::consts::PI / nf).cos();
+            let beta = (5.0 / 8.0 - t * t) / nf;
+            let mut p = scale(self.positions[v], 1.0 - nf * beta);
+            for &u in ring {
+                p = add(p, scale(self.positions[u as usize], beta));
+            }
+            positions[v] = p;
+        }
+        let mut keys: Vec<&(u32, u32)> = opposite.keys().collect();
+        keys.sort();
+        for &&(a, b) in &keys {
+            let pa = self.positions[a as usize];
+            let pb = self.positions[b as usize];
+            let opp = &opposite[&(a, b)];
+            let p = if opp.len() == 2 {
+                let pc = self.positions[opp[0] as usize];
+                let pd = self.positions[opp[1] as usize];
+                add(scale(add(pa, pb), 3.0 / 8.0), scale(add(pc, pd), 1.0 / 8.0))
+            } else {
+                scale(add(pa, pb), 0.5)
+            };
+            edge_index.insert((a, b), positions.len() as u32);
+            positions.push(p);
+        }
+        let mid = |a: u32, b: u32| edge_index[&(a.min(b), a.max(b))];
+        let mut faces = Vec::with_capacity(self.faces.len() * 4);
+        for &[a, b, c] in &self.faces {
+            let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+            faces.push([a, ab, ca]);
+            faces.push([ab, b, bc]);
+            faces.push([ca, bc, c]);
+            faces.push([ab, bc, ca]);
+        }
+        TriMesh { positions, faces }
+    }
+
     /// Total surface area.
     pub fn area(&self) -> f64 {
         self.faces
