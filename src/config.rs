@@ -61,6 +61,8 @@ impl Default for RunnerConfig {
 pub struct StagesConfig {
     #[serde(default)]
     pub bodies: garmentgen_stage_bodies::BodiesParams,
+    #[serde(default)]
+    pub measurements: garmentgen_stage_measurements::MeasurementsParams,
 }
 
 /// A loaded configuration and where it came from.

@@ -3,6 +3,7 @@
 //! The root package is the runner and the command line: [`config`] reads pipeline.toml,
 //! [`registry`] builds the stages it names, [`runner`] brings their artifacts up to date.
 
+pub mod bench;
 pub mod config;
 pub mod docs;
 pub mod registry;

@@ -44,6 +44,31 @@ enum Command {
     DefaultConfig,
     /// Print the dataset's files and columns as Markdown.
     Docs,
+    /// Measure body meshes (OBJ, metres, y up, A-pose): print GarmentCode's body YAML for each.
+    Measure {
+        objs: Vec<PathBuf>,
+        /// Which thigh leg_circ reports: right, min or max.
+        #[arg(long, default_value = "right")]
+        leg_circ: String,
+        /// Print the landmarks too (metres, the mesh's frame), as YAML comments.
+        #[arg(long)]
+        landmarks: bool,
+    },
+    /// Benchmarks; speed is measured here, never in tests.
+    Bench {
+        #[command(subcommand)]
+        what: BenchTarget,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchTarget {
+    /// Time per body of the measurement procedure over bodies sampled from the embedded model.
+    Measurements {
+        /// Bodies to sample and measure.
+        #[arg(long, default_value_t = 100)]
+        bodies: usize,
+    },
 }
 
 fn main() {
@@ -62,6 +87,25 @@ fn real_main() -> anyhow::Result<()> {
     if let Command::DefaultConfig = cli.command {
         print!("{}", garmentgen::config::DEFAULT_PIPELINE_TOML);
         return Ok(());
+    }
+    match &cli.command {
+        Command::Measure {
+            objs,
+            leg_circ,
+            landmarks,
+        } => return measure(objs, leg_circ, *landmarks),
+        Command::Bench {
+            what: BenchTarget::Measurements { bodies },
+        } => {
+            let model =
+                garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL)?;
+            print!(
+                "{}",
+                garmentgen::bench::bench_measurements(&model, *bodies).report()
+            );
+            return Ok(());
+        }
+        _ => {}
     }
     let cfg = load_config(cli.config.as_deref())?;
     let pipeline = build_pipeline(&cfg, cli.out.clone())?;
@@ -131,7 +175,44 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Docs => print!("{}", garmentgen::docs::columns_markdown(&pipeline)),
-        Command::DefaultConfig => unreachable!(),
+        Command::DefaultConfig | Command::Measure { .. } | Command::Bench { .. } => unreachable!(),
+    }
+    Ok(())
+}
+
+fn measure(objs: &[PathBuf], leg_circ: &str, landmarks: bool) -> anyhow::Result<()> {
+    let rule = garmentgen_measure::LegCircRule::parse(leg_circ)
+        .with_context(|| format!("--leg-circ {leg_circ:?}: expected right, min or max"))?;
+    let options = garmentgen_measure::MeasureOptions { leg_circ: rule };
+    let mut failed = 0;
+    for obj in objs {
+        let result = garmentgen_core::obj::read_obj_file(obj)
+            .map_err(anyhow::Error::from)
+            .and_then(|mesh| Ok(garmentgen_measure::measure_body_with(&mesh, &options)?));
+        match result {
+            Ok(m) => {
+                let mut comment = format!(
+                    "{} (cm, degrees; leg_circ: {leg_circ} thigh)",
+                    obj.display()
+                );
+                if landmarks {
+                    for (name, p) in &m.landmarks {
+                        comment.push_str(&format!(
+                            "\nlandmark {name}: [{:.5}, {:.5}, {:.5}]",
+                            p[0], p[1], p[2]
+                        ));
+                    }
+                }
+                print!("{}", m.garmentcode_yaml(&comment));
+            }
+            Err(e) => {
+                failed += 1;
+                eprintln!("error: {}: {e:#}", obj.display());
+            }
+        }
+    }
+    if failed > 0 {
+        anyhow::bail!("{failed} of {} bodies could not be measured", objs.len());
     }
     Ok(())
 }

@@ -5,6 +5,7 @@ use crate::runner::Pipeline;
 use anyhow::Context;
 use garmentgen_core::stage::Stage;
 use garmentgen_stage_bodies::BodiesStage;
+use garmentgen_stage_measurements::MeasurementsStage;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -13,7 +14,9 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     let base = &cfg.base_dir;
     let bodies = BodiesStage::new(cfg.config.stages.bodies.clone(), base)
         .with_context(|| cfg.source.clone())?;
-    Ok(vec![Arc::new(bodies)])
+    let measurements = MeasurementsStage::new(cfg.config.stages.measurements.clone())
+        .with_context(|| cfg.source.clone())?;
+    Ok(vec![Arc::new(bodies), Arc::new(measurements)])
 }
 
 /// The pipeline over `out` (or the configured dataset root).

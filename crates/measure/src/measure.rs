@@ -1,0 +1,1300 @@
+//! The measurement procedure: landmarks found geometrically on cross-section sweeps, then
+//! every measurement GarmentCode's garment programs read.
+
+use garmentgen_core::mesh::{norm, sub};
+use garmentgen_core::TriMesh;
+
+use crate::curve::{clip, crossings, horizontal_girth, parabola_vertex, partial_hull_length, xz};
+use crate::frame::body_frame;
+use crate::geodesic::{distances_from_point, vertex_faces};
+use crate::hull::{area_centroid, contains, convex_hull};
+use crate::section::{Loop, SectionIndex, Slabs};
+use crate::MeasureError;
+
+/// Step of the landmark sweeps (metres).
+pub const SWEEP_STEP_M: f64 = 0.005;
+/// Half-width of the window a girth plane is shifted within, and its step (metres).
+pub const PLANE_SEARCH_M: f64 = 0.02;
+pub const PLANE_STEP_M: f64 = 0.005;
+
+/// GarmentCode's body keys, in the order of its YAML (sorted), with their unit.
+pub const GARMENTCODE_KEYS: [(&str, Unit); 26] = [
+    ("arm_length", Unit::Cm),
+    ("arm_pose_angle", Unit::Deg),
+    ("armscye_depth", Unit::Cm),
+    ("back_width", Unit::Cm),
+    ("bum_points", Unit::Cm),
+    ("bust", Unit::Cm),
+    ("bust_line", Unit::Cm),
+    ("bust_points", Unit::Cm),
+    ("crotch_hip_diff", Unit::Cm),
+    ("head_l", Unit::Cm),
+    ("height", Unit::Cm),
+    ("hip_back_width", Unit::Cm),
+    ("hip_inclination", Unit::Deg),
+    ("hips", Unit::Cm),
+    ("hips_line", Unit::Cm),
+    ("leg_circ", Unit::Cm),
+    ("neck_w", Unit::Cm),
+    ("shoulder_incl", Unit::Deg),
+    ("shoulder_w", Unit::Cm),
+    ("underbust", Unit::Cm),
+    ("vert_bust_line", Unit::Cm),
+    ("waist", Unit::Cm),
+    ("waist_back_width", Unit::Cm),
+    ("waist_line", Unit::Cm),
+    ("waist_over_bust_line", Unit::Cm),
+    ("wrist", Unit::Cm),
+];
+
+/// Measurements we add to GarmentCode's set (not written to its YAML).
+pub const EXTRA_KEYS: [(&str, Unit); 3] = [
+    ("leg_circ_left", Unit::Cm),
+    ("leg_circ_right", Unit::Cm),
+    ("arm_pose_angle_left", Unit::Deg),
+];
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    Cm,
+    Deg,
+}
+
+impl Unit {
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Cm => "cm",
+            Unit::Deg => "deg",
+        }
+    }
+}
+
+/// The landmarks, in output order.
+pub const LANDMARK_NAMES: [&str; 22] = [
+    "crotch_point",
+    "underarm_left",
+    "underarm_right",
+    "shoulder_left",
+    "shoulder_right",
+    "neck_left",
+    "neck_right",
+    "nape_of_neck",
+    "bust_left",
+    "bust_right",
+    "bust_side_left",
+    "bust_side_right",
+    "waist_side_left",
+    "waist_side_right",
+    "mid_waist_back",
+    "hips_side_left",
+    "hips_side_right",
+    "bum_left",
+    "bum_right",
+    "wrist_left",
+    "wrist_right",
+    "head_top",
+];
+
+/// Measurements of one body: values in cm and degrees, landmarks in the input mesh's frame
+/// (metres).
+#[derive(Clone, Debug)]
+pub struct BodyMeasurements {
+    pub values: Vec<(&'static str, f64)>,
+    pub landmarks: Vec<(&'static str, [f64; 3])>,
+    /// Heights (m, input frame) of the planes of the girths: waist, bust, underbust, hips, thigh.
+    pub planes: Vec<(&'static str, f64)>,
+    /// Yaw (degrees) that turned the body to face +z.
+    pub yaw_deg: f64,
+}
+
+impl BodyMeasurements {
+    pub fn get(&self, key: &str) -> Option<f64> {
+        self.values.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
+    }
+    pub fn landmark(&self, key: &str) -> Option<[f64; 3]> {
+        self.landmarks
+            .iter()
+            .find(|(k, _)| *k == key)
+            .map(|(_, v)| *v)
+    }
+
+    /// GarmentCode's body YAML: a `body:` map sorted by key, 6 significant digits.
+    pub fn garmentcode_yaml(&self, comment: &str) -> String {
+        let mut out = String::new();
+        for line in comment.lines() {
+            out.push_str(&format!("# {line}\n"));
+        }
+        out.push_str("body:\n");
+        for (key, _) in GARMENTCODE_KEYS {
+            let v = self.get(key).unwrap_or(-1.0);
+            out.push_str(&format!("  {key}: {}\n", six_significant(v)));
+        }
+        out
+    }
+}
+
+fn six_significant(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = 6 - 1 - v.abs().log10().floor() as i32;
+    let s = format!("{:.*}", digits.max(0) as usize, v);
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// The body in its canonical frame, with what the sweeps found so far.
+struct Body<'a> {
+    index: SectionIndex<'a>,
+    y0: f64,
+    /// Vertical axis of the trunk: (x, z) of the pelvis section's centroid.
+    axis: [f64; 2],
+    /// x-extent of the pelvis section.
+    pelvis_x: (f64, f64),
+}
+
+impl Body<'_> {
+    /// Closed loops at height y.
+    fn loops(&self, y: f64) -> Vec<Loop> {
+        self.index
+            .horizontal(y)
+            .into_iter()
+            .filter(|l| l.closed && l.points.len() >= 3)
+            .collect()
+    }
+
+    /// The trunk loop at height y: the largest closed loop around the trunk axis.
+    fn trunk(&self, y: f64) -> Option<Loop> {
+        trunk_of(self.loops(y), self.axis)
+    }
+
+    fn trunk_or_err(&self, y: f64, what: &str) -> Result<Loop, MeasureError> {
+        let all = self.index.horizontal(y);
+        if let Some(open) = all.iter().find(|l| !l.closed && l.points.len() > 2) {
+            let c = open.centroid();
+            if (c[0] - self.axis[0]).abs() < 0.3 {
+                return Err(MeasureError::Section(format!(
+                    "the {what} section at y = {y:.3} m is open: the mesh has a hole there"
+                )));
+            }
+        }
+        self.trunk(y).ok_or_else(|| {
+            MeasureError::Section(format!(
+                "no closed trunk section at the {what} (y = {y:.3} m)"
+            ))
+        })
+    }
+
+    /// An error when the section at y has an open loop over the trunk: a hole in the mesh.
+    fn check_closed(&self, y: f64) -> Result<(), MeasureError> {
+        let (a, b) = self.pelvis_x;
+        let margin = 0.1 * (b - a);
+        for l in self.index.horizontal(y) {
+            let c = l.centroid();
+            if !l.closed && l.points.len() > 2 && c[0] > a - margin && c[0] < b + margin {
+                return Err(MeasureError::Section(format!(
+                    "the section at y = {y:.3} m is open near (x {:.3}, z {:.3}): the mesh has a hole there",
+                    c[0], c[2]
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Trunk-sized loops inside the pelvis span at y (the legs below the crotch).
+    fn leg_loops(&self, y: f64) -> Vec<Loop> {
+        let (a, b) = self.pelvis_x;
+        let margin = 0.1 * (b - a);
+        self.loops(y)
+            .into_iter()
+            .filter(|l| {
+                let c = l.centroid();
+                c[0] > a - margin && c[0] < b + margin && l.length() > 0.1
+            })
+            .collect()
+    }
+}
+
+fn trunk_of(loops: Vec<Loop>, axis: [f64; 2]) -> Option<Loop> {
+    loops
+        .into_iter()
+        .filter(|l| contains(&xz(l), axis))
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
+}
+
+fn x_extent(l: &Loop) -> (f64, f64) {
+    l.points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p[0]), b.max(p[0]))
+        })
+}
+
+/// Bisection between `a` and `b` on a predicate that differs at the two ends, to 0.1 mm.
+/// Returns (a point where the predicate holds, a point where it does not), 0.1 mm apart.
+fn bisect(a: f64, b: f64, pred: impl Fn(f64) -> bool) -> (f64, f64) {
+    let (mut t, mut f) = if pred(a) { (a, b) } else { (b, a) };
+    for _ in 0..40 {
+        if (t - f).abs() < 1e-4 {
+            break;
+        }
+        let m = 0.5 * (t + f);
+        if pred(m) {
+            t = m;
+        } else {
+            f = m;
+        }
+    }
+    (t, f)
+}
+
+/// Closest pair of points between two loops (by brute force over their points).
+fn closest_pair(a: &Loop, b: &Loop) -> ([f64; 3], [f64; 3]) {
+    let mut best = (f64::INFINITY, a.points[0], b.points[0]);
+    for p in &a.points {
+        for q in &b.points {
+            let d = norm(sub(*p, *q));
+            if d < best.0 {
+                best = (d, *p, *q);
+            }
+        }
+    }
+    (best.1, best.2)
+}
+
+fn mid(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        (a[0] + b[0]) / 2.0,
+        (a[1] + b[1]) / 2.0,
+        (a[2] + b[2]) / 2.0,
+    ]
+}
+
+/// asin(n . unit(v)) in degrees.
+fn inclination_deg(n: [f64; 3], v: [f64; 3]) -> f64 {
+    let l = norm(v);
+    let d = (n[0] * v[0] + n[1] * v[1] + n[2] * v[2]) / l;
+    d.clamp(-1.0, 1.0).asin().to_degrees()
+}
+
+/// Which side of the body: left is +x.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Side {
+    Left,
+    Right,
+}
+
+impl Side {
+    fn sign(self) -> f64 {
+        match self {
+            Side::Left => 1.0,
+            Side::Right => -1.0,
+        }
+    }
+}
+
+/// Result of a shifted-plane girth search.
+struct Girth {
+    y: f64,
+    loop_: Loop,
+    value: f64,
+}
+
+/// Shifts a horizontal plane from `start` within +-PLANE_SEARCH_M in PLANE_STEP_M steps and
+/// keeps the position with the largest (maximum) or smallest girth; a position must be strictly
+/// better to replace the best so far, starting from the unshifted plane. The plane stays within
+/// `bounds` (so that a bust plane never reaches the arms).
+fn search_girth(
+    body: &Body,
+    start: f64,
+    bounds: (f64, f64),
+    maximum: bool,
+    what: &str,
+) -> Result<Girth, MeasureError> {
+    let start = start.clamp(bounds.0, bounds.1);
+    let l = body.trunk_or_err(start, what)?;
+    let mut best = Girth {
+        y: start,
+        value: horizontal_girth(&l),
+        loop_: l,
+    };
+    let steps = (PLANE_SEARCH_M / PLANE_STEP_M).round() as i32;
+    for k in -steps..=steps {
+        if k == 0 {
+            continue;
+        }
+        let y = start + k as f64 * PLANE_STEP_M;
+        if y < bounds.0 || y > bounds.1 {
+            continue;
+        }
+        let Some(l) = body.trunk(y) else { continue };
+        let g = horizontal_girth(&l);
+        if (maximum && g > best.value) || (!maximum && g < best.value) {
+            best = Girth {
+                y,
+                value: g,
+                loop_: l,
+            };
+        }
+    }
+    Ok(best)
+}
+
+/// Centre of the part of the convex hull of `points` (x, z) that comes within `delta` of its
+/// extreme in the direction `dir`: a support point that stays put when the hull has a flat
+/// stretch there.
+fn hull_cap(points: &[[f64; 2]], dir: [f64; 2], delta: f64) -> Option<[f64; 2]> {
+    let h = convex_hull(points);
+    let k = h.len();
+    if k == 0 {
+        return None;
+    }
+    let f = |p: [f64; 2]| p[0] * dir[0] + p[1] * dir[1];
+    let peak = h.iter().map(|p| f(*p)).fold(f64::NEG_INFINITY, f64::max);
+    let cut = peak - delta;
+    let (mut w, mut acc) = (0.0, [0.0, 0.0]);
+    for i in 0..k {
+        let (mut p, mut q) = (h[i], h[(i + 1) % k]);
+        let (fp, fq) = (f(p), f(q));
+        if fp < cut && fq < cut {
+            continue;
+        }
+        // clip the edge to its part above the cut
+        if fp < cut {
+            let t = (cut - fp) / (fq - fp);
+            p = [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])];
+        } else if fq < cut {
+            let t = (cut - fq) / (fp - fq);
+            q = [q[0] + t * (p[0] - q[0]), q[1] + t * (p[1] - q[1])];
+        }
+        let len = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
+        w += len;
+        acc[0] += len * 0.5 * (p[0] + q[0]);
+        acc[1] += len * 0.5 * (p[1] + q[1]);
+    }
+    if w == 0.0 {
+        return h.iter().copied().max_by(|a, b| f(*a).total_cmp(&f(*b)));
+    }
+    Some([acc[0] / w, acc[1] / w])
+}
+
+/// Side points of a horizontal trunk loop: its silhouette seen from the front, that is the
+/// lateral-most points of its hull (the centre of the hull within 3 mm of the extreme x), put
+/// back on the loop at that depth.
+fn side_points(l: &Loop, what: &str) -> Result<([f64; 3], [f64; 3]), MeasureError> {
+    let pts = xz(l);
+    let side = |sign: f64| -> Option<[f64; 3]> {
+        let c = hull_cap(&pts, [sign, 0.0], 0.003)?;
+        crossings(l, 2, c[1])
+            .into_iter()
+            .max_by(|a, b| (sign * a[0]).total_cmp(&(sign * b[0])))
+    };
+    match (side(1.0), side(-1.0)) {
+        (Some(a), Some(b)) if a[0] > b[0] => Ok((a, b)),
+        _ => Err(MeasureError::Landmark(format!(
+            "no side points on the {what} section"
+        ))),
+    }
+}
+
+/// Arm angles (below the horizontal) the procedure accepts as an A-pose.
+pub const ARM_ANGLE_RANGE_DEG: (f64, f64) = (15.0, 75.0);
+
+/// Where the underbust lies between waist and bust when there is no fold under the breasts:
+/// the ratio on GarmentCode's template (mean_all: underbust ring 1.1707 m between the waist
+/// plane 1.1005 m and the bust plane 1.2453 m).
+pub const UNDERBUST_FRACTION: f64 = 0.485;
+/// A fold under the breasts counts when the bust stands this far in front of it (metres).
+pub const FOLD_PROMINENCE_M: f64 = 0.015;
+
+/// Breasts point this far outward from straight ahead, buttocks from straight back (degrees).
+pub const BUST_OUTWARD_DEG: f64 = 12.5;
+pub const BUM_OUTWARD_DEG: f64 = 15.0;
+/// Depth of the cap whose centre is the apex (metres).
+pub const APEX_CAP_M: f64 = 0.01;
+
+/// The apex of a breast (front) or a buttock (back) on a horizontal trunk loop: the most
+/// prominent point of that side's hull in the direction turned BUST_OUTWARD_DEG or BUM_OUTWARD_DEG
+/// outward from straight front or back (the centre of the hull within 3 mm of the extreme), put back on the
+/// loop.
+fn apex(l: &Loop, x_mid: f64, side: Side, front: bool) -> Option<[f64; 3]> {
+    let s = if front { 1.0 } else { -1.0 };
+    let (sa, ca) = if front {
+        BUST_OUTWARD_DEG
+    } else {
+        BUM_OUTWARD_DEG
+    }
+    .to_radians()
+    .sin_cos();
+    let pts: Vec<[f64; 2]> = l
+        .points
+        .iter()
+        .filter(|p| (p[0] - x_mid) * side.sign() > 0.0)
+        .map(|p| [p[0], p[2]])
+        .collect();
+    let c = hull_cap(&pts, [side.sign() * sa, s * ca], APEX_CAP_M)?;
+    let y = l.points.first()?[1];
+    // back onto the loop along the apex direction
+    let d = [side.sign() * sa, s * ca];
+    let normal = [-d[1], 0.0, d[0]];
+    crate::curve::plane_crossings(l, [c[0], y, c[1]], normal)
+        .into_iter()
+        .max_by(|a, b| (a[0] * d[0] + a[2] * d[1]).total_cmp(&(b[0] * d[0] + b[2] * d[1])))
+}
+
+/// Back part of a horizontal trunk loop behind the coronal line through its side points,
+/// measured as a tape would: the convex hull of the back, without the chord.
+fn back_width(l: &Loop, left: [f64; 3], right: [f64; 3]) -> f64 {
+    // keep the half-space behind the line right->left (normal = unit(right-left) x Y ~ -Z)
+    let d = sub(right, left);
+    let normal = [-d[2], 0.0, d[0]]; // (d x y): (dy*0 - dz*1, dz*0 - dx*0, dx*1 - dy*0)
+    let pieces = clip(&l.points, true, left, normal);
+    let pts: Vec<[f64; 2]> = pieces.iter().flatten().map(|p| [p[0], p[2]]).collect();
+    // in (x, z) the hull is counter-clockwise; keep edges whose outward normal faces back or
+    // sideways (dropping the front chord)
+    partial_hull_length(&pts, [0.0, -1.0], -0.4)
+}
+
+/// Which thigh `leg_circ` reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LegCircRule {
+    /// The right thigh, as in GarmentCodeData's shipped body files.
+    #[default]
+    Right,
+    /// The thinner thigh (GarmentMeasurements' current rule).
+    Min,
+    /// The thicker thigh (a garment must fit the larger one).
+    Max,
+}
+
+impl LegCircRule {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "right" => Some(Self::Right),
+            "min" => Some(Self::Min),
+            "max" => Some(Self::Max),
+            _ => None,
+        }
+    }
+}
+
+/// Options of the measurement procedure.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MeasureOptions {
+    pub leg_circ: LegCircRule,
+}
+
+/// The measurement procedure with default options. `mesh` in metres, y up; any topology;
+/// A-pose.
+pub fn measure_body(input: &TriMesh) -> Result<BodyMeasurements, MeasureError> {
+    measure_body_with(input, &MeasureOptions::default())
+}
+
+/// The measurement procedure.
+pub fn measure_body_with(
+    input: &TriMesh,
+    options: &MeasureOptions,
+) -> Result<BodyMeasurements, MeasureError> {
+    let input_index = SectionIndex::new(input);
+    let frame = body_frame(&input_index)?;
+    let mesh = TriMesh::new(
+        input
+            .positions
+            .iter()
+            .map(|p| frame.to_canonical(*p))
+            .collect(),
+        input.faces.clone(),
+    );
+    let (lo, hi) = mesh.bounds();
+    let height = hi[1] - lo[1];
+    let y0 = lo[1];
+    let index = SectionIndex::with_neighbours(&mesh, input_index.neighbours().to_vec());
+    let y_ref = y0 + 0.55 * height;
+    let reference = index
+        .horizontal(y_ref)
+        .into_iter()
+        .filter(|l| l.closed)
+        .max_by(|a, b| horizontal_girth(a).total_cmp(&horizontal_girth(b)))
+        .ok_or_else(|| MeasureError::Section(format!("no closed section at y = {y_ref:.3} m")))?;
+    let hull = convex_hull(&xz(&reference));
+    let (_, c) = area_centroid(&hull);
+    let body = Body {
+        index,
+        y0,
+        axis: c,
+        pelvis_x: x_extent(&reference),
+    };
+    let step = SWEEP_STEP_M;
+
+    // ---- crotch: where the two leg loops merge into the trunk
+    let mut y = y_ref;
+    let crotch_y = loop {
+        if y < y0 + 0.25 * height {
+            return Err(MeasureError::Landmark(
+                "the legs never separate below the pelvis: no crotch (legs touching?)".into(),
+            ));
+        }
+        body.check_closed(y)?;
+        if body.leg_loops(y).len() >= 2 {
+            break bisect(y, y + step, |h| body.leg_loops(h).len() >= 2);
+        }
+        y -= step;
+    };
+    let (legs_apart, legs_joined) = crotch_y;
+    let crotch_y = 0.5 * (legs_apart + legs_joined);
+    let crotch_point = {
+        let legs = body.leg_loops(legs_apart);
+        let (a, b) = closest_pair(&legs[0], &legs[1]);
+        let m = mid(a, b);
+        [m[0], crotch_y, m[2]]
+    };
+
+    // ---- underarms: where each arm loop joins the trunk loop
+    let arm_loop = |y: f64, side: Side| -> Option<Loop> {
+        let loops = body.loops(y);
+        let trunk = trunk_of(loops.clone(), body.axis)?;
+        let (tx0, tx1) = x_extent(&trunk);
+        loops
+            .into_iter()
+            .filter(|l| {
+                let cx = l.centroid()[0];
+                match side {
+                    Side::Left => cx > tx1,
+                    Side::Right => cx < tx0,
+                }
+            })
+            .max_by(|a, b| a.length().total_cmp(&b.length()))
+    };
+    let mut underarm = [[0.0; 3]; 2];
+    // a point on each arm just below the armpit, and the height of that cut
+    let mut arm_seed = [([0.0; 3], 0.0); 2];
+    let mut shoulder = [[0.0; 3]; 2];
+    for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
+        let mut y = y_ref;
+        let mut seen = false;
+        let found = loop {
+            if y > y0 + 0.92 * height {
+                break None;
+            }
+            body.check_closed(y)?;
+            let present = arm_loop(y, side).is_some();
+            if present {
+                seen = true;
+            } else if seen {
+                break Some(bisect(y - step, y, |h| arm_loop(h, side).is_some()));
+            }
+            y += step;
+        };
+        let Some(yu) = found else {
+            return Err(MeasureError::Pose(format!(
+                "no {} arm separate from the trunk below the shoulder: not an A-pose",
+                if side == Side::Left { "left" } else { "right" }
+            )));
+        };
+        let (below, above) = yu;
+        let yu = 0.5 * (below + above);
+        let arm = arm_loop(below, side)
+            .ok_or_else(|| MeasureError::Landmark("the arm vanished below the armpit".into()))?;
+        arm_seed[k] = (arm.points[0], below);
+        let trunk = body
+            .trunk(below)
+            .ok_or_else(|| MeasureError::Landmark("no trunk section below the armpit".into()))?;
+        let (a, b) = closest_pair(&trunk, &arm);
+        let x_u = 0.5 * (a[0] + b[0]);
+        // the coronal plane through the arm's axis
+        let z_arm = arm.centroid()[2];
+        let coronal = body.index.plane([0.0, 0.0, z_arm], [0.0, 0.0, 1.0]);
+        let mut up: Vec<[f64; 3]> = coronal
+            .iter()
+            .flat_map(|l| crossings(l, 0, x_u))
+            .filter(|p| p[1] > yu - 0.005)
+            .collect();
+        up.sort_by(|p, q| p[1].total_cmp(&q[1]));
+        let vault = up
+            .first()
+            .copied()
+            .filter(|p| p[1] < yu + 0.05)
+            .unwrap_or([x_u, yu, z_arm]);
+        // the shoulder point: the top of the shoulder above the side of the chest wall just
+        // below the armpit (not above the gap, whose width follows the arm's angle)
+        let (tx0, tx1) = x_extent(&trunk);
+        let x_side = if side == Side::Left { tx1 } else { tx0 };
+        let top = coronal
+            .iter()
+            .flat_map(|l| crossings(l, 0, x_side))
+            .filter(|p| p[1] > vault[1] + 0.01 && p[1] < yu + 0.25 * height)
+            .max_by(|a, b| a[1].total_cmp(&b[1]));
+        underarm[k] = vault;
+        shoulder[k] = top.ok_or_else(|| {
+            MeasureError::Pose("no shoulder surface above the underarm: the arm is raised to the shoulder (T-pose?)".into())
+        })?;
+    }
+    let underarm_y = underarm[0][1].min(underarm[1][1]);
+    if underarm_y - crotch_y < 0.2 * height {
+        return Err(MeasureError::Pose(format!(
+            "the arms join the trunk {:.3} m above the crotch: arms down or touching the trunk, not an A-pose",
+            underarm_y - crotch_y
+        )));
+    }
+
+    // ---- neck base: where the narrowing above the shoulders turns into the neck
+    let shoulder_y = shoulder[0][1].max(shoulder[1][1]);
+    let mut widths: Vec<(f64, f64, Loop)> = Vec::new();
+    let mut y = shoulder_y;
+    while y < shoulder_y + 0.1 * height {
+        if let Some(l) = body.trunk(y) {
+            let (a, b) = x_extent(&l);
+            widths.push((y, b - a, l));
+        }
+        y += 0.002;
+    }
+    let narrowest = widths
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+        .map(|(i, _)| i)
+        .ok_or_else(|| MeasureError::Landmark("no neck above the shoulders".into()))?;
+    // knee of the width profile: the point farthest from the chord shoulder -> narrowest
+    let (ya, wa) = (widths[0].0, widths[0].1);
+    let (yb, wb) = (widths[narrowest].0, widths[narrowest].1);
+    let chord = ((yb - ya).powi(2) + (wb - wa).powi(2)).sqrt().max(1e-9);
+    let dist =
+        |k: usize| ((widths[k].0 - ya) * (wb - wa) - (widths[k].1 - wa) * (yb - ya)).abs() / chord;
+    let knee = (0..=narrowest)
+        .max_by(|&i, &j| dist(i).total_cmp(&dist(j)))
+        .unwrap_or(0);
+    // between the samples: the vertex of a parabola through the distances within +-6 mm
+    let window: Vec<(f64, f64)> = (0..=narrowest)
+        .filter(|&k| (widths[k].0 - widths[knee].0).abs() <= 0.006 + 1e-9)
+        .map(|k| (widths[k].0, dist(k)))
+        .collect();
+    let neck_y = parabola_vertex(&window, true).unwrap_or(widths[knee].0);
+    let neck_loop = body.trunk(neck_y).unwrap_or_else(|| widths[knee].2.clone());
+    let (neck_left, neck_right) = side_points(&neck_loop, "neck base")?;
+    let nape = crossings(&neck_loop, 0, body.axis[0])
+        .into_iter()
+        .min_by(|a, b| a[2].total_cmp(&b[2]))
+        .ok_or_else(|| {
+            MeasureError::Landmark("the neck section does not cross the midline".into())
+        })?;
+    // neck width: the back of the neck-base loop from side to side
+    let neck_w = {
+        let d = sub(neck_right, neck_left);
+        let normal = [-d[2], 0.0, d[0]];
+        clip(&neck_loop.points, true, neck_left, normal)
+            .iter()
+            .map(|piece| piece.windows(2).map(|w| norm(sub(w[1], w[0]))).sum::<f64>())
+            .fold(0.0, f64::max)
+    };
+
+    // ---- trunk profiles between crotch and underarm
+    let mut levels: Vec<(f64, Loop)> = Vec::new();
+    let mut y = crotch_y + step;
+    while y < underarm_y - 1e-3 {
+        if let Some(l) = body.trunk(y) {
+            levels.push((y, l));
+        }
+        y += step;
+    }
+    if levels.len() < 10 {
+        return Err(MeasureError::Landmark(
+            "too little trunk between crotch and underarms".into(),
+        ));
+    }
+    // back midline profile: z of the back where the trunk crosses the midline
+    let back_z = |l: &Loop| -> Option<f64> {
+        crossings(l, 0, body.axis[0])
+            .into_iter()
+            .map(|p| p[2])
+            .min_by(|a, b| a.total_cmp(b))
+    };
+    // extremum of a profile over a height range, refined by a parabola over +-2 cm
+    let extremum =
+        |range: (f64, f64), f: &dyn Fn(&Loop) -> Option<f64>, maximum: bool| -> Option<f64> {
+            let samples: Vec<(f64, f64)> = levels
+                .iter()
+                .filter(|(y, _)| *y >= range.0 && *y <= range.1)
+                .filter_map(|(y, l)| f(l).map(|v| (*y, v)))
+                .collect();
+            let best = samples.iter().copied().max_by(|a, b| {
+                if maximum {
+                    a.1.total_cmp(&b.1)
+                } else {
+                    b.1.total_cmp(&a.1)
+                }
+            })?;
+            let window: Vec<(f64, f64)> = samples
+                .iter()
+                .copied()
+                .filter(|s| (s.0 - best.0).abs() <= 0.02 + 1e-9)
+                .collect();
+            Some(parabola_vertex(&window, maximum).unwrap_or(best.0))
+        };
+    let span = underarm_y - crotch_y;
+
+    // bust and buttock apexes: centroid of the cap within 5 mm of the most prominent point
+    let cap = |range: (f64, f64), side: Side, front: bool| -> Option<[f64; 3]> {
+        let s = if front { 1.0 } else { -1.0 };
+        let on_side = |p: &[f64; 3]| (p[0] - body.axis[0]) * side.sign() > 0.0;
+        let sel: Vec<&(f64, Loop)> = levels
+            .iter()
+            .filter(|(y, _)| *y >= range.0 && *y <= range.1)
+            .collect();
+        let peak = sel
+            .iter()
+            .flat_map(|(_, l)| l.points.iter())
+            .filter(|p| on_side(p))
+            .map(|p| s * p[2])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let (mut w, mut acc) = (0.0, [0.0; 3]);
+        for (_, l) in sel {
+            let n = l.points.len();
+            for i in 0..n {
+                let (p, q) = (l.points[i], l.points[(i + 1) % n]);
+                let m = mid(p, q);
+                if on_side(&m) && s * m[2] >= peak - 0.005 {
+                    let len = norm(sub(q, p));
+                    w += len;
+                    for k in 0..3 {
+                        acc[k] += len * m[k];
+                    }
+                }
+            }
+        }
+        (w > 0.0).then(|| [acc[0] / w, acc[1] / w, acc[2] / w])
+    };
+    // the bust level: the first local maximum of the front profile below the underarms (a flat
+    // chest has none: then 11 % of the underarm-crotch span below the underarms)
+    let bust_level = {
+        let front: Vec<(f64, f64)> = levels
+            .iter()
+            .rev()
+            .filter(|(y, _)| *y > crotch_y + 0.5 * span)
+            .map(|(y, l)| {
+                (
+                    *y,
+                    l.points
+                        .iter()
+                        .filter(|p| p[0] < body.axis[0])
+                        .map(|p| p[2])
+                        .fold(f64::NEG_INFINITY, f64::max),
+                )
+            })
+            .collect();
+        let w = 3;
+        (w..front.len().saturating_sub(w))
+            .find(|&i| (i - w..=i + w).all(|j| j == i || front[j].1 < front[i].1))
+            .map(|i| front[i].0)
+            .unwrap_or(underarm_y - 0.11 * span)
+    };
+    let bust_range = (bust_level - 0.03, bust_level + 0.03);
+    let bum_range = (crotch_y + 0.02, crotch_y + 0.45 * span);
+    let bust_apex = [
+        cap(bust_range, Side::Left, true),
+        cap(bust_range, Side::Right, true),
+    ];
+    let bum_apex = [
+        cap(bum_range, Side::Left, false),
+        cap(bum_range, Side::Right, false),
+    ];
+    let (Some(bust_l), Some(bust_r), Some(bum_l), Some(bum_r)) =
+        (bust_apex[0], bust_apex[1], bum_apex[0], bum_apex[1])
+    else {
+        return Err(MeasureError::Landmark(
+            "no bust or buttock apex found".into(),
+        ));
+    };
+
+    // ---- hips: start at the buttock apexes, search the largest girth
+    let hips = search_girth(
+        &body,
+        0.5 * (bum_l[1] + bum_r[1]),
+        (crotch_y + 0.02, underarm_y - 0.1 * span),
+        true,
+        "hips",
+    )?;
+    // ---- bust: start at the bust apexes, search the largest girth
+    let bust = search_girth(
+        &body,
+        0.5 * (bust_l[1] + bust_r[1]),
+        (hips.y + 0.1 * span, underarm_y - 0.01),
+        true,
+        "bust",
+    )?;
+    // ---- waist: start at the hollow of the back (lumbar), search the smallest girth
+    let lumbar = extremum((hips.y + 0.05, bust.y - 0.03), &back_z, true).ok_or_else(|| {
+        MeasureError::Landmark("no hollow of the back between hips and bust".into())
+    })?;
+    let waist = search_girth(
+        &body,
+        lumbar,
+        (hips.y + 0.03, bust.y - 0.03),
+        false,
+        "waist",
+    )?;
+
+    // ---- side points: the silhouette seen from the front
+    let (hip_side_l, hip_side_r) = side_points(&hips.loop_, "hips")?;
+    // the side seam (balance line) runs straight from each underarm point to the hip's side point
+    let seam = |l: &Loop, y: f64, what: &str| -> Result<([f64; 3], [f64; 3]), MeasureError> {
+        let at = |u: [f64; 3], h: [f64; 3], sign: f64| -> Option<[f64; 3]> {
+            let t = ((y - h[1]) / (u[1] - h[1])).clamp(0.0, 1.0);
+            let z = h[2] + t * (u[2] - h[2]);
+            crossings(l, 2, z)
+                .into_iter()
+                .max_by(|a, b| (sign * a[0]).total_cmp(&(sign * b[0])))
+        };
+        match (
+            at(underarm[0], hip_side_l, 1.0),
+            at(underarm[1], hip_side_r, -1.0),
+        ) {
+            (Some(a), Some(b)) if a[0] > b[0] => Ok((a, b)),
+            _ => Err(MeasureError::Landmark(format!(
+                "the {what} section does not reach the side seam"
+            ))),
+        }
+    };
+    let (waist_side_l, waist_side_r) = seam(&waist.loop_, waist.y, "waist")?;
+    let (bust_side_l, bust_side_r) = seam(&bust.loop_, bust.y, "bust")?;
+    let mid_waist_back = crossings(&waist.loop_, 0, body.axis[0])
+        .into_iter()
+        .min_by(|a, b| a[2].total_cmp(&b[2]))
+        .ok_or_else(|| MeasureError::Landmark("the waist does not cross the midline".into()))?;
+    let bust_pt = [
+        apex(&bust.loop_, body.axis[0], Side::Left, true),
+        apex(&bust.loop_, body.axis[0], Side::Right, true),
+    ];
+    let bum_pt = [
+        apex(&hips.loop_, body.axis[0], Side::Left, false),
+        apex(&hips.loop_, body.axis[0], Side::Right, false),
+    ];
+    let (Some(bl), Some(br), Some(ml), Some(mr)) = (bust_pt[0], bust_pt[1], bum_pt[0], bum_pt[1])
+    else {
+        return Err(MeasureError::Landmark(
+            "no bust or buttock point on the bust or hip section".into(),
+        ));
+    };
+    let (bust_pt, bum_pt) = ([bl, br], [ml, mr]);
+    // ---- underbust: where the front profile under the bust stops falling (the fold under the
+    // breasts); flat chests fall back to the midpoint of bust and waist
+    let underbust_y = {
+        // front profile through the right bust point
+        let front_z = |l: &Loop| -> Option<f64> {
+            crossings(l, 0, bust_pt[1][0])
+                .into_iter()
+                .map(|p| p[2])
+                .max_by(|a, b| a.total_cmp(b))
+        };
+        let proportional = waist.y + UNDERBUST_FRACTION * (bust.y - waist.y);
+        let fold = extremum((waist.y + 0.01, bust_r[1] - 0.01), &front_z, false);
+        let prominence = fold.and_then(|y| {
+            let at_fold = body.trunk(y).as_ref().and_then(front_z)?;
+            let at_apex = body.trunk(bust_r[1]).as_ref().and_then(front_z)?;
+            Some(at_apex - at_fold)
+        });
+        match (fold, prominence) {
+            (Some(y), Some(p)) if p >= FOLD_PROMINENCE_M => y,
+            _ => proportional,
+        }
+    };
+    let underbust_loop = body.trunk_or_err(underbust_y, "underbust")?;
+    let underbust = horizontal_girth(&underbust_loop);
+
+    // ---- thigh: the right and left leg loops 1 cm below the crotch, lower while they touch
+    let mut y = crotch_y - 0.01;
+    let legs = loop {
+        let legs = body.leg_loops(y);
+        if legs.len() >= 2 {
+            break legs;
+        }
+        y -= step;
+        if y < crotch_y - 0.1 {
+            return Err(MeasureError::Landmark(
+                "the thighs do not separate within 10 cm below the crotch".into(),
+            ));
+        }
+    };
+    let thigh_y = y;
+    let leg_l = legs
+        .iter()
+        .max_by(|a, b| a.centroid()[0].total_cmp(&b.centroid()[0]))
+        .unwrap();
+    let leg_r = legs
+        .iter()
+        .min_by(|a, b| a.centroid()[0].total_cmp(&b.centroid()[0]))
+        .unwrap();
+    let leg_circ_l = horizontal_girth(leg_l);
+    let leg_circ_r = horizontal_girth(leg_r);
+
+    // ---- vertical curves
+    let sagittal = |x: f64| -> Vec<Loop> { body.index.plane([x, 0.0, 0.0], [1.0, 0.0, 0.0]) };
+    // waist_line: nape to the back waist down the back midline, bridging the hollow
+    let waist_line = {
+        let loops = sagittal(body.axis[0]);
+        let l = loops
+            .iter()
+            .filter(|l| l.closed)
+            .max_by(|a, b| a.length().total_cmp(&b.length()))
+            .ok_or_else(|| MeasureError::Section("no closed midline section".into()))?;
+        let mut pts: Vec<[f64; 3]> = Vec::new();
+        for piece in clip(&l.points, true, nape, [0.0, -1.0, 0.0]) {
+            for p2 in clip(&piece, false, mid_waist_back, [0.0, 1.0, 0.0]) {
+                // the back only: behind the side line
+                for p3 in clip(&p2, false, [0.0, 0.0, waist_side_r[2]], [0.0, 0.0, -1.0]) {
+                    pts.extend(p3);
+                }
+            }
+        }
+        // (z, y) plane: counter-clockwise hull; keep edges facing back (-z)
+        let q: Vec<[f64; 2]> = pts.iter().map(|p| [p[2], p[1]]).collect();
+        partial_hull_length(&q, [-1.0, 0.0], 0.0)
+    };
+    // bust_line and waist_over_bust_line: the sagittal plane through the right bust point
+    let over_bust =
+        |y_bottom: f64, dominant: [f64; 2], min_cos: f64| -> Result<f64, MeasureError> {
+            let loops = sagittal(bust_pt[1][0]);
+            let l = loops
+                .iter()
+                .filter(|l| {
+                    l.closed
+                        && contains(
+                            &l.points.iter().map(|p| [p[2], p[1]]).collect::<Vec<_>>(),
+                            [bust_pt[1][2] - 0.02, bust_pt[1][1]],
+                        )
+                })
+                .max_by(|a, b| a.length().total_cmp(&b.length()))
+                .ok_or_else(|| {
+                    MeasureError::Section("no closed section through the bust point".into())
+                })?;
+            let mut pts: Vec<[f64; 3]> = Vec::new();
+            for piece in clip(&l.points, true, [0.0, y_bottom, 0.0], [0.0, 1.0, 0.0]) {
+                // in front of the shoulder point, below the neck base
+                for p2 in clip(&piece, false, shoulder[1], [0.0, 0.0, 1.0]) {
+                    for p3 in clip(&p2, false, [0.0, neck_y, 0.0], [0.0, -1.0, 0.0]) {
+                        pts.extend(p3);
+                    }
+                }
+            }
+            let q: Vec<[f64; 2]> = pts.iter().map(|p| [p[2], p[1]]).collect();
+            Ok(partial_hull_length(&q, dominant, min_cos))
+        };
+    let bust_line = over_bust(bust.y, [1.0, 1.0], 0.0)?;
+    let waist_over_bust_line = over_bust(waist.y, [1.0, 0.5], -0.4)?;
+
+    // ---- wrists: the thinnest section across the forearm, before the hand widens
+    let vf = vertex_faces(&mesh);
+    let neighbours = mesh.vertex_neighbours();
+    let wrist = |k: usize, side: Side| -> Result<(f64, [f64; 3], [f64; 3], u32), MeasureError> {
+        let s = shoulder[k];
+        // the arm: the part of the surface below the armpit cut that holds the arm's loop
+        let (seed_point, cut) = arm_seed[k];
+        let in_arm = arm_region(&mesh, &neighbours, seed_point, cut);
+        if in_arm
+            .iter()
+            .zip(&mesh.positions)
+            .any(|(&a, p)| a && p[1] < crotch_y - 0.15 * height)
+        {
+            return Err(MeasureError::Pose(format!(
+                "the {} arm touches the rest of the body below the armpit (hand on the thigh?)",
+                if side == Side::Left { "left" } else { "right" }
+            )));
+        }
+        let tip = *mesh
+            .positions
+            .iter()
+            .zip(&in_arm)
+            .filter(|(_, &a)| a)
+            .map(|(p, _)| p)
+            .max_by(|a, b| norm(sub(**a, s)).total_cmp(&norm(sub(**b, s))))
+            .ok_or_else(|| MeasureError::Landmark("no arm".into()))?;
+        let reach = norm(sub(tip, s));
+        let mut dir = sub(tip, s);
+        dir = [dir[0] / reach, dir[1] / reach, dir[2] / reach];
+        // the arm's faces binned along the arm, for each direction the sections take
+        let arm_faces: Vec<u32> = (0..mesh.faces.len() as u32)
+            .filter(|&f| mesh.faces[f as usize].iter().any(|&v| in_arm[v as usize]))
+            .collect();
+        let slabs_along = |d: [f64; 3]| Slabs::new(&mesh, arm_faces.iter().copied(), d, 0.005);
+        let along_dir = slabs_along(dir);
+        let section_at = |t: f64, slabs: &Slabs, dir: [f64; 3], origin: [f64; 3]| -> Option<Loop> {
+            let c = [
+                origin[0] + t * dir[0],
+                origin[1] + t * dir[1],
+                origin[2] + t * dir[2],
+            ];
+            body.index
+                .plane_in(slabs, c)
+                .into_iter()
+                .filter(|l| l.closed)
+                .min_by(|a, b| norm(sub(a.centroid(), c)).total_cmp(&norm(sub(b.centroid(), c))))
+                .filter(|l| norm(sub(l.centroid(), c)) < 0.06)
+        };
+        let girth_in = |l: &Loop, dir: [f64; 3]| -> f64 {
+            // convex hull in the section plane
+            let u = if dir[2].abs() < 0.9 {
+                [0.0, 0.0, 1.0]
+            } else {
+                [1.0, 0.0, 0.0]
+            };
+            let e1 = garmentgen_core::mesh::cross(dir, u);
+            let e1 = garmentgen_core::mesh::scale(e1, 1.0 / norm(e1));
+            let e2 = garmentgen_core::mesh::cross(dir, e1);
+            let pts: Vec<[f64; 2]> = l
+                .points
+                .iter()
+                .map(|p| {
+                    [
+                        garmentgen_core::mesh::dot(*p, e1),
+                        garmentgen_core::mesh::dot(*p, e2),
+                    ]
+                })
+                .collect();
+            crate::hull::perimeter(&convex_hull(&pts))
+        };
+        // coarse: along the shoulder-fingertip line; the wrist is the thinnest section between
+        // the forearm and the widest section of the hand
+        let mut profile: Vec<(f64, f64)> = Vec::new();
+        let mut t = 0.4 * reach;
+        while t < 0.97 * reach {
+            if let Some(l) = section_at(t, &along_dir, dir, s) {
+                profile.push((t, girth_in(&l, dir)));
+            }
+            t += step;
+        }
+        let hand = profile
+            .iter()
+            .filter(|p| p.0 > 0.7 * reach)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|p| p.0)
+            .ok_or_else(|| MeasureError::Landmark("no hand sections".into()))?;
+        let (t0, _) = profile
+            .iter()
+            .filter(|p| p.0 > 0.45 * reach && p.0 < hand)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .copied()
+            .ok_or_else(|| MeasureError::Landmark("no forearm sections".into()))?;
+        // refine the axis with the forearm's section centroids 4-10 cm above the wrist
+        let a = section_at(t0 - 0.10, &along_dir, dir, s).map(|l| l.centroid());
+        let b = section_at(t0 - 0.04, &along_dir, dir, s).map(|l| l.centroid());
+        let (origin, dir2) = match (a, b) {
+            (Some(a), Some(b)) => {
+                let d = sub(b, a);
+                let l = norm(d);
+                (b, [d[0] / l, d[1] / l, d[2] / l])
+            }
+            _ => (
+                [
+                    s[0] + (t0 - 0.04) * dir[0],
+                    s[1] + (t0 - 0.04) * dir[1],
+                    s[2] + (t0 - 0.04) * dir[2],
+                ],
+                dir,
+            ),
+        };
+        let along_dir2 = slabs_along(dir2);
+        let mut samples: Vec<(f64, f64)> = Vec::new();
+        let mut t = 0.0;
+        while t < 0.09 {
+            if let Some(l) = section_at(t, &along_dir2, dir2, origin) {
+                samples.push((t, girth_in(&l, dir2)));
+            }
+            t += 0.0025;
+        }
+        let &(t_min, _) = samples
+            .iter()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
+        // the thinnest place between the samples: vertex of a parabola through +-1 cm
+        let window: Vec<(f64, f64)> = samples
+            .iter()
+            .copied()
+            .filter(|s| (s.0 - t_min).abs() <= 0.01 + 1e-9)
+            .collect();
+        let t_wrist = parabola_vertex(&window, false).unwrap_or(t_min);
+        let l = section_at(t_wrist, &along_dir2, dir2, origin)
+            .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
+        let g = girth_in(&l, dir2);
+        // the wrist landmark: the point of the wrist loop on the back of the hand side, highest
+        let top = *l
+            .points
+            .iter()
+            .max_by(|a, b| a[1].total_cmp(&b[1]))
+            .unwrap();
+        // face under the landmark for the geodesic
+        let face = nearest_face(&mesh, &vf, top);
+        Ok((g, top, l.centroid(), face))
+    };
+    let (wrist_l_g, wrist_l, wrist_l_c, _) = wrist(0, Side::Left)?;
+    let (wrist_r_g, wrist_r, wrist_r_c, wrist_r_face) = wrist(1, Side::Right)?;
+    let _ = (wrist_l_g, wrist_l_c, wrist_r_c);
+
+    // ---- arm length: surface geodesic from the right shoulder to the right wrist
+    let arm_length = {
+        let sf = nearest_face(&mesh, &vf, shoulder[1]);
+        let d = distances_from_point(&mesh, &vf, sf, shoulder[1], Some(wrist_r_face));
+        mesh.faces[wrist_r_face as usize]
+            .iter()
+            .map(|&v| d[v as usize] + norm(sub(mesh.positions[v as usize], wrist_r)))
+            .fold(f64::INFINITY, f64::min)
+    };
+    if !arm_length.is_finite() {
+        return Err(MeasureError::Landmark(
+            "the wrist is not connected to the shoulder on the surface".into(),
+        ));
+    }
+
+    let head_top = *mesh
+        .positions
+        .iter()
+        .max_by(|a, b| a[1].total_cmp(&b[1]))
+        .unwrap();
+    let cm = 100.0;
+    let values: Vec<(&'static str, f64)> = vec![
+        ("arm_length", arm_length * cm),
+        (
+            "arm_pose_angle",
+            inclination_deg([0.0, -1.0, 0.0], sub(wrist_r, shoulder[1])),
+        ),
+        ("armscye_depth", norm(sub(shoulder[1], underarm[1])) * cm),
+        (
+            "back_width",
+            back_width(&bust.loop_, bust_side_l, bust_side_r) * cm,
+        ),
+        ("bum_points", norm(sub(bum_pt[0], bum_pt[1])) * cm),
+        ("bust", bust.value * cm),
+        ("bust_line", bust_line * cm),
+        ("bust_points", norm(sub(bust_pt[0], bust_pt[1])) * cm),
+        ("crotch_hip_diff", (hips.y - crotch_y).abs() * cm),
+        ("head_l", (hi[1] - nape[1]) * cm),
+        ("height", height * cm),
+        (
+            "hip_back_width",
+            back_width(&hips.loop_, hip_side_l, hip_side_r) * cm,
+        ),
+        (
+            "hip_inclination",
+            inclination_deg([1.0, 0.0, 0.0], sub(waist_side_r, hip_side_r)),
+        ),
+        ("hips", hips.value * cm),
+        ("hips_line", (waist.y - hips.y).abs() * cm),
+        (
+            "leg_circ",
+            match options.leg_circ {
+                LegCircRule::Right => leg_circ_r,
+                LegCircRule::Min => leg_circ_r.min(leg_circ_l),
+                LegCircRule::Max => leg_circ_r.max(leg_circ_l),
+            } * cm,
+        ),
+        ("neck_w", neck_w * cm),
+        (
+            "shoulder_incl",
+            inclination_deg([0.0, -1.0, 0.0], sub(shoulder[1], neck_right)),
+        ),
+        ("shoulder_w", norm(sub(shoulder[0], shoulder[1])) * cm),
+        ("underbust", underbust * cm),
+        ("vert_bust_line", (nape[1] - bust.y).abs() * cm),
+        ("waist", waist.value * cm),
+        (
+            "waist_back_width",
+            back_width(&waist.loop_, waist_side_l, waist_side_r) * cm,
+        ),
+        ("waist_line", waist_line * cm),
+        ("waist_over_bust_line", waist_over_bust_line * cm),
+        ("wrist", wrist_r_g * cm),
+        ("leg_circ_left", leg_circ_l * cm),
+        ("leg_circ_right", leg_circ_r * cm),
+        (
+            "arm_pose_angle_left",
+            inclination_deg([0.0, -1.0, 0.0], sub(wrist_l, shoulder[0])),
+        ),
+    ];
+    for (k, v) in &values {
+        if k.starts_with("arm_pose_angle")
+            && !(ARM_ANGLE_RANGE_DEG.0..=ARM_ANGLE_RANGE_DEG.1).contains(v)
+        {
+            return Err(MeasureError::Pose(format!(
+                "{k} is {v:.1} degrees; an A-pose has the arms {:.0}-{:.0} degrees below the horizontal",
+                ARM_ANGLE_RANGE_DEG.0, ARM_ANGLE_RANGE_DEG.1
+            )));
+        }
+    }
+    if let Some((k, v)) = values.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(MeasureError::Landmark(format!("{k} came out as {v}")));
+    }
+    let back = |p: [f64; 3]| frame.to_input(p);
+    let landmarks = vec![
+        ("crotch_point", back(crotch_point)),
+        ("underarm_left", back(underarm[0])),
+        ("underarm_right", back(underarm[1])),
+        ("shoulder_left", back(shoulder[0])),
+        ("shoulder_right", back(shoulder[1])),
+        ("neck_left", back(neck_left)),
+        ("neck_right", back(neck_right)),
+        ("nape_of_neck", back(nape)),
+        ("bust_left", back(bust_pt[0])),
+        ("bust_right", back(bust_pt[1])),
+        ("bust_side_left", back(bust_side_l)),
+        ("bust_side_right", back(bust_side_r)),
+        ("waist_side_left", back(waist_side_l)),
+        ("waist_side_right", back(waist_side_r)),
+        ("mid_waist_back", back(mid_waist_back)),
+        ("hips_side_left", back(hip_side_l)),
+        ("hips_side_right", back(hip_side_r)),
+        ("bum_left", back(bum_pt[0])),
+        ("bum_right", back(bum_pt[1])),
+        ("wrist_left", back(wrist_l)),
+        ("wrist_right", back(wrist_r)),
+        ("head_top", back(head_top)),
+    ];
+    let planes = vec![
+        ("waist", waist.y),
+        ("bust", bust.y),
+        ("underbust", underbust_y),
+        ("hips", hips.y),
+        ("thigh", thigh_y),
+        ("neck_base", neck_y),
+    ];
+    let _ = body.y0;
+    Ok(BodyMeasurements {
+        values,
+        landmarks,
+        planes,
+        yaw_deg: frame.yaw.to_degrees(),
+    })
+}
+
+/// Vertices connected to the vertex nearest `seed` through vertices below the height `cut`.
+fn arm_region(mesh: &TriMesh, neighbours: &[Vec<u32>], seed: [f64; 3], cut: f64) -> Vec<bool> {
+    let n = mesh.positions.len();
+    let start = (0..n)
+        .filter(|&v| mesh.positions[v][1] < cut)
+        .min_by(|&a, &b| {
+            norm(sub(mesh.positions[a], seed)).total_cmp(&norm(sub(mesh.positions[b], seed)))
+        });
+    let mut inside = vec![false; n];
+    let Some(start) = start else { return inside };
+    let mut stack = vec![start as u32];
+    inside[start] = true;
+    while let Some(v) = stack.pop() {
+        for &u in &neighbours[v as usize] {
+            if !inside[u as usize] && mesh.positions[u as usize][1] < cut {
+                inside[u as usize] = true;
+                stack.push(u);
+            }
+        }
+    }
+    inside
+}
+
+/// The face nearest to a point (by its closest vertex's faces).
+fn nearest_face(mesh: &TriMesh, vf: &[Vec<u32>], p: [f64; 3]) -> u32 {
+    let v = (0..mesh.positions.len())
+        .min_by(|&a, &b| {
+            norm(sub(mesh.positions[a], p)).total_cmp(&norm(sub(mesh.positions[b], p)))
+        })
+        .unwrap_or(0);
+    vf[v].first().copied().unwrap_or(0)
+}
