@@ -766,13 +766,15 @@ pub fn measure_body_with(
         }
         (w > 0.0).then(|| [acc[0] / w, acc[1] / w, acc[2] / w])
     };
-    // the bust level: the first local maximum of the front profile below the underarms (a flat
-    // chest has none: then 11 % of the underarm-crotch span below the underarms)
+    // the bust level: the first local maximum of the front profile below the underarms, in the
+    // upper quarter of the trunk (a flat chest has none there: then 11 % of the underarm-crotch
+    // span below the underarms)
+
     let bust_level = {
         let front: Vec<(f64, f64)> = levels
             .iter()
             .rev()
-            .filter(|(y, _)| *y > crotch_y + 0.5 * span)
+            .filter(|(y, _)| *y > crotch_y + 0.75 * span)
             .map(|(y, l)| {
                 (
                     *y,
@@ -889,7 +891,11 @@ pub fn measure_body_with(
                 .max_by(|a, b| a.total_cmp(b))
         };
         let proportional = waist.y + UNDERBUST_FRACTION * (bust.y - waist.y);
-        let fold = extremum((waist.y + 0.01, bust_r[1] - 0.01), &front_z, false);
+        let fold = extremum(
+            ((waist.y + 0.01).max(bust.y - 0.25 * span), bust_r[1] - 0.01),
+            &front_z,
+            false,
+        );
         let prominence = fold.and_then(|y| {
             let at_fold = body.trunk(y).as_ref().and_then(front_z)?;
             let at_apex = body.trunk(bust_r[1]).as_ref().and_then(front_z)?;
