@@ -1,0 +1,244 @@
+//! GarmentCode's specification JSON (`<name>_specification.json`), read and written without
+//! loss: panels keep their file order, unknown keys are carried along.
+
+use indexmap::IndexMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::{Map, Value};
+
+/// A whole specification file.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct Specification {
+    pub pattern: Pattern,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter_order: Option<Value>,
+    #[serde(default)]
+    pub properties: Properties,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct Pattern {
+    pub panels: IndexMap<String, Panel>,
+    #[serde(default)]
+    pub stitches: Vec<Stitch>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub panel_order: Option<Vec<String>>,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct Properties {
+    #[serde(default = "relative")]
+    pub curvature_coords: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalize_panel_translation: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalized_edge_loops: Option<bool>,
+    #[serde(default = "hundred")]
+    pub units_in_meter: f64,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+fn relative() -> String {
+    "relative".into()
+}
+fn hundred() -> f64 {
+    100.0
+}
+
+impl Default for Properties {
+    fn default() -> Self {
+        Self {
+            curvature_coords: relative(),
+            normalize_panel_translation: Some(false),
+            normalized_edge_loops: Some(true),
+            units_in_meter: 100.0,
+            extra: Map::new(),
+        }
+    }
+}
+
+/// One panel: a closed loop of edges in its own 2-D frame (cm, y up), placed in 3-D by
+/// `P = R (x, y, 0) + translation` with `R = Rz Ry Rx` of `rotation` (degrees).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct Panel {
+    pub translation: [f64; 3],
+    pub rotation: [f64; 3],
+    pub vertices: Vec<[f64; 2]>,
+    pub edges: Vec<Edge>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+pub struct Edge {
+    pub endpoints: [usize; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curvature: Option<Curvature>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
+    #[serde(flatten)]
+    pub extra: Map<String, Value>,
+}
+
+/// Edge curvature: control points in edge-relative coordinates (`P = S + x e + y rot90(e)`),
+/// or a circular arc `[radius (cm), large_arc, right]`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Curvature {
+    Quadratic([f64; 2]),
+    Cubic([f64; 2], [f64; 2]),
+    Circle {
+        radius: f64,
+        large_arc: bool,
+        right: bool,
+    },
+    /// The legacy bare `[x, y]` form of a quadratic control point.
+    LegacyQuadratic([f64; 2]),
+    /// A type this reader does not know (kept, and reported when meshed).
+    Other(Value),
+}
+
+impl<'de> Deserialize<'de> for Curvature {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Value::deserialize(d)?;
+        let pt =
+            |p: &Value| -> Option<[f64; 2]> { Some([p.get(0)?.as_f64()?, p.get(1)?.as_f64()?]) };
+        if let Some(a) = v.as_array() {
+            if let Some(p) = pt(&v) {
+                if a.len() == 2 {
+                    return Ok(Curvature::LegacyQuadratic(p));
+                }
+            }
+            return Err(serde::de::Error::custom(format!(
+                "curvature {v}: expected an object or [x, y]"
+            )));
+        }
+        let kind = v.get("type").and_then(Value::as_str).unwrap_or("");
+        let params = v.get("params").cloned().unwrap_or(Value::Null);
+        let bad =
+            || serde::de::Error::custom(format!("curvature {v}: bad params for type {kind:?}"));
+        match kind {
+            "quadratic" => Ok(Curvature::Quadratic(
+                pt(params.get(0).ok_or_else(bad)?).ok_or_else(bad)?,
+            )),
+            "cubic" => Ok(Curvature::Cubic(
+                pt(params.get(0).ok_or_else(bad)?).ok_or_else(bad)?,
+                pt(params.get(1).ok_or_else(bad)?).ok_or_else(bad)?,
+            )),
+            "circle" => {
+                let num = |i: usize| -> Option<f64> {
+                    let x = params.get(i)?;
+                    x.as_f64().or_else(|| x.as_bool().map(|b| b as u8 as f64))
+                };
+                Ok(Curvature::Circle {
+                    radius: num(0).ok_or_else(bad)?,
+                    large_arc: num(1).ok_or_else(bad)? != 0.0,
+                    right: num(2).ok_or_else(bad)? != 0.0,
+                })
+            }
+            _ => Ok(Curvature::Other(v)),
+        }
+    }
+}
+
+impl Serialize for Curvature {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let v = match self {
+            Curvature::Quadratic(p) => serde_json::json!({"type": "quadratic", "params": [p]}),
+            Curvature::Cubic(a, b) => serde_json::json!({"type": "cubic", "params": [a, b]}),
+            Curvature::Circle {
+                radius,
+                large_arc,
+                right,
+            } => {
+                serde_json::json!({"type": "circle", "params": [radius, *large_arc as u8, *right as u8]})
+            }
+            Curvature::LegacyQuadratic(p) => serde_json::json!(p),
+            Curvature::Other(v) => v.clone(),
+        };
+        v.serialize(s)
+    }
+}
+
+/// One side of a stitch.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct EdgeRef {
+    pub panel: String,
+    pub edge: usize,
+}
+
+/// Two edges sewn together. By default the right sides face each other: the end of the first
+/// edge meets the start of the second. `right_wrong`: start meets start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stitch {
+    pub sides: [EdgeRef; 2],
+    pub right_wrong: bool,
+}
+
+impl<'de> Deserialize<'de> for Stitch {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<Value>::deserialize(d)?;
+        let side = |x: &Value| -> Result<EdgeRef, D::Error> {
+            serde_json::from_value(x.clone())
+                .map_err(|e| serde::de::Error::custom(format!("stitch side {x}: {e}")))
+        };
+        match v.as_slice() {
+            [a, b] => Ok(Stitch {
+                sides: [side(a)?, side(b)?],
+                right_wrong: false,
+            }),
+            [a, b, flag] if flag.as_str() == Some("right_wrong") => Ok(Stitch {
+                sides: [side(a)?, side(b)?],
+                right_wrong: true,
+            }),
+            _ => Err(serde::de::Error::custom(format!(
+                "stitch {}: expected [side, side] or [side, side, \"right_wrong\"]",
+                Value::Array(v)
+            ))),
+        }
+    }
+}
+
+impl Serialize for Stitch {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut v = vec![
+            serde_json::to_value(&self.sides[0]).unwrap(),
+            serde_json::to_value(&self.sides[1]).unwrap(),
+        ];
+        if self.right_wrong {
+            v.push(Value::String("right_wrong".into()));
+        }
+        v.serialize(s)
+    }
+}
+
+impl Specification {
+    /// Parses a specification, or GarmentCodeData's golden layout `{name, body, spec: {...}}`.
+    pub fn from_json(text: &str) -> Result<Self, serde_json::Error> {
+        let v: Value = serde_json::from_str(text)?;
+        match v.get("spec") {
+            Some(spec) if v.get("pattern").is_none() => serde_json::from_value(spec.clone()),
+            _ => serde_json::from_value(v),
+        }
+    }
+
+    /// JSON as GarmentCode writes it (2-space indent).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a specification serialises")
+    }
+
+    /// The panel order: the file's `panel_order` when present, else the file order.
+    pub fn panel_order(&self) -> Vec<String> {
+        match &self.pattern.panel_order {
+            Some(o) => o.clone(),
+            None => self.pattern.panels.keys().cloned().collect(),
+        }
+    }
+}
