@@ -78,3 +78,48 @@ pub fn bench_measurements(model: &BodyModel, n: usize) -> MeasureBench {
     }
     out
 }
+
+/// Timings of box meshing, one thread: every specification of `folder`, `repeats` times.
+pub fn bench_meshes(folder: &std::path::Path, repeats: usize) -> anyhow::Result<String> {
+    use anyhow::Context;
+    use garmentgen_boxmesh::{box_mesh, BoxMeshParams};
+    let mut paths: Vec<std::path::PathBuf> = std::fs::read_dir(folder)
+        .with_context(|| folder.display().to_string())?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    paths.sort();
+    let mut out = String::from(
+        "| pattern | vertices | triangles | box mesh, ms | outline-only CDT, ms (baseline) | ratio |\n|---|---:|---:|---:|---:|---:|\n",
+    );
+    let repeats = repeats.max(1);
+    for p in paths {
+        let spec = garmentgen_pattern::Specification::from_json(&std::fs::read_to_string(&p)?)
+            .with_context(|| p.display().to_string())?;
+        let time = |params: &BoxMeshParams| -> anyhow::Result<(f64, usize, usize)> {
+            let mut best = f64::INFINITY;
+            let mut counts = (0, 0);
+            for _ in 0..repeats {
+                let t = Instant::now();
+                let m = box_mesh(&spec, params)?;
+                best = best.min(t.elapsed().as_secs_f64());
+                counts = (m.positions.len(), m.faces.len());
+            }
+            Ok((best, counts.0, counts.1))
+        };
+        let (full, v, f) = time(&BoxMeshParams::default())?;
+        let (floor, _, _) = time(&BoxMeshParams {
+            refine: false,
+            ..BoxMeshParams::default()
+        })?;
+        out.push_str(&format!(
+            "| {} | {v} | {f} | {:.1} | {:.1} | {:.1}x |\n",
+            p.file_stem().unwrap_or_default().to_string_lossy(),
+            full * 1e3,
+            floor * 1e3,
+            full / floor.max(1e-12)
+        ));
+    }
+    Ok(out)
+}

@@ -63,6 +63,8 @@ pub struct StagesConfig {
     pub bodies: garmentgen_stage_bodies::BodiesParams,
     #[serde(default)]
     pub measurements: garmentgen_stage_measurements::MeasurementsParams,
+    #[serde(default)]
+    pub meshes: garmentgen_stage_meshes::MeshesParams,
 }
 
 /// A loaded configuration and where it came from.

@@ -69,6 +69,15 @@ enum BenchTarget {
         #[arg(long, default_value_t = 100)]
         bodies: usize,
     },
+    /// Time per garment of box meshing at the default resolution, with the outline-only
+    /// triangulation of the same garment as the baseline; best of --repeats runs.
+    Meshes {
+        /// A folder of GarmentCode specification JSON files.
+        #[arg(long, default_value = "../shared/reference/garmentcode/patterns")]
+        folder: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
 }
 
 fn main() {
@@ -103,6 +112,12 @@ fn real_main() -> anyhow::Result<()> {
                 "{}",
                 garmentgen::bench::bench_measurements(&model, *bodies).report()
             );
+            return Ok(());
+        }
+        Command::Bench {
+            what: BenchTarget::Meshes { folder, repeats },
+        } => {
+            print!("{}", garmentgen::bench::bench_meshes(folder, *repeats)?);
             return Ok(());
         }
         _ => {}

@@ -6,6 +6,7 @@ use anyhow::Context;
 use garmentgen_core::stage::Stage;
 use garmentgen_stage_bodies::BodiesStage;
 use garmentgen_stage_measurements::MeasurementsStage;
+use garmentgen_stage_meshes::MeshesStage;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -16,7 +17,13 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         .with_context(|| cfg.source.clone())?;
     let measurements = MeasurementsStage::new(cfg.config.stages.measurements.clone())
         .with_context(|| cfg.source.clone())?;
-    Ok(vec![Arc::new(bodies), Arc::new(measurements)])
+    let meshes = MeshesStage::new(cfg.config.stages.meshes.clone(), base)
+        .with_context(|| cfg.source.clone())?;
+    Ok(vec![
+        Arc::new(bodies),
+        Arc::new(measurements),
+        Arc::new(meshes),
+    ])
 }
 
 /// The pipeline over `out` (or the configured dataset root).

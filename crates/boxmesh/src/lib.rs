@@ -3,6 +3,7 @@
 //! around the body, and the two sides of every stitch are joined vertex to vertex into one mesh.
 //! Units: centimetres. Nothing here touches files.
 
+pub mod parts;
 mod triangulate;
 
 use std::collections::HashMap;
@@ -20,6 +21,9 @@ pub struct BoxMeshParams {
     pub resolution_cm: f64,
     /// Smallest interior angle the refinement aims for (degrees).
     pub min_angle_deg: f64,
+    /// Refine the interior (false: the outline's constrained Delaunay triangulation alone, the
+    /// floor any mesher pays; for benchmarks).
+    pub refine: bool,
 }
 
 impl Default for BoxMeshParams {
@@ -27,6 +31,7 @@ impl Default for BoxMeshParams {
         Self {
             resolution_cm: 1.0,
             min_angle_deg: 25.0,
+            refine: true,
         }
     }
 }
@@ -160,7 +165,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
                 r
             })
             .collect();
-        let t = triangulate_panel(name, &boundary, res, params.min_angle_deg)?;
+        let t = triangulate_panel(name, &boundary, res, params.min_angle_deg, params.refine)?;
         b.tri.push(t);
         b.ranges.push(ranges);
     }

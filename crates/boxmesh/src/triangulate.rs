@@ -59,6 +59,7 @@ pub fn triangulate_panel(
     boundary: &[P2],
     resolution: f64,
     min_angle_deg: f64,
+    refine: bool,
 ) -> Result<PanelTriangulation, PatternError> {
     let n = boundary.len();
     if n < 3 {
@@ -110,6 +111,11 @@ pub fn triangulate_panel(
         )
         .keep_constraint_edges()
         .exclude_outer_faces(true);
+    let params = if refine {
+        params
+    } else {
+        params.with_max_additional_vertices(0)
+    };
     let result = cdt.refine(params);
     let excluded: std::collections::HashSet<usize> =
         result.excluded_faces.iter().map(|f| f.index()).collect();

@@ -120,6 +120,40 @@ pub fn write_obj(mesh: &TriMesh, header: &[String]) -> String {
     s
 }
 
+/// Writes a textured mesh: `v` records, one `vt` per texture vertex and `f v/vt` corners, so
+/// that a seam keeps one vertex with a texture coordinate per side. 1-based indices.
+pub fn write_obj_with_uvs(
+    positions: &[[f64; 3]],
+    uvs: &[[f64; 2]],
+    faces: &[[u32; 3]],
+    face_uvs: &[[u32; 3]],
+    header: &[String],
+) -> String {
+    let mut s = String::with_capacity(positions.len() * 36 + uvs.len() * 24 + faces.len() * 40);
+    for h in header {
+        let _ = writeln!(s, "# {h}");
+    }
+    for p in positions {
+        let _ = writeln!(s, "v {:.5} {:.5} {:.5}", p[0], p[1], p[2]);
+    }
+    for t in uvs {
+        let _ = writeln!(s, "vt {:.6} {:.6}", t[0], t[1]);
+    }
+    for (f, t) in faces.iter().zip(face_uvs) {
+        let _ = writeln!(
+            s,
+            "f {}/{} {}/{} {}/{}",
+            f[0] + 1,
+            t[0] + 1,
+            f[1] + 1,
+            t[1] + 1,
+            f[2] + 1,
+            t[2] + 1
+        );
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

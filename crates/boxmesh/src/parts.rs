@@ -1,0 +1,143 @@
+//! Which body part each garment vertex belongs to: from its panel's label where GarmentCode set
+//! one (`body`, `arm`, `leg`), else from the nearest body vertex.
+
+use crate::BoxMesh;
+
+/// GarmentCode's coarse body parts.
+pub const BODY_PARTS: [&str; 6] = [
+    "body",
+    "left_arm",
+    "right_arm",
+    "left_leg",
+    "right_leg",
+    "face_internal",
+];
+
+/// A body to label against: vertex positions in cm and their part (index into BODY_PARTS).
+pub struct LabelledBody {
+    pub positions: Vec<[f64; 3]>,
+    pub parts: Vec<u8>,
+}
+
+/// Nearest-neighbour grid over the body's vertices.
+struct Grid {
+    cell: f64,
+    lo: [f64; 3],
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+}
+
+impl Grid {
+    fn new(points: &[[f64; 3]], cell: f64) -> Self {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in points {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / cell).floor() as usize + 1).max(1));
+        let mut cells = vec![Vec::new(); dims[0] * dims[1] * dims[2]];
+        let g = Self {
+            cell,
+            lo,
+            dims,
+            cells: Vec::new(),
+        };
+        for (i, p) in points.iter().enumerate() {
+            cells[g.index(g.coords(*p))].push(i as u32);
+        }
+        Self { cells, ..g }
+    }
+    fn coords(&self, p: [f64; 3]) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            (((p[k] - self.lo[k]) / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1)
+        })
+    }
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+    fn nearest(&self, points: &[[f64; 3]], p: [f64; 3]) -> Option<u32> {
+        let c = self.coords(p);
+        let d2 =
+            |q: [f64; 3]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2) + (q[2] - p[2]).powi(2);
+        let mut best: Option<(f64, u32)> = None;
+        let max_ring = self.dims.iter().copied().max().unwrap_or(1);
+        for ring in 0..=max_ring {
+            // a ring r can only hold points farther than (r - 1) cells
+            if let Some((d, _)) = best {
+                let reach = (ring as f64 - 1.0).max(0.0) * self.cell;
+                if reach * reach > d {
+                    break;
+                }
+            }
+            let r = ring as i64;
+            for dz in -r..=r {
+                for dy in -r..=r {
+                    for dx in -r..=r {
+                        if dx.abs().max(dy.abs()).max(dz.abs()) != r {
+                            continue;
+                        }
+                        let q = [c[0] as i64 + dx, c[1] as i64 + dy, c[2] as i64 + dz];
+                        if q.iter()
+                            .zip(&self.dims)
+                            .any(|(&v, &d)| v < 0 || v >= d as i64)
+                        {
+                            continue;
+                        }
+                        for &i in
+                            &self.cells[self.index([q[0] as usize, q[1] as usize, q[2] as usize])]
+                        {
+                            let d = d2(points[i as usize]);
+                            if best.is_none_or(|b| d < b.0) {
+                                best = Some((d, i));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        best.map(|b| b.1)
+    }
+}
+
+/// The body part (index into BODY_PARTS) of every vertex of `mesh`. `panel_labels` per panel
+/// (panel order); arms and legs split by the side of the body (left = +x).
+pub fn vertex_body_parts(mesh: &BoxMesh, body: Option<&LabelledBody>) -> Vec<u8> {
+    let grid = body.map(|b| Grid::new(&b.positions, 3.0));
+    mesh.positions
+        .iter()
+        .zip(&mesh.vertex_panel)
+        .map(|(p, &panel)| {
+            let side = |left: u8, right: u8| if p[0] >= 0.0 { left } else { right };
+            match mesh.panels[panel as usize].label.as_deref() {
+                Some("body") => 0,
+                Some("arm") => side(1, 2),
+                Some("leg") => side(3, 4),
+                _ => match (body, &grid) {
+                    (Some(b), Some(g)) => g
+                        .nearest(&b.positions, *p)
+                        .map(|i| b.parts[i as usize])
+                        .unwrap_or(0),
+                    _ => 0,
+                },
+            }
+        })
+        .collect()
+}
+
+/// The body part of every face: the part most of its vertices have (the first vertex's on a tie).
+pub fn face_body_parts(mesh: &BoxMesh, vertex_parts: &[u8]) -> Vec<u8> {
+    mesh.faces
+        .iter()
+        .map(|f| {
+            let p = f.map(|v| vertex_parts[v as usize]);
+            if p[1] == p[2] {
+                p[1]
+            } else {
+                p[0]
+            }
+        })
+        .collect()
+}

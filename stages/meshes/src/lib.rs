@@ -1,0 +1,525 @@
+//! The meshes stage: every GarmentCode specification of the configured folders (and, once it
+//! exists, of the patterns stage) becomes a box mesh: an OBJ in centimetres with UVs, per-vertex
+//! and per-face labels, the rest length of every edge, and flat drawings of the pattern.
+
+use anyhow::{bail, Context};
+use garmentgen_boxmesh::parts::{face_body_parts, vertex_body_parts, LabelledBody, BODY_PARTS};
+use garmentgen_boxmesh::{box_mesh, BoxMesh, BoxMeshParams};
+use garmentgen_core::artifact::hash_bytes;
+use garmentgen_core::obj::{read_obj_file, write_obj_with_uvs};
+use garmentgen_core::stage::{
+    is_valid_sample_id, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan,
+    SampleRef, Stage, TableSpec,
+};
+use garmentgen_core::table::{
+    dataframe_to_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
+};
+use garmentgen_pattern::Specification;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+/// `[stages.meshes]` in pipeline.toml.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeshesParams {
+    /// Target edge length (cm) along panel edges and of interior triangles.
+    pub resolution_cm: f64,
+    /// Smallest triangle angle the refinement aims for (degrees).
+    pub min_angle_deg: f64,
+    /// Resolution of pattern.png.
+    pub png_px_per_cm: f64,
+    /// Folders of specification JSON files to mesh.
+    pub sources: Vec<SpecSource>,
+}
+
+impl Default for MeshesParams {
+    fn default() -> Self {
+        Self {
+            resolution_cm: 1.0,
+            min_angle_deg: 25.0,
+            png_px_per_cm: 3.0,
+            sources: Vec::new(),
+        }
+    }
+}
+
+/// A folder of GarmentCode specifications (`*.json`: `<name>_specification.json`, or
+/// GarmentCodeData's `{name, body, spec}` layout) and the body they were made for.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SpecSource {
+    pub folder: PathBuf,
+    /// The body (OBJ, metres); default: the bodies stage's mean body.
+    #[serde(default)]
+    pub body_obj: Option<PathBuf>,
+    /// Its segmentation in GarmentCode's layout (`{part: [vertex, ...]}`).
+    #[serde(default)]
+    pub body_segmentation: Option<PathBuf>,
+    /// Prefix of the sample ids of this folder.
+    #[serde(default)]
+    pub id_prefix: String,
+}
+
+struct SpecFile {
+    id: String,
+    path: PathBuf,
+    hash: String,
+    source: usize,
+}
+
+pub struct MeshesStage {
+    params: MeshesParams,
+    files: Vec<SpecFile>,
+    /// Per source: the resolved body files and their content hash.
+    bodies: Vec<Option<(PathBuf, Option<PathBuf>, String)>>,
+}
+
+impl MeshesStage {
+    /// Resolves the source folders against `base` (the folder of pipeline.toml) and lists their
+    /// specifications.
+    pub fn new(params: MeshesParams, base: &Path) -> anyhow::Result<Self> {
+        if !(params.resolution_cm > 0.05 && params.resolution_cm <= 20.0) {
+            bail!(
+                "stages.meshes.resolution_cm: {} cm is outside 0.05-20",
+                params.resolution_cm
+            );
+        }
+        if !(5.0..=33.0).contains(&params.min_angle_deg) {
+            bail!("stages.meshes.min_angle_deg: {} is outside 5-33 degrees (Delaunay refinement cannot promise more)", params.min_angle_deg);
+        }
+        let mut files = Vec::new();
+        let mut bodies = Vec::new();
+        let mut seen: HashMap<String, PathBuf> = HashMap::new();
+        for (si, src) in params.sources.iter().enumerate() {
+            let folder = base.join(&src.folder);
+            let mut paths: Vec<PathBuf> = std::fs::read_dir(&folder)
+                .with_context(|| {
+                    format!("stages.meshes.sources[{si}].folder: {}", folder.display())
+                })?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|e| e == "json"))
+                .collect();
+            paths.sort();
+            for path in paths {
+                let stem = path.file_stem().unwrap_or_default().to_string_lossy();
+                let id = format!(
+                    "{}{}",
+                    src.id_prefix,
+                    stem.trim_end_matches("_specification")
+                );
+                if !is_valid_sample_id(&id) {
+                    bail!(
+                        "{}: {id:?} is not a usable sample id (letters, digits, - _ .)",
+                        path.display()
+                    );
+                }
+                if let Some(other) = seen.insert(id.clone(), path.clone()) {
+                    bail!(
+                        "{} and {} both give sample id {id:?}; set id_prefix on one source",
+                        other.display(),
+                        path.display()
+                    );
+                }
+                let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
+                files.push(SpecFile {
+                    id,
+                    hash: hash_bytes(&bytes),
+                    path,
+                    source: si,
+                });
+            }
+            let body = match &src.body_obj {
+                Some(obj) => {
+                    let obj = base.join(obj);
+                    let seg = src.body_segmentation.as_ref().map(|s| base.join(s));
+                    let mut h = std::fs::read(&obj).with_context(|| {
+                        format!("stages.meshes.sources[{si}].body_obj: {}", obj.display())
+                    })?;
+                    if let Some(s) = &seg {
+                        h.extend(std::fs::read(s).with_context(|| {
+                            format!(
+                                "stages.meshes.sources[{si}].body_segmentation: {}",
+                                s.display()
+                            )
+                        })?);
+                    }
+                    Some((obj, seg, hash_bytes(&h)))
+                }
+                None => None,
+            };
+            bodies.push(body);
+        }
+        Ok(Self {
+            params,
+            files,
+            bodies,
+        })
+    }
+}
+
+fn load_body(obj: &Path, seg: Option<&Path>) -> anyhow::Result<LabelledBody> {
+    let mesh = read_obj_file(obj)?;
+    let positions: Vec<[f64; 3]> = mesh
+        .positions
+        .iter()
+        .map(|p| [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0])
+        .collect();
+    let mut parts = vec![0u8; positions.len()];
+    if let Some(seg) = seg {
+        let text = std::fs::read_to_string(seg).with_context(|| seg.display().to_string())?;
+        let map: BTreeMap<String, Vec<usize>> = serde_json::from_str(&text)
+            .with_context(|| format!("{}: expected {{part: [vertex, ...]}}", seg.display()))?;
+        for (label, ids) in map {
+            let Some(k) = BODY_PARTS.iter().position(|p| *p == label) else {
+                continue;
+            };
+            for i in ids {
+                if let Some(slot) = parts.get_mut(i) {
+                    *slot = k as u8;
+                }
+            }
+        }
+    }
+    Ok(LabelledBody { positions, parts })
+}
+
+/// Attachment labels counted in the table.
+const ATTACHMENT_LABELS: [&str; 4] = [
+    "lower_interface",
+    "left_collar",
+    "right_collar",
+    "strapless_top",
+];
+
+fn edge_stats(m: &BoxMesh) -> (usize, usize, usize) {
+    let mut edges: HashMap<(u32, u32), usize> = HashMap::new();
+    for f in &m.faces {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
+        }
+    }
+    let open = edges.values().filter(|&&n| n == 1).count();
+    let non_manifold = edges.values().filter(|&&n| n > 2).count();
+    (edges.len(), open, non_manifold)
+}
+
+fn components(m: &BoxMesh) -> usize {
+    let n = m.positions.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    for f in &m.faces {
+        for k in 1..3 {
+            let (a, b) = (root(&mut parent, f[0]), root(&mut parent, f[k]));
+            parent[a.max(b) as usize] = a.min(b);
+        }
+    }
+    (0..n as u32).filter(|&v| root(&mut parent, v) == v).count()
+}
+
+fn parquet(columns: &[ColumnSpec], rows: &[Row]) -> anyhow::Result<Vec<u8>> {
+    let mut df = rows_to_dataframe(columns, rows)?;
+    Ok(dataframe_to_parquet(&mut df)?)
+}
+
+const VERTEX_COLUMNS: fn() -> Vec<ColumnSpec> = || {
+    vec![
+        ColumnSpec::new("vertex", T::I64, "", "0-based index into box_mesh.obj's v records"),
+        ColumnSpec::new("panel", T::Str, "", "the panel the vertex lies on (a seam vertex: the first of its panels in panel order)"),
+        ColumnSpec::new("on_seam", T::Bool, "", "whether the vertex joins panels along a stitch"),
+        ColumnSpec::new("body_part", T::Str, "", "body, left_arm, right_arm, left_leg, right_leg: from the panel's label, else the nearest body vertex"),
+        ColumnSpec::new("labels", T::Str, "", "edge labels the vertex carries (lower_interface, left_collar, right_collar, strapless_top, left/right_armhole), comma-separated; null when none"),
+    ]
+};
+
+const FACE_COLUMNS: fn() -> Vec<ColumnSpec> = || {
+    vec![
+        ColumnSpec::new(
+            "face",
+            T::I64,
+            "",
+            "0-based index into box_mesh.obj's f records",
+        ),
+        ColumnSpec::new("panel", T::Str, "", "the panel the triangle belongs to"),
+        ColumnSpec::new(
+            "body_part",
+            T::Str,
+            "",
+            "the body part most of its vertices have",
+        ),
+    ]
+};
+
+const EDGE_COLUMNS: fn() -> Vec<ColumnSpec> = || {
+    vec![
+        ColumnSpec::new("v0", T::I64, "", "smaller vertex index"),
+        ColumnSpec::new("v1", T::I64, "", "larger vertex index"),
+        ColumnSpec::new("rest_length_cm", T::F64, "cm", "length in the flat pattern (an edge sewn from two panels: the shorter, within its faces' triangle inequality)"),
+    ]
+};
+
+impl Stage for MeshesStage {
+    fn name(&self) -> &'static str {
+        "meshes"
+    }
+    fn code_version(&self) -> &'static str {
+        "meshes-1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["bodies"]
+    }
+    fn params(&self) -> serde_json::Value {
+        json!({
+            "resolution_cm": self.params.resolution_cm,
+            "min_angle_deg": self.params.min_angle_deg,
+            "png_px_per_cm": self.params.png_px_per_cm,
+        })
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "meshes.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", T::Str, "", "garment id: the source's id_prefix and the spec file's name without _specification.json"),
+                ColumnSpec::new("spec_file", T::Str, "", "the specification the mesh was made from"),
+                ColumnSpec::new("body", T::Str, "", "the body the pattern was made for: an OBJ file, or bodies/mean"),
+                ColumnSpec::new("vertices", T::I64, "", "vertex count of box_mesh.obj"),
+                ColumnSpec::new("edges", T::I64, "", "edge count"),
+                ColumnSpec::new("faces", T::I64, "", "triangle count"),
+                ColumnSpec::new("open_edges", T::I64, "", "edges with one triangle: the unstitched pattern edges (hems, necklines, cuffs)"),
+                ColumnSpec::new("non_manifold_edges", T::I64, "", "edges with more than two triangles (0 for a valid pattern)"),
+                ColumnSpec::new("components", T::I64, "", "connected pieces of the joined mesh (1 for a garment sewn together)"),
+                ColumnSpec::new("panels", T::I64, "", "panel count"),
+                ColumnSpec::new("panel_names", T::Str, "", "panels in panel order (the order of vertices, faces and UV islands), comma-separated"),
+                ColumnSpec::new("panel_areas_cm2", T::F64List, "cm²", "area of every panel enclosed by its exact edge curves, in panel order"),
+                ColumnSpec::new("panel_mesh_areas_cm2", T::F64List, "cm²", "area of every panel's triangles in the flat pattern"),
+                ColumnSpec::new("min_angle_deg", T::F64, "deg", "smallest triangle angle (small only at sharp corners of the outline)"),
+                ColumnSpec::new("lower_interface_vertices", T::I64, "", "vertices labelled lower_interface (attached at the waist in simulation)"),
+                ColumnSpec::new("left_collar_vertices", T::I64, "", "vertices labelled left_collar"),
+                ColumnSpec::new("right_collar_vertices", T::I64, "", "vertices labelled right_collar"),
+                ColumnSpec::new("strapless_top_vertices", T::I64, "", "vertices labelled strapless_top"),
+                ColumnSpec::new("mesh_path", T::Str, "", "box_mesh.obj, relative to the dataset root"),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![
+            FileSpec { name: "box_mesh.obj", doc: "the box mesh, centimetres, y up: seam vertices first, then each panel's own in panel order; one `vt` per panel-local vertex (UV islands per panel in [0,1]²), faces `f v/vt`" },
+            FileSpec { name: "vertices.parquet", doc: "per vertex: panel, on_seam, body_part, labels" },
+            FileSpec { name: "faces.parquet", doc: "per triangle: panel, body_part" },
+            FileSpec { name: "edges.parquet", doc: "every edge (v0 < v1) with its rest length in the flat pattern (cm)" },
+            FileSpec { name: "specification.json", doc: "the specification as read (GarmentCode's format)" },
+            FileSpec { name: "pattern.svg", doc: "the flat pattern: panels with names and labels, stitches marked s<i> on both edges" },
+            FileSpec { name: "pattern.png", doc: "the flat pattern as an image (png_px_per_cm), without text" },
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        let bodies = (ctx.upstream_samples)("bodies");
+        let mut plans = Vec::new();
+        for f in &self.files {
+            let (inputs, body) = match &self.bodies[f.source] {
+                Some((obj, _, hash)) => (
+                    vec![],
+                    json!({"obj": obj.display().to_string(), "hash": hash}),
+                ),
+                None if bodies.iter().any(|b| b == "mean") => (
+                    vec![SampleRef {
+                        stage: "bodies".into(),
+                        sample: "mean".into(),
+                    }],
+                    json!("bodies/mean"),
+                ),
+                None => continue, // waits for the mean body
+            };
+            plans.push(SamplePlan {
+                id: f.id.clone(),
+                inputs,
+                params: json!({"spec": f.path.display().to_string(), "spec_hash": f.hash, "body": body}),
+            });
+        }
+        Ok(plans)
+    }
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let f = self
+            .files
+            .iter()
+            .find(|f| f.id == sample.id)
+            .context("specification vanished from the plan")?;
+        let text =
+            std::fs::read_to_string(&f.path).with_context(|| f.path.display().to_string())?;
+        let spec = Specification::from_json(&text)
+            .with_context(|| format!("{}: not a GarmentCode specification", f.path.display()))?;
+        let params = BoxMeshParams {
+            resolution_cm: self.params.resolution_cm,
+            min_angle_deg: self.params.min_angle_deg,
+            refine: true,
+        };
+        let mesh = box_mesh(&spec, &params).with_context(|| f.path.display().to_string())?;
+        ctx.check_cancelled()?;
+        let (body, body_name) = match &self.bodies[f.source] {
+            Some((obj, seg, _)) => (load_body(obj, seg.as_deref())?, obj.display().to_string()),
+            None => {
+                let input = sample.inputs.first().context("no body for the pattern")?;
+                let obj = ctx.input_file(input, "body.obj");
+                let seg = ctx.input_file(input, "segmentation_ggg.json");
+                (load_body(&obj, Some(&seg))?, "bodies/mean".to_string())
+            }
+        };
+        let vparts = vertex_body_parts(&mesh, Some(&body));
+        let fparts = face_body_parts(&mesh, &vparts);
+        let mut vertex_labels: Vec<Vec<&str>> = vec![Vec::new(); mesh.positions.len()];
+        for (label, ids) in &mesh.labels {
+            for &v in ids {
+                vertex_labels[v as usize].push(label);
+            }
+        }
+        let names: Vec<&str> = mesh.panels.iter().map(|p| p.name.as_str()).collect();
+        let vrows: Vec<Row> = (0..mesh.positions.len())
+            .map(|v| {
+                let mut r = Row::new();
+                r.insert("vertex".into(), Value::I64(v as i64));
+                r.insert(
+                    "panel".into(),
+                    Value::Str(names[mesh.vertex_panel[v] as usize].to_string()),
+                );
+                r.insert("on_seam".into(), Value::Bool(mesh.vertex_on_seam[v]));
+                r.insert(
+                    "body_part".into(),
+                    Value::Str(BODY_PARTS[vparts[v] as usize].to_string()),
+                );
+                r.insert(
+                    "labels".into(),
+                    if vertex_labels[v].is_empty() {
+                        Value::Null
+                    } else {
+                        Value::Str(vertex_labels[v].join(","))
+                    },
+                );
+                r
+            })
+            .collect();
+        let frows: Vec<Row> = (0..mesh.faces.len())
+            .map(|i| {
+                let mut r = Row::new();
+                r.insert("face".into(), Value::I64(i as i64));
+                r.insert(
+                    "panel".into(),
+                    Value::Str(names[mesh.face_panel[i] as usize].to_string()),
+                );
+                r.insert(
+                    "body_part".into(),
+                    Value::Str(BODY_PARTS[fparts[i] as usize].to_string()),
+                );
+                r
+            })
+            .collect();
+        let erows: Vec<Row> = mesh
+            .rest_lengths
+            .iter()
+            .map(|&(a, b, l)| {
+                let mut r = Row::new();
+                r.insert("v0".into(), Value::I64(a as i64));
+                r.insert("v1".into(), Value::I64(b as i64));
+                r.insert("rest_length_cm".into(), Value::F64(l));
+                r
+            })
+            .collect();
+        let header = vec![
+            format!("garmentgen box mesh of {} (cm, y up)", f.path.display()),
+            format!("{} panels: {}", names.len(), names.join(", ")),
+        ];
+        let obj = write_obj_with_uvs(
+            &mesh.positions,
+            &mesh.uvs,
+            &mesh.faces,
+            &mesh.face_uvs,
+            &header,
+        );
+        let (edges, open, non_manifold) = edge_stats(&mesh);
+        let label_count = |l: &str| {
+            mesh.labels
+                .iter()
+                .find(|(k, _)| k == l)
+                .map_or(0, |(_, v)| v.len()) as i64
+        };
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
+        row.insert("spec_file".into(), Value::Str(f.path.display().to_string()));
+        row.insert("body".into(), Value::Str(body_name));
+        row.insert("vertices".into(), Value::I64(mesh.positions.len() as i64));
+        row.insert("edges".into(), Value::I64(edges as i64));
+        row.insert("faces".into(), Value::I64(mesh.faces.len() as i64));
+        row.insert("open_edges".into(), Value::I64(open as i64));
+        row.insert("non_manifold_edges".into(), Value::I64(non_manifold as i64));
+        row.insert("components".into(), Value::I64(components(&mesh) as i64));
+        row.insert("panels".into(), Value::I64(names.len() as i64));
+        row.insert("panel_names".into(), Value::Str(names.join(",")));
+        row.insert(
+            "panel_areas_cm2".into(),
+            Value::F64List(mesh.panels.iter().map(|p| p.flat_area).collect()),
+        );
+        row.insert(
+            "panel_mesh_areas_cm2".into(),
+            Value::F64List(mesh.panels.iter().map(|p| p.mesh_area).collect()),
+        );
+        row.insert(
+            "min_angle_deg".into(),
+            Value::F64(
+                mesh.panels
+                    .iter()
+                    .map(|p| p.min_angle_deg)
+                    .fold(180.0, f64::min),
+            ),
+        );
+        for l in ATTACHMENT_LABELS {
+            row.insert(format!("{l}_vertices"), Value::I64(label_count(l)));
+        }
+        row.insert(
+            "mesh_path".into(),
+            Value::Str(format!("meshes/{}/box_mesh.obj", sample.id)),
+        );
+        let svg = garmentgen_pattern::draw::svg(&spec)?;
+        let png = garmentgen_pattern::draw::png(&spec, self.params.png_px_per_cm)?;
+        Ok(SampleOutput {
+            files: vec![
+                OutputFile {
+                    name: "box_mesh.obj".into(),
+                    bytes: obj.into_bytes(),
+                },
+                OutputFile {
+                    name: "vertices.parquet".into(),
+                    bytes: parquet(&VERTEX_COLUMNS(), &vrows)?,
+                },
+                OutputFile {
+                    name: "faces.parquet".into(),
+                    bytes: parquet(&FACE_COLUMNS(), &frows)?,
+                },
+                OutputFile {
+                    name: "edges.parquet".into(),
+                    bytes: parquet(&EDGE_COLUMNS(), &erows)?,
+                },
+                OutputFile {
+                    name: "specification.json".into(),
+                    bytes: spec.to_json().into_bytes(),
+                },
+                OutputFile {
+                    name: "pattern.svg".into(),
+                    bytes: svg.into_bytes(),
+                },
+                OutputFile {
+                    name: "pattern.png".into(),
+                    bytes: png,
+                },
+            ],
+            row,
+        })
+    }
+}
