@@ -123,3 +123,131 @@ pub fn bench_meshes(folder: &std::path::Path, repeats: usize) -> anyhow::Result<
     }
     Ok(out)
 }
+
+/// One timed drape of the benchmark scene (../shared/scenes/scene.json).
+pub struct SceneRun {
+    pub threads: usize,
+    pub ms_per_frame_median: f64,
+    pub ms_per_substep_median: f64,
+    pub frames: u32,
+    pub final_positions: Vec<[f32; 3]>,
+    pub min_body_distance_cm: f32,
+    pub inside: usize,
+    pub stretch_max: f32,
+}
+
+/// Drapes the scene's garment `size` ("30k" or "5k") for `frames` frames on `threads` threads
+/// (0 = all), GarmentCodeData's parameters, timing every frame (collision detection included).
+pub fn bench_scene(
+    scene_file: &std::path::Path,
+    size: &str,
+    frames: u32,
+    threads: usize,
+) -> anyhow::Result<SceneRun> {
+    use anyhow::Context;
+    use garmentgen_sim::{Attachment, BodyBvh, ClothScene, SimParams, Solver};
+    let scene: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(scene_file).with_context(|| scene_file.display().to_string())?,
+    )?;
+    let dir = scene_file.parent().unwrap_or(std::path::Path::new("."));
+    let body_path = dir.join(scene["body"]["mesh"].as_str().context("body.mesh")?);
+    let scale = scene["body"]["scale"].as_f64().unwrap_or(100.0) as f32;
+    let garment = &scene["garments"][size];
+    let cloth_path = dir.join(
+        garment["mesh"]
+            .as_str()
+            .with_context(|| format!("garments.{size}.mesh"))?,
+    );
+    let body = garmentgen_core::obj::read_obj_file(&body_path)?;
+    let cloth = garmentgen_core::obj::read_obj_file(&cloth_path)?;
+    let bvh = BodyBvh::new(
+        body.positions
+            .iter()
+            .map(|p| p.map(|c| c as f32 * scale))
+            .collect(),
+        body.faces.clone(),
+        |_| true,
+    );
+    let positions: Vec<[f32; 3]> = cloth
+        .positions
+        .iter()
+        .map(|p| p.map(|c| c as f32))
+        .collect();
+    let mut edges: Vec<(u32, u32)> = cloth
+        .faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]))))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let len = |i: u32, j: u32| {
+        let (a, b) = (positions[i as usize], positions[j as usize]);
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    };
+    let rest_lengths = edges.iter().map(|&(i, j)| (i, j, len(i, j))).collect();
+    let att = &scene["attachment"];
+    let top = positions
+        .iter()
+        .map(|p| p[1])
+        .fold(f32::NEG_INFINITY, f32::max);
+    let ring: Vec<u32> = (0..positions.len() as u32)
+        .filter(|&i| positions[i as usize][1] == top)
+        .collect();
+    let v3 = |v: &serde_json::Value| -> [f32; 3] {
+        [0, 1, 2].map(|k| v[k].as_f64().unwrap_or(0.0) as f32)
+    };
+    let attachments = if att["enabled"].as_bool() == Some(true) {
+        vec![Attachment {
+            label: "lower_interface".into(),
+            vertices: ring,
+            point: v3(&att["point"]),
+            normal: v3(&att["normal"]),
+            ke: att["stiffness"].as_f64().unwrap_or(1000.0) as f32,
+            kd: att["damping"].as_f64().unwrap_or(10.0) as f32,
+        }]
+    } else {
+        vec![]
+    };
+    let n = positions.len();
+    let sc = ClothScene {
+        positions,
+        faces: cloth.faces.clone(),
+        rest_lengths,
+        attachments,
+        ignore_arms: vec![false; n],
+    };
+    let params = SimParams {
+        base_mass: 0.0,
+        attachment_frames: att["active_frames"].as_u64().unwrap_or(400) as u32,
+        max_frames: frames,
+        static_fraction: -1.0,
+        ..SimParams::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let threads = pool.current_num_threads();
+    pool.install(|| {
+        let mut solver = Solver::new(&sc, &bvh, None, params.clone());
+        let mut times = Vec::new();
+        for _ in 0..frames {
+            let t = Instant::now();
+            solver.step_frame();
+            times.push(t.elapsed().as_secs_f64());
+        }
+        let mut timed: Vec<f64> = times.iter().skip(5).copied().collect();
+        timed.sort_by(f64::total_cmp);
+        let median = timed.get(timed.len() / 2).copied().unwrap_or(0.0);
+        let (clear, inside) = solver.body_clearance();
+        Ok(SceneRun {
+            threads,
+            ms_per_frame_median: median * 1e3,
+            ms_per_substep_median: median * 1e3 / params.substeps as f64,
+            frames,
+            final_positions: solver.x.clone(),
+            min_body_distance_cm: clear,
+            inside,
+            stretch_max: solver.stretch_residual().1,
+        })
+    })
+}

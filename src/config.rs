@@ -65,6 +65,8 @@ pub struct StagesConfig {
     pub measurements: garmentgen_stage_measurements::MeasurementsParams,
     #[serde(default)]
     pub meshes: garmentgen_stage_meshes::MeshesParams,
+    #[serde(default)]
+    pub drapes: garmentgen_stage_drapes::DrapesParams,
 }
 
 /// A loaded configuration and where it came from.

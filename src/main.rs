@@ -44,6 +44,13 @@ enum Command {
     DefaultConfig,
     /// Print the dataset's files and columns as Markdown.
     Docs,
+    /// Print a stage's table (all rows; columns as they fit).
+    Show {
+        stage: String,
+        /// Only these columns.
+        #[arg(long, value_delimiter = ',')]
+        columns: Vec<String>,
+    },
     /// Measure body meshes (OBJ, metres, y up, A-pose): print GarmentCode's body YAML for each.
     Measure {
         objs: Vec<PathBuf>,
@@ -53,6 +60,18 @@ enum Command {
         /// Print the landmarks too (metres, the mesh's frame), as YAML comments.
         #[arg(long)]
         landmarks: bool,
+    },
+    /// Render a garment (OBJ, cm) on its body (OBJ, metres) from the front, the side and the
+    /// back into one PNG.
+    Preview {
+        garment: PathBuf,
+        #[arg(long)]
+        body: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+        /// Height of the image (pixels).
+        #[arg(long, default_value_t = 600)]
+        height: usize,
     },
     /// Benchmarks; speed is measured here, never in tests.
     Bench {
@@ -68,6 +87,19 @@ enum BenchTarget {
         /// Bodies to sample and measure.
         #[arg(long, default_value_t = 100)]
         bodies: usize,
+    },
+    /// The drape benchmark scene (../shared/scenes): ms per frame and per substep on one thread
+    /// and on all, and the final drape as OBJ (scene vertex order, cm) for comparison with peers.
+    Drapes {
+        #[arg(long, default_value = "../shared/scenes/scene.json")]
+        scene: PathBuf,
+        #[arg(long, default_value = "30k")]
+        size: String,
+        #[arg(long, default_value_t = 300)]
+        frames: u32,
+        /// Where to write the final drapes (<dir>/garmentgen_<size>_<threads>t.obj).
+        #[arg(long, default_value = "bench-results")]
+        out: PathBuf,
     },
     /// Time per garment of box meshing at the default resolution, with the outline-only
     /// triangulation of the same garment as the baseline; best of --repeats runs.
@@ -112,6 +144,47 @@ fn real_main() -> anyhow::Result<()> {
                 "{}",
                 garmentgen::bench::bench_measurements(&model, *bodies).report()
             );
+            return Ok(());
+        }
+        Command::Preview {
+            garment,
+            body,
+            out,
+            height,
+        } => return preview(garment, body, out, *height),
+        Command::Bench {
+            what:
+                BenchTarget::Drapes {
+                    scene,
+                    size,
+                    frames,
+                    out,
+                },
+        } => {
+            std::fs::create_dir_all(out)?;
+            println!("| threads | frames | wall ms/frame (median) | ms/substep | min body distance cm | vertices inside | max edge strain |");
+            println!("|---:|---:|---:|---:|---:|---:|---:|");
+            for threads in [1, 0] {
+                let r = garmentgen::bench::bench_scene(scene, size, *frames, threads)?;
+                println!(
+                    "| {} | {} | {:.1} | {:.2} | {:.3} | {} | {:.1} % |",
+                    r.threads,
+                    r.frames,
+                    r.ms_per_frame_median,
+                    r.ms_per_substep_median,
+                    r.min_body_distance_cm,
+                    r.inside,
+                    r.stretch_max * 100.0
+                );
+                let mut obj = String::new();
+                for p in &r.final_positions {
+                    obj.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
+                }
+                garmentgen_core::artifact::write_atomic(
+                    &out.join(format!("garmentgen_{size}_{}t.obj", r.threads)),
+                    obj.as_bytes(),
+                )?;
+            }
             return Ok(());
         }
         Command::Bench {
@@ -190,7 +263,27 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Docs => print!("{}", garmentgen::docs::columns_markdown(&pipeline)),
-        Command::DefaultConfig | Command::Measure { .. } | Command::Bench { .. } => unreachable!(),
+        Command::Show { stage, columns } => {
+            let st = pipeline
+                .stages()
+                .iter()
+                .find(|s| s.name() == stage)
+                .with_context(|| format!("no stage {stage:?}"))?;
+            let path = pipeline.root.join(st.name()).join(st.table().file);
+            let df = garmentgen_core::table::read_parquet(&path)?;
+            let df = if columns.is_empty() {
+                df
+            } else {
+                df.select(columns.iter().map(String::as_str))?
+            };
+            std::env::set_var("POLARS_FMT_MAX_ROWS", "1000");
+            std::env::set_var("POLARS_FMT_MAX_COLS", "30");
+            println!("{df}");
+        }
+        Command::DefaultConfig
+        | Command::Measure { .. }
+        | Command::Bench { .. }
+        | Command::Preview { .. } => unreachable!(),
     }
     Ok(())
 }
@@ -229,5 +322,45 @@ fn measure(objs: &[PathBuf], leg_circ: &str, landmarks: bool) -> anyhow::Result<
     if failed > 0 {
         anyhow::bail!("{failed} of {} bodies could not be measured", objs.len());
     }
+    Ok(())
+}
+
+fn preview(
+    garment: &std::path::Path,
+    body: &std::path::Path,
+    out: &std::path::Path,
+    height: usize,
+) -> anyhow::Result<()> {
+    use garmentgen_render::{png_bytes, render, side_by_side, Drawable, View};
+    let g = garmentgen_core::obj::read_obj_file(garment)?;
+    let b = garmentgen_core::obj::read_obj_file(body)?;
+    let gp: Vec<[f32; 3]> = g.positions.iter().map(|p| p.map(|c| c as f32)).collect();
+    let bp: Vec<[f32; 3]> = b
+        .positions
+        .iter()
+        .map(|p| p.map(|c| c as f32 * 100.0))
+        .collect();
+    let items = [
+        Drawable {
+            positions: &bp,
+            faces: &b.faces,
+            colour: [0.8, 0.8, 0.8],
+        },
+        Drawable {
+            positions: &gp,
+            faces: &g.faces,
+            colour: [0.35, 0.55, 0.9],
+        },
+    ];
+    let views: Vec<_> = [View::Front, View::Side, View::Back]
+        .iter()
+        .map(|v| render(&items, *v, height))
+        .collect();
+    let (w, h, img) = side_by_side(&views);
+    garmentgen_core::artifact::write_atomic(
+        out,
+        &png_bytes(w, h, &img).map_err(anyhow::Error::msg)?,
+    )?;
+    println!("{}", out.display());
     Ok(())
 }

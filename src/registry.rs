@@ -5,6 +5,7 @@ use crate::runner::Pipeline;
 use anyhow::Context;
 use garmentgen_core::stage::Stage;
 use garmentgen_stage_bodies::BodiesStage;
+use garmentgen_stage_drapes::DrapesStage;
 use garmentgen_stage_measurements::MeasurementsStage;
 use garmentgen_stage_meshes::MeshesStage;
 use std::path::PathBuf;
@@ -19,10 +20,13 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         .with_context(|| cfg.source.clone())?;
     let meshes = MeshesStage::new(cfg.config.stages.meshes.clone(), base)
         .with_context(|| cfg.source.clone())?;
+    let drapes =
+        DrapesStage::new(cfg.config.stages.drapes.clone()).with_context(|| cfg.source.clone())?;
     Ok(vec![
         Arc::new(bodies),
         Arc::new(measurements),
         Arc::new(meshes),
+        Arc::new(drapes),
     ])
 }
 

@@ -99,6 +99,13 @@ pub struct Pipeline {
     stages: Vec<Arc<dyn Stage>>,
 }
 
+impl Pipeline {
+    /// The stages, in pipeline order.
+    pub fn stages(&self) -> &[Arc<dyn Stage>] {
+        &self.stages
+    }
+}
+
 pub fn fingerprint(
     stage: &dyn Stage,
     params_hash: &str,

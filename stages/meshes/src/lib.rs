@@ -272,7 +272,7 @@ impl Stage for MeshesStage {
         "meshes"
     }
     fn code_version(&self) -> &'static str {
-        "meshes-1"
+        "meshes-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["bodies"]
@@ -317,6 +317,7 @@ impl Stage for MeshesStage {
             FileSpec { name: "faces.parquet", doc: "per triangle: panel, body_part" },
             FileSpec { name: "edges.parquet", doc: "every edge (v0 < v1) with its rest length in the flat pattern (cm)" },
             FileSpec { name: "specification.json", doc: "the specification as read (GarmentCode's format)" },
+            FileSpec { name: "body.json", doc: "the body the pattern was made for: `obj` and `segmentation` paths (`in_dataset`: relative to the dataset root)" },
             FileSpec { name: "pattern.svg", doc: "the flat pattern: panels with names and labels, stitches marked s<i> on both edges" },
             FileSpec { name: "pattern.png", doc: "the flat pattern as an image (png_px_per_cm), without text" },
         ]
@@ -364,13 +365,21 @@ impl Stage for MeshesStage {
         };
         let mesh = box_mesh(&spec, &params).with_context(|| f.path.display().to_string())?;
         ctx.check_cancelled()?;
-        let (body, body_name) = match &self.bodies[f.source] {
-            Some((obj, seg, _)) => (load_body(obj, seg.as_deref())?, obj.display().to_string()),
+        let (body, body_name, body_json) = match &self.bodies[f.source] {
+            Some((obj, seg, _)) => (
+                load_body(obj, seg.as_deref())?,
+                obj.display().to_string(),
+                json!({"obj": obj.display().to_string(), "segmentation": seg.as_ref().map(|s| s.display().to_string()), "in_dataset": false}),
+            ),
             None => {
                 let input = sample.inputs.first().context("no body for the pattern")?;
                 let obj = ctx.input_file(input, "body.obj");
                 let seg = ctx.input_file(input, "segmentation_ggg.json");
-                (load_body(&obj, Some(&seg))?, "bodies/mean".to_string())
+                (
+                    load_body(&obj, Some(&seg))?,
+                    "bodies/mean".to_string(),
+                    json!({"obj": "bodies/mean/body.obj", "segmentation": "bodies/mean/segmentation_ggg.json", "in_dataset": true}),
+                )
             }
         };
         let vparts = vertex_body_parts(&mesh, Some(&body));
@@ -509,6 +518,10 @@ impl Stage for MeshesStage {
                 OutputFile {
                     name: "specification.json".into(),
                     bytes: spec.to_json().into_bytes(),
+                },
+                OutputFile {
+                    name: "body.json".into(),
+                    bytes: serde_json::to_vec_pretty(&body_json)?,
                 },
                 OutputFile {
                     name: "pattern.svg".into(),

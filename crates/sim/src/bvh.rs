@@ -1,0 +1,339 @@
+//! A bounding-volume hierarchy over a static triangle mesh (the body) for closest-point queries,
+//! with the sign from angle-weighted pseudo-normals (inside = negative).
+
+use crate::vec::*;
+
+#[derive(Clone, Copy, Debug)]
+struct Node {
+    lo: V3,
+    hi: V3,
+    /// Leaf: first triangle index into `order`, count; inner: left child (right = left + 1... no: stored).
+    start: u32,
+    count: u32,
+    left: u32,
+    right: u32,
+}
+
+/// Where the closest point lies on its triangle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Feature {
+    Face,
+    Edge(u8),
+    Vertex(u8),
+}
+
+/// The body as a collider.
+pub struct BodyBvh {
+    pub positions: Vec<V3>,
+    pub faces: Vec<[u32; 3]>,
+    face_normals: Vec<V3>,
+    vertex_normals: Vec<V3>,
+    /// Per face, per edge (e, e+1): the sum of the two face normals along it.
+    edge_normals: Vec<[V3; 3]>,
+    nodes: Vec<Node>,
+    order: Vec<u32>,
+}
+
+/// A closest-point answer.
+#[derive(Clone, Copy, Debug)]
+pub struct Closest {
+    pub point: V3,
+    /// Signed distance: negative inside the body.
+    pub distance: f32,
+    /// Outward unit normal at the query (from the surface towards the query point, flipped
+    /// inside so that it always points out of the body).
+    pub normal: V3,
+    pub face: u32,
+}
+
+const LEAF: usize = 4;
+
+impl BodyBvh {
+    /// Builds the tree over the faces for which `keep(face)` holds.
+    pub fn new(positions: Vec<V3>, faces: Vec<[u32; 3]>, keep: impl Fn(usize) -> bool) -> Self {
+        let nf = faces.len();
+        let mut face_normals = vec![[0.0; 3]; nf];
+        let mut vertex_normals = vec![[0.0f32; 3]; positions.len()];
+        for (i, f) in faces.iter().enumerate() {
+            let [a, b, c] = f.map(|v| positions[v as usize]);
+            let n = normalize(cross(sub(b, a), sub(c, a)));
+            face_normals[i] = n;
+            // angle-weighted vertex normals
+            let corners = [(a, b, c), (b, c, a), (c, a, b)];
+            for (k, (p, q, r)) in corners.iter().enumerate() {
+                let u = normalize(sub(*q, *p));
+                let v = normalize(sub(*r, *p));
+                let ang = dot(u, v).clamp(-1.0, 1.0).acos();
+                let vn = &mut vertex_normals[f[k] as usize];
+                *vn = add(*vn, scale(n, ang));
+            }
+        }
+        for n in vertex_normals.iter_mut() {
+            *n = normalize(*n);
+        }
+        let mut edge_map: std::collections::HashMap<(u32, u32), V3> =
+            std::collections::HashMap::new();
+        for (i, f) in faces.iter().enumerate() {
+            for e in 0..3 {
+                let (a, b) = (f[e], f[(e + 1) % 3]);
+                let s = edge_map.entry((a.min(b), a.max(b))).or_insert([0.0; 3]);
+                *s = add(*s, face_normals[i]);
+            }
+        }
+        let edge_normals = faces
+            .iter()
+            .map(|f| {
+                let mut out = [[0.0; 3]; 3];
+                for (e, slot) in out.iter_mut().enumerate() {
+                    let (a, b) = (f[e], f[(e + 1) % 3]);
+                    *slot = normalize(edge_map[&(a.min(b), a.max(b))]);
+                }
+                out
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..nf as u32).filter(|&i| keep(i as usize)).collect();
+        let centroids: Vec<V3> = faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|v| positions[v as usize]);
+                scale(add(add(a, b), c), 1.0 / 3.0)
+            })
+            .collect();
+        let mut nodes = Vec::new();
+        if !order.is_empty() {
+            let n = order.len();
+            build(&positions, &faces, &centroids, &mut order, 0, n, &mut nodes);
+        }
+        Self {
+            positions,
+            faces,
+            face_normals,
+            vertex_normals,
+            edge_normals,
+            nodes,
+            order,
+        }
+    }
+
+    /// The closest point of the surface to `p` within `max_distance`, or None.
+    pub fn closest(&self, p: V3, max_distance: f32) -> Option<Closest> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut best_d2 = max_distance * max_distance;
+        let mut best: Option<(u32, V3, Feature)> = None;
+        let mut stack = vec![0u32];
+        while let Some(ni) = stack.pop() {
+            let node = &self.nodes[ni as usize];
+            if box_distance2(p, node.lo, node.hi) > best_d2 {
+                continue;
+            }
+            if node.count > 0 {
+                for &fi in &self.order[node.start as usize..(node.start + node.count) as usize] {
+                    let f = self.faces[fi as usize];
+                    let [a, b, c] = f.map(|v| self.positions[v as usize]);
+                    let (q, feat) = closest_on_triangle(p, a, b, c);
+                    let d = sub(p, q);
+                    let d2 = dot(d, d);
+                    if d2 < best_d2 {
+                        best_d2 = d2;
+                        best = Some((fi, q, feat));
+                    }
+                }
+            } else {
+                // nearer child last, so it pops first
+                let (l, r) = (node.left, node.right);
+                let dl = box_distance2(p, self.nodes[l as usize].lo, self.nodes[l as usize].hi);
+                let dr = box_distance2(p, self.nodes[r as usize].lo, self.nodes[r as usize].hi);
+                if dl < dr {
+                    stack.push(r);
+                    stack.push(l);
+                } else {
+                    stack.push(l);
+                    stack.push(r);
+                }
+            }
+        }
+        let (fi, q, feat) = best?;
+        let f = self.faces[fi as usize];
+        let pseudo = match feat {
+            Feature::Face => self.face_normals[fi as usize],
+            Feature::Edge(e) => self.edge_normals[fi as usize][e as usize],
+            Feature::Vertex(k) => self.vertex_normals[f[k as usize] as usize],
+        };
+        let d = sub(p, q);
+        let dist = norm(d);
+        let inside = dot(d, pseudo) < 0.0;
+        let normal = if dist > 1e-7 {
+            let n = scale(d, 1.0 / dist);
+            if inside {
+                scale(n, -1.0)
+            } else {
+                n
+            }
+        } else {
+            pseudo
+        };
+        Some(Closest {
+            point: q,
+            distance: if inside { -dist } else { dist },
+            normal,
+            face: fi,
+        })
+    }
+}
+
+fn build(
+    pos: &[V3],
+    faces: &[[u32; 3]],
+    cent: &[V3],
+    order: &mut [u32],
+    start: usize,
+    end: usize,
+    nodes: &mut Vec<Node>,
+) -> u32 {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for &fi in &order[start..end] {
+        for &v in &faces[fi as usize] {
+            let p = pos[v as usize];
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+    }
+    let id = nodes.len() as u32;
+    nodes.push(Node {
+        lo,
+        hi,
+        start: start as u32,
+        count: (end - start) as u32,
+        left: 0,
+        right: 0,
+    });
+    if end - start <= LEAF {
+        return id;
+    }
+    let ext = sub(hi, lo);
+    let axis = if ext[0] >= ext[1] && ext[0] >= ext[2] {
+        0
+    } else if ext[1] >= ext[2] {
+        1
+    } else {
+        2
+    };
+    let mid = (start + end) / 2;
+    order[start..end].select_nth_unstable_by(mid - start, |a, b| {
+        cent[*a as usize][axis].total_cmp(&cent[*b as usize][axis])
+    });
+    let l = build(pos, faces, cent, order, start, mid, nodes);
+    let r = build(pos, faces, cent, order, mid, end, nodes);
+    nodes[id as usize].count = 0;
+    nodes[id as usize].left = l;
+    nodes[id as usize].right = r;
+    id
+}
+
+fn box_distance2(p: V3, lo: V3, hi: V3) -> f32 {
+    let mut d2 = 0.0;
+    for k in 0..3 {
+        let d = if p[k] < lo[k] {
+            lo[k] - p[k]
+        } else if p[k] > hi[k] {
+            p[k] - hi[k]
+        } else {
+            0.0
+        };
+        d2 += d * d;
+    }
+    d2
+}
+
+/// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5), with the
+/// feature it lies on.
+fn closest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> (V3, Feature) {
+    let ab = sub(b, a);
+    let ac = sub(c, a);
+    let ap = sub(p, a);
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return (a, Feature::Vertex(0));
+    }
+    let bp = sub(p, b);
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return (b, Feature::Vertex(1));
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return (add(a, scale(ab, v)), Feature::Edge(0));
+    }
+    let cp = sub(p, c);
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return (c, Feature::Vertex(2));
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return (add(a, scale(ac, w)), Feature::Edge(2));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return (add(b, scale(sub(c, b), w)), Feature::Edge(1));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    (add(a, add(scale(ab, v), scale(ac, w))), Feature::Face)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed octahedron of radius 1.
+    fn octahedron() -> BodyBvh {
+        let p = vec![
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ];
+        let f = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        BodyBvh::new(p, f, |_| true)
+    }
+
+    #[test]
+    fn signed_distances_of_an_octahedron() {
+        let b = octahedron();
+        let face_d = 1.0 / 3f32.sqrt();
+        let c = b.closest([0.0, 0.0, 0.0], 10.0).unwrap();
+        assert!((c.distance + face_d).abs() < 1e-5, "{c:?}");
+        let c = b.closest([2.0, 2.0, 2.0], 10.0).unwrap();
+        assert!(c.distance > 0.0 && (c.distance - (2.0 * 3f32.sqrt() - face_d)).abs() < 1e-4);
+        // near a vertex and an edge, outside and inside
+        assert!(b.closest([1.5, 0.0, 0.0], 10.0).unwrap().distance > 0.0);
+        assert!(b.closest([0.9, 0.0, 0.0], 10.0).unwrap().distance < 0.0);
+        assert!(b.closest([0.6, 0.6, 0.0], 10.0).unwrap().distance > 0.0);
+        assert!(b.closest([0.4, 0.4, 0.0], 10.0).unwrap().distance < 0.0);
+        assert!(b.closest([5.0, 0.0, 0.0], 1.0).is_none());
+    }
+}

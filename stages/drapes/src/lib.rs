@@ -1,0 +1,418 @@
+//! The drapes stage: every box mesh of the meshes stage is draped on the body it was made for
+//! by the XPBD solver (crates/sim) until static equilibrium or its frame limit. Attachments come
+//! from the body's measurements (taken here by crates/measure); the fabric is one of three
+//! bending stiffnesses, drawn per garment in thirds.
+
+use anyhow::{bail, Context};
+use garmentgen_core::obj::read_obj_file;
+use garmentgen_core::stage::{
+    sample_seed, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan,
+    SampleRef, Stage, TableSpec,
+};
+use garmentgen_core::table::{
+    dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
+};
+use garmentgen_sim::{Attachment, BodyBvh, ClothScene, Outcome, SimParams, Solver, MATERIALS};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// `[stages.drapes]` in pipeline.toml.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DrapesParams {
+    /// "cpu" (rayon). The wgpu backend comes with a later issue.
+    pub backend: String,
+    /// Frame limit (1/60 s each).
+    pub max_frames: u32,
+    /// Frames before gravity switches on.
+    pub zero_gravity_frames: u32,
+    /// Frame at which attachments are released.
+    pub attachment_frames: u32,
+    pub substeps: u32,
+    /// Static when fewer than `static_fraction` of the vertices move more than
+    /// `static_threshold_cm` in a frame.
+    pub static_threshold_cm: f32,
+    pub static_fraction: f32,
+    /// Materials drawn in equal thirds: names from soft, mid_bending, minimal_bending.
+    pub materials: Vec<String>,
+}
+
+impl Default for DrapesParams {
+    fn default() -> Self {
+        Self {
+            backend: "cpu".into(),
+            max_frames: 2400,
+            zero_gravity_frames: 10,
+            attachment_frames: 400,
+            substeps: 10,
+            static_threshold_cm: 0.04,
+            static_fraction: 0.015,
+            materials: MATERIALS.iter().map(|m| m.0.to_string()).collect(),
+        }
+    }
+}
+
+pub struct DrapesStage {
+    params: DrapesParams,
+}
+
+impl DrapesStage {
+    pub fn new(params: DrapesParams) -> anyhow::Result<Self> {
+        if params.backend != "cpu" {
+            bail!(
+                "stages.drapes.backend: {:?}; only \"cpu\" exists so far",
+                params.backend
+            );
+        }
+        if params.materials.is_empty() {
+            bail!(
+                "stages.drapes.materials: give at least one of soft, mid_bending, minimal_bending"
+            );
+        }
+        for m in &params.materials {
+            if !MATERIALS.iter().any(|x| x.0 == m) {
+                bail!("stages.drapes.materials: unknown material {m:?} (soft, mid_bending, minimal_bending)");
+            }
+        }
+        if params.substeps == 0 || params.max_frames == 0 {
+            bail!("stages.drapes: substeps and max_frames must be positive");
+        }
+        Ok(Self { params })
+    }
+}
+
+fn str_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<Option<String>>> {
+    let c = df
+        .column(name)
+        .with_context(|| format!("column {name}"))?
+        .str()?
+        .clone();
+    Ok((0..c.len()).map(|i| c.get(i).map(str::to_string)).collect())
+}
+
+impl Stage for DrapesStage {
+    fn name(&self) -> &'static str {
+        "drapes"
+    }
+    fn code_version(&self) -> &'static str {
+        "drapes-1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["meshes"]
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("params serialise")
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "drapes.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", T::Str, "", "the garment's id in meshes.parquet; its folder is drapes/<sample_id>/"),
+                ColumnSpec::new("status", T::Str, "", "`static` (reached equilibrium) or `not_static` (frame limit); failures are in the ledger"),
+                ColumnSpec::new("frames", T::I64, "", "frames simulated (1/60 s each)"),
+                ColumnSpec::new("substeps", T::I64, "", "substeps per frame"),
+                ColumnSpec::new("time_s", T::F64, "s", "wall time of the simulation (not of loading)"),
+                ColumnSpec::new("backend", T::Str, "", "`cpu`"),
+                ColumnSpec::new("threads", T::I64, "", "threads of the CPU backend"),
+                ColumnSpec::new("material", T::Str, "", "soft, mid_bending or minimal_bending (bending stiffness 1, 100, 500)"),
+                ColumnSpec::new("bend_ke", T::F64, "", "bending stiffness"),
+                ColumnSpec::new("stretch_residual_rms", T::F64, "", "final constraint residual: rms of (length - rest) / rest over all springs"),
+                ColumnSpec::new("stretch_residual_max", T::F64, "", "largest relative spring error"),
+                ColumnSpec::new("min_body_distance_cm", T::F64, "cm", "smallest signed distance of a garment vertex to the body surface (negative: inside)"),
+                ColumnSpec::new("vertices_inside_body", T::I64, "", "garment vertices inside the body"),
+                ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
+                ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
+                ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![
+            FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
+            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts" },
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        Ok((ctx.upstream_samples)("meshes")
+            .into_iter()
+            .map(|id| {
+                let seed = sample_seed(ctx.seed, "drapes", &id);
+                SamplePlan {
+                    inputs: vec![SampleRef {
+                        stage: "meshes".into(),
+                        sample: id.clone(),
+                    }],
+                    params: json!({"seed": seed}),
+                    id,
+                }
+            })
+            .collect())
+    }
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let input = sample.inputs.first().context("no box mesh")?;
+        let obj_path = ctx.input_file(input, "box_mesh.obj");
+        let obj_text =
+            std::fs::read_to_string(&obj_path).with_context(|| obj_path.display().to_string())?;
+        let mesh = read_obj_file(&obj_path)?;
+        let edges = read_parquet(&ctx.input_file(input, "edges.parquet"))?;
+        let v0 = edges.column("v0")?.i64()?.clone();
+        let v1 = edges.column("v1")?.i64()?.clone();
+        let rl = edges.column("rest_length_cm")?.f64()?.clone();
+        let rest_lengths: Vec<(u32, u32, f32)> = (0..edges.height())
+            .map(|i| {
+                (
+                    v0.get(i).unwrap_or(0) as u32,
+                    v1.get(i).unwrap_or(0) as u32,
+                    rl.get(i).unwrap_or(0.0) as f32,
+                )
+            })
+            .collect();
+        let verts = read_parquet(&ctx.input_file(input, "vertices.parquet"))?;
+        let labels = str_col(&verts, "labels")?;
+        let parts = str_col(&verts, "body_part")?;
+        let body_info: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(ctx.input_file(input, "body.json"))?)?;
+        let resolve = |key: &str| -> Option<PathBuf> {
+            let p = body_info[key].as_str()?;
+            Some(if body_info["in_dataset"].as_bool() == Some(true) {
+                ctx.root.join(p)
+            } else {
+                PathBuf::from(p)
+            })
+        };
+        let body_obj = resolve("obj").context("body.json without obj")?;
+        let body_mesh = read_obj_file(&body_obj)?;
+        let m = garmentgen_measure::measure_body(&body_mesh)
+            .with_context(|| format!("measuring the body {}", body_obj.display()))?;
+        let g = |k: &str| m.get(k).unwrap_or(0.0) as f32;
+        let mut attachments = Vec::new();
+        let mut used = Vec::new();
+        for label in [
+            "lower_interface",
+            "left_collar",
+            "right_collar",
+            "strapless_top",
+        ] {
+            let ids: Vec<u32> = labels
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| {
+                    l.as_deref()
+                        .is_some_and(|l| l.split(',').any(|x| x == label))
+                })
+                .map(|(i, _)| i as u32)
+                .collect();
+            if ids.is_empty() {
+                continue;
+            }
+            let (point, normal, kd) = match label {
+                "lower_interface" => (
+                    [0.0, g("height") - g("head_l") - g("waist_line"), 0.0],
+                    [0.0, 1.0, 0.0],
+                    10.0,
+                ),
+                "right_collar" => ([-(g("neck_w") - 2.0) / 2.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.0),
+                "left_collar" => ([(g("neck_w") - 2.0) / 2.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.0),
+                _ => (
+                    [0.0, g("height") - g("head_l") - g("armscye_depth"), 0.0],
+                    [0.0, 1.0, 0.0],
+                    0.0,
+                ),
+            };
+            // the body's floor: heights in the measurements are from the lowest point
+            let floor = body_mesh.bounds().0[1] as f32 * 100.0;
+            let point = [
+                point[0],
+                point[1] + if normal[1] != 0.0 { floor } else { 0.0 },
+                point[2],
+            ];
+            attachments.push(Attachment {
+                label: label.into(),
+                vertices: ids,
+                point,
+                normal,
+                ke: 1000.0,
+                kd,
+            });
+            used.push(label);
+        }
+        // skirts and trousers do not collide with the arms: leave them out of their collider
+        let ignore_arms: Vec<bool> = parts
+            .iter()
+            .map(|p| p.as_deref().is_some_and(|p| p.ends_with("_leg")))
+            .collect();
+        let body_cm: Vec<[f32; 3]> = body_mesh
+            .positions
+            .iter()
+            .map(|p| p.map(|c| c as f32 * 100.0))
+            .collect();
+        let body = BodyBvh::new(body_cm.clone(), body_mesh.faces.clone(), |_| true);
+        let no_arms = if ignore_arms.iter().any(|&b| b) {
+            let seg = resolve("segmentation");
+            let arm: Vec<bool> = match seg.as_deref().map(std::fs::read_to_string) {
+                Some(Ok(text)) => {
+                    let map: std::collections::BTreeMap<String, Vec<usize>> =
+                        serde_json::from_str(&text)?;
+                    let mut a = vec![false; body_cm.len()];
+                    for (k, ids) in map {
+                        if k.ends_with("_arm") {
+                            let n = a.len();
+                            ids.into_iter().filter(|&i| i < n).for_each(|i| a[i] = true);
+                        }
+                    }
+                    a
+                }
+                _ => vec![false; body_cm.len()],
+            };
+            let faces = body_mesh.faces.clone();
+            Some(BodyBvh::new(body_cm, body_mesh.faces.clone(), |f| {
+                faces[f].iter().filter(|&&v| arm[v as usize]).count() < 2
+            }))
+        } else {
+            None
+        };
+        let seed = sample.params["seed"].as_u64().unwrap_or(0);
+        let material = &self.params.materials[(seed % self.params.materials.len() as u64) as usize];
+        let bend_ke = MATERIALS
+            .iter()
+            .find(|x| x.0 == material)
+            .map(|x| x.1)
+            .unwrap_or(1.0);
+        let sim = SimParams {
+            bend_ke,
+            substeps: self.params.substeps,
+            max_frames: self.params.max_frames,
+            zero_gravity_frames: self.params.zero_gravity_frames,
+            attachment_frames: self.params.attachment_frames,
+            static_threshold: self.params.static_threshold_cm,
+            static_fraction: self.params.static_fraction,
+            ..SimParams::default()
+        };
+        let scene = ClothScene {
+            positions: mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect(),
+            faces: mesh.faces.clone(),
+            rest_lengths,
+            attachments,
+            ignore_arms,
+        };
+        let mut solver = Solver::new(&scene, &body, no_arms.as_ref(), sim);
+        let t = Instant::now();
+        let (outcome, history) = solver.run(|_| ctx.is_cancelled());
+        let time_s = t.elapsed().as_secs_f64();
+        ctx.check_cancelled()?;
+        if !solver.all_finite() {
+            bail!(
+                "the simulation diverged (a position or velocity is not finite) at frame {}",
+                solver.frame
+            );
+        }
+        let (rms, max) = solver.stretch_residual();
+        let (clearance, inside) = solver.body_clearance();
+        // the drape: the box mesh's OBJ with its v records replaced
+        let mut out = String::with_capacity(obj_text.len());
+        out.push_str(&format!(
+            "# garmentgen drape of {} ({material}, {} frames, {:?})\n",
+            input.sample, solver.frame, outcome
+        ));
+        let mut k = 0;
+        for line in obj_text.lines() {
+            if line.starts_with("v ") {
+                let p = solver.x[k];
+                out.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
+                k += 1;
+            } else {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+        let frame_cols = vec![
+            ColumnSpec::new("frame", T::I64, "", "frame number"),
+            ColumnSpec::new(
+                "moving_fraction",
+                T::F64,
+                "",
+                "fraction of vertices that moved more than the static threshold",
+            ),
+            ColumnSpec::new(
+                "contacts",
+                T::I64,
+                "",
+                "garment vertices in contact with the body",
+            ),
+        ];
+        let frame_rows: Vec<Row> = history
+            .iter()
+            .map(|h| {
+                let mut r = Row::new();
+                r.insert("frame".into(), Value::I64(h.frame as i64));
+                r.insert(
+                    "moving_fraction".into(),
+                    Value::F64(h.moving_fraction as f64),
+                );
+                r.insert("contacts".into(), Value::I64(h.contacts as i64));
+                r
+            })
+            .collect();
+        let mut fdf = rows_to_dataframe(&frame_cols, &frame_rows)?;
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
+        row.insert(
+            "status".into(),
+            Value::Str(
+                if outcome == Outcome::Static {
+                    "static"
+                } else {
+                    "not_static"
+                }
+                .into(),
+            ),
+        );
+        row.insert("frames".into(), Value::I64(solver.frame as i64));
+        row.insert("substeps".into(), Value::I64(self.params.substeps as i64));
+        row.insert("time_s".into(), Value::F64(time_s));
+        row.insert("backend".into(), Value::Str("cpu".into()));
+        row.insert("threads".into(), Value::I64(rayon_threads() as i64));
+        row.insert("material".into(), Value::Str(material.clone()));
+        row.insert("bend_ke".into(), Value::F64(bend_ke as f64));
+        row.insert("stretch_residual_rms".into(), Value::F64(rms as f64));
+        row.insert("stretch_residual_max".into(), Value::F64(max as f64));
+        row.insert("min_body_distance_cm".into(), Value::F64(clearance as f64));
+        row.insert("vertices_inside_body".into(), Value::I64(inside as i64));
+        row.insert(
+            "moving_fraction".into(),
+            Value::F64(history.last().map_or(1.0, |h| h.moving_fraction) as f64),
+        );
+        row.insert(
+            "attachments".into(),
+            if used.is_empty() {
+                Value::Null
+            } else {
+                Value::Str(used.join(","))
+            },
+        );
+        row.insert(
+            "drape_path".into(),
+            Value::Str(format!("drapes/{}/drape.obj", sample.id)),
+        );
+        let _ = Path::new("");
+        Ok(SampleOutput {
+            files: vec![
+                OutputFile {
+                    name: "drape.obj".into(),
+                    bytes: out.into_bytes(),
+                },
+                OutputFile {
+                    name: "frames.parquet".into(),
+                    bytes: dataframe_to_parquet(&mut fdf)?,
+                },
+            ],
+            row,
+        })
+    }
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}

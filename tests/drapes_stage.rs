@@ -1,0 +1,81 @@
+//! The drapes stage end to end on a short drape: a draped OBJ with the box mesh's UVs and a row
+//! of drapes.parquet with its numbers.
+
+use garmentgen::config::load_config;
+use garmentgen::registry::build_pipeline;
+use garmentgen::runner::RunOptions;
+use garmentgen_core::table::read_parquet;
+use std::path::Path;
+use std::time::Duration;
+
+#[test]
+fn a_shirt_is_draped_and_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");
+    let specs = dir.path().join("specs");
+    std::fs::create_dir(&specs).unwrap();
+    std::fs::copy(
+        shared.join("patterns/shirt_mean_specification.json"),
+        specs.join("shirt_specification.json"),
+    )
+    .unwrap();
+    let text = format!(
+        "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
+         [stages.drapes]\nmax_frames = 40\nmaterials = [\"mid_bending\"]\n",
+        shared.join("bodies/mean_all.obj").display(),
+        shared.join("bodies/ggg_body_segmentation.json").display()
+    );
+    std::fs::write(dir.path().join("pipeline.toml"), text).unwrap();
+    let cfg = load_config(Some(&dir.path().join("pipeline.toml"))).unwrap();
+    let p = build_pipeline(&cfg, None).unwrap();
+    let opts = RunOptions {
+        targets: vec!["drapes".into()],
+        dry_run: false,
+        retry_failed: false,
+        jobs: 1,
+        sample_timeout: Duration::from_secs(300),
+        compact_every: 4,
+    };
+    let s = p.run(&opts).unwrap();
+    assert_eq!(s.iter().find(|x| x.stage == "drapes").unwrap().done, 1);
+    let df = read_parquet(&p.root.join("drapes/drapes.parquet")).unwrap();
+    assert_eq!(df.height(), 1);
+    let f = |c: &str| df.column(c).unwrap().f64().unwrap().get(0).unwrap();
+    let i = |c: &str| df.column(c).unwrap().i64().unwrap().get(0).unwrap();
+    let st = |c: &str| {
+        df.column(c)
+            .unwrap()
+            .str()
+            .unwrap()
+            .get(0)
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(i("frames"), 40);
+    assert_eq!(
+        st("status"),
+        "not_static",
+        "40 frames are too few to settle"
+    );
+    assert_eq!(st("material"), "mid_bending");
+    assert_eq!(st("backend"), "cpu");
+    assert!(f("stretch_residual_rms").is_finite() && f("time_s") > 0.0);
+    // mid-drape (the seams still closing) a few seam vertices may still cross the arms
+    assert!(f("min_body_distance_cm").is_finite());
+    assert!(i("vertices_inside_body") < 50, "a handful at most");
+    // the drape keeps the box mesh's UVs and faces; only positions change
+    let boxm = std::fs::read_to_string(p.root.join("meshes/shirt/box_mesh.obj")).unwrap();
+    let drape = std::fs::read_to_string(p.root.join("drapes/shirt/drape.obj")).unwrap();
+    let lines = |t: &str, pre: &str| {
+        t.lines()
+            .filter(|l| l.starts_with(pre))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(lines(&boxm, "vt "), lines(&drape, "vt "));
+    assert_eq!(lines(&boxm, "f "), lines(&drape, "f "));
+    assert_eq!(lines(&boxm, "v ").len(), lines(&drape, "v ").len());
+    assert_ne!(lines(&boxm, "v "), lines(&drape, "v "));
+    let frames = read_parquet(&p.root.join("drapes/shirt/frames.parquet")).unwrap();
+    assert_eq!(frames.height(), 40);
+}
