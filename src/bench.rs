@@ -138,11 +138,13 @@ pub struct SceneRun {
 
 /// Drapes the scene's garment `size` ("30k" or "5k") for `frames` frames on `threads` threads
 /// (0 = all), GarmentCodeData's parameters, timing every frame (collision detection included).
+/// `gpu`: the wgpu backend instead (threads then only serve the contact search).
 pub fn bench_scene(
     scene_file: &std::path::Path,
     size: &str,
     frames: u32,
     threads: usize,
+    gpu: bool,
 ) -> anyhow::Result<SceneRun> {
     use anyhow::Context;
     use garmentgen_sim::{Attachment, BodyBvh, ClothScene, SimParams, Solver};
@@ -228,13 +230,25 @@ pub fn bench_scene(
         .build()?;
     let threads = pool.current_num_threads();
     pool.install(|| {
-        let mut solver = Solver::new(&sc, &bvh, None, params.clone());
         let mut times = Vec::new();
-        for _ in 0..frames {
-            let t = Instant::now();
-            solver.step_frame();
-            times.push(t.elapsed().as_secs_f64());
-        }
+        let solver = if gpu {
+            let mut g =
+                garmentgen_sim::gpu::GpuSolver::new(Solver::new(&sc, &bvh, None, params.clone()))?;
+            for _ in 0..frames {
+                let t = Instant::now();
+                g.step_frame();
+                times.push(t.elapsed().as_secs_f64());
+            }
+            g.host
+        } else {
+            let mut s = Solver::new(&sc, &bvh, None, params.clone());
+            for _ in 0..frames {
+                let t = Instant::now();
+                s.step_frame();
+                times.push(t.elapsed().as_secs_f64());
+            }
+            s
+        };
         let mut timed: Vec<f64> = times.iter().skip(5).copied().collect();
         timed.sort_by(f64::total_cmp);
         let median = timed.get(timed.len() / 2).copied().unwrap_or(0.0);

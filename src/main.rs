@@ -162,12 +162,20 @@ fn real_main() -> anyhow::Result<()> {
                 },
         } => {
             std::fs::create_dir_all(out)?;
-            println!("| threads | frames | wall ms/frame (median) | ms/substep | min body distance cm | vertices inside | max edge strain |");
-            println!("|---:|---:|---:|---:|---:|---:|---:|");
-            for threads in [1, 0] {
-                let r = garmentgen::bench::bench_scene(scene, size, *frames, threads)?;
+            println!("| backend | threads | frames | wall ms/frame (median) | ms/substep | min body distance cm | vertices inside | max edge strain |");
+            println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+            for (threads, gpu) in [(1, false), (0, false), (0, true)] {
+                let r = match garmentgen::bench::bench_scene(scene, size, *frames, threads, gpu) {
+                    Ok(r) => r,
+                    Err(e) if gpu => {
+                        println!("| gpu | | | {e} | | | | |");
+                        continue;
+                    }
+                    Err(e) => return Err(e),
+                };
                 println!(
-                    "| {} | {} | {:.1} | {:.2} | {:.3} | {} | {:.1} % |",
+                    "| {} | {} | {} | {:.1} | {:.2} | {:.3} | {} | {:.1} % |",
+                    if gpu { "gpu" } else { "cpu" },
                     r.threads,
                     r.frames,
                     r.ms_per_frame_median,
@@ -180,10 +188,12 @@ fn real_main() -> anyhow::Result<()> {
                 for p in &r.final_positions {
                     obj.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
                 }
-                garmentgen_core::artifact::write_atomic(
-                    &out.join(format!("garmentgen_{size}_{}t.obj", r.threads)),
-                    obj.as_bytes(),
-                )?;
+                let name = if gpu {
+                    format!("garmentgen_{size}_gpu.obj")
+                } else {
+                    format!("garmentgen_{size}_{}t.obj", r.threads)
+                };
+                garmentgen_core::artifact::write_atomic(&out.join(name), obj.as_bytes())?;
             }
             return Ok(());
         }

@@ -5,6 +5,7 @@
 //! Units: centimetres, seconds.
 
 pub mod bvh;
+pub mod gpu;
 pub mod solver;
 pub mod vec;
 

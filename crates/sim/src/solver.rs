@@ -123,25 +123,25 @@ pub struct FrameStats {
 pub struct Solver<'a> {
     pub params: SimParams,
     pub x: Vec<V3>,
-    v: Vec<V3>,
-    w: Vec<f32>,
-    springs: Vec<(u32, u32, f32)>,
-    bends: Vec<[u32; 4]>,
+    pub(crate) v: Vec<V3>,
+    pub(crate) w: Vec<f32>,
+    pub(crate) springs: Vec<(u32, u32, f32)>,
+    pub(crate) bends: Vec<[u32; 4]>,
     /// CSR: per particle, slots into `deltas` written by springs (2 per spring) and bends (4 per bend).
-    slot_start: Vec<u32>,
-    slots: Vec<u32>,
-    deltas: Vec<V3>,
+    pub(crate) slot_start: Vec<u32>,
+    pub(crate) slots: Vec<u32>,
+    pub(crate) deltas: Vec<V3>,
     /// Per particle: its attachments (index into `attachments`).
-    attached: Vec<Vec<u32>>,
-    attachments: Vec<Attachment>,
-    ignore_arms: Vec<bool>,
-    body: &'a BodyBvh,
-    body_no_arms: Option<&'a BodyBvh>,
+    pub(crate) attached: Vec<Vec<u32>>,
+    pub(crate) attachments: Vec<Attachment>,
+    pub(crate) ignore_arms: Vec<bool>,
+    pub(crate) body: &'a BodyBvh,
+    pub(crate) body_no_arms: Option<&'a BodyBvh>,
     /// Per particle contact for this frame: body point (pushed out by the thickness) and normal.
-    contacts: Vec<Option<(V3, V3)>>,
+    pub(crate) contacts: Vec<Option<(V3, V3)>>,
     pub frame: u32,
-    x_prev: Vec<V3>,
-    v_pred: Vec<V3>,
+    pub(crate) x_prev: Vec<V3>,
+    pub(crate) v_pred: Vec<V3>,
 }
 
 impl<'a> Solver<'a> {
@@ -275,7 +275,7 @@ impl<'a> Solver<'a> {
 
     /// Body contacts for the coming frame: every particle within the contact band of the
     /// thickened body (or inside it, within reach) gets its closest body point.
-    fn collide(&mut self) {
+    pub(crate) fn collide(&mut self) {
         let p = &self.params;
         let reach = p.body_thickness + p.contact_margin + p.particle_radius + 2.0;
         let band = p.contact_margin + p.particle_radius;

@@ -12,6 +12,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{
     dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
+use garmentgen_sim::gpu::GpuSolver;
 use garmentgen_sim::{Attachment, BodyBvh, ClothScene, Outcome, SimParams, Solver, MATERIALS};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -22,7 +23,8 @@ use std::time::Instant;
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrapesParams {
-    /// "cpu" (rayon). The wgpu backend comes with a later issue.
+    /// "cpu" (rayon, all cores), "gpu" (wgpu: Vulkan, Metal, DX12; an error without an
+    /// adapter) or "auto" (the GPU when there is one, else the CPU, said once per drape).
     pub backend: String,
     /// Frame limit (1/60 s each).
     pub max_frames: u32,
@@ -42,7 +44,7 @@ pub struct DrapesParams {
 impl Default for DrapesParams {
     fn default() -> Self {
         Self {
-            backend: "cpu".into(),
+            backend: "auto".into(),
             max_frames: 2400,
             zero_gravity_frames: 10,
             attachment_frames: 400,
@@ -114,8 +116,8 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("frames", T::I64, "", "frames simulated (1/60 s each)"),
                 ColumnSpec::new("substeps", T::I64, "", "substeps per frame"),
                 ColumnSpec::new("time_s", T::F64, "s", "wall time of the simulation (not of loading)"),
-                ColumnSpec::new("backend", T::Str, "", "`cpu`"),
-                ColumnSpec::new("threads", T::I64, "", "threads of the CPU backend"),
+                ColumnSpec::new("backend", T::Str, "", "`cpu`, or `gpu: <adapter> (<API>)`"),
+                ColumnSpec::new("threads", T::I64, "", "threads of the CPU (the CPU backend's solver, the GPU backend's contact search)"),
                 ColumnSpec::new("material", T::Str, "", "soft, mid_bending or minimal_bending (bending stiffness 1, 100, 500)"),
                 ColumnSpec::new("bend_ke", T::F64, "", "bending stiffness"),
                 ColumnSpec::new("stretch_residual_rms", T::F64, "", "final constraint residual: rms of (length - rest) / rest over all springs"),
@@ -280,7 +282,7 @@ impl Stage for DrapesStage {
             .find(|x| x.0 == material)
             .map(|x| x.1)
             .unwrap_or(1.0);
-        let sim = SimParams {
+        let sim_params = SimParams {
             bend_ke,
             substeps: self.params.substeps,
             max_frames: self.params.max_frames,
@@ -290,6 +292,7 @@ impl Stage for DrapesStage {
             static_fraction: self.params.static_fraction,
             ..SimParams::default()
         };
+        let sim = sim_params.clone();
         let scene = ClothScene {
             positions: mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect(),
             faces: mesh.faces.clone(),
@@ -297,10 +300,33 @@ impl Stage for DrapesStage {
             attachments,
             ignore_arms,
         };
-        let mut solver = Solver::new(&scene, &body, no_arms.as_ref(), sim);
-        let t = Instant::now();
-        let (outcome, history) = solver.run(|_| ctx.is_cancelled());
-        let time_s = t.elapsed().as_secs_f64();
+        let solver = Solver::new(&scene, &body, no_arms.as_ref(), sim);
+        let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
+            "cpu" => run_cpu(solver, ctx),
+            want => match GpuSolver::new(solver) {
+                Ok(mut gpu) => {
+                    let t = Instant::now();
+                    let (outcome, history) = gpu.run(|_| ctx.is_cancelled());
+                    let backend = format!("gpu: {}", gpu.adapter);
+                    (
+                        gpu.host,
+                        outcome,
+                        history,
+                        t.elapsed().as_secs_f64(),
+                        backend,
+                    )
+                }
+                Err(e) if want == "auto" => {
+                    eprintln!("drapes: {e}; using the CPU backend");
+                    run_cpu(
+                        Solver::new(&scene, &body, no_arms.as_ref(), sim_params.clone()),
+                        ctx,
+                    )
+                }
+                Err(e) => bail!("stages.drapes.backend = \"gpu\": {e}"),
+            },
+        };
+        let solver = &solver;
         ctx.check_cancelled()?;
         if !solver.all_finite() {
             bail!(
@@ -372,7 +398,7 @@ impl Stage for DrapesStage {
         row.insert("frames".into(), Value::I64(solver.frame as i64));
         row.insert("substeps".into(), Value::I64(self.params.substeps as i64));
         row.insert("time_s".into(), Value::F64(time_s));
-        row.insert("backend".into(), Value::Str("cpu".into()));
+        row.insert("backend".into(), Value::Str(backend));
         row.insert("threads".into(), Value::I64(rayon_threads() as i64));
         row.insert("material".into(), Value::Str(material.clone()));
         row.insert("bend_ke".into(), Value::F64(bend_ke as f64));
@@ -411,6 +437,26 @@ impl Stage for DrapesStage {
             row,
         })
     }
+}
+
+type Drape<'a> = (
+    Solver<'a>,
+    Outcome,
+    Vec<garmentgen_sim::FrameStats>,
+    f64,
+    String,
+);
+
+fn run_cpu<'a>(mut solver: Solver<'a>, ctx: &SampleContext) -> Drape<'a> {
+    let t = Instant::now();
+    let (outcome, history) = solver.run(|_| ctx.is_cancelled());
+    (
+        solver,
+        outcome,
+        history,
+        t.elapsed().as_secs_f64(),
+        "cpu".into(),
+    )
 }
 
 fn rayon_threads() -> usize {

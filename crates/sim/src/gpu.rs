@@ -1,0 +1,382 @@
+//! The GPU backend: the same substep as the CPU backend, as WGSL compute shaders
+//! (shaders/xpbd.wgsl) run through wgpu on any Vulkan, Metal or DX12 device (or Mesa's
+//! lavapipe on a machine without a GPU). Body contacts are found once per frame on the CPU
+//! (the BVH query) and uploaded; positions come back once per frame for the static test.
+
+use wgpu::util::DeviceExt;
+
+use crate::solver::{FrameStats, Outcome, Solver};
+use crate::vec::*;
+
+/// The WGSL source, compiled into the binary.
+pub const SHADER: &str = include_str!("../../../shaders/xpbd.wgsl");
+
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    #[error("no GPU adapter (Vulkan, Metal or DX12): {0}")]
+    NoAdapter(String),
+    #[error("GPU device: {0}")]
+    Device(String),
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    n: u32,
+    n_springs: u32,
+    n_bends: u32,
+    attach_on: u32,
+    dt: f32,
+    gravity: f32,
+    damping: f32,
+    damping_velocity: f32,
+    max_velocity: f32,
+    spring_alpha: f32,
+    spring_gamma: f32,
+    bend_alpha: f32,
+    bend_gamma: f32,
+    bend_on: u32,
+    friction: f32,
+    radius: f32,
+    relax: f32,
+    slots_offset: u32,
+    attach_start_offset: u32,
+    attach_offset: u32,
+}
+
+/// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
+/// BVH contacts and its residuals.
+pub struct GpuSolver<'a> {
+    pub host: Solver<'a>,
+    pub adapter: String,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipelines: [wgpu::ComputePipeline; 4],
+    bind_group: wgpu::BindGroup,
+    params: wgpu::Buffer,
+    state: wgpu::Buffer,
+    aux: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    attach_offset: u32,
+    slots_offset: u32,
+    attach_start_offset: u32,
+}
+
+impl<'a> GpuSolver<'a> {
+    /// Sets up the device and uploads the scene prepared by `host`.
+    pub fn new(host: Solver<'a>) -> Result<Self, GpuError> {
+        // Vulkan, Metal or DX12 (WGPU_BACKEND overrides); no GL, whose probing only makes noise
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+        let instance = wgpu::Instance::new(desc);
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("garmentgen xpbd"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| GpuError::Device(e.to_string()))?;
+        let n = host.x.len();
+        let flat = |v: &[V3]| -> Vec<f32> { v.iter().flat_map(|p| p.iter().copied()).collect() };
+        let mut state = flat(&host.x);
+        state.extend(flat(&host.v));
+        state.extend(vec![0.0f32; 6 * n]);
+        state.extend(host.w.iter().copied());
+        let mut topo: Vec<u32> = host.springs.iter().flat_map(|s| [s.0, s.1]).collect();
+        topo.extend(host.bends.iter().flatten());
+        let rest: Vec<f32> = host.springs.iter().map(|s| s.2).collect();
+        let mut csr: Vec<u32> = host.slot_start.clone();
+        let slots_offset = csr.len() as u32;
+        csr.extend(host.slots.iter().copied());
+        let attach_start_offset = csr.len() as u32;
+        let mut attach: Vec<f32> = Vec::new();
+        let mut count = 0u32;
+        csr.push(0);
+        for list in &host.attached {
+            for &a in list {
+                let a = &host.attachments[a as usize];
+                attach.extend_from_slice(&[
+                    a.point[0],
+                    a.point[1],
+                    a.point[2],
+                    a.normal[0],
+                    a.normal[1],
+                    a.normal[2],
+                    a.ke,
+                    a.kd,
+                ]);
+                count += 1;
+            }
+            csr.push(count);
+        }
+        let attach_offset = (7 * n) as u32;
+        let mut aux = vec![0.0f32; 7 * n];
+        aux.extend(attach);
+        let storage = |label: &str, bytes: &[u8], extra: wgpu::BufferUsages| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
+                usage: wgpu::BufferUsages::STORAGE | extra,
+            })
+        };
+        let state_buf = storage(
+            "state",
+            bytemuck::cast_slice(&state),
+            wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        );
+        let topo_buf = storage(
+            "topo",
+            bytemuck::cast_slice(&topo),
+            wgpu::BufferUsages::empty(),
+        );
+        let rest_buf = storage(
+            "rest",
+            bytemuck::cast_slice(&rest),
+            wgpu::BufferUsages::empty(),
+        );
+        let deltas = vec![0.0f32; 3 * host.deltas.len().max(1)];
+        let deltas_buf = storage(
+            "deltas",
+            bytemuck::cast_slice(&deltas),
+            wgpu::BufferUsages::empty(),
+        );
+        let csr_buf = storage(
+            "csr",
+            bytemuck::cast_slice(&csr),
+            wgpu::BufferUsages::empty(),
+        );
+        let aux_buf = storage(
+            "aux",
+            bytemuck::cast_slice(&aux),
+            wgpu::BufferUsages::COPY_DST,
+        );
+        let params = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let staging = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("staging"),
+            size: (3 * n * 4) as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("xpbd.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let ro = wgpu::BufferBindingType::Storage { read_only: true };
+        let rw = wgpu::BufferBindingType::Storage { read_only: false };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("xpbd"),
+            entries: &[
+                entry(0, wgpu::BufferBindingType::Uniform),
+                entry(1, rw),
+                entry(2, ro),
+                entry(3, ro),
+                entry(4, rw),
+                entry(5, ro),
+                entry(6, ro),
+            ],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("xpbd"),
+            layout: &layout,
+            entries: &[
+                &params,
+                &state_buf,
+                &topo_buf,
+                &rest_buf,
+                &deltas_buf,
+                &csr_buf,
+                &aux_buf,
+            ]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect::<Vec<_>>(),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("xpbd"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let pipelines = [
+            pipeline("integrate"),
+            pipeline("springs"),
+            pipeline("bends"),
+            pipeline("gather"),
+        ];
+        Ok(Self {
+            adapter: format!("{} ({:?})", info.name, info.backend),
+            host,
+            device,
+            queue,
+            pipelines,
+            bind_group,
+            params,
+            state: state_buf,
+            aux: aux_buf,
+            staging,
+            attach_offset,
+            slots_offset,
+            attach_start_offset,
+        })
+    }
+
+    /// One frame: contacts on the CPU, `substeps` substeps on the GPU, positions back.
+    pub fn step_frame(&mut self) -> FrameStats {
+        let h = &mut self.host;
+        h.collide();
+        let start = h.x.clone();
+        let p = h.params.clone();
+        let n = h.x.len();
+        let dt = 1.0 / (p.fps * p.substeps as f32);
+        let gravity = if h.frame < p.zero_gravity_frames {
+            0.0
+        } else {
+            p.gravity
+        };
+        let attach = h.frame < p.attachment_frames && !h.attachments.is_empty();
+        let params = Params {
+            n: n as u32,
+            n_springs: h.springs.len() as u32,
+            n_bends: h.bends.len() as u32,
+            attach_on: attach as u32,
+            dt,
+            gravity,
+            damping: p.damping,
+            damping_velocity: p.damping_velocity,
+            max_velocity: p.max_velocity,
+            spring_alpha: 1.0 / (p.spring_ke * dt * dt),
+            spring_gamma: p.spring_kd / (p.spring_ke * dt),
+            bend_alpha: 1.0 / (p.bend_ke * dt * dt),
+            bend_gamma: p.bend_kd / (p.bend_ke * dt),
+            bend_on: (p.bend_ke > 0.0 && p.bend_kd >= 0.0) as u32,
+            friction: p.friction,
+            radius: p.particle_radius,
+            relax: p.contact_relax,
+            slots_offset: self.slots_offset,
+            attach_start_offset: self.attach_start_offset,
+            attach_offset: self.attach_offset,
+        };
+        self.queue
+            .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
+        let contacts: Vec<f32> = h
+            .contacts
+            .iter()
+            .flat_map(|c| match c {
+                Some((b, nn)) => [b[0], b[1], b[2], nn[0], nn[1], nn[2], 1.0],
+                None => [0.0; 7],
+            })
+            .collect();
+        self.queue
+            .write_buffer(&self.aux, 0, bytemuck::cast_slice(&contacts));
+        let groups = |count: usize| (count as u32).div_ceil(64).max(1);
+        let mut enc = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("substeps"),
+                timestamp_writes: None,
+            });
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            for _ in 0..p.substeps {
+                for (k, count) in [n, h.springs.len(), h.bends.len(), n]
+                    .into_iter()
+                    .enumerate()
+                {
+                    pass.set_pipeline(&self.pipelines[k]);
+                    pass.dispatch_workgroups(groups(count), 1, 1);
+                }
+            }
+        }
+        enc.copy_buffer_to_buffer(&self.state, 0, &self.staging, 0, (3 * n * 4) as u64);
+        self.queue.submit([enc.finish()]);
+        let slice = self.staging.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+        {
+            let data = slice.get_mapped_range().expect("mapped staging buffer");
+            let xs: &[f32] = bytemuck::cast_slice(&data);
+            for (i, p) in h.x.iter_mut().enumerate() {
+                *p = [xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]];
+            }
+        }
+        self.staging.unmap();
+        h.frame += 1;
+        let th = p.static_threshold;
+        let moving =
+            h.x.iter()
+                .zip(&start)
+                .filter(|(a, b)| {
+                    let d = sub(**a, **b);
+                    d[0].abs().max(d[1].abs()).max(d[2].abs()) > th
+                })
+                .count();
+        FrameStats {
+            frame: h.frame,
+            moving_fraction: moving as f32 / n.max(1) as f32,
+            contacts: h.contacts.iter().flatten().count(),
+        }
+    }
+
+    /// As [`Solver::run`].
+    pub fn run(&mut self, mut stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
+        let mut history = Vec::new();
+        let p = self.host.params.clone();
+        let min_frames = if self.host.attachments.is_empty() {
+            p.zero_gravity_frames + 5
+        } else {
+            p.attachment_frames + 5
+        };
+        while self.host.frame < p.max_frames {
+            let st = self.step_frame();
+            history.push(st);
+            if self.host.x.iter().any(|q| !q.iter().all(|c| c.is_finite())) {
+                break;
+            }
+            if self.host.frame >= min_frames && st.moving_fraction < p.static_fraction {
+                return (Outcome::Static, history);
+            }
+            if stop(&st) {
+                break;
+            }
+        }
+        (Outcome::NotStatic, history)
+    }
+}

@@ -1,0 +1,215 @@
+// XPBD cloth substep kernels (garmentgen-sim's GPU backend). The same algorithm as the CPU
+// backend in crates/sim/src/solver.rs: integrate, then springs and bending write their
+// corrections into per-constraint slots, then every particle gathers its slots, its body contact
+// and its attachments, and applies the speed limit. Units: cm, s.
+//
+// Buffers (f32 unless noted), n particles:
+//   state:  x[3n] | v[3n] | vp[3n] (velocity predicted at the substep start) | xprev[3n] | w[n]
+//   topo (u32): springs (i, j) pairs | bends (o0, o1, v0, v1)
+//   rest:   spring rest lengths
+//   deltas: 3 floats per slot (2 slots per spring, then 4 per bend)
+//   csr (u32): slot_start[n + 1] | slots | attach_start[n + 1]
+//   aux:    contacts (bx, by, bz, nx, ny, nz, flag) per particle | attachments
+//           (px, py, pz, nx, ny, nz, ke, kd)
+
+struct Params {
+    n: u32,
+    n_springs: u32,
+    n_bends: u32,
+    attach_on: u32,
+    dt: f32,
+    gravity: f32,
+    damping: f32,
+    damping_velocity: f32,
+    max_velocity: f32,
+    spring_alpha: f32,
+    spring_gamma: f32,
+    bend_alpha: f32,
+    bend_gamma: f32,
+    bend_on: u32,
+    friction: f32,
+    radius: f32,
+    relax: f32,
+    slots_offset: u32,
+    attach_start_offset: u32,
+    attach_offset: u32,
+};
+
+@group(0) @binding(0) var<uniform> P: Params;
+@group(0) @binding(1) var<storage, read_write> state: array<f32>;
+@group(0) @binding(2) var<storage, read> topo: array<u32>;
+@group(0) @binding(3) var<storage, read> rest: array<f32>;
+@group(0) @binding(4) var<storage, read_write> deltas: array<f32>;
+@group(0) @binding(5) var<storage, read> csr: array<u32>;
+@group(0) @binding(6) var<storage, read> aux: array<f32>;
+
+fn ld(base: u32, i: u32) -> vec3<f32> {
+    let k = base + 3u * i;
+    return vec3<f32>(state[k], state[k + 1u], state[k + 2u]);
+}
+fn st(base: u32, i: u32, p: vec3<f32>) {
+    let k = base + 3u * i;
+    state[k] = p.x;
+    state[k + 1u] = p.y;
+    state[k + 2u] = p.z;
+}
+fn put_delta(slot: u32, d: vec3<f32>) {
+    deltas[3u * slot] = d.x;
+    deltas[3u * slot + 1u] = d.y;
+    deltas[3u * slot + 2u] = d.z;
+}
+fn X() -> u32 { return 0u; }
+fn V() -> u32 { return 3u * P.n; }
+fn VP() -> u32 { return 6u * P.n; }
+fn XPREV() -> u32 { return 9u * P.n; }
+fn W(i: u32) -> f32 { return state[12u * P.n + i]; }
+
+@compute @workgroup_size(64)
+fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    let x = ld(X(), i);
+    st(XPREV(), i, x);
+    var vel = ld(V(), i);
+    if (W(i) > 0.0) { vel.y = vel.y + P.gravity * P.dt; }
+    let s = length(vel);
+    if (P.damping > 0.0 && s > P.damping_velocity) { vel = vel * exp(-P.damping * s * P.dt); }
+    if (P.max_velocity > 0.0 && s > P.max_velocity) { vel = vel * (P.max_velocity / s); }
+    st(VP(), i, vel);
+    st(X(), i, x + vel * P.dt);
+}
+
+@compute @workgroup_size(64)
+fn springs(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    if (k >= P.n_springs) { return; }
+    let i = topo[2u * k];
+    let j = topo[2u * k + 1u];
+    put_delta(2u * k, vec3<f32>(0.0));
+    put_delta(2u * k + 1u, vec3<f32>(0.0));
+    let d = ld(X(), i) - ld(X(), j);
+    let l = length(d);
+    if (l <= 0.0) { return; }
+    let n = d / l;
+    let c = l - rest[k];
+    let damp = P.spring_gamma * P.dt * dot(n, ld(VP(), i) - ld(VP(), j));
+    let wi = W(i);
+    let wj = W(j);
+    let den = (1.0 + P.spring_gamma) * (wi + wj) + P.spring_alpha;
+    let dl = -(c + damp) / den;
+    put_delta(2u * k, n * (wi * dl));
+    put_delta(2u * k + 1u, n * (-wj * dl));
+}
+
+// arccos as the CPU backend computes it (Abramowitz and Stegun 4.4.46)
+fn acos_as(x0: f32) -> f32 {
+    let x = clamp(x0, -1.0, 1.0);
+    let a = abs(x);
+    let p = 1.5707963 + a * (-0.2145988 + a * (0.08897899 + a * (-0.0501743 + a * (0.03089188 + a * (-0.0170881 + a * (0.00667009 + a * (-0.001262491)))))));
+    let r = sqrt(1.0 - a) * p;
+    if (x >= 0.0) { return r; }
+    return 3.14159265 - r;
+}
+
+@compute @workgroup_size(64)
+fn bends(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let k = gid.x;
+    if (k >= P.n_bends) { return; }
+    let base = 2u * P.n_springs + 4u * k;
+    for (var e = 0u; e < 4u; e = e + 1u) { put_delta(base + e, vec3<f32>(0.0)); }
+    if (P.bend_on == 0u) { return; }
+    let t = 2u * P.n_springs + 4u * k;
+    let id = vec4<u32>(topo[t], topo[t + 1u], topo[t + 2u], topo[t + 3u]);
+    let x1 = ld(X(), id.x);
+    let x2 = ld(X(), id.y);
+    let x3 = ld(X(), id.z);
+    let x4 = ld(X(), id.w);
+    var n1 = cross(x3 - x1, x4 - x1);
+    var n2 = cross(x4 - x2, x3 - x2);
+    let l1 = length(n1);
+    let l2 = length(n2);
+    let e = x4 - x3;
+    let le = length(e);
+    if (l1 < 1e-6 || l2 < 1e-6 || le < 1e-6) { return; }
+    n1 = n1 / l1;
+    n2 = n2 / l2;
+    let eh = e / le;
+    let theta = acos_as(dot(n1, n2));
+    let s = -sign(dot(cross(n1, n2), e));
+    let g1 = n1 * (s * le);
+    let g2 = n2 * (s * le);
+    let g3 = (n1 * dot(x1 - x4, eh) + n2 * dot(x2 - x4, eh)) * s;
+    let g4 = (n1 * dot(x3 - x1, eh) + n2 * dot(x3 - x2, eh)) * s;
+    let w1 = W(id.x);
+    let w2 = W(id.y);
+    let w3 = W(id.z);
+    let w4 = W(id.w);
+    var den = w1 * dot(g1, g1) + w2 * dot(g2, g2) + w3 * dot(g3, g3) + w4 * dot(g4, g4);
+    let vdot = dot(g1, ld(VP(), id.x)) + dot(g2, ld(VP(), id.y)) + dot(g3, ld(VP(), id.z)) + dot(g4, ld(VP(), id.w));
+    den = (1.0 + P.bend_gamma) * den + P.bend_alpha;
+    if (den <= 0.0) { return; }
+    let dl = -(theta + P.bend_gamma * P.dt * vdot) / den;
+    put_delta(base, g1 * (w1 * dl));
+    put_delta(base + 1u, g2 * (w2 * dl));
+    put_delta(base + 2u, g3 * (w3 * dl));
+    put_delta(base + 3u, g4 * (w4 * dl));
+}
+
+@compute @workgroup_size(64)
+fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    let xi = ld(X(), i);
+    let vp = ld(VP(), i);
+    let wi = W(i);
+    var d = vec3<f32>(0.0);
+    let s0 = csr[i];
+    let s1 = csr[i + 1u];
+    for (var s = s0; s < s1; s = s + 1u) {
+        let slot = csr[P.slots_offset + s];
+        d = d + vec3<f32>(deltas[3u * slot], deltas[3u * slot + 1u], deltas[3u * slot + 2u]);
+    }
+    let c0 = 7u * i;
+    if (aux[c0 + 6u] > 0.5) {
+        let b = vec3<f32>(aux[c0], aux[c0 + 1u], aux[c0 + 2u]);
+        let n = vec3<f32>(aux[c0 + 3u], aux[c0 + 4u], aux[c0 + 5u]);
+        let c = dot(n, xi - b) - P.radius;
+        if (c < 0.0) {
+            let vt = vp - n * dot(n, vp);
+            let lt = length(vt);
+            let lf = max(P.friction * c, -lt * P.dt);
+            var df = vec3<f32>(0.0);
+            if (lt > 0.0) { df = vt * (lf / lt); }
+            d = d + (df - n * c) * P.relax;
+        }
+    }
+    if (P.attach_on != 0u) {
+        let a0 = csr[P.attach_start_offset + i];
+        let a1 = csr[P.attach_start_offset + i + 1u];
+        for (var a = a0; a < a1; a = a + 1u) {
+            let q = P.attach_offset + 8u * a;
+            let pt = vec3<f32>(aux[q], aux[q + 1u], aux[q + 2u]);
+            let nn = vec3<f32>(aux[q + 3u], aux[q + 4u], aux[q + 5u]);
+            let ke = aux[q + 6u];
+            let kd = aux[q + 7u];
+            let c = dot(xi - pt, nn);
+            if (c < 0.0 && ke > 0.0) {
+                let alpha = 1.0 / (ke * P.dt * P.dt);
+                let gamma = kd / (ke * P.dt);
+                let den = (1.0 + gamma) * wi * dot(nn, nn) + alpha;
+                let dl = -(c + gamma * P.dt * dot(nn, vp)) / den;
+                d = d + nn * (wi * dl);
+            }
+        }
+    }
+    let xp = ld(XPREV(), i);
+    var xn = xi + d;
+    var vel = (xn - xp) / P.dt;
+    let s = length(vel);
+    if (P.max_velocity > 0.0 && s > P.max_velocity) {
+        vel = vel * (P.max_velocity / s);
+        xn = xp + vel * P.dt;
+    }
+    st(X(), i, xn);
+    st(V(), i, vel);
+}
