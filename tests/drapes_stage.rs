@@ -58,7 +58,11 @@ fn a_shirt_is_draped_and_recorded() {
         "40 frames are too few to settle"
     );
     assert_eq!(st("material"), "mid_bending");
-    assert_eq!(st("backend"), "cpu");
+    let backend = st("backend");
+    assert!(
+        backend == "cpu" || backend.starts_with("gpu: "),
+        "{backend}"
+    );
     assert!(f("stretch_residual_rms").is_finite() && f("time_s") > 0.0);
     // mid-drape (the seams still closing) a few seam vertices may still cross the arms
     assert!(f("min_body_distance_cm").is_finite());

@@ -62,9 +62,9 @@ pub struct DrapesStage {
 
 impl DrapesStage {
     pub fn new(params: DrapesParams) -> anyhow::Result<Self> {
-        if params.backend != "cpu" {
+        if !["cpu", "gpu", "auto"].contains(&params.backend.as_str()) {
             bail!(
-                "stages.drapes.backend: {:?}; only \"cpu\" exists so far",
+                "stages.drapes.backend: {:?} is not one of \"cpu\", \"gpu\", \"auto\"",
                 params.backend
             );
         }
