@@ -134,6 +134,7 @@ pub struct SceneRun {
     pub min_body_distance_cm: f32,
     pub inside: usize,
     pub stretch_max: f32,
+    pub stretch_rms: f32,
 }
 
 /// Drapes the scene's garment `size` ("30k" or "5k") for `frames` frames on `threads` threads
@@ -145,6 +146,19 @@ pub fn bench_scene(
     frames: u32,
     threads: usize,
     gpu: bool,
+) -> anyhow::Result<SceneRun> {
+    bench_scene_with(scene_file, size, frames, threads, gpu, 10, 1)
+}
+
+/// As [`bench_scene`] with `substeps` per frame and `iterations` per substep.
+pub fn bench_scene_with(
+    scene_file: &std::path::Path,
+    size: &str,
+    frames: u32,
+    threads: usize,
+    gpu: bool,
+    substeps: u32,
+    iterations: u32,
 ) -> anyhow::Result<SceneRun> {
     use anyhow::Context;
     use garmentgen_sim::{Attachment, BodyBvh, ClothScene, SimParams, Solver};
@@ -223,6 +237,8 @@ pub fn bench_scene(
         attachment_frames: att["active_frames"].as_u64().unwrap_or(400) as u32,
         max_frames: frames,
         static_fraction: -1.0,
+        substeps,
+        iterations,
         ..SimParams::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -262,6 +278,77 @@ pub fn bench_scene(
             min_body_distance_cm: clear,
             inside,
             stretch_max: solver.stretch_residual().1,
+            stretch_rms: solver.stretch_residual().0,
         })
     })
+}
+
+/// Error against run time: the scene draped at several substep and iteration settings, each
+/// timed and compared with a converged reference (`ref_substeps` x `ref_iterations`). Returns the
+/// markdown table and a log-log plot (PNG) of the mean distance to the reference against wall time.
+pub fn bench_accuracy(
+    scene: &std::path::Path,
+    size: &str,
+    frames: u32,
+) -> anyhow::Result<(String, Vec<u8>)> {
+    let (ref_substeps, ref_iterations) = (40, 4);
+    let reference = bench_scene_with(scene, size, frames, 0, false, ref_substeps, ref_iterations)?;
+    let mut table = format!(
+        "reference: {ref_substeps} substeps x {ref_iterations} iterations, {frames} frames of the {size} scene\n\n\
+         | substeps | iterations | wall s | stretch residual rms | max strain | mean distance to reference, cm | max, cm |\n|---:|---:|---:|---:|---:|---:|---:|\n"
+    );
+    let mut points = Vec::new();
+    let mut residuals = Vec::new();
+    let colours = [
+        [220u8, 60, 40],
+        [40, 120, 220],
+        [40, 170, 80],
+        [150, 60, 200],
+    ];
+    for (ci, substeps) in [5u32, 10, 20].into_iter().enumerate() {
+        for (ii, iterations) in [1u32, 2, 4].into_iter().enumerate() {
+            let t = Instant::now();
+            let r = bench_scene_with(scene, size, frames, 0, false, substeps, iterations)?;
+            let wall = t.elapsed().as_secs_f64();
+            let d: Vec<f64> = r
+                .final_positions
+                .iter()
+                .zip(&reference.final_positions)
+                .map(|(a, b)| {
+                    (0..3)
+                        .map(|k| ((a[k] - b[k]) as f64).powi(2))
+                        .sum::<f64>()
+                        .sqrt()
+                })
+                .collect();
+            let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
+            let max = d.iter().cloned().fold(0.0, f64::max);
+            table.push_str(&format!(
+                "| {substeps} | {iterations} | {wall:.2} | {:.3} % | {:.2} % | {mean:.3} | {max:.3} |\n",
+                r.stretch_rms * 100.0,
+                r.stretch_max * 100.0
+            ));
+            points.push(garmentgen_render::PlotPoint {
+                x: wall,
+                y: mean.max(1e-4),
+                colour: colours[ci],
+                radius: 3.0 + 2.0 * ii as f64,
+            });
+            residuals.push(garmentgen_render::PlotPoint {
+                x: wall,
+                y: (r.stretch_rms as f64).max(1e-7),
+                colour: colours[ci],
+                radius: 3.0 + 2.0 * ii as f64,
+            });
+        }
+    }
+    table.push_str(
+        "\nplot, two panels, log-log, grid at 1-2-5 of each decade: x = wall time (s); left y = mean distance to the reference (cm), right y = stretch residual rms; colour = substeps (red 5, blue 10, green 20), size = iterations (1, 2, 4)\n",
+    );
+    let (w, h) = (520, 400);
+    let left = garmentgen_render::log_scatter(&points, w, h);
+    let right = garmentgen_render::log_scatter(&residuals, w, h);
+    let (tw, th, img) = garmentgen_render::side_by_side(&[(w, h, left), (w, h, right)]);
+    let png = garmentgen_render::png_bytes(tw, th, &img).map_err(anyhow::Error::msg)?;
+    Ok((table, png))
 }

@@ -101,6 +101,18 @@ enum BenchTarget {
         #[arg(long, default_value = "bench-results")]
         out: PathBuf,
     },
+    /// Error against run time on the benchmark scene: several substep and iteration settings
+    /// against a converged reference drape; a table and a plot (accuracy.png under --out).
+    Accuracy {
+        #[arg(long, default_value = "../shared/scenes/scene.json")]
+        scene: PathBuf,
+        #[arg(long, default_value = "5k")]
+        size: String,
+        #[arg(long, default_value_t = 120)]
+        frames: u32,
+        #[arg(long, default_value = "bench-results")]
+        out: PathBuf,
+    },
     /// Time per garment of box meshing at the default resolution, with the outline-only
     /// triangulation of the same garment as the baseline; best of --repeats runs.
     Meshes {
@@ -195,6 +207,22 @@ fn real_main() -> anyhow::Result<()> {
                 };
                 garmentgen_core::artifact::write_atomic(&out.join(name), obj.as_bytes())?;
             }
+            return Ok(());
+        }
+        Command::Bench {
+            what:
+                BenchTarget::Accuracy {
+                    scene,
+                    size,
+                    frames,
+                    out,
+                },
+        } => {
+            std::fs::create_dir_all(out)?;
+            let (table, png) = garmentgen::bench::bench_accuracy(scene, size, *frames)?;
+            garmentgen_core::artifact::write_atomic(&out.join("accuracy.png"), &png)?;
+            print!("{table}");
+            println!("plot: {}", out.join("accuracy.png").display());
             return Ok(());
         }
         Command::Bench {

@@ -37,7 +37,7 @@ fn sample_patterns_become_labelled_box_meshes() {
     let cfg = load_config(Some(&dir.path().join("pipeline.toml"))).unwrap();
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
-        targets: vec![],
+        targets: vec!["meshes".into()],
         dry_run: false,
         retry_failed: false,
         jobs: 2,

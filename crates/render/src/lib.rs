@@ -153,3 +153,105 @@ pub fn side_by_side(images: &[(usize, usize, Vec<u8>)]) -> (usize, usize, Vec<u8
     }
     (w, h, out)
 }
+
+/// A point of a scatter plot: x, y (both > 0, drawn on log axes), colour, radius in pixels.
+pub struct PlotPoint {
+    pub x: f64,
+    pub y: f64,
+    pub colour: [u8; 3],
+    pub radius: f64,
+}
+
+/// A log-log scatter plot with grid lines at every power of ten (no text: the caller states the
+/// axes and the legend next to the image).
+pub fn log_scatter(points: &[PlotPoint], width: usize, height: usize) -> Vec<u8> {
+    let mut img = vec![255u8; width * height * 3];
+    let logs: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.x > 0.0 && p.y > 0.0)
+        .map(|p| (p.x.log10(), p.y.log10()))
+        .collect();
+    if logs.is_empty() {
+        return img;
+    }
+    let (x0, x1) = (
+        logs.iter()
+            .map(|p| p.0)
+            .fold(f64::INFINITY, f64::min)
+            .floor(),
+        logs.iter()
+            .map(|p| p.0)
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil(),
+    );
+    let (y0, y1) = (
+        logs.iter()
+            .map(|p| p.1)
+            .fold(f64::INFINITY, f64::min)
+            .floor(),
+        logs.iter()
+            .map(|p| p.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+            .ceil(),
+    );
+    let (x1, y1) = (
+        if x1 > x0 { x1 } else { x0 + 1.0 },
+        if y1 > y0 { y1 } else { y0 + 1.0 },
+    );
+    let m = 30.0;
+    let px = |lx: f64| m + (lx - x0) / (x1 - x0) * (width as f64 - 2.0 * m);
+    let py = |ly: f64| height as f64 - m - (ly - y0) / (y1 - y0) * (height as f64 - 2.0 * m);
+    let mut set = |x: i64, y: i64, c: [u8; 3]| {
+        if x >= 0 && y >= 0 && (x as usize) < width && (y as usize) < height {
+            let k = (y as usize * width + x as usize) * 3;
+            img[k..k + 3].copy_from_slice(&c);
+        }
+    };
+    // grid at decades and their 2x, 5x
+    let mut e = x0;
+    while e <= x1 {
+        for f in [1.0f64, 2.0, 5.0] {
+            let lx = e + f.log10();
+            if lx <= x1 {
+                let c = if f == 1.0 {
+                    [150, 150, 150]
+                } else {
+                    [225, 225, 225]
+                };
+                for y in m as i64..(height as f64 - m) as i64 {
+                    set(px(lx) as i64, y, c);
+                }
+            }
+        }
+        e += 1.0;
+    }
+    let mut e = y0;
+    while e <= y1 {
+        for f in [1.0f64, 2.0, 5.0] {
+            let ly = e + f.log10();
+            if ly <= y1 {
+                let c = if f == 1.0 {
+                    [150, 150, 150]
+                } else {
+                    [225, 225, 225]
+                };
+                for x in m as i64..(width as f64 - m) as i64 {
+                    set(x, py(ly) as i64, c);
+                }
+            }
+        }
+        e += 1.0;
+    }
+    for (p, (lx, ly)) in points.iter().zip(&logs) {
+        let (cx, cy) = (px(*lx), py(*ly));
+        let r = p.radius;
+        for dy in -(r as i64)..=(r as i64) {
+            for dx in -(r as i64)..=(r as i64) {
+                if ((dx * dx + dy * dy) as f64) <= r * r {
+                    set(cx as i64 + dx, cy as i64 + dy, p.colour);
+                }
+            }
+        }
+    }
+    img
+}

@@ -65,6 +65,12 @@ pub struct GpuSolver<'a> {
 impl<'a> GpuSolver<'a> {
     /// Sets up the device and uploads the scene prepared by `host`.
     pub fn new(host: Solver<'a>) -> Result<Self, GpuError> {
+        if host.params.iterations > 1 {
+            return Err(GpuError::Device(format!(
+                "{} iterations per substep: the GPU backend projects once per substep (GarmentCodeData's setting)",
+                host.params.iterations
+            )));
+        }
         // Vulkan, Metal or DX12 (WGPU_BACKEND overrides); no GL, whose probing only makes noise
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);

@@ -15,6 +15,9 @@ use crate::vec::*;
 pub struct SimParams {
     pub fps: f32,
     pub substeps: u32,
+    /// Constraint projections per substep (GarmentCodeData: 1). With more, the XPBD
+    /// multipliers accumulate over the iterations.
+    pub iterations: u32,
     pub spring_ke: f32,
     pub spring_kd: f32,
     pub bend_ke: f32,
@@ -48,6 +51,7 @@ impl Default for SimParams {
         Self {
             fps: 60.0,
             substeps: 10,
+            iterations: 1,
             spring_ke: 5e4,
             spring_kd: 10.0,
             bend_ke: 1.0,
@@ -142,6 +146,8 @@ pub struct Solver<'a> {
     pub frame: u32,
     pub(crate) x_prev: Vec<V3>,
     pub(crate) v_pred: Vec<V3>,
+    /// XPBD multipliers of springs and bends within a substep.
+    lambdas: Vec<f32>,
 }
 
 impl<'a> Solver<'a> {
@@ -263,6 +269,7 @@ impl<'a> Solver<'a> {
             frame: 0,
             x_prev: vec![[0.0; 3]; n],
             v_pred: vec![[0.0; 3]; n],
+            lambdas: Vec::new(),
         }
     }
 
@@ -353,10 +360,37 @@ impl<'a> Solver<'a> {
                 *vpi = vel;
                 *xi = add(*xi, scale(vel, dt));
             });
+        let ns = self.springs.len();
+        self.lambdas.clear();
+        self.lambdas.resize(ns + self.bends.len(), 0.0);
+        for _ in 0..p.iterations.max(1) {
+            self.project(dt, attach, &p);
+        }
+        // 4. velocities from the motion of the substep, and the speed limit
+        let x_prev = &self.x_prev;
+        let max_v = p.max_velocity;
+        self.x
+            .par_iter_mut()
+            .zip(self.v.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (xn, vel))| {
+                *vel = scale(sub(*xn, x_prev[i]), 1.0 / dt);
+                let s = norm(*vel);
+                if max_v > 0.0 && s > max_v {
+                    *vel = scale(*vel, max_v / s);
+                    *xn = add(x_prev[i], scale(*vel, dt));
+                }
+            });
+    }
+
+    /// One constraint projection: springs and bending write their corrections into their
+    /// slots (accumulating their multipliers), then every particle gathers its slots, its body
+    /// contact and its attachments.
+    fn project(&mut self, dt: f32, attach: bool, p: &SimParams) {
         let xs = &self.x;
         let vp = &self.v_pred;
         let w = &self.w;
-        // 2. springs and bending write their corrections into their slots
+        let (lambda_s, lambda_b) = self.lambdas.split_at_mut(self.springs.len());
         let (alpha_s, gamma_s) = (
             1.0 / (p.spring_ke * dt * dt),
             p.spring_kd / (p.spring_ke * dt),
@@ -365,7 +399,8 @@ impl<'a> Solver<'a> {
         spring_deltas
             .par_chunks_mut(2)
             .zip(self.springs.par_iter())
-            .for_each(|(out, &(i, j, rest))| {
+            .zip(lambda_s.par_iter_mut())
+            .for_each(|((out, &(i, j, rest)), lambda)| {
                 let (i, j) = (i as usize, j as usize);
                 let d = sub(xs[i], xs[j]);
                 let l = norm(d);
@@ -378,7 +413,8 @@ impl<'a> Solver<'a> {
                 let c = l - rest;
                 let damp = gamma_s * dt * dot(n, sub(vp[i], vp[j]));
                 let den = (1.0 + gamma_s) * (w[i] + w[j]) + alpha_s;
-                let dl = -(c + damp) / den;
+                let dl = -(c + alpha_s * *lambda + damp) / den;
+                *lambda += dl;
                 out[0] = scale(n, w[i] * dl);
                 out[1] = scale(n, -w[j] * dl);
             });
@@ -387,7 +423,8 @@ impl<'a> Solver<'a> {
         bend_deltas
             .par_chunks_mut(4)
             .zip(self.bends.par_iter())
-            .for_each(|(out, b)| {
+            .zip(lambda_b.par_iter_mut())
+            .for_each(|((out, b), lambda)| {
                 for o in out.iter_mut() {
                     *o = [0.0; 3];
                 }
@@ -435,7 +472,8 @@ impl<'a> Solver<'a> {
                 if den <= 0.0 {
                     return;
                 }
-                let dl = -(theta + gamma_b * dt * vdot) / den;
+                let dl = -(theta + alpha_b * *lambda + gamma_b * dt * vdot) / den;
+                *lambda += dl;
                 for k in 0..4 {
                     out[k] = scale(g[k], ww[k] * dl);
                 }
@@ -444,59 +482,44 @@ impl<'a> Solver<'a> {
         let deltas = &self.deltas;
         let (slot_start, slots) = (&self.slot_start, &self.slots);
         let (contacts, attached, attachments) = (&self.contacts, &self.attached, &self.attachments);
-        let x_prev = &self.x_prev;
         let mu = p.friction;
         let (r, relax) = (p.particle_radius, p.contact_relax);
         let mut new_x = vec![[0.0f32; 3]; xs.len()];
-        let mut new_v = vec![[0.0f32; 3]; xs.len()];
-        new_x
-            .par_iter_mut()
-            .zip(new_v.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (nx, nv))| {
-                let mut d = [0.0f32; 3];
-                for &s in &slots[slot_start[i] as usize..slot_start[i + 1] as usize] {
-                    d = add(d, deltas[s as usize]);
+        new_x.par_iter_mut().enumerate().for_each(|(i, nx)| {
+            let mut d = [0.0f32; 3];
+            for &s in &slots[slot_start[i] as usize..slot_start[i + 1] as usize] {
+                d = add(d, deltas[s as usize]);
+            }
+            if let Some((b, n)) = contacts[i] {
+                let c = dot(n, sub(xs[i], b)) - r;
+                if c < 0.0 {
+                    let vt = sub(vp[i], scale(n, dot(n, vp[i])));
+                    let lt = norm(vt);
+                    let lf = (mu * c).max(-lt * dt);
+                    let df = if lt > 0.0 {
+                        scale(vt, lf / lt)
+                    } else {
+                        [0.0; 3]
+                    };
+                    d = add(d, scale(sub(df, scale(n, c)), relax));
                 }
-                if let Some((b, n)) = contacts[i] {
-                    let c = dot(n, sub(xs[i], b)) - r;
-                    if c < 0.0 {
-                        let vt = sub(vp[i], scale(n, dot(n, vp[i])));
-                        let lt = norm(vt);
-                        let lf = (mu * c).max(-lt * dt);
-                        let df = if lt > 0.0 {
-                            scale(vt, lf / lt)
-                        } else {
-                            [0.0; 3]
-                        };
-                        d = add(d, scale(sub(df, scale(n, c)), relax));
+            }
+            if attach {
+                for &a in &attached[i] {
+                    let a = &attachments[a as usize];
+                    let c = dot(sub(xs[i], a.point), a.normal);
+                    if c < 0.0 && a.ke > 0.0 {
+                        let alpha = 1.0 / (a.ke * dt * dt);
+                        let gamma = a.kd / (a.ke * dt);
+                        let den = (1.0 + gamma) * w[i] * dot(a.normal, a.normal) + alpha;
+                        let dl = -(c + gamma * dt * dot(a.normal, vp[i])) / den;
+                        d = add(d, scale(a.normal, w[i] * dl));
                     }
                 }
-                if attach {
-                    for &a in &attached[i] {
-                        let a = &attachments[a as usize];
-                        let c = dot(sub(xs[i], a.point), a.normal);
-                        if c < 0.0 && a.ke > 0.0 {
-                            let alpha = 1.0 / (a.ke * dt * dt);
-                            let gamma = a.kd / (a.ke * dt);
-                            let den = (1.0 + gamma) * w[i] * dot(a.normal, a.normal) + alpha;
-                            let dl = -(c + gamma * dt * dot(a.normal, vp[i])) / den;
-                            d = add(d, scale(a.normal, w[i] * dl));
-                        }
-                    }
-                }
-                let mut xn = add(xs[i], d);
-                let mut vel = scale(sub(xn, x_prev[i]), 1.0 / dt);
-                let s = norm(vel);
-                if p.max_velocity > 0.0 && s > p.max_velocity {
-                    vel = scale(vel, p.max_velocity / s);
-                    xn = add(x_prev[i], scale(vel, dt));
-                }
-                *nx = xn;
-                *nv = vel;
-            });
+            }
+            *nx = add(xs[i], d);
+        });
         self.x = new_x;
-        self.v = new_v;
     }
 
     /// Runs frames until static (after the attachments are released and gravity is on) or the
