@@ -198,6 +198,12 @@ impl<'a> Solver<'a> {
         let mut bends: Vec<[u32; 4]> = Vec::new();
         let mut keys: Vec<&(u32, u32)> = edge_faces.keys().collect();
         keys.sort();
+        // bending switched off: no elements, no slots
+        let keys = if params.bend_ke > 0.0 && params.bend_kd >= 0.0 {
+            keys
+        } else {
+            Vec::new()
+        };
         for k in keys {
             let fs = &edge_faces[k];
             if fs.len() != 2 {
