@@ -10,6 +10,16 @@ use std::time::Duration;
 
 #[test]
 fn a_shirt_is_draped_and_recorded() {
+    drape_shirt("auto");
+}
+
+/// The same through the GPU backend (on a machine without a GPU: Mesa's lavapipe).
+#[test]
+fn a_shirt_is_draped_on_the_gpu_backend() {
+    drape_shirt("gpu");
+}
+
+fn drape_shirt(backend: &str) {
     let dir = tempfile::tempdir().unwrap();
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");
     let specs = dir.path().join("specs");
@@ -21,7 +31,7 @@ fn a_shirt_is_draped_and_recorded() {
     .unwrap();
     let text = format!(
         "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
-         [stages.drapes]\nmax_frames = 40\nmaterials = [\"mid_bending\"]\n",
+         [stages.drapes]\nmax_frames = 40\nmaterials = [\"mid_bending\"]\nbackend = \"{backend}\"\n",
         shared.join("bodies/mean_all.obj").display(),
         shared.join("bodies/ggg_body_segmentation.json").display()
     );
@@ -58,11 +68,11 @@ fn a_shirt_is_draped_and_recorded() {
         "40 frames are too few to settle"
     );
     assert_eq!(st("material"), "mid_bending");
-    let backend = st("backend");
-    assert!(
-        backend == "cpu" || backend.starts_with("gpu: "),
-        "{backend}"
-    );
+    let used = st("backend");
+    assert!(used == "cpu" || used.starts_with("gpu: "), "{used}");
+    if backend == "gpu" {
+        assert!(used.starts_with("gpu: "), "asked for the GPU, got {used}");
+    }
     assert!(f("stretch_residual_rms").is_finite() && f("time_s") > 0.0);
     // mid-drape (the seams still closing) a few seam vertices may still cross the arms
     assert!(f("min_body_distance_cm").is_finite());

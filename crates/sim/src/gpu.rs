@@ -63,8 +63,15 @@ pub struct GpuSolver<'a> {
 }
 
 impl<'a> GpuSolver<'a> {
-    /// Sets up the device and uploads the scene prepared by `host`.
+    /// Sets up the device and uploads the scene prepared by `host`; any adapter will do,
+    /// software ones (Mesa's lavapipe) included.
     pub fn new(host: Solver<'a>) -> Result<Self, GpuError> {
+        Self::with_adapter_choice(host, true)
+    }
+
+    /// As [`GpuSolver::new`]; with `allow_software` false an adapter that runs on the CPU
+    /// counts as none (the CPU backend is faster than a CPU pretending to be a GPU).
+    pub fn with_adapter_choice(host: Solver<'a>, allow_software: bool) -> Result<Self, GpuError> {
         if host.params.iterations > 1 {
             return Err(GpuError::Device(format!(
                 "{} iterations per substep: the GPU backend projects once per substep (GarmentCodeData's setting)",
@@ -83,6 +90,12 @@ impl<'a> GpuSolver<'a> {
         }))
         .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
         let info = adapter.get_info();
+        if !allow_software && info.device_type == wgpu::DeviceType::Cpu {
+            return Err(GpuError::NoAdapter(format!(
+                "only the software adapter {} ({:?})",
+                info.name, info.backend
+            )));
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("garmentgen xpbd"),
             required_limits: adapter.limits(),

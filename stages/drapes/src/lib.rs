@@ -23,8 +23,9 @@ use std::time::Instant;
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrapesParams {
-    /// "cpu" (rayon, all cores), "gpu" (wgpu: Vulkan, Metal, DX12; an error without an
-    /// adapter) or "auto" (the GPU when there is one, else the CPU, said once per drape).
+    /// "cpu" (rayon, all cores), "gpu" (wgpu: Vulkan, Metal, DX12, software adapters included;
+    /// an error without one) or "auto" (a hardware GPU when there is one, else the CPU, said
+    /// once per drape).
     pub backend: String,
     /// Frame limit (1/60 s each).
     pub max_frames: u32,
@@ -303,7 +304,7 @@ impl Stage for DrapesStage {
         let solver = Solver::new(&scene, &body, no_arms.as_ref(), sim);
         let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
             "cpu" => run_cpu(solver, ctx),
-            want => match GpuSolver::new(solver) {
+            want => match GpuSolver::with_adapter_choice(solver, want == "gpu") {
                 Ok(mut gpu) => {
                     let t = Instant::now();
                     let (outcome, history) = gpu.run(|_| ctx.is_cancelled());
