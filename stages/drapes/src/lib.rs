@@ -318,7 +318,8 @@ impl Stage for DrapesStage {
                     )
                 }
                 Err(e) if want == "auto" => {
-                    eprintln!("drapes: {e}; using the CPU backend");
+                    static SAID: std::sync::Once = std::sync::Once::new();
+                    SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
                     run_cpu(
                         Solver::new(&scene, &body, no_arms.as_ref(), sim_params.clone()),
                         ctx,
