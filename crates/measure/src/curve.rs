@@ -16,23 +16,11 @@ pub fn horizontal_girth(l: &Loop) -> f64 {
 /// Where the loop's segments cross the plane `p[axis] = value` (including the closing segment
 /// of a closed loop).
 pub fn crossings(l: &Loop, axis: usize, value: f64) -> Vec<[f64; 3]> {
-    let n = l.points.len();
-    let m = if l.closed { n } else { n.saturating_sub(1) };
-    let mut out = Vec::new();
-    for i in 0..m {
-        let a = l.points[i];
-        let b = l.points[(i + 1) % n];
-        let (da, db) = (a[axis] - value, b[axis] - value);
-        if (da >= 0.0) != (db >= 0.0) {
-            let t = da / (da - db);
-            out.push([
-                a[0] + t * (b[0] - a[0]),
-                a[1] + t * (b[1] - a[1]),
-                a[2] + t * (b[2] - a[2]),
-            ]);
-        }
-    }
-    out
+    let mut origin = [0.0; 3];
+    let mut normal = [0.0; 3];
+    origin[axis] = value;
+    normal[axis] = 1.0;
+    plane_crossings(l, origin, normal)
 }
 
 /// Where the loop's segments cross the plane through `origin` with normal `normal`.

@@ -375,27 +375,15 @@ impl<'a> GpuSolver<'a> {
     }
 
     /// As [`Solver::run`].
-    pub fn run(&mut self, mut stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
-        let mut history = Vec::new();
-        let p = self.host.params.clone();
-        let min_frames = if self.host.attachments.is_empty() {
-            p.zero_gravity_frames + 5
-        } else {
-            p.attachment_frames + 5
-        };
-        while self.host.frame < p.max_frames {
+    pub fn run(&mut self, stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
+        let params = self.host.params.clone();
+        let (attached, start) = (!self.host.attachments.is_empty(), self.host.frame);
+        crate::solver::drive(&params, attached, start, stop, || {
             let st = self.step_frame();
-            history.push(st);
-            if self.host.x.iter().any(|q| !q.iter().all(|c| c.is_finite())) {
-                break;
-            }
-            if self.host.frame >= min_frames && st.moving_fraction < p.static_fraction {
-                return (Outcome::Static, history);
-            }
-            if stop(&st) {
-                break;
-            }
-        }
-        (Outcome::NotStatic, history)
+            (
+                st,
+                self.host.x.iter().all(|q| q.iter().all(|c| c.is_finite())),
+            )
+        })
     }
 }

@@ -530,27 +530,16 @@ impl<'a> Solver<'a> {
 
     /// Runs frames until static (after the attachments are released and gravity is on) or the
     /// frame limit, or until `stop` says so.
-    pub fn run(&mut self, mut stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
-        let mut history = Vec::new();
-        let min_frames = if self.attachments.is_empty() {
-            self.params.zero_gravity_frames + 5
-        } else {
-            self.params.attachment_frames + 5
-        };
-        while self.frame < self.params.max_frames {
+    pub fn run(&mut self, stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
+        let (params, attached, start) = (
+            self.params.clone(),
+            !self.attachments.is_empty(),
+            self.frame,
+        );
+        drive(&params, attached, start, stop, || {
             let st = self.step_frame();
-            history.push(st);
-            if self.x.iter().any(|p| !p.iter().all(|c| c.is_finite())) {
-                break;
-            }
-            if self.frame >= min_frames && st.moving_fraction < self.params.static_fraction {
-                return (Outcome::Static, history);
-            }
-            if stop(&st) {
-                break;
-            }
-        }
-        (Outcome::NotStatic, history)
+            (st, self.x.iter().all(|p| p.iter().all(|c| c.is_finite())))
+        })
     }
 
     /// Relative stretch residual of the springs: (rms, max) of (length - rest) / rest.
@@ -581,4 +570,38 @@ impl<'a> Solver<'a> {
             .chain(&self.v)
             .all(|p| p.iter().all(|c| c.is_finite()))
     }
+}
+
+/// The frame loop of both backends: `step` runs one frame and says whether every position is
+/// still finite; the drape ends static, at the frame limit, on a non-finite position or when
+/// `stop` says so.
+pub(crate) fn drive(
+    params: &SimParams,
+    has_attachments: bool,
+    start_frame: u32,
+    mut stop: impl FnMut(&FrameStats) -> bool,
+    mut step: impl FnMut() -> (FrameStats, bool),
+) -> (Outcome, Vec<FrameStats>) {
+    let min_frames = if has_attachments {
+        params.attachment_frames + 5
+    } else {
+        params.zero_gravity_frames + 5
+    };
+    let mut history = Vec::new();
+    let mut frame = start_frame;
+    while frame < params.max_frames {
+        let (st, finite) = step();
+        frame = st.frame;
+        history.push(st);
+        if !finite {
+            break;
+        }
+        if frame >= min_frames && st.moving_fraction < params.static_fraction {
+            return (Outcome::Static, history);
+        }
+        if stop(&st) {
+            break;
+        }
+    }
+    (Outcome::NotStatic, history)
 }

@@ -4,7 +4,7 @@
 
 use anyhow::{bail, Context};
 use garmentgen_boxmesh::parts::{face_body_parts, vertex_body_parts, LabelledBody, BODY_PARTS};
-use garmentgen_boxmesh::{box_mesh, BoxMesh, BoxMeshParams};
+use garmentgen_boxmesh::{box_mesh, BoxMeshParams};
 use garmentgen_core::artifact::hash_bytes;
 use garmentgen_core::obj::{read_obj_file, write_obj_with_uvs};
 use garmentgen_core::stage::{
@@ -193,38 +193,6 @@ const ATTACHMENT_LABELS: [&str; 4] = [
     "right_collar",
     "strapless_top",
 ];
-
-fn edge_stats(m: &BoxMesh) -> (usize, usize, usize) {
-    let mut edges: HashMap<(u32, u32), usize> = HashMap::new();
-    for f in &m.faces {
-        for k in 0..3 {
-            let (a, b) = (f[k], f[(k + 1) % 3]);
-            *edges.entry((a.min(b), a.max(b))).or_insert(0) += 1;
-        }
-    }
-    let open = edges.values().filter(|&&n| n == 1).count();
-    let non_manifold = edges.values().filter(|&&n| n > 2).count();
-    (edges.len(), open, non_manifold)
-}
-
-fn components(m: &BoxMesh) -> usize {
-    let n = m.positions.len();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(p: &mut [u32], mut x: u32) -> u32 {
-        while p[x as usize] != x {
-            p[x as usize] = p[p[x as usize] as usize];
-            x = p[x as usize];
-        }
-        x
-    }
-    for f in &m.faces {
-        for k in 1..3 {
-            let (a, b) = (root(&mut parent, f[0]), root(&mut parent, f[k]));
-            parent[a.max(b) as usize] = a.min(b);
-        }
-    }
-    (0..n as u32).filter(|&v| root(&mut parent, v) == v).count()
-}
 
 fn parquet(columns: &[ColumnSpec], rows: &[Row]) -> anyhow::Result<Vec<u8>> {
     let mut df = rows_to_dataframe(columns, rows)?;
@@ -452,7 +420,10 @@ impl Stage for MeshesStage {
             &mesh.face_uvs,
             &header,
         );
-        let (edges, open, non_manifold) = edge_stats(&mesh);
+        let topo =
+            garmentgen_core::TriMesh::new(mesh.positions.clone(), mesh.faces.clone()).topology();
+        let (edges, open, non_manifold) =
+            (topo.edges, topo.boundary_edges, topo.non_manifold_edges);
         let label_count = |l: &str| {
             mesh.labels
                 .iter()
@@ -468,7 +439,7 @@ impl Stage for MeshesStage {
         row.insert("faces".into(), Value::I64(mesh.faces.len() as i64));
         row.insert("open_edges".into(), Value::I64(open as i64));
         row.insert("non_manifold_edges".into(), Value::I64(non_manifold as i64));
-        row.insert("components".into(), Value::I64(components(&mesh) as i64));
+        row.insert("components".into(), Value::I64(topo.components as i64));
         row.insert("panels".into(), Value::I64(names.len() as i64));
         row.insert("panel_names".into(), Value::Str(names.join(",")));
         row.insert(
