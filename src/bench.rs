@@ -269,6 +269,7 @@ pub fn bench_scene_with(
         timed.sort_by(f64::total_cmp);
         let median = timed.get(timed.len() / 2).copied().unwrap_or(0.0);
         let (clear, inside) = solver.body_clearance();
+        let (stretch_rms, stretch_max) = solver.stretch_residual();
         Ok(SceneRun {
             threads,
             ms_per_frame_median: median * 1e3,
@@ -277,8 +278,8 @@ pub fn bench_scene_with(
             final_positions: solver.x.clone(),
             min_body_distance_cm: clear,
             inside,
-            stretch_max: solver.stretch_residual().1,
-            stretch_rms: solver.stretch_residual().0,
+            stretch_max,
+            stretch_rms,
         })
     })
 }

@@ -3,15 +3,8 @@
 
 use crate::BoxMesh;
 
-/// GarmentCode's coarse body parts.
-pub const BODY_PARTS: [&str; 6] = [
-    "body",
-    "left_arm",
-    "right_arm",
-    "left_leg",
-    "right_leg",
-    "face_internal",
-];
+/// GarmentCode's coarse body parts (the indices the functions below return).
+pub use garmentgen_core::labels::GARMENTCODE_BODY_PARTS as BODY_PARTS;
 
 /// A body to label against: vertex positions in cm and their part (index into BODY_PARTS).
 pub struct LabelledBody {

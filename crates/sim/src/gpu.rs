@@ -358,20 +358,7 @@ impl<'a> GpuSolver<'a> {
         }
         self.staging.unmap();
         h.frame += 1;
-        let th = p.static_threshold;
-        let moving =
-            h.x.iter()
-                .zip(&start)
-                .filter(|(a, b)| {
-                    let d = sub(**a, **b);
-                    d[0].abs().max(d[1].abs()).max(d[2].abs()) > th
-                })
-                .count();
-        FrameStats {
-            frame: h.frame,
-            moving_fraction: moving as f32 / n.max(1) as f32,
-            contacts: h.contacts.iter().flatten().count(),
-        }
+        crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
     }
 
     /// As [`Solver::run`].

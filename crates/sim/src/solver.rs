@@ -326,21 +326,13 @@ impl<'a> Solver<'a> {
             self.substep(dt, gravity, attach);
         }
         self.frame += 1;
-        let th = self.params.static_threshold;
-        let moving = self
-            .x
-            .par_iter()
-            .zip(&start)
-            .filter(|(a, b)| {
-                let d = sub(**a, **b);
-                d[0].abs().max(d[1].abs()).max(d[2].abs()) > th
-            })
-            .count();
-        FrameStats {
-            frame: self.frame,
-            moving_fraction: moving as f32 / self.x.len().max(1) as f32,
-            contacts: self.contacts.iter().flatten().count(),
-        }
+        frame_stats(
+            self.frame,
+            &self.x,
+            &start,
+            self.params.static_threshold,
+            &self.contacts,
+        )
     }
 
     fn substep(&mut self, dt: f32, gravity: f32, attach: bool) {
@@ -604,4 +596,28 @@ pub(crate) fn drive(
         }
     }
     (Outcome::NotStatic, history)
+}
+
+/// A frame's numbers: how many vertices moved more than `threshold` (largest coordinate change)
+/// since `start`, and how many are in contact.
+pub(crate) fn frame_stats(
+    frame: u32,
+    x: &[V3],
+    start: &[V3],
+    threshold: f32,
+    contacts: &[Option<(V3, V3)>],
+) -> FrameStats {
+    let moving = x
+        .par_iter()
+        .zip(start)
+        .filter(|(a, b)| {
+            let d = sub(**a, **b);
+            d[0].abs().max(d[1].abs()).max(d[2].abs()) > threshold
+        })
+        .count();
+    FrameStats {
+        frame,
+        moving_fraction: moving as f32 / x.len().max(1) as f32,
+        contacts: contacts.iter().flatten().count(),
+    }
 }
