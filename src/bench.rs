@@ -129,6 +129,8 @@ pub struct SceneRun {
     pub threads: usize,
     pub ms_per_frame_median: f64,
     pub ms_per_substep_median: f64,
+    /// Share of the timed wall time spent in the per-frame body contact search.
+    pub contact_search_share: f64,
     pub frames: u32,
     pub final_positions: Vec<[f32; 3]>,
     pub min_body_distance_cm: f32,
@@ -247,12 +249,13 @@ pub fn bench_scene_with(
     let threads = pool.current_num_threads();
     pool.install(|| {
         let mut times = Vec::new();
+        let mut search = Vec::new();
         let solver = if gpu {
             let mut g =
                 garmentgen_sim::gpu::GpuSolver::new(Solver::new(&sc, &bvh, None, params.clone()))?;
             for _ in 0..frames {
                 let t = Instant::now();
-                g.step_frame();
+                search.push(g.step_frame().contact_search_s as f64);
                 times.push(t.elapsed().as_secs_f64());
             }
             g.host
@@ -260,11 +263,13 @@ pub fn bench_scene_with(
             let mut s = Solver::new(&sc, &bvh, None, params.clone());
             for _ in 0..frames {
                 let t = Instant::now();
-                s.step_frame();
+                search.push(s.step_frame().contact_search_s as f64);
                 times.push(t.elapsed().as_secs_f64());
             }
             s
         };
+        let contact_search_share =
+            search.iter().skip(5).sum::<f64>() / times.iter().skip(5).sum::<f64>().max(1e-12);
         let mut timed: Vec<f64> = times.iter().skip(5).copied().collect();
         timed.sort_by(f64::total_cmp);
         let median = timed.get(timed.len() / 2).copied().unwrap_or(0.0);
@@ -274,6 +279,7 @@ pub fn bench_scene_with(
             threads,
             ms_per_frame_median: median * 1e3,
             ms_per_substep_median: median * 1e3 / params.substeps as f64,
+            contact_search_share,
             frames,
             final_positions: solver.x.clone(),
             min_body_distance_cm: clear,

@@ -100,6 +100,9 @@ enum BenchTarget {
         /// Where to write the final drapes (<dir>/garmentgen_<size>_<threads>t.obj).
         #[arg(long, default_value = "bench-results")]
         out: PathBuf,
+        /// Which runs: cpu1 (CPU backend, one thread), cpu (all threads), gpu (wgpu backend).
+        #[arg(long, value_delimiter = ',', default_value = "cpu1,cpu,gpu")]
+        runs: Vec<String>,
     },
     /// Error against run time on the benchmark scene: several substep and iteration settings
     /// against a converged reference drape; a table and a plot (accuracy.png under --out).
@@ -171,27 +174,40 @@ fn real_main() -> anyhow::Result<()> {
                     size,
                     frames,
                     out,
+                    runs,
                 },
         } => {
+            let runs = runs
+                .iter()
+                .map(|r| match r.as_str() {
+                    "cpu1" => Ok((1, false)),
+                    "cpu" => Ok((0, false)),
+                    "gpu" => Ok((0, true)),
+                    other => Err(anyhow::anyhow!(
+                        "--runs: unknown run {other:?} (cpu1, cpu or gpu)"
+                    )),
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
             std::fs::create_dir_all(out)?;
-            println!("| backend | threads | frames | wall ms/frame (median) | ms/substep | min body distance cm | vertices inside | max edge strain |");
-            println!("|---|---:|---:|---:|---:|---:|---:|---:|");
-            for (threads, gpu) in [(1, false), (0, false), (0, true)] {
+            println!("| backend | threads | frames | wall ms/frame (median) | ms/substep | contact search share | min body distance cm | vertices inside | max edge strain |");
+            println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+            for (threads, gpu) in runs {
                 let r = match garmentgen::bench::bench_scene(scene, size, *frames, threads, gpu) {
                     Ok(r) => r,
                     Err(e) if gpu => {
-                        println!("| gpu | | | {e} | | | | |");
+                        println!("| gpu | | | {e} | | | | | |");
                         continue;
                     }
                     Err(e) => return Err(e),
                 };
                 println!(
-                    "| {} | {} | {} | {:.1} | {:.2} | {:.3} | {} | {:.1} % |",
+                    "| {} | {} | {} | {:.1} | {:.2} | {:.1} % | {:.3} | {} | {:.1} % |",
                     if gpu { "gpu" } else { "cpu" },
                     r.threads,
                     r.frames,
                     r.ms_per_frame_median,
                     r.ms_per_substep_median,
+                    r.contact_search_share * 100.0,
                     r.min_body_distance_cm,
                     r.inside,
                     r.stretch_max * 100.0

@@ -122,8 +122,13 @@ impl BodyBvh {
         }
         let mut best_d2 = max_distance * max_distance;
         let mut best: Option<(u32, V3, Feature)> = None;
-        let mut stack = vec![0u32];
-        while let Some(ni) = stack.pop() {
+        // depth-first: at most one pending sibling per level of the median-split tree (depth
+        // under 32 for any u32 face count), so 64 entries never overflow
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let ni = stack[top];
             let node = &self.nodes[ni as usize];
             if box_distance2(p, node.lo, node.hi) > best_d2 {
                 continue;
@@ -145,13 +150,10 @@ impl BodyBvh {
                 let (l, r) = (node.left, node.right);
                 let dl = box_distance2(p, self.nodes[l as usize].lo, self.nodes[l as usize].hi);
                 let dr = box_distance2(p, self.nodes[r as usize].lo, self.nodes[r as usize].hi);
-                if dl < dr {
-                    stack.push(r);
-                    stack.push(l);
-                } else {
-                    stack.push(l);
-                    stack.push(r);
-                }
+                let (near, far) = if dl < dr { (l, r) } else { (r, l) };
+                stack[top] = far;
+                stack[top + 1] = near;
+                top += 2;
             }
         }
         let (fi, q, feat) = best?;

@@ -111,9 +111,11 @@ impl<'a> GpuSolver<'a> {
         let mut topo: Vec<u32> = host.springs.iter().flat_map(|s| [s.0, s.1]).collect();
         topo.extend(host.bends.iter().flatten());
         let rest: Vec<f32> = host.springs.iter().map(|s| s.2).collect();
-        let mut csr: Vec<u32> = host.slot_start.clone();
+        let (slot_start, slots) = constraint_slots(n, &host.springs, &host.bends);
+        let total_slots = slots.len();
+        let mut csr: Vec<u32> = slot_start;
         let slots_offset = csr.len() as u32;
-        csr.extend(host.slots.iter().copied());
+        csr.extend(slots);
         let attach_start_offset = csr.len() as u32;
         let mut attach: Vec<f32> = Vec::new();
         let mut count = 0u32;
@@ -160,7 +162,7 @@ impl<'a> GpuSolver<'a> {
             bytemuck::cast_slice(&rest),
             wgpu::BufferUsages::empty(),
         );
-        let deltas = vec![0.0f32; 3 * host.deltas.len().max(1)];
+        let deltas = vec![0.0f32; 3 * total_slots.max(1)];
         let deltas_buf = storage(
             "deltas",
             bytemuck::cast_slice(&deltas),
@@ -277,7 +279,7 @@ impl<'a> GpuSolver<'a> {
     /// One frame: contacts on the CPU, `substeps` substeps on the GPU, positions back.
     pub fn step_frame(&mut self) -> FrameStats {
         let h = &mut self.host;
-        h.collide();
+        let (searched, contact_search_s) = h.collide();
         let start = h.x.clone();
         let p = h.params.clone();
         let n = h.x.len();
@@ -358,7 +360,11 @@ impl<'a> GpuSolver<'a> {
         }
         self.staging.unmap();
         h.frame += 1;
-        crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
+        FrameStats {
+            searched,
+            contact_search_s,
+            ..crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
+        }
     }
 
     /// As [`Solver::run`].
@@ -373,4 +379,44 @@ impl<'a> GpuSolver<'a> {
             )
         })
     }
+}
+
+/// Per particle, the slots of the correction buffer its springs (2 per spring: i, j) and bends
+/// (4 per bend) write, as CSR (start per particle, slot list): the GPU gathers instead of
+/// adding atomically.
+fn constraint_slots(
+    n: usize,
+    springs: &[(u32, u32, f32)],
+    bends: &[[u32; 4]],
+) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; n + 1];
+    for s in springs {
+        start[s.0 as usize + 1] += 1;
+        start[s.1 as usize + 1] += 1;
+    }
+    for b in bends {
+        for &v in b {
+            start[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut slots = vec![0u32; springs.len() * 2 + bends.len() * 4];
+    let ends = springs
+        .iter()
+        .enumerate()
+        .flat_map(|(k, s)| [(s.0, 2 * k), (s.1, 2 * k + 1)])
+        .chain(
+            bends
+                .iter()
+                .enumerate()
+                .flat_map(|(k, b)| (0..4).map(move |e| (b[e], springs.len() * 2 + 4 * k + e))),
+        );
+    for (v, slot) in ends {
+        slots[fill[v as usize] as usize] = slot as u32;
+        fill[v as usize] += 1;
+    }
+    (start, slots)
 }

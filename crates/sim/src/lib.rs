@@ -6,6 +6,8 @@
 
 pub mod bvh;
 pub mod gpu;
+mod kernels;
+mod lanes;
 pub mod solver;
 pub mod vec;
 

@@ -8,6 +8,9 @@
 use rayon::prelude::*;
 
 use crate::bvh::BodyBvh;
+use crate::kernels::{Blocks, Coefficients, Integration, Predicted};
+use crate::lanes::P4;
+use crate::lanes::{F8, LANES};
 use crate::vec::*;
 
 /// Solver settings (GarmentCodeData's defaults).
@@ -121,6 +124,10 @@ pub struct FrameStats {
     /// Fraction of vertices that moved more than the static threshold.
     pub moving_fraction: f32,
     pub contacts: usize,
+    /// Particles the contact search had to look at (the others were provably out of reach).
+    pub searched: usize,
+    /// Wall time of the frame's contact search (s).
+    pub contact_search_s: f32,
 }
 
 /// The state of a drape.
@@ -131,10 +138,10 @@ pub struct Solver<'a> {
     pub(crate) w: Vec<f32>,
     pub(crate) springs: Vec<(u32, u32, f32)>,
     pub(crate) bends: Vec<[u32; 4]>,
-    /// CSR: per particle, slots into `deltas` written by springs (2 per spring) and bends (4 per bend).
-    pub(crate) slot_start: Vec<u32>,
-    pub(crate) slots: Vec<u32>,
-    pub(crate) deltas: Vec<V3>,
+    /// The springs and bends in SIMD lane blocks (the CPU backend's layout).
+    blocks: Blocks,
+    /// Per worker: the sum of the corrections of its share of the constraints.
+    acc: Vec<Vec<P4>>,
     /// Per particle: its attachments (index into `attachments`).
     pub(crate) attached: Vec<Vec<u32>>,
     pub(crate) attachments: Vec<Attachment>,
@@ -144,10 +151,24 @@ pub struct Solver<'a> {
     /// Per particle contact for this frame: body point (pushed out by the thickness) and normal.
     pub(crate) contacts: Vec<Option<(V3, V3)>>,
     pub frame: u32,
-    pub(crate) x_prev: Vec<V3>,
-    pub(crate) v_pred: Vec<V3>,
-    /// XPBD multipliers of springs and bends within a substep.
-    lambdas: Vec<f32>,
+    /// Within a frame, packed for the kernels and padded to a multiple of eight particles:
+    /// positions with inverse masses, velocities, velocities predicted at the substep start,
+    /// positions at the substep start.
+    xw: Vec<P4>,
+    v4: Vec<P4>,
+    v_pred: Vec<P4>,
+    x_prev: Vec<P4>,
+    /// This frame's contacts: (particle, body point pushed out by the thickness, normal).
+    contact_list: Vec<(u32, V3, V3)>,
+    /// (particle, attachment) pairs.
+    attach_list: Vec<(u32, u32)>,
+    /// XPBD multipliers of the spring and bend blocks within a substep.
+    lambda_s: Vec<F8>,
+    lambda_b: Vec<F8>,
+    /// Per particle: a lower bound of its distance to the body at `probe_at` (the contact
+    /// search skips it while it cannot have come within reach).
+    clearance: Vec<f32>,
+    probe_at: Vec<V3>,
 }
 
 impl<'a> Solver<'a> {
@@ -220,42 +241,19 @@ impl<'a> Solver<'a> {
             };
             bends.push([opp(f0), opp(f1), v0, v1]);
         }
-        // CSR of constraint slots per particle
-        let total = springs.len() * 2 + bends.len() * 4;
-        let mut count = vec![0u32; n + 1];
-        for s in &springs {
-            count[s.0 as usize + 1] += 1;
-            count[s.1 as usize + 1] += 1;
-        }
-        for b in &bends {
-            for &v in b {
-                count[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut slots = vec![0u32; total];
-        for (k, s) in springs.iter().enumerate() {
-            for (e, &v) in [s.0, s.1].iter().enumerate() {
-                slots[fill[v as usize] as usize] = (2 * k + e) as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        let base = springs.len() * 2;
-        for (k, b) in bends.iter().enumerate() {
-            for (e, &v) in b.iter().enumerate() {
-                slots[fill[v as usize] as usize] = (base + 4 * k + e) as u32;
-                fill[v as usize] += 1;
-            }
-        }
         let mut attached = vec![Vec::new(); n];
         for (ai, a) in scene.attachments.iter().enumerate() {
             for &v in &a.vertices {
                 attached[v as usize].push(ai as u32);
             }
         }
+        let blocks = Blocks::new(&springs, &bends);
+        let padded = n.div_ceil(LANES) * LANES;
+        let attach_list = attached
+            .iter()
+            .enumerate()
+            .flat_map(|(i, list)| list.iter().map(move |&a| (i as u32, a)))
+            .collect();
         Self {
             params,
             x: scene.positions.clone(),
@@ -263,9 +261,8 @@ impl<'a> Solver<'a> {
             w,
             springs,
             bends,
-            slot_start: count,
-            slots,
-            deltas: vec![[0.0; 3]; total],
+            blocks,
+            acc: Vec::new(),
             attached,
             attachments: scene.attachments.clone(),
             ignore_arms: scene.ignore_arms.clone(),
@@ -273,9 +270,16 @@ impl<'a> Solver<'a> {
             body_no_arms,
             contacts: vec![None; n],
             frame: 0,
-            x_prev: vec![[0.0; 3]; n],
-            v_pred: vec![[0.0; 3]; n],
-            lambdas: Vec::new(),
+            xw: vec![[0.0; 4]; padded],
+            v4: vec![[0.0; 4]; padded],
+            v_pred: vec![[0.0; 4]; padded],
+            x_prev: vec![[0.0; 4]; padded],
+            contact_list: Vec::new(),
+            attach_list,
+            lambda_s: Vec::new(),
+            lambda_b: Vec::new(),
+            clearance: vec![-1.0; n],
+            probe_at: scene.positions.clone(),
         }
     }
 
@@ -287,33 +291,73 @@ impl<'a> Solver<'a> {
     }
 
     /// Body contacts for the coming frame: every particle within the contact band of the
-    /// thickened body (or inside it, within reach) gets its closest body point.
-    pub(crate) fn collide(&mut self) {
+    /// thickened body (or inside it, within reach) gets its closest body point. A particle
+    /// whose distance bound, less how far it moved since it was probed, still exceeds the reach
+    /// is not searched: it cannot be in contact (the distance to a surface changes no faster
+    /// than the point moves), so skipping it changes nothing.
+    pub(crate) fn collide(&mut self) -> (usize, f32) {
+        let t0 = std::time::Instant::now();
         let p = &self.params;
         let reach = p.body_thickness + p.contact_margin + p.particle_radius + 2.0;
+        // probed this far, a particle far from the body is left alone for a few frames
+        let probe = reach + 2.0;
         let band = p.contact_margin + p.particle_radius;
         let (body, no_arms, ignore) = (self.body, self.body_no_arms, &self.ignore_arms);
         let thickness = p.body_thickness;
-        self.contacts = self
-            .x
-            .par_iter()
+        let x = &self.x;
+        let searched = self
+            .contacts
+            .par_iter_mut()
+            .zip(self.clearance.par_iter_mut())
+            .zip(self.probe_at.par_iter_mut())
             .enumerate()
-            .map(|(i, &x)| {
+            .with_min_len(256)
+            .map(|(i, ((contact, clear), at))| {
+                if *clear - norm(sub(x[i], *at)) > reach {
+                    *contact = None;
+                    return 0;
+                }
                 let b = if ignore[i] {
                     no_arms.unwrap_or(body)
                 } else {
                     body
                 };
-                let c = b.closest(x, reach)?;
+                // the closest point found last time is now at most this far
+                let moved = norm(sub(x[i], *at));
+                let bound = if *clear < probe {
+                    (*clear + moved) * 1.0001 + 1e-4
+                } else {
+                    probe
+                };
+                *at = x[i];
+                let found = b
+                    .closest(x[i], bound.min(probe))
+                    .or_else(|| (bound < probe).then(|| b.closest(x[i], probe)).flatten());
+                let Some(c) = found else {
+                    *clear = probe;
+                    *contact = None;
+                    return 1;
+                };
+                *clear = c.distance.abs();
                 let d = c.distance - thickness;
-                (d < band).then(|| (sub(x, scale(c.normal, d)), c.normal))
+                *contact = (c.distance.abs() <= reach && d < band)
+                    .then(|| (sub(x[i], scale(c.normal, d)), c.normal));
+                1
             })
-            .collect();
+            .sum::<usize>();
+        self.contact_list.clear();
+        self.contact_list.extend(
+            self.contacts
+                .iter()
+                .enumerate()
+                .filter_map(|(i, c)| c.map(|(b, n)| (i as u32, b, n))),
+        );
+        (searched, t0.elapsed().as_secs_f32())
     }
 
     /// One frame: contacts, then `substeps` substeps. Returns how much moved.
     pub fn step_frame(&mut self) -> FrameStats {
-        self.collide();
+        let (searched, contact_search_s) = self.collide();
         let start = self.x.clone();
         let dt = 1.0 / (self.params.fps * self.params.substeps as f32);
         let gravity = if self.frame < self.params.zero_gravity_frames {
@@ -322,202 +366,161 @@ impl<'a> Solver<'a> {
             self.params.gravity
         };
         let attach = self.frame < self.params.attachment_frames && !self.attachments.is_empty();
+        for (i, (x, v)) in self.x.iter().zip(&self.v).enumerate() {
+            self.xw[i] = [x[0], x[1], x[2], self.w[i]];
+            self.v4[i] = [v[0], v[1], v[2], 0.0];
+        }
         for _ in 0..self.params.substeps {
             self.substep(dt, gravity, attach);
         }
+        for (i, (x, v)) in self.x.iter_mut().zip(self.v.iter_mut()).enumerate() {
+            x.copy_from_slice(&self.xw[i][..3]);
+            v.copy_from_slice(&self.v4[i][..3]);
+        }
         self.frame += 1;
-        frame_stats(
-            self.frame,
-            &self.x,
-            &start,
-            self.params.static_threshold,
-            &self.contacts,
-        )
+        FrameStats {
+            searched,
+            contact_search_s,
+            ..frame_stats(
+                self.frame,
+                &self.x,
+                &start,
+                self.params.static_threshold,
+                &self.contacts,
+            )
+        }
     }
 
     fn substep(&mut self, dt: f32, gravity: f32, attach: bool) {
         let p = self.params.clone();
         // 1. integrate with damping and the speed limit
-        self.x_prev.copy_from_slice(&self.x);
-        let (x, v, w, vp) = (&mut self.x, &self.v, &self.w, &mut self.v_pred);
-        x.par_iter_mut()
-            .zip(vp.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (xi, vpi))| {
-                let mut vel = v[i];
-                if w[i] > 0.0 {
-                    vel[1] += gravity * dt;
-                }
-                let s = norm(vel);
-                if p.damping > 0.0 && s > p.damping_velocity {
-                    vel = scale(vel, (-p.damping * s * dt).exp());
-                }
-                if p.max_velocity > 0.0 && s > p.max_velocity {
-                    vel = scale(vel, p.max_velocity / s);
-                }
-                *vpi = vel;
-                *xi = add(*xi, scale(vel, dt));
-            });
-        let ns = self.springs.len();
-        self.lambdas.clear();
-        self.lambdas.resize(ns + self.bends.len(), 0.0);
-        for _ in 0..p.iterations.max(1) {
-            self.project(dt, attach, &p);
+        let k = Integration {
+            dt,
+            gravity,
+            damping: p.damping,
+            damping_velocity: p.damping_velocity,
+            max_velocity: p.max_velocity,
+        };
+        self.xw
+            .par_chunks_mut(CHUNK)
+            .zip(self.v4.par_chunks(CHUNK))
+            .zip(self.v_pred.par_chunks_mut(CHUNK))
+            .zip(self.x_prev.par_chunks_mut(CHUNK))
+            .for_each(|(((xw, v), vp), x_prev)| crate::kernels::integrate(xw, v, vp, x_prev, k));
+        self.lambda_s.clear();
+        self.lambda_s.resize(self.blocks.spring_blocks(), F8::ZERO);
+        self.lambda_b.clear();
+        self.lambda_b.resize(self.blocks.bend_blocks(), F8::ZERO);
+        let iterations = p.iterations.max(1);
+        for it in 0..iterations {
+            self.project(dt, attach, &p, it + 1 == iterations);
         }
-        // 4. velocities from the motion of the substep, and the speed limit
-        let x_prev = &self.x_prev;
-        let max_v = p.max_velocity;
-        self.x
-            .par_iter_mut()
-            .zip(self.v.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (xn, vel))| {
-                *vel = scale(sub(*xn, x_prev[i]), 1.0 / dt);
-                let s = norm(*vel);
-                if max_v > 0.0 && s > max_v {
-                    *vel = scale(*vel, max_v / s);
-                    *xn = add(x_prev[i], scale(*vel, dt));
-                }
-            });
     }
 
-    /// One constraint projection: springs and bending write their corrections into their
-    /// slots (accumulating their multipliers), then every particle gathers its slots, its body
-    /// contact and its attachments.
-    fn project(&mut self, dt: f32, attach: bool, p: &SimParams) {
-        let xs = &self.x;
-        let vp = &self.v_pred;
-        let w = &self.w;
-        let (lambda_s, lambda_b) = self.lambdas.split_at_mut(self.springs.len());
-        let (alpha_s, gamma_s) = (
-            1.0 / (p.spring_ke * dt * dt),
-            p.spring_kd / (p.spring_ke * dt),
-        );
-        let (spring_deltas, bend_deltas) = self.deltas.split_at_mut(self.springs.len() * 2);
-        spring_deltas
-            .par_chunks_mut(2)
-            .zip(self.springs.par_iter())
-            .zip(lambda_s.par_iter_mut())
-            .for_each(|((out, &(i, j, rest)), lambda)| {
-                let (i, j) = (i as usize, j as usize);
-                let d = sub(xs[i], xs[j]);
-                let l = norm(d);
-                out[0] = [0.0; 3];
-                out[1] = [0.0; 3];
-                if l <= 0.0 {
-                    return;
-                }
-                let n = scale(d, 1.0 / l);
-                let c = l - rest;
-                let damp = gamma_s * dt * dot(n, sub(vp[i], vp[j]));
-                let den = (1.0 + gamma_s) * (w[i] + w[j]) + alpha_s;
-                let dl = -(c + alpha_s * *lambda + damp) / den;
-                *lambda += dl;
-                out[0] = scale(n, w[i] * dl);
-                out[1] = scale(n, -w[j] * dl);
-            });
-        let bend_on = p.bend_ke > 0.0 && p.bend_kd >= 0.0;
-        let (alpha_b, gamma_b) = (1.0 / (p.bend_ke * dt * dt), p.bend_kd / (p.bend_ke * dt));
-        bend_deltas
-            .par_chunks_mut(4)
-            .zip(self.bends.par_iter())
-            .zip(lambda_b.par_iter_mut())
-            .for_each(|((out, b), lambda)| {
-                for o in out.iter_mut() {
-                    *o = [0.0; 3];
-                }
-                if !bend_on {
-                    return;
-                }
-                let [x1, x2, x3, x4] = b.map(|k| xs[k as usize]);
-                let n1 = cross(sub(x3, x1), sub(x4, x1));
-                let n2 = cross(sub(x4, x2), sub(x3, x2));
-                let (l1, l2) = (norm(n1), norm(n2));
-                let e = sub(x4, x3);
-                let le = norm(e);
-                if l1 < 1e-6 || l2 < 1e-6 || le < 1e-6 {
-                    return;
-                }
-                let (n1, n2) = (scale(n1, 1.0 / l1), scale(n2, 1.0 / l2));
-                let eh = scale(e, 1.0 / le);
-                let theta = acos(dot(n1, n2));
-                let s = -dot(cross(n1, n2), e).signum();
-                let g1 = scale(n1, s * le);
-                let g2 = scale(n2, s * le);
-                let g3 = scale(
-                    add(
-                        scale(n1, dot(sub(x1, x4), eh)),
-                        scale(n2, dot(sub(x2, x4), eh)),
-                    ),
-                    s,
-                );
-                let g4 = scale(
-                    add(
-                        scale(n1, dot(sub(x3, x1), eh)),
-                        scale(n2, dot(sub(x3, x2), eh)),
-                    ),
-                    s,
-                );
-                let g = [g1, g2, g3, g4];
-                let ww = b.map(|k| w[k as usize]);
-                let mut den = 0.0;
-                let mut vdot = 0.0;
-                for k in 0..4 {
-                    den += ww[k] * dot(g[k], g[k]);
-                    vdot += dot(g[k], vp[b[k] as usize]);
-                }
-                let den = (1.0 + gamma_b) * den + alpha_b;
-                if den <= 0.0 {
-                    return;
-                }
-                let dl = -(theta + alpha_b * *lambda + gamma_b * dt * vdot) / den;
-                *lambda += dl;
-                for k in 0..4 {
-                    out[k] = scale(g[k], ww[k] * dl);
-                }
-            });
-        // 3. gather per particle: constraints, contacts, attachments; then the speed limit
-        let deltas = &self.deltas;
-        let (slot_start, slots) = (&self.slot_start, &self.slots);
-        let (contacts, attached, attachments) = (&self.contacts, &self.attached, &self.attachments);
-        let mu = p.friction;
-        let (r, relax) = (p.particle_radius, p.contact_relax);
-        let mut new_x = vec![[0.0f32; 3]; xs.len()];
-        new_x.par_iter_mut().enumerate().for_each(|(i, nx)| {
-            let mut d = [0.0f32; 3];
-            for &s in &slots[slot_start[i] as usize..slot_start[i + 1] as usize] {
-                d = add(d, deltas[s as usize]);
-            }
-            if let Some((b, n)) = contacts[i] {
-                let c = dot(n, sub(xs[i], b)) - r;
-                if c < 0.0 {
-                    let vt = sub(vp[i], scale(n, dot(n, vp[i])));
-                    let lt = norm(vt);
-                    let lf = (mu * c).max(-lt * dt);
-                    let df = if lt > 0.0 {
-                        scale(vt, lf / lt)
-                    } else {
-                        [0.0; 3]
-                    };
-                    d = add(d, scale(sub(df, scale(n, c)), relax));
-                }
-            }
-            if attach {
-                for &a in &attached[i] {
-                    let a = &attachments[a as usize];
-                    let c = dot(sub(xs[i], a.point), a.normal);
-                    if c < 0.0 && a.ke > 0.0 {
-                        let alpha = 1.0 / (a.ke * dt * dt);
-                        let gamma = a.kd / (a.ke * dt);
-                        let den = (1.0 + gamma) * w[i] * dot(a.normal, a.normal) + alpha;
-                        let dl = -(c + gamma * dt * dot(a.normal, vp[i])) / den;
-                        d = add(d, scale(a.normal, w[i] * dl));
-                    }
-                }
-            }
-            *nx = add(xs[i], d);
+    /// One constraint projection: every worker projects its share of the spring and bend
+    /// blocks into its own accumulator (accumulating their multipliers); the body contacts and
+    /// attachments add theirs; then every particle moves by the sum. `last`: the substep's
+    /// last projection, which also sets the velocities.
+    fn project(&mut self, dt: f32, attach: bool, p: &SimParams, last: bool) {
+        let n = self.xw.len();
+        let (nsb, nbb) = (self.blocks.spring_blocks(), self.blocks.bend_blocks());
+        let workers = rayon::current_num_threads().clamp(1, nsb.max(nbb).max(1));
+        self.acc.resize_with(workers, Vec::new);
+        let bend_on = p.bend_ke > 0.0 && p.bend_kd >= 0.0 && nbb > 0;
+        let k = Coefficients {
+            dt,
+            alpha_s: 1.0 / (p.spring_ke * dt * dt),
+            gamma_s: p.spring_kd / (p.spring_ke * dt),
+            alpha_b: if bend_on {
+                1.0 / (p.bend_ke * dt * dt)
+            } else {
+                0.0
+            },
+            gamma_b: if bend_on {
+                p.bend_kd / (p.bend_ke * dt)
+            } else {
+                0.0
+            },
+        };
+        let state = Predicted {
+            xw: &self.xw,
+            v: &self.v_pred,
+        };
+        // contiguous shares, each with its multipliers
+        let mut shares = Vec::with_capacity(workers);
+        let (mut ls, mut lb) = (&mut self.lambda_s[..], &mut self.lambda_b[..]);
+        for (t, acc) in self.acc.iter_mut().enumerate() {
+            let sr = nsb * t / workers..nsb * (t + 1) / workers;
+            let br = if bend_on {
+                nbb * t / workers..nbb * (t + 1) / workers
+            } else {
+                0..0
+            };
+            let (a, rest) = std::mem::take(&mut ls).split_at_mut(sr.len());
+            ls = rest;
+            let (b, rest) = std::mem::take(&mut lb).split_at_mut(br.len());
+            lb = rest;
+            shares.push((sr, br, a, b, acc));
+        }
+        let blocks = &self.blocks;
+        shares.into_par_iter().for_each(|(sr, br, a, b, acc)| {
+            acc.clear();
+            acc.resize(n, [0.0; 4]);
+            crate::kernels::project(blocks, sr, br, state, k, a, b, acc);
         });
-        self.x = new_x;
+        // body contacts and attachments, from the same predicted positions
+        let (xw, vp, w) = (&self.xw, &self.v_pred, &self.w);
+        let acc0 = &mut self.acc[0];
+        let (mu, r, relax) = (p.friction, p.particle_radius, p.contact_relax);
+        for &(i, b, n) in &self.contact_list {
+            let i = i as usize;
+            let (xi, vpi) = (xyz(xw[i]), xyz(vp[i]));
+            let c = dot(n, sub(xi, b)) - r;
+            if c < 0.0 {
+                let vt = sub(vpi, scale(n, dot(n, vpi)));
+                let lt = norm(vt);
+                let lf = (mu * c).max(-lt * dt);
+                let df = if lt > 0.0 {
+                    scale(vt, lf / lt)
+                } else {
+                    [0.0; 3]
+                };
+                add_to(&mut acc0[i], scale(sub(df, scale(n, c)), relax));
+            }
+        }
+        if attach {
+            for &(i, a) in &self.attach_list {
+                let (i, a) = (i as usize, &self.attachments[a as usize]);
+                let (xi, vpi) = (xyz(xw[i]), xyz(vp[i]));
+                let c = dot(sub(xi, a.point), a.normal);
+                if c < 0.0 && a.ke > 0.0 {
+                    let alpha = 1.0 / (a.ke * dt * dt);
+                    let gamma = a.kd / (a.ke * dt);
+                    let den = (1.0 + gamma) * w[i] * dot(a.normal, a.normal) + alpha;
+                    let dl = -(c + gamma * dt * dot(a.normal, vpi)) / den;
+                    add_to(&mut acc0[i], scale(a.normal, w[i] * dl));
+                }
+            }
+        }
+        // every particle moves by the sum of its corrections
+        let accs: Vec<&[P4]> = self.acc.iter().map(|a| &a[..]).collect();
+        let max_v = p.max_velocity;
+        let moves = self.xw.par_chunks_mut(CHUNK).enumerate();
+        if last {
+            moves
+                .zip(self.x_prev.par_chunks(CHUNK))
+                .zip(self.v4.par_chunks_mut(CHUNK))
+                .for_each(|(((c, xw), x_prev), v)| {
+                    let part: Vec<&[P4]> =
+                        accs.iter().map(|a| &a[c * CHUNK..][..xw.len()]).collect();
+                    crate::kernels::apply(xw, &part, Some((x_prev, v)), dt, max_v);
+                });
+        } else {
+            moves.for_each(|(c, xw)| {
+                let part: Vec<&[P4]> = accs.iter().map(|a| &a[c * CHUNK..][..xw.len()]).collect();
+                crate::kernels::apply(xw, &part, None, dt, max_v);
+            });
+        }
     }
 
     /// Runs frames until static (after the attachments are released and gravity is on) or the
@@ -561,6 +564,19 @@ impl<'a> Solver<'a> {
             .iter()
             .chain(&self.v)
             .all(|p| p.iter().all(|c| c.is_finite()))
+    }
+}
+
+/// Particles per parallel task of the per-particle kernels (a multiple of eight).
+const CHUNK: usize = 1024;
+
+fn xyz(p: P4) -> V3 {
+    [p[0], p[1], p[2]]
+}
+
+fn add_to(p: &mut P4, d: V3) {
+    for k in 0..3 {
+        p[k] += d[k];
     }
 }
 
@@ -619,5 +635,146 @@ pub(crate) fn frame_stats(
         frame,
         moving_fraction: moving as f32 / x.len().max(1) as f32,
         contacts: contacts.iter().flatten().count(),
+        ..FrameStats::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A ball (an octahedron subdivided four times onto a sphere of radius 10 cm) under a
+    /// 40 x 40 cloth grid that falls onto it.
+    fn ball_and_cloth() -> (BodyBvh, ClothScene) {
+        let mut p: Vec<V3> = vec![
+            [1.0, 0.0, 0.0],
+            [-1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ];
+        let mut f: Vec<[u32; 3]> = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        for _ in 0..4 {
+            let mut mid = std::collections::HashMap::new();
+            let mut nf = Vec::new();
+            for t in &f {
+                let m = [0, 1, 2].map(|e| {
+                    let (a, b) = (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]));
+                    *mid.entry((a, b)).or_insert_with(|| {
+                        p.push(normalize(add(p[a as usize], p[b as usize])));
+                        p.len() as u32 - 1
+                    })
+                });
+                nf.extend([
+                    [t[0], m[0], m[2]],
+                    [m[0], t[1], m[1]],
+                    [m[2], m[1], t[2]],
+                    m,
+                ]);
+            }
+            f = nf;
+        }
+        let body = BodyBvh::new(p.iter().map(|q| scale(*q, 10.0)).collect(), f, |_| true);
+        let n = 40u32;
+        let mut positions = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                positions.push([i as f32 * 0.75 - 15.0, 11.0, j as f32 * 0.75 - 15.0]);
+            }
+        }
+        let mut faces = Vec::new();
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let a = i + n * j;
+                faces.push([a, a + n, a + 1]);
+                faces.push([a + 1, a + n, a + n + 1]);
+            }
+        }
+        let mut edges: Vec<(u32, u32)> = faces
+            .iter()
+            .flat_map(|t| (0..3).map(move |e| (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]))))
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let rest_lengths = edges
+            .iter()
+            .map(|&(a, b)| {
+                (
+                    a,
+                    b,
+                    norm(sub(positions[a as usize], positions[b as usize])),
+                )
+            })
+            .collect();
+        let count = positions.len();
+        (
+            body,
+            ClothScene {
+                positions,
+                faces,
+                rest_lengths,
+                attachments: Vec::new(),
+                ignore_arms: vec![false; count],
+            },
+        )
+    }
+
+    /// The contact search skips particles that cannot be in reach; the contacts it finds are
+    /// exactly those of a search of every particle, frame after frame, while the cloth falls
+    /// onto the ball and settles.
+    #[test]
+    fn skipping_far_particles_loses_no_contact() {
+        let (body, scene) = ball_and_cloth();
+        let params = SimParams {
+            zero_gravity_frames: 0,
+            gravity: -981.0,
+            max_velocity: 200.0,
+            ..SimParams::default()
+        };
+        let mut solver = Solver::new(&scene, &body, None, params.clone());
+        let reach = params.body_thickness + params.contact_margin + params.particle_radius + 2.0;
+        let band = params.contact_margin + params.particle_radius;
+        let (mut skipped, mut found) = (0, 0);
+        for _ in 0..120 {
+            let (searched, _) = solver.collide();
+            skipped += solver.x.len() - searched;
+            for (i, &x) in solver.x.iter().enumerate() {
+                let want = body.closest(x, reach).and_then(|c| {
+                    let d = c.distance - params.body_thickness;
+                    (d < band).then(|| (sub(x, scale(c.normal, d)), c.normal))
+                });
+                match (want, solver.contacts[i]) {
+                    (None, None) => {}
+                    (Some((b, n)), Some((b2, n2))) => {
+                        found += 1;
+                        assert!(
+                            norm(sub(b, b2)) < 1e-4 && norm(sub(n, n2)) < 1e-4,
+                            "particle {i}"
+                        );
+                    }
+                    (w, g) => panic!(
+                        "frame {}, particle {i}: want {w:?}, got {g:?}",
+                        solver.frame
+                    ),
+                }
+            }
+            solver.step_frame();
+        }
+        assert!(solver.all_finite());
+        // the test means something: contacts were made, and searches were skipped
+        assert!(
+            found > 1000 && skipped > 10_000,
+            "found {found}, skipped {skipped}"
+        );
     }
 }
