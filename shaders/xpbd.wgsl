@@ -1,13 +1,16 @@
 // XPBD cloth substep kernels (garmentgen-sim's GPU backend). The same algorithm as the CPU
-// backend in crates/sim/src/solver.rs: integrate, then springs and bending write their
-// corrections into per-constraint slots, then every particle gathers its slots, its body contact
-// and its attachments, and applies the speed limit. Units: cm, s.
+// backend in crates/sim/src/solver.rs: integrate, then per iteration springs and bending write
+// their corrections into per-constraint slots (the *_first kernels start the multipliers at
+// zero, the *_more kernels go on from the previous iteration's) and every particle gathers its
+// slots, its body contact and its attachments (`apply`; on the last iteration `gather`, which
+// also sets the velocities and applies the speed limit). Units: cm, s.
 //
 // Buffers (f32 unless noted), n particles:
 //   state:  x[3n] | v[3n] | vp[3n] (velocity predicted at the substep start) | xprev[3n] | w[n]
 //   topo (u32): springs (i, j) pairs | bends (o0, o1, v0, v1)
 //   rest:   spring rest lengths
 //   deltas: 3 floats per slot (2 slots per spring, then 4 per bend)
+//   lambda: XPBD multipliers, springs then bends (accumulated over a substep's iterations)
 //   csr (u32): slot_start[n + 1] | slots | attach_start[n + 1]
 //   aux:    contacts (bx, by, bz, nx, ny, nz, flag) per particle | attachments
 //           (px, py, pz, nx, ny, nz, ke, kd)
@@ -42,6 +45,7 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> deltas: array<f32>;
 @group(0) @binding(5) var<storage, read> csr: array<u32>;
 @group(0) @binding(6) var<storage, read> aux: array<f32>;
+@group(0) @binding(7) var<storage, read_write> lambda: array<f32>;
 
 fn ld(base: u32, i: u32) -> vec3<f32> {
     let k = base + 3u * i;
@@ -80,9 +84,18 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
 }
 
 @compute @workgroup_size(64)
-fn springs(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k = gid.x;
+fn springs_first(@builtin(global_invocation_id) gid: vec3<u32>) {
+    spring(gid.x, true);
+}
+
+@compute @workgroup_size(64)
+fn springs_more(@builtin(global_invocation_id) gid: vec3<u32>) {
+    spring(gid.x, false);
+}
+
+fn spring(k: u32, first: bool) {
     if (k >= P.n_springs) { return; }
+    if (first) { lambda[k] = 0.0; }
     let i = topo[2u * k];
     let j = topo[2u * k + 1u];
     put_delta(2u * k, vec3<f32>(0.0));
@@ -96,7 +109,8 @@ fn springs(@builtin(global_invocation_id) gid: vec3<u32>) {
     let wi = W(i);
     let wj = W(j);
     let den = (1.0 + P.spring_gamma) * (wi + wj) + P.spring_alpha;
-    let dl = -(c + damp) / den;
+    let dl = -(c + P.spring_alpha * lambda[k] + damp) / den;
+    lambda[k] = lambda[k] + dl;
     put_delta(2u * k, n * (wi * dl));
     put_delta(2u * k + 1u, n * (-wj * dl));
 }
@@ -112,9 +126,19 @@ fn acos_as(x0: f32) -> f32 {
 }
 
 @compute @workgroup_size(64)
-fn bends(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let k = gid.x;
+fn bends_first(@builtin(global_invocation_id) gid: vec3<u32>) {
+    bend(gid.x, true);
+}
+
+@compute @workgroup_size(64)
+fn bends_more(@builtin(global_invocation_id) gid: vec3<u32>) {
+    bend(gid.x, false);
+}
+
+fn bend(k: u32, first: bool) {
     if (k >= P.n_bends) { return; }
+    let lk = P.n_springs + k;
+    if (first) { lambda[lk] = 0.0; }
     let base = 2u * P.n_springs + 4u * k;
     for (var e = 0u; e < 4u; e = e + 1u) { put_delta(base + e, vec3<f32>(0.0)); }
     if (P.bend_on == 0u) { return; }
@@ -148,17 +172,16 @@ fn bends(@builtin(global_invocation_id) gid: vec3<u32>) {
     let vdot = dot(g1, ld(VP(), id.x)) + dot(g2, ld(VP(), id.y)) + dot(g3, ld(VP(), id.z)) + dot(g4, ld(VP(), id.w));
     den = (1.0 + P.bend_gamma) * den + P.bend_alpha;
     if (den <= 0.0) { return; }
-    let dl = -(theta + P.bend_gamma * P.dt * vdot) / den;
+    let dl = -(theta + P.bend_alpha * lambda[lk] + P.bend_gamma * P.dt * vdot) / den;
+    lambda[lk] = lambda[lk] + dl;
     put_delta(base, g1 * (w1 * dl));
     put_delta(base + 1u, g2 * (w2 * dl));
     put_delta(base + 2u, g3 * (w3 * dl));
     put_delta(base + 3u, g4 * (w4 * dl));
 }
 
-@compute @workgroup_size(64)
-fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= P.n) { return; }
+// The corrections of particle i: its constraint slots, body contact and attachments.
+fn correction(i: u32) -> vec3<f32> {
     let xi = ld(X(), i);
     let vp = ld(VP(), i);
     let wi = W(i);
@@ -202,8 +225,22 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
             }
         }
     }
+    return d;
+}
+
+@compute @workgroup_size(64)
+fn apply(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    st(X(), i, ld(X(), i) + correction(i));
+}
+
+@compute @workgroup_size(64)
+fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
     let xp = ld(XPREV(), i);
-    var xn = xi + d;
+    var xn = ld(X(), i) + correction(i);
     var vel = (xn - xp) / P.dt;
     let s = length(vel);
     if (P.max_velocity > 0.0 && s > P.max_velocity) {

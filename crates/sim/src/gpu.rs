@@ -51,7 +51,7 @@ pub struct GpuSolver<'a> {
     pub adapter: String,
     device: wgpu::Device,
     queue: wgpu::Queue,
-    pipelines: [wgpu::ComputePipeline; 4],
+    pipelines: Kernels,
     bind_group: wgpu::BindGroup,
     params: wgpu::Buffer,
     state: wgpu::Buffer,
@@ -60,6 +60,15 @@ pub struct GpuSolver<'a> {
     attach_offset: u32,
     slots_offset: u32,
     attach_start_offset: u32,
+}
+
+/// The compute pipelines of xpbd.wgsl; springs and bends: [first iteration, later ones].
+struct Kernels {
+    integrate: wgpu::ComputePipeline,
+    springs: [wgpu::ComputePipeline; 2],
+    bends: [wgpu::ComputePipeline; 2],
+    apply: wgpu::ComputePipeline,
+    gather: wgpu::ComputePipeline,
 }
 
 impl<'a> GpuSolver<'a> {
@@ -72,12 +81,6 @@ impl<'a> GpuSolver<'a> {
     /// As [`GpuSolver::new`]; with `allow_software` false an adapter that runs on the CPU
     /// counts as none (the CPU backend is faster than a CPU pretending to be a GPU).
     pub fn with_adapter_choice(host: Solver<'a>, allow_software: bool) -> Result<Self, GpuError> {
-        if host.params.iterations > 1 {
-            return Err(GpuError::Device(format!(
-                "{} iterations per substep: the GPU backend projects once per substep (GarmentCodeData's setting)",
-                host.params.iterations
-            )));
-        }
         // Vulkan, Metal or DX12 (WGPU_BACKEND overrides); no GL, whose probing only makes noise
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
         desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
@@ -168,6 +171,12 @@ impl<'a> GpuSolver<'a> {
             bytemuck::cast_slice(&deltas),
             wgpu::BufferUsages::empty(),
         );
+        let lambda = vec![0.0f32; (host.springs.len() + host.bends.len()).max(1)];
+        let lambda_buf = storage(
+            "lambda",
+            bytemuck::cast_slice(&lambda),
+            wgpu::BufferUsages::empty(),
+        );
         let csr_buf = storage(
             "csr",
             bytemuck::cast_slice(&csr),
@@ -216,6 +225,7 @@ impl<'a> GpuSolver<'a> {
                 entry(4, rw),
                 entry(5, ro),
                 entry(6, ro),
+                entry(7, rw),
             ],
         });
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -229,6 +239,7 @@ impl<'a> GpuSolver<'a> {
                 &deltas_buf,
                 &csr_buf,
                 &aux_buf,
+                &lambda_buf,
             ]
             .iter()
             .enumerate()
@@ -253,12 +264,13 @@ impl<'a> GpuSolver<'a> {
                 cache: None,
             })
         };
-        let pipelines = [
-            pipeline("integrate"),
-            pipeline("springs"),
-            pipeline("bends"),
-            pipeline("gather"),
-        ];
+        let pipelines = Kernels {
+            integrate: pipeline("integrate"),
+            springs: [pipeline("springs_first"), pipeline("springs_more")],
+            bends: [pipeline("bends_first"), pipeline("bends_more")],
+            apply: pipeline("apply"),
+            gather: pipeline("gather"),
+        };
         Ok(Self {
             adapter: format!("{} ({:?})", info.name, info.backend),
             host,
@@ -336,13 +348,26 @@ impl<'a> GpuSolver<'a> {
                 timestamp_writes: None,
             });
             pass.set_bind_group(0, &self.bind_group, &[]);
+            let k = &self.pipelines;
+            let iterations = p.iterations.max(1) as usize;
             for _ in 0..p.substeps {
-                for (k, count) in [n, h.springs.len(), h.bends.len(), n]
-                    .into_iter()
-                    .enumerate()
-                {
-                    pass.set_pipeline(&self.pipelines[k]);
+                let mut run = |kernel: &wgpu::ComputePipeline, count: usize| {
+                    pass.set_pipeline(kernel);
                     pass.dispatch_workgroups(groups(count), 1, 1);
+                };
+                run(&k.integrate, n);
+                for it in 0..iterations {
+                    let more = (it > 0) as usize;
+                    run(&k.springs[more], h.springs.len());
+                    run(&k.bends[more], h.bends.len());
+                    run(
+                        if it + 1 == iterations {
+                            &k.gather
+                        } else {
+                            &k.apply
+                        },
+                        n,
+                    );
                 }
             }
         }

@@ -11,8 +11,28 @@ fn shared() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/reference/garmentcode")
 }
 
+/// The largest coordinate difference between two drapes (cm).
+fn largest_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0, f32::max))
+        .fold(0.0, f32::max)
+}
+
+/// With GarmentCodeData's one projection per substep and with three (the XPBD multipliers
+/// accumulating over the iterations), 30 frames of the shirt on mean_all. "Agree to rounding"
+/// is measured: the CPU backend on one thread and on two (which sums the corrections in
+/// another order) differ by rounding only, and the GPU backend must stay as close to the
+/// one-thread CPU drape as that, or within 0.01 cm. (With three iterations the rounding
+/// differences grow to millimetres within 30 frames as folds form: that drape is chaotic.)
 #[test]
 fn gpu_and_cpu_backends_agree() {
+    for iterations in [1, 3] {
+        backends_agree(iterations);
+    }
+}
+
+fn backends_agree(iterations: u32) {
     let m = garmentgen_core::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
     let body = BodyBvh::new(
         m.positions
@@ -42,24 +62,31 @@ fn gpu_and_cpu_backends_agree() {
     };
     let params = SimParams {
         bend_ke: 100.0,
+        iterations,
         ..SimParams::default()
     };
+    let pool = |t| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .unwrap()
+    };
+    let (one, two) = (pool(1), pool(2));
     let mut cpu = Solver::new(&scene, &body, None, params.clone());
+    let mut cpu2 = Solver::new(&scene, &body, None, params.clone());
     let mut gpu = GpuSolver::new(Solver::new(&scene, &body, None, params)).unwrap_or_else(|e| {
         panic!("{e}: install a Vulkan driver (Debian: mesa-vulkan-drivers) to test the GPU backend")
     });
     println!("adapter: {}", gpu.adapter);
-    let mut worst = 0.0f32;
+    let (mut worst, mut rounding) = (0.0f32, 0.0f32);
     for frame in 0..30 {
-        let a = cpu.step_frame();
+        let a = one.install(|| cpu.step_frame());
+        two.install(|| cpu2.step_frame());
         let b = gpu.step_frame();
-        let d = cpu
-            .x
-            .iter()
-            .zip(&gpu.host.x)
-            .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0, f32::max))
-            .fold(0.0, f32::max);
+        let d = largest_difference(&cpu.x, &gpu.host.x);
+        let r = largest_difference(&cpu.x, &cpu2.x);
         worst = worst.max(d);
+        rounding = rounding.max(r);
         assert!(
             gpu.host.x.iter().all(|p| p.iter().all(|c| c.is_finite())),
             "frame {frame}"
@@ -67,13 +94,16 @@ fn gpu_and_cpu_backends_agree() {
         assert_eq!(a.frame, b.frame);
         if frame % 10 == 9 {
             println!(
-                "frame {}: largest difference {d:.2e} cm, moving {} vs {}",
+                "{iterations} iterations, frame {}: GPU - CPU {d:.2e} cm, CPU 2 threads - 1 thread {r:.2e} cm, moving {} vs {}",
                 frame + 1,
                 a.moving_fraction,
                 b.moving_fraction
             );
         }
     }
-    // the seams travel up to 0.42 cm a frame; the backends differ by float rounding only
-    assert!(worst < 1e-2, "largest difference {worst} cm");
+    let bound = (3.0 * rounding).max(1e-2);
+    assert!(
+        worst <= bound,
+        "{iterations} iterations: GPU - CPU up to {worst} cm, beyond rounding ({rounding} cm)"
+    );
 }
