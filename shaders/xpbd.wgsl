@@ -36,6 +36,10 @@ struct Params {
     slots_offset: u32,
     attach_start_offset: u32,
     attach_offset: u32,
+    thickness: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -228,11 +232,24 @@ fn correction(i: u32) -> vec3<f32> {
     return d;
 }
 
+// A particle that the summed corrections left closer to the body surface itself than its
+// radius is projected out to that radius (b is the body point pushed out by the thickness).
+fn onto_contact_plane(i: u32, x: vec3<f32>) -> vec3<f32> {
+    let c0 = 7u * i;
+    if (aux[c0 + 6u] > 0.5) {
+        let b = vec3<f32>(aux[c0], aux[c0 + 1u], aux[c0 + 2u]);
+        let n = vec3<f32>(aux[c0 + 3u], aux[c0 + 4u], aux[c0 + 5u]);
+        let c = dot(n, x - b) - (P.radius - P.thickness);
+        if (c < 0.0) { return x + n * (-c); }
+    }
+    return x;
+}
+
 @compute @workgroup_size(64)
 fn apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
-    st(X(), i, ld(X(), i) + correction(i));
+    st(X(), i, onto_contact_plane(i, ld(X(), i) + correction(i)));
 }
 
 @compute @workgroup_size(64)
@@ -246,6 +263,11 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (P.max_velocity > 0.0 && s > P.max_velocity) {
         vel = vel * (P.max_velocity / s);
         xn = xp + vel * P.dt;
+    }
+    let xc = onto_contact_plane(i, xn);
+    if (any(xc != xn)) {
+        xn = xc;
+        vel = (xn - xp) / P.dt;
     }
     st(X(), i, xn);
     st(V(), i, vel);

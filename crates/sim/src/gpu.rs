@@ -42,6 +42,9 @@ struct Params {
     slots_offset: u32,
     attach_start_offset: u32,
     attach_offset: u32,
+    thickness: f32,
+    /// to a multiple of 16 bytes
+    pad: [u32; 3],
 }
 
 /// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
@@ -323,6 +326,8 @@ impl<'a> GpuSolver<'a> {
             slots_offset: self.slots_offset,
             attach_start_offset: self.attach_start_offset,
             attach_offset: self.attach_offset,
+            thickness: p.body_thickness,
+            pad: [0; 3],
         };
         self.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));

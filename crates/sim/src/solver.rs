@@ -521,6 +521,22 @@ impl<'a> Solver<'a> {
                 crate::kernels::apply(xw, &part, None, dt, max_v);
             });
         }
+        // a particle that the summed corrections left closer to the body surface itself than
+        // its radius (a stretched spring pulling it into the body outweighs the relaxed push;
+        // or it started inside) is projected out to that radius; particles resting in the
+        // thickness band, as everywhere in GarmentCodeData, are left alone
+        let floor = r - p.body_thickness;
+        for &(i, b, n) in &self.contact_list {
+            let i = i as usize;
+            let c = dot(n, sub(xyz(self.xw[i]), b)) - floor;
+            if c < 0.0 {
+                add_to(&mut self.xw[i], scale(n, -c));
+                if last {
+                    let v = scale(sub(xyz(self.xw[i]), xyz(self.x_prev[i])), 1.0 / dt);
+                    self.v4[i] = [v[0], v[1], v[2], 0.0];
+                }
+            }
+        }
     }
 
     /// Runs frames until static (after the attachments are released and gravity is on) or the
@@ -727,6 +743,37 @@ mod tests {
                 ignore_arms: vec![false; count],
             },
         )
+    }
+
+    /// A cloth started through the top of the ball (up to 1 cm deep) is outside it, at least the
+    /// particle radius off its surface, after one frame, and stays out as it falls over it.
+    #[test]
+    fn cloth_started_inside_the_body_ends_outside() {
+        let (body, mut scene) = ball_and_cloth();
+        for p in &mut scene.positions {
+            p[1] = 9.0;
+        }
+        let inside = |x: &[V3]| {
+            x.iter()
+                .filter(|p| body.closest(**p, 50.0).is_some_and(|c| c.distance < 0.0))
+                .count()
+        };
+        assert!(inside(&scene.positions) > 80);
+        let params = SimParams {
+            zero_gravity_frames: 0,
+            ..SimParams::default()
+        };
+        let mut solver = Solver::new(&scene, &body, None, params.clone());
+        for frame in 0..60 {
+            solver.step_frame();
+            let (clear, n) = solver.body_clearance();
+            assert_eq!(n, 0, "frame {frame}: {n} inside");
+            assert!(
+                clear >= params.particle_radius * 0.99,
+                "frame {frame}: {clear}"
+            );
+        }
+        assert!(solver.all_finite());
     }
 
     /// The contact search skips particles that cannot be in reach; the contacts it finds are

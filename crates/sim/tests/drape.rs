@@ -68,9 +68,8 @@ fn scene(name: &str) -> ClothScene {
     }
 }
 
-/// All four sample patterns reach static equilibrium on mean_all; the shirt, the dress and the
-/// hoody end with every vertex outside the body. (The jumpsuit ends with a vertex or two inside
-/// at the crotch: resolving such initial collisions is the next issue's work.)
+/// All four sample patterns reach static equilibrium on mean_all with every vertex outside the
+/// body, at least 0.1 cm off it (the jumpsuit starts with 33 vertices inside the hands).
 #[test]
 fn sample_patterns_drape_to_static_equilibrium() {
     let body = body();
@@ -84,10 +83,8 @@ fn sample_patterns_drape_to_static_equilibrium() {
         assert!(solver.all_finite(), "{name}");
         assert_eq!(outcome, Outcome::Static, "{name}");
         assert!(rms < 0.05, "{name}: stretch residual {rms}");
-        if name != "js_mean_all" {
-            assert_eq!(inside, 0, "{name}");
-            assert!(clear > 0.1, "{name}: {clear}");
-        }
+        assert_eq!(inside, 0, "{name}");
+        assert!(clear > 0.1, "{name}: {clear}");
     }
 }
 
