@@ -172,6 +172,8 @@ pub fn execute(
     // a worker whose sample timed out is retired: it must not take another job
     let retired: Arc<Mutex<Vec<bool>>> = Arc::new(Mutex::new(Vec::new()));
     let next_worker = AtomicU64::new(0);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads_per_sample = (cores / workers.max(1)).max(1);
 
     let spawn = |slots: &Arc<Mutex<Vec<Option<Running>>>>,
                  retired: &Arc<Mutex<Vec<bool>>>|
@@ -189,44 +191,58 @@ pub fn execute(
         );
         std::thread::Builder::new()
             .name(format!("gg-worker-{id}"))
-            .spawn(move || loop {
-                if retired.lock().map(|r| r[id]).unwrap_or(true) {
-                    return;
-                }
-                let Some(job) = queue.lock().ok().and_then(|mut q| q.pop_front()) else {
-                    return;
-                };
-                let cancel = Arc::new(AtomicBool::new(false));
-                if let Ok(mut s) = slots.lock() {
-                    s[id] = Some(Running {
+            .spawn(move || {
+                // the sample's own data parallelism (rayon) runs on this worker's share of
+                // the cores: one thread each when the workers fill the machine, so that
+                // concurrent samples do not contend for one pool
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads_per_sample)
+                    .thread_name(move |k| format!("gg-worker-{id}-{k}"))
+                    .build()
+                    .ok();
+                loop {
+                    if retired.lock().map(|r| r[id]).unwrap_or(true) {
+                        return;
+                    }
+                    let Some(job) = queue.lock().ok().and_then(|mut q| q.pop_front()) else {
+                        return;
+                    };
+                    let cancel = Arc::new(AtomicBool::new(false));
+                    if let Ok(mut s) = slots.lock() {
+                        s[id] = Some(Running {
+                            sample_id: job.plan.id.clone(),
+                            fingerprint: job.fingerprint.clone(),
+                            started: Instant::now(),
+                            cancel: cancel.clone(),
+                        });
+                    }
+                    let _ = tx.send(Msg::Started {
+                        worker: id,
                         sample_id: job.plan.id.clone(),
                         fingerprint: job.fingerprint.clone(),
-                        started: Instant::now(),
-                        cancel: cancel.clone(),
                     });
-                }
-                let _ = tx.send(Msg::Started {
-                    worker: id,
-                    sample_id: job.plan.id.clone(),
-                    fingerprint: job.fingerprint.clone(),
-                });
-                let t0 = Instant::now();
-                let outcome = run_one(stage.as_ref(), &root, &job.plan, &cancel);
-                let duration = t0.elapsed();
-                if let Ok(mut s) = slots.lock() {
-                    s[id] = None;
-                }
-                if tx
-                    .send(Msg::Done {
-                        worker: id,
-                        sample_id: job.plan.id,
-                        fingerprint: job.fingerprint,
-                        duration,
-                        outcome,
-                    })
-                    .is_err()
-                {
-                    return;
+                    let t0 = Instant::now();
+                    let run = || run_one(stage.as_ref(), &root, &job.plan, &cancel);
+                    let outcome = match &pool {
+                        Some(pool) => pool.install(run),
+                        None => run(),
+                    };
+                    let duration = t0.elapsed();
+                    if let Ok(mut s) = slots.lock() {
+                        s[id] = None;
+                    }
+                    if tx
+                        .send(Msg::Done {
+                            worker: id,
+                            sample_id: job.plan.id,
+                            fingerprint: job.fingerprint,
+                            duration,
+                            outcome,
+                        })
+                        .is_err()
+                    {
+                        return;
+                    }
                 }
             })?;
         Ok(())

@@ -165,8 +165,9 @@ pub struct Solver<'a> {
     /// XPBD multipliers of the spring and bend blocks within a substep.
     lambda_s: Vec<F8>,
     lambda_b: Vec<F8>,
-    /// Per particle: a lower bound of its distance to the body at `probe_at` (the contact
-    /// search skips it while it cannot have come within reach).
+    /// Per particle: its signed distance to the body when it was last probed, at `probe_at`
+    /// (-probe radius when nothing was within it: the sign is then unknown). The contact search
+    /// skips particles that cannot have come within reach since.
     clearance: Vec<f32>,
     probe_at: Vec<V3>,
 }
@@ -291,10 +292,11 @@ impl<'a> Solver<'a> {
     }
 
     /// Body contacts for the coming frame: every particle within the contact band of the
-    /// thickened body (or inside it, within reach) gets its closest body point. A particle
-    /// whose distance bound, less how far it moved since it was probed, still exceeds the reach
-    /// is not searched: it cannot be in contact (the distance to a surface changes no faster
-    /// than the point moves), so skipping it changes nothing.
+    /// thickened body (or inside it, within reach) gets its closest body point. The distance to
+    /// a surface changes no faster than the point moves, so a particle whose last distance,
+    /// less how far it moved since, still exceeds the reach (or, outside the body, the contact
+    /// band: it cannot have crossed the surface either) is not searched: it cannot be in
+    /// contact, and skipping it changes nothing.
     pub(crate) fn collide(&mut self) -> (usize, f32) {
         let t0 = std::time::Instant::now();
         let p = &self.params;
@@ -313,7 +315,9 @@ impl<'a> Solver<'a> {
             .enumerate()
             .with_min_len(256)
             .map(|(i, ((contact, clear), at))| {
-                if *clear - norm(sub(x[i], *at)) > reach {
+                let moved = norm(sub(x[i], *at));
+                let lower = clear.abs() - moved;
+                if lower > reach || (*clear > 0.0 && lower > thickness + band) {
                     *contact = None;
                     return 0;
                 }
@@ -323,9 +327,8 @@ impl<'a> Solver<'a> {
                     body
                 };
                 // the closest point found last time is now at most this far
-                let moved = norm(sub(x[i], *at));
-                let bound = if *clear < probe {
-                    (*clear + moved) * 1.0001 + 1e-4
+                let bound = if clear.abs() < probe {
+                    (clear.abs() + moved) * 1.0001 + 1e-4
                 } else {
                     probe
                 };
@@ -334,11 +337,11 @@ impl<'a> Solver<'a> {
                     .closest(x[i], bound.min(probe))
                     .or_else(|| (bound < probe).then(|| b.closest(x[i], probe)).flatten());
                 let Some(c) = found else {
-                    *clear = probe;
+                    *clear = -probe;
                     *contact = None;
                     return 1;
                 };
-                *clear = c.distance.abs();
+                *clear = c.distance;
                 let d = c.distance - thickness;
                 *contact = (c.distance.abs() <= reach && d < band)
                     .then(|| (sub(x[i], scale(c.normal, d)), c.normal));

@@ -134,7 +134,7 @@ impl Stage for DrapesStage {
     fn files(&self) -> Vec<FileSpec> {
         vec![
             FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
-            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts" },
+            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms" },
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
@@ -369,6 +369,18 @@ impl Stage for DrapesStage {
                 "",
                 "garment vertices in contact with the body",
             ),
+            ColumnSpec::new(
+                "searched",
+                T::I64,
+                "",
+                "garment vertices the contact search looked at (the others were provably out of reach)",
+            ),
+            ColumnSpec::new(
+                "contact_search_ms",
+                T::F64,
+                "ms",
+                "wall time of the frame's contact search",
+            ),
         ];
         let frame_rows: Vec<Row> = history
             .iter()
@@ -380,6 +392,11 @@ impl Stage for DrapesStage {
                     Value::F64(h.moving_fraction as f64),
                 );
                 r.insert("contacts".into(), Value::I64(h.contacts as i64));
+                r.insert("searched".into(), Value::I64(h.searched as i64));
+                r.insert(
+                    "contact_search_ms".into(),
+                    Value::F64(h.contact_search_s as f64 * 1e3),
+                );
                 r
             })
             .collect();
@@ -461,6 +478,7 @@ fn run_cpu<'a>(mut solver: Solver<'a>, ctx: &SampleContext) -> Drape<'a> {
     )
 }
 
+/// The threads the solver's data parallelism runs on (the runner gives each sample its share).
 fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+    rayon::current_num_threads()
 }
