@@ -32,6 +32,8 @@ pub struct BodyBvh {
     edge_normals: Vec<[V3; 3]>,
     nodes: Vec<Node>,
     order: Vec<u32>,
+    /// In `order`: the corners of each face and its unit normal, contiguous for the leaves.
+    leaf_faces: Vec<([V3; 3], V3)>,
 }
 
 /// A closest-point answer.
@@ -104,6 +106,13 @@ impl BodyBvh {
             let n = order.len();
             build(&positions, &faces, &centroids, &mut order, 0, n, &mut nodes);
         }
+        let leaf_faces = order
+            .iter()
+            .map(|&fi| {
+                let f = faces[fi as usize];
+                (f.map(|v| positions[v as usize]), face_normals[fi as usize])
+            })
+            .collect();
         Self {
             positions,
             faces,
@@ -112,6 +121,7 @@ impl BodyBvh {
             edge_normals,
             nodes,
             order,
+            leaf_faces,
         }
     }
 
@@ -124,19 +134,27 @@ impl BodyBvh {
         let mut best: Option<(u32, V3, Feature)> = None;
         // depth-first: at most one pending sibling per level of the median-split tree (depth
         // under 32 for any u32 face count), so 64 entries never overflow
-        let mut stack = [0u32; 64];
+        // (node, squared distance to its box), so that each box is measured once
+        let mut stack = [(0u32, 0.0f32); 64];
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let ni = stack[top];
-            let node = &self.nodes[ni as usize];
-            if box_distance2(p, node.lo, node.hi) > best_d2 {
+            let (ni, box_d2) = stack[top];
+            if box_d2 > best_d2 {
                 continue;
             }
+            let node = &self.nodes[ni as usize];
             if node.count > 0 {
-                for &fi in &self.order[node.start as usize..(node.start + node.count) as usize] {
-                    let f = self.faces[fi as usize];
-                    let [a, b, c] = f.map(|v| self.positions[v as usize]);
+                let range = node.start as usize..(node.start + node.count) as usize;
+                for (&fi, &([a, b, c], n)) in self.order[range.clone()]
+                    .iter()
+                    .zip(&self.leaf_faces[range])
+                {
+                    // the distance to the face's plane bounds the distance to the face
+                    let h = dot(n, sub(p, a));
+                    if h * h >= best_d2 {
+                        continue;
+                    }
                     let (q, feat) = closest_on_triangle(p, a, b, c);
                     let d = sub(p, q);
                     let d2 = dot(d, d);
@@ -150,7 +168,11 @@ impl BodyBvh {
                 let (l, r) = (node.left, node.right);
                 let dl = box_distance2(p, self.nodes[l as usize].lo, self.nodes[l as usize].hi);
                 let dr = box_distance2(p, self.nodes[r as usize].lo, self.nodes[r as usize].hi);
-                let (near, far) = if dl < dr { (l, r) } else { (r, l) };
+                let (near, far) = if dl < dr {
+                    ((l, dl), (r, dr))
+                } else {
+                    ((r, dr), (l, dl))
+                };
                 stack[top] = far;
                 stack[top + 1] = near;
                 top += 2;
@@ -237,16 +259,11 @@ fn build(
     id
 }
 
+/// Squared distance from `p` to the box (0 inside), without branches.
 fn box_distance2(p: V3, lo: V3, hi: V3) -> f32 {
     let mut d2 = 0.0;
     for k in 0..3 {
-        let d = if p[k] < lo[k] {
-            lo[k] - p[k]
-        } else if p[k] > hi[k] {
-            p[k] - hi[k]
-        } else {
-            0.0
-        };
+        let d = (lo[k] - p[k]).max(p[k] - hi[k]).max(0.0);
         d2 += d * d;
     }
     d2
