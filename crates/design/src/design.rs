@@ -1,0 +1,73 @@
+//! One design: a value for every parameter of its space, by dotted path.
+
+use indexmap::IndexMap;
+
+use crate::value::Value;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Design {
+    values: IndexMap<String, Value>,
+}
+
+/// A parameter a garment program needs is missing or of the wrong kind.
+#[derive(Debug, thiserror::Error)]
+#[error("design parameter {path}: {problem}")]
+pub struct DesignError {
+    pub path: String,
+    pub problem: String,
+}
+
+impl Design {
+    pub fn new(values: IndexMap<String, Value>) -> Self {
+        Self { values }
+    }
+    pub fn get(&self, path: &str) -> Option<&Value> {
+        self.values.get(path)
+    }
+    pub fn set(&mut self, path: &str, v: Value) {
+        self.values.insert(path.to_string(), v);
+    }
+    /// (path, value) in the space's order.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &Value)> {
+        self.values.iter().map(|(k, v)| (k.as_str(), v))
+    }
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    fn need(&self, path: &str) -> Result<&Value, DesignError> {
+        self.values.get(path).ok_or_else(|| DesignError {
+            path: path.into(),
+            problem: "missing".into(),
+        })
+    }
+    /// A number (int or float parameter).
+    pub fn num(&self, path: &str) -> Result<f64, DesignError> {
+        let v = self.need(path)?;
+        v.as_f64().ok_or_else(|| DesignError {
+            path: path.into(),
+            problem: format!("expected a number, found {v}"),
+        })
+    }
+    pub fn flag(&self, path: &str) -> Result<bool, DesignError> {
+        let v = self.need(path)?;
+        v.as_bool().ok_or_else(|| DesignError {
+            path: path.into(),
+            problem: format!("expected true or false, found {v}"),
+        })
+    }
+    /// A class name, or None for null.
+    pub fn class(&self, path: &str) -> Result<Option<&str>, DesignError> {
+        match self.need(path)? {
+            Value::Null => Ok(None),
+            Value::Str(s) => Ok(Some(s)),
+            v => Err(DesignError {
+                path: path.into(),
+                problem: format!("expected a class name or null, found {v}"),
+            }),
+        }
+    }
+}
