@@ -1,0 +1,231 @@
+//! A garment being built: the sketch, the panels and the stitches, and its assembly into
+//! GarmentCode's specification JSON.
+
+use garmentgen_pattern::spec::{Curvature, Edge as SpecEdge, EdgeRef, Panel as SpecPanel, Stitch};
+use garmentgen_pattern::Specification;
+
+use crate::curve::arc_flags;
+use crate::interface::{match_interfaces, Interface};
+use crate::panel::{euler_xyz_degrees, Panel};
+use crate::sketch::{Shape, Sketch};
+use crate::{BuildError, V3};
+
+#[derive(Clone, Debug, Default)]
+pub struct Garment {
+    pub sketch: Sketch,
+    pub panels: Vec<Panel>,
+    /// Matched interface pairs, in the order they were made.
+    pub stitches: Vec<(Interface, Interface)>,
+}
+
+impl Garment {
+    pub fn add_panel(&mut self, p: Panel) -> usize {
+        self.panels.push(p);
+        self.panels.len() - 1
+    }
+
+    /// The interface `name` of panel `p`.
+    pub fn interface(&self, p: usize, name: &str) -> Result<Interface, BuildError> {
+        self.panels[p].interfaces.get(name).cloned().ok_or_else(|| {
+            BuildError::Geometry(format!(
+                "panel {} has no interface {name}",
+                self.panels[p].name
+            ))
+        })
+    }
+
+    /// Stitches two interfaces (matching them first, which may split edges); returns them as
+    /// matched, for callers that keep them.
+    pub fn stitch(
+        &mut self,
+        a: &Interface,
+        b: &Interface,
+    ) -> Result<(Interface, Interface), BuildError> {
+        let (mut a, mut b) = (a.clone(), b.clone());
+        match_interfaces(&mut self.sketch, &mut self.panels, &mut a, &mut b)?;
+        self.stitches.push((a.clone(), b.clone()));
+        Ok((a, b))
+    }
+
+    /// Labels every edge of the interface (GarmentCode's `propagate_label`).
+    pub fn label_edges(&mut self, inter: &Interface, label: &str) {
+        for &e in &inter.edges {
+            self.sketch.e[e].label = Some(label.to_string());
+        }
+    }
+
+    pub fn set_panel_label(&mut self, panels: &[usize], label: &str, overwrite: bool) {
+        for &p in panels {
+            if overwrite || self.panels[p].label.is_none() {
+                self.panels[p].label = Some(label.to_string());
+            }
+        }
+    }
+
+    /// The 3-D box of some panels.
+    pub fn bbox_3d(&self, panels: &[usize]) -> (V3, V3) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for &p in panels {
+            let (a, b) = self.panels[p].bbox_3d(&self.sketch);
+            for k in 0..3 {
+                lo[k] = lo[k].min(a[k]);
+                hi[k] = hi[k].max(b[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// The specification GarmentCode's `serialize()` writes: every panel assembled (its pivot
+    /// moved to its first vertex, GarmentCode's integer shift included), the stitches by edge
+    /// index, and the panel order.
+    pub fn assemble(&mut self) -> Result<Specification, BuildError> {
+        let mut spec = Specification::from_json(
+            r#"{"pattern": {"panels": {}, "stitches": []}, "parameters": {}, "parameter_order": [],
+                "properties": {"curvature_coords": "relative", "normalize_panel_translation": false,
+                "normalized_edge_loops": true, "units_in_meter": 100}}"#,
+        )
+        .expect("a valid skeleton");
+        for p in 0..self.panels.len() {
+            let sp = self.assemble_panel(p)?;
+            let name = self.panels[p].name.clone();
+            if spec.pattern.panels.insert(name.clone(), sp).is_some() {
+                return Err(BuildError::Geometry(format!("two panels are named {name}")));
+            }
+        }
+        let mut stitches = Vec::new();
+        for (a, b) in &self.stitches {
+            for i in 0..a.edges.len().min(b.edges.len()) {
+                let side = |inter: &Interface| -> Result<EdgeRef, BuildError> {
+                    let panel = &self.panels[inter.panels[i]];
+                    let edge = panel
+                        .edges
+                        .iter()
+                        .position(|&e| e == inter.edges[i])
+                        .ok_or_else(|| {
+                            BuildError::Geometry(format!(
+                                "a stitched edge of {} was split after its stitch was made",
+                                panel.name
+                            ))
+                        })?;
+                    Ok(EdgeRef {
+                        panel: panel.name.clone(),
+                        edge,
+                    })
+                };
+                stitches.push(Stitch {
+                    sides: [side(a)?, side(b)?],
+                    right_wrong: a.right_wrong[i] || b.right_wrong[i],
+                });
+            }
+        }
+        spec.pattern.stitches = stitches;
+        spec.pattern.panel_order = Some(panel_order(&spec));
+        Ok(spec)
+    }
+
+    fn assemble_panel(&mut self, p: usize) -> Result<SpecPanel, BuildError> {
+        let first = self.panels[p].edges[0];
+        let v0 = self.sketch.v[self.sketch.e[first].start];
+        let panel = &mut self.panels[p];
+        panel.set_pivot(&mut self.sketch, v0, true);
+        let sk = &self.sketch;
+        let mut vertices = vec![sk.v[sk.e[first].start]];
+        let mut edges = Vec::new();
+        for &e in &panel.edges {
+            let edge = &sk.e[e];
+            let (s, t) = (sk.v[edge.start], sk.v[edge.end]);
+            let i0 = if *vertices.last().unwrap() == s {
+                vertices.len() - 1
+            } else {
+                vertices.push(s);
+                vertices.len() - 1
+            };
+            vertices.push(t);
+            let curvature = match &edge.shape {
+                Shape::Line => None,
+                Shape::Circle { cy } => {
+                    let (radius, large_arc, right) = arc_flags(s, t, *cy);
+                    Some(Curvature::Circle {
+                        radius,
+                        large_arc,
+                        right,
+                    })
+                }
+                Shape::Bezier(c) if c.len() == 1 => Some(Curvature::Quadratic(c[0])),
+                Shape::Bezier(c) => Some(Curvature::Cubic(c[0], c[1])),
+            };
+            edges.push(SpecEdge {
+                endpoints: [i0, vertices.len() - 1],
+                curvature,
+                label: edge.label.clone(),
+                extra: Default::default(),
+            });
+        }
+        if vertices.len() > 1 && vertices.last() == vertices.first() {
+            vertices.pop();
+            edges.last_mut().unwrap().endpoints[1] = 0;
+        }
+        Ok(SpecPanel {
+            translation: panel.translation,
+            rotation: euler_xyz_degrees(&panel.rotation),
+            vertices,
+            edges,
+            label: panel.label.clone(),
+            extra: Default::default(),
+        })
+    }
+}
+
+/// GarmentCode's panel order: by the x of each panel's highest side midpoint, groups within
+/// 10 cm re-sorted by y, then z (names break ties).
+pub fn panel_order(spec: &Specification) -> Vec<String> {
+    let refs: Vec<(String, V3)> = spec
+        .pattern
+        .panels
+        .iter()
+        .map(|(name, p)| {
+            let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for v in &p.vertices {
+                for k in 0..2 {
+                    lo[k] = lo[k].min(v[k]);
+                    hi[k] = hi[k].max(v[k]);
+                }
+            }
+            let (mx, my) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
+            let best = [[mx, hi[1]], [mx, lo[1]], [hi[0], my], [lo[0], my]]
+                .iter()
+                .map(|&q| garmentgen_pattern::geometry::place(p, q))
+                .fold([f64::NAN, f64::NEG_INFINITY, f64::NAN], |a, b| {
+                    if b[1] > a[1] {
+                        b
+                    } else {
+                        a
+                    }
+                });
+            (name.clone(), best)
+        })
+        .collect();
+    fuzzy_sort(refs, 0).into_iter().map(|(n, _)| n).collect()
+}
+
+fn fuzzy_sort(mut items: Vec<(String, V3)>, dim: usize) -> Vec<(String, V3)> {
+    items.sort_by(|a, b| a.1[dim].total_cmp(&b.1[dim]).then_with(|| a.0.cmp(&b.0)));
+    if dim == 2 || items.len() < 2 {
+        return items;
+    }
+    let mut out = Vec::new();
+    let mut start = 0;
+    for j in 1..=items.len() {
+        if j == items.len() || items[j].1[dim] - items[start].1[dim] >= 10.0 {
+            let group: Vec<_> = items[start..j].to_vec();
+            if group.len() > 1 {
+                out.extend(fuzzy_sort(group, dim + 1));
+            } else {
+                out.extend(group);
+            }
+            start = j;
+        }
+    }
+    out
+}

@@ -1,0 +1,76 @@
+//! GarmentCode's garment programs: each builds its panels from body and design parameters
+//! into a [`Garment`] and returns the [`Part`] it made.
+
+pub mod skirt_circle;
+
+use garmentgen_design::{BodyParams, Design};
+use indexmap::IndexMap;
+
+use crate::interface::Interface;
+use crate::{BuildError, Garment};
+
+/// What a program made: its panels and the interfaces others connect to.
+#[derive(Clone, Debug, Default)]
+pub struct Part {
+    pub panels: Vec<usize>,
+    pub interfaces: IndexMap<String, Interface>,
+    /// GarmentCode's `length()` of the part (cm), for the floor-length check.
+    pub length: f64,
+}
+
+impl Part {
+    pub fn interface(&self, name: &str) -> Result<&Interface, BuildError> {
+        self.interfaces
+            .get(name)
+            .ok_or_else(|| BuildError::Geometry(format!("no interface {name}")))
+    }
+}
+
+/// The rise level (GarmentCode's `eval_rise`): 1 is the waist, 0 the hip line. Returns the
+/// waist circumference, hip depth and back waist width at that level.
+pub fn eval_rise(body: &BodyParams, rise: f64) -> Result<(f64, f64, f64), BuildError> {
+    let lerp = |a: f64, b: f64| (1.0 - rise) * a + rise * b;
+    Ok((
+        lerp(body.get("hips")?, body.get("waist")?),
+        rise * body.get("hips_line")?,
+        lerp(body.get("hip_back_width")?, body.get("waist_back_width")?),
+    ))
+}
+
+/// A whole garment (GarmentCode's MetaGarment): the upper garment, the waistband and the lower
+/// garment of the design, placed and stitched together, with GarmentCodeData's labels.
+/// Returns the garment and its total length (cm) for the floor check.
+pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64), BuildError> {
+    let mut g = Garment::default();
+    let upper = design.class("meta.upper")?;
+    let belt = design.class("meta.wb")?;
+    let bottom = design.class("meta.bottom")?;
+    if let Some(u) = upper {
+        return Err(BuildError::Geometry(format!(
+            "upper garment {u} is not ported yet"
+        )));
+    }
+    if let Some(b) = belt {
+        return Err(BuildError::Geometry(format!(
+            "waistband {b} is not ported yet"
+        )));
+    }
+    let mut length = 0.0;
+    if let Some(b) = bottom {
+        let lower = match b {
+            "SkirtCircle" => {
+                skirt_circle::skirt_circle(&mut g, body, design, "", None, None, true, false)?
+            }
+            other => {
+                return Err(BuildError::Geometry(format!(
+                    "lower garment {other} is not ported yet"
+                )))
+            }
+        };
+        let top = lower.interface("top")?.clone();
+        g.label_edges(&top, "lower_interface");
+        g.set_panel_label(&lower.panels, "leg", false);
+        length += lower.length;
+    }
+    Ok((g, length))
+}

@@ -1,0 +1,147 @@
+//! Circle skirts (GarmentCode's `circle_skirt.py`): panels cut from an annulus sector.
+
+use std::f64::consts::PI;
+
+use garmentgen_design::{BodyParams, Design};
+
+use super::{eval_rise, Part};
+use crate::interface::Interface;
+use crate::panel::Panel;
+use crate::{BuildError, Garment};
+
+/// A sector of an annulus (GarmentCode's `CircleArcPanel`): inner radius `top_rad`, width
+/// `length`, opening angle `angle` (radians); the waist arc on top, the hem arc below, both
+/// about one centre. `match_top` / `match_bottom`: the lengths the waist and hem are gathered
+/// to (their ruffle).
+pub fn circle_arc_panel(
+    g: &mut Garment,
+    name: &str,
+    top_rad: f64,
+    length: f64,
+    angle: f64,
+    match_top: Option<f64>,
+    match_bottom: Option<f64>,
+) -> Result<usize, BuildError> {
+    let ha = angle / 2.0;
+    let dw = 2.0 * top_rad * ha.sin();
+    let dout = 2.0 * (top_rad + length) * ha.sin();
+    let vl = length * ha.cos();
+    let large = ha > PI / 2.0;
+    let sk = &mut g.sketch;
+    let v = [
+        sk.vertex([-dw / 2.0, 0.0]),
+        sk.vertex([dw / 2.0, 0.0]),
+        sk.vertex([dout / 2.0, -vl]),
+        sk.vertex([-dout / 2.0, -vl]),
+    ];
+    let e0 = sk.arc_radius(v[0], v[1], top_rad, large, true)?;
+    let e1 = sk.line(v[1], v[2])?;
+    let e2 = sk.arc_radius(v[2], v[3], top_rad + length, large, false)?;
+    let e3 = sk.line(v[3], v[0])?;
+    let ruffle = |e, m: Option<f64>| m.map_or(1.0, |m| g.sketch.length(e) / m);
+    let (rt, rb) = (ruffle(e0, match_top), ruffle(e2, match_bottom));
+    let id = g.panels.len();
+    let mut p = Panel::new(name, vec![e0, e1, e2, e3]);
+    p.interfaces
+        .insert("top".into(), Interface::new(id, vec![e0], rt).reverse(true));
+    p.interfaces
+        .insert("bottom".into(), Interface::new(id, vec![e2], rb));
+    p.interfaces
+        .insert("left".into(), Interface::new(id, vec![e1], 1.0));
+    p.interfaces
+        .insert("right".into(), Interface::new(id, vec![e3], 1.0));
+    Ok(g.add_panel(p))
+}
+
+/// GarmentCode's `CircleArcPanel.from_w_length_suns`: a waist arc of length `top_w` on a
+/// sector of `suns` full circles.
+pub fn circle_panel_from_suns(
+    g: &mut Garment,
+    name: &str,
+    length: f64,
+    top_w: f64,
+    suns: f64,
+    match_top: Option<f64>,
+) -> Result<usize, BuildError> {
+    let arc = 2.0 * PI * suns;
+    circle_arc_panel(g, name, top_w / arc, length, arc, match_top, None)
+}
+
+/// GarmentCode's `SkirtCircle` (design group `flare-skirt`): a front and a back sector, each
+/// half of the waist, stitched at the sides. `length`/`rise`: overrides (levels skirts).
+#[allow(clippy::too_many_arguments)]
+pub fn skirt_circle(
+    g: &mut Garment,
+    body: &BodyParams,
+    d: &Design,
+    tag: &str,
+    length: Option<f64>,
+    rise: Option<f64>,
+    slit: bool,
+    asymm: bool,
+) -> Result<Part, BuildError> {
+    let rise = match rise {
+        Some(r) => r,
+        None => d.num("flare-skirt.rise")?,
+    };
+    let (waist, hips_depth, _back) = eval_rise(body, rise)?;
+    let length = match length {
+        Some(l) => l,
+        None => hips_depth + d.num("flare-skirt.length")? * body.get("_leg_length")?,
+    }
+    .max(5.0);
+    if asymm {
+        return Err(BuildError::Geometry(
+            "AsymmSkirtCircle is not ported yet".into(),
+        ));
+    }
+    if slit && d.flag("flare-skirt.cut.add")? {
+        return Err(BuildError::Geometry(
+            "circle skirt cuts are not ported yet".into(),
+        ));
+    }
+    let suffix = if tag.is_empty() {
+        String::new()
+    } else {
+        format!("_{tag}")
+    };
+    let suns = d.num("flare-skirt.suns")?;
+    let front_match = body.get("waist")? - body.get("waist_back_width")?;
+    let f = circle_panel_from_suns(
+        g,
+        &format!("skirt_front{suffix}"),
+        length,
+        waist / 2.0,
+        suns / 2.0,
+        Some(front_match),
+    )?;
+    let b = circle_panel_from_suns(
+        g,
+        &format!("skirt_back{suffix}"),
+        length,
+        waist / 2.0,
+        suns / 2.0,
+        Some(body.get("waist_back_width")?),
+    )?;
+    let level = body.get("_waist_level")?;
+    g.panels[f].translate_to(&mut g.sketch, [0.0, level, 15.0]);
+    g.panels[b].translate_to(&mut g.sketch, [0.0, level, -15.0]);
+    for side in ["right", "left"] {
+        let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
+        g.stitch(&x, &y)?;
+    }
+    let mut part = Part {
+        panels: vec![f, b],
+        length,
+        ..Default::default()
+    };
+    let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
+    let (fb, bb) = (g.interface(f, "bottom")?, g.interface(b, "bottom")?);
+    part.interfaces
+        .insert("top".into(), Interface::concat(&[&ft, &bt]));
+    part.interfaces
+        .insert("bottom".into(), Interface::concat(&[&fb, &bb]));
+    part.interfaces.insert("bottom_f".into(), fb);
+    part.interfaces.insert("bottom_b".into(), bb);
+    Ok(part)
+}
