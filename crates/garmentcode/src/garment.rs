@@ -62,6 +62,49 @@ impl Garment {
         }
     }
 
+    /// Moves panels (each re-checks its orientation, as GarmentCode's translate_by does).
+    pub fn translate_panels(&mut self, panels: &[usize], d: V3) {
+        for &p in panels {
+            self.panels[p].translate_by(&mut self.sketch, d);
+        }
+    }
+
+    /// The 3-D box of an interface's default-linearised edges, each on its own panel.
+    pub fn interface_bbox(&self, inter: &Interface) -> (V3, V3) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for (i, &e) in inter.edges.iter().enumerate() {
+            let panel = &self.panels[inter.panels[i]];
+            for p in self.sketch.linearized(&[e]) {
+                let q = panel.point_3d(p);
+                for k in 0..3 {
+                    lo[k] = lo[k].min(q[k]);
+                    hi[k] = hi[k].max(q[k]);
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    /// GarmentCode's `place_by_interface` (centre alignment): moves `panels` so that their
+    /// interface `own` sits `gap` behind `target`, on the side of the moved panels' centre.
+    pub fn place_by_interface(
+        &mut self,
+        panels: &[usize],
+        own: &Interface,
+        target: &Interface,
+        gap: f64,
+    ) {
+        let centre = |b: (V3, V3)| [0, 1, 2].map(|k| 0.5 * (b.0[k] + b.1[k]));
+        let out = centre(self.interface_bbox(target));
+        let me = centre(self.interface_bbox(own));
+        let whole = centre(self.bbox_3d(panels));
+        let dir = [0, 1, 2].map(|k| me[k] - whole[k]);
+        let n = (dir.iter().map(|x| x * x).sum::<f64>()).sqrt();
+        let d = [0, 1, 2].map(|k| out[k] - (me[k] + gap * dir[k] / n));
+        self.translate_panels(panels, d);
+    }
+
     /// The 3-D box of some panels.
     pub fn bbox_3d(&self, panels: &[usize]) -> (V3, V3) {
         let mut lo = [f64::INFINITY; 3];

@@ -144,6 +144,59 @@ impl Panel {
         }
     }
 
+    /// GarmentCode's `top_center_pivot`: the pivot moves (by whole centimetres, see
+    /// [`Panel::set_pivot`]) to the side midpoint of the vertex box that is highest in 3-D.
+    pub fn top_center_pivot(&mut self, sk: &mut Sketch) {
+        let pts: Vec<P2> = sk
+            .chain_vertices(&self.edges)
+            .iter()
+            .map(|&v| sk.v[v])
+            .collect();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in &pts {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        let (mx, my) = ((lo[0] + hi[0]) / 2.0, (lo[1] + hi[1]) / 2.0);
+        let mut best = [mx, hi[1]];
+        let mut best_y = f64::NEG_INFINITY;
+        for q in [[mx, hi[1]], [mx, lo[1]], [hi[0], my], [lo[0], my]] {
+            let y = self.point_3d(q)[1];
+            if y > best_y {
+                best_y = y;
+                best = q;
+            }
+        }
+        self.set_pivot(sk, best, false);
+    }
+
+    /// GarmentCode's `center_x`: shifts the translation so that the mean of the outline points
+    /// (vertices and three inner points per curve) sits at world x = 0.
+    pub fn center_x(&mut self, sk: &Sketch) {
+        let mut pts = Vec::new();
+        for &e in &self.edges {
+            pts.push(sk.v[sk.e[e].start]);
+            if !matches!(sk.e[e].shape, crate::sketch::Shape::Line) {
+                let seg = sk.seg(e);
+                match sk.e[e].shape {
+                    crate::sketch::Shape::Bezier(_) => {
+                        let l = seg.length();
+                        pts.extend((1..4).map(|k| seg.point(seg.t_at_length(l * k as f64 / 4.0))));
+                    }
+                    _ => pts.extend((1..4).map(|k| seg.point(k as f64 / 4.0))),
+                }
+            }
+        }
+        let n = pts.len() as f64;
+        let mean = [
+            pts.iter().map(|p| p[0]).sum::<f64>() / n,
+            pts.iter().map(|p| p[1]).sum::<f64>() / n,
+        ];
+        self.translation[0] -= self.point_3d(mean)[0];
+    }
+
     /// Height of the default-linearised outline (GarmentCode's Panel.length()).
     pub fn length(&self, sk: &Sketch) -> f64 {
         let ys: Vec<f64> = sk.linearized(&self.edges).iter().map(|p| p[1]).collect();

@@ -97,6 +97,29 @@ impl Sketch {
         Ok(out)
     }
 
+    /// GarmentCode's `EdgeSeqFactory.side_with_cut`: straight edges from vertex `s` to vertex
+    /// `e`, with a vertex `start_cut` of the way from s and one `end_cut` of the way back from e
+    /// (each only when positive).
+    pub fn side_with_cut(
+        &mut self,
+        s: VId,
+        e: VId,
+        start_cut: f64,
+        end_cut: f64,
+    ) -> Result<Vec<EId>, BuildError> {
+        let (ps, pe) = (self.v[s], self.v[e]);
+        let d = curve::sub(pe, ps);
+        let mut ids = vec![s];
+        if start_cut > 0.0 {
+            ids.push(self.vertex(curve::add(ps, curve::scale(d, start_cut))));
+        }
+        if end_cut > 0.0 {
+            ids.push(self.vertex(curve::sub(pe, curve::scale(d, end_cut))));
+        }
+        ids.push(e);
+        ids.windows(2).map(|w| self.line(w[0], w[1])).collect()
+    }
+
     /// The edge as a curve in the panel frame.
     pub fn seg(&self, e: EId) -> Seg {
         let edge = &self.e[e];

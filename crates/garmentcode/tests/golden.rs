@@ -68,11 +68,20 @@ fn compare(ours: &Specification, theirs: &Specification) -> (Vec<String>, f64) {
                 problems.push(format!("{name} edge {k}: {a:?} vs {b:?}"));
             }
         }
+        let mut panel_worst = 0.0f64;
         for (a, b) in o.vertices.iter().zip(&t.vertices) {
-            worst = worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+            panel_worst = panel_worst.max(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
             let (p, q) = (place(o, *a), place(t, *b));
-            worst = worst.max((0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt());
+            panel_worst =
+                panel_worst.max((0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt());
         }
+        if panel_worst > 0.5 {
+            problems.push(format!(
+                "{name}: vertices off by up to {panel_worst:.3} cm (ours {:?} at {:?}, theirs {:?} at {:?})",
+                o.vertices, o.translation, t.vertices, t.translation
+            ));
+        }
+        worst = worst.max(panel_worst);
         if o.label != t.label {
             problems.push(format!("{name}: label {:?} vs {:?}", o.label, t.label));
         }

@@ -1,6 +1,8 @@
 //! GarmentCode's garment programs: each builds its panels from body and design parameters
 //! into a [`Garment`] and returns the [`Part`] it made.
 
+pub mod bands;
+pub mod skirt2;
 pub mod skirt_circle;
 
 use garmentgen_design::{BodyParams, Design};
@@ -16,6 +18,8 @@ pub struct Part {
     pub interfaces: IndexMap<String, Interface>,
     /// GarmentCode's `length()` of the part (cm), for the floor-length check.
     pub length: f64,
+    /// The rise it was made at (1: the waist, 0: the hip line), for a waistband above it.
+    pub rise: f64,
 }
 
 impl Part {
@@ -50,25 +54,57 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
             "upper garment {u} is not ported yet"
         )));
     }
-    if let Some(b) = belt {
-        return Err(BuildError::Geometry(format!(
-            "waistband {b} is not ported yet"
-        )));
-    }
+    // a fitted top holds the bottoms at the waist
+    let forced_rise = upper.filter(|u| u.contains("Fitted")).map(|_| 1.0);
     let mut length = 0.0;
-    if let Some(b) = bottom {
-        let lower = match b {
-            "SkirtCircle" => {
-                skirt_circle::skirt_circle(&mut g, body, design, "", None, None, true, false)?
-            }
+    let lower = match bottom {
+        None => None,
+        Some(b) => Some(match b {
+            "SkirtCircle" => skirt_circle::skirt_circle(
+                &mut g,
+                body,
+                design,
+                "",
+                None,
+                forced_rise,
+                true,
+                false,
+            )?,
+            "Skirt2" => skirt2::skirt2(&mut g, body, design, "", None, forced_rise, true, true)?,
             other => {
                 return Err(BuildError::Geometry(format!(
                     "lower garment {other} is not ported yet"
                 )))
             }
+        }),
+    };
+    let mut previous_bottom: Option<Interface> = None;
+    if let Some(kind) = belt {
+        let fitted = match kind {
+            "StraightWB" => false,
+            "FittedWB" => true,
+            other => return Err(BuildError::Geometry(format!("unknown waistband {other}"))),
         };
-        let top = lower.interface("top")?.clone();
+        let rise = lower.as_ref().map_or(1.0, |l| l.rise);
+        let wb = bands::waistband(&mut g, body, design, rise, fitted)?;
+        let top = wb.interface("top")?.clone();
         g.label_edges(&top, "lower_interface");
+        g.set_panel_label(&wb.panels, "body", false);
+        length += wb.length;
+        previous_bottom = Some(wb.interface("bottom")?.clone());
+    }
+    if let Some(lower) = lower {
+        let top = lower.interface("top")?.clone();
+        let top = match &previous_bottom {
+            Some(prev) => {
+                g.place_by_interface(&lower.panels, &top, prev, 5.0);
+                g.stitch(prev, &top)?.1
+            }
+            None => top,
+        };
+        if belt.is_none() {
+            g.label_edges(&top, "lower_interface");
+        }
         g.set_panel_label(&lower.panels, "leg", false);
         length += lower.length;
     }

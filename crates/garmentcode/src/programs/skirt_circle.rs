@@ -133,6 +133,7 @@ pub fn skirt_circle(
     let mut part = Part {
         panels: vec![f, b],
         length,
+        rise,
         ..Default::default()
     };
     let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
