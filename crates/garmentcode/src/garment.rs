@@ -62,6 +62,32 @@ impl Garment {
         }
     }
 
+    /// A copy of panel `p` named `name`: its own edges and vertices, its placement and its
+    /// interfaces (on the copy's edges).
+    pub fn copy_panel(&mut self, p: usize, name: &str) -> usize {
+        let src = self.panels[p].clone();
+        let (edges, _) = self.sketch.copy_chain(&src.edges);
+        let map: std::collections::HashMap<usize, usize> = src
+            .edges
+            .iter()
+            .copied()
+            .zip(edges.iter().copied())
+            .collect();
+        let id = self.panels.len();
+        let mut copy = src.clone();
+        copy.name = name.to_string();
+        copy.edges = edges;
+        for inter in copy.interfaces.values_mut() {
+            for (e, panel) in inter.edges.iter_mut().zip(inter.panels.iter_mut()) {
+                if *panel == p {
+                    *e = map[e];
+                    *panel = id;
+                }
+            }
+        }
+        self.add_panel(copy)
+    }
+
     /// Moves panels (each re-checks its orientation, as GarmentCode's translate_by does).
     pub fn translate_panels(&mut self, panels: &[usize], d: V3) {
         for &p in panels {

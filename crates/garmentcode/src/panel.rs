@@ -44,6 +44,42 @@ pub fn rot_z(deg: f64) -> M3 {
     [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
 }
 
+/// The rotation turning unit vector `a` onto unit vector `b` (about their cross product;
+/// GarmentCode's `vector_align_3D`).
+pub fn align(a: V3, b: V3) -> M3 {
+    let axis = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    let s = axis.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let c = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]).clamp(-1.0, 1.0);
+    if s < 1e-12 {
+        return IDENTITY;
+    }
+    let k = axis.map(|x| x / s);
+    let angle = c.acos();
+    let (sa, ca) = angle.sin_cos();
+    let t = 1.0 - ca;
+    [
+        [
+            ca + k[0] * k[0] * t,
+            k[0] * k[1] * t - k[2] * sa,
+            k[0] * k[2] * t + k[1] * sa,
+        ],
+        [
+            k[1] * k[0] * t + k[2] * sa,
+            ca + k[1] * k[1] * t,
+            k[1] * k[2] * t - k[0] * sa,
+        ],
+        [
+            k[2] * k[0] * t - k[1] * sa,
+            k[2] * k[1] * t + k[0] * sa,
+            ca + k[2] * k[2] * t,
+        ],
+    ]
+}
+
 /// Intrinsic XYZ Euler angles in degrees (`R = Rx(a) Ry(b) Rz(c)`), as scipy's
 /// `as_euler('XYZ', degrees=True)` writes them (0 in the third angle at gimbal lock).
 pub fn euler_xyz_degrees(r: &M3) -> V3 {

@@ -83,6 +83,55 @@ impl Sketch {
         self.edge(start, end, Shape::Circle { cy })
     }
 
+    /// GarmentCode's `CircleEdgeFactory.from_three_points`: the arc from `start` to `end`
+    /// through the point `through` (panel coordinates).
+    pub fn arc_three_points(
+        &mut self,
+        start: VId,
+        end: VId,
+        through: P2,
+    ) -> Result<EId, BuildError> {
+        let (a, b, c) = (self.v[start], through, self.v[end]);
+        let d = 2.0 * (a[0] * (b[1] - c[1]) + b[0] * (c[1] - a[1]) + c[0] * (a[1] - b[1]));
+        if d.abs() < 1e-12 {
+            return Err(BuildError::Geometry(format!(
+                "arc through collinear points {a:?} {b:?} {c:?}"
+            )));
+        }
+        let sq = |p: P2| p[0] * p[0] + p[1] * p[1];
+        let centre = [
+            (sq(a) * (b[1] - c[1]) + sq(b) * (c[1] - a[1]) + sq(c) * (a[1] - b[1])) / d,
+            (sq(a) * (c[0] - b[0]) + sq(b) * (a[0] - c[0]) + sq(c) * (b[0] - a[0])) / d,
+        ];
+        let r = curve::norm(curve::sub(a, centre));
+        let mid = curve::lerp(a, c, 0.5);
+        let large = curve::norm(curve::sub(b, mid)) > r;
+        // GarmentCode: right when the angle from (P - S) to (E - S) is positive
+        let right = curve::cross(curve::sub(b, a), curve::sub(c, a)) > 0.0;
+        self.arc_radius(start, end, r, large, right)
+    }
+
+    /// A copy of a chain of edges with its own vertices (shared where the original shares
+    /// them). Returns the new edges and the vertex map (old -> new).
+    pub fn copy_chain(&mut self, seq: &[EId]) -> (Vec<EId>, std::collections::HashMap<VId, VId>) {
+        let mut map = std::collections::HashMap::new();
+        for v in self.chain_vertices(seq) {
+            let p = self.v[v];
+            map.insert(v, self.vertex(p));
+        }
+        let edges = seq
+            .iter()
+            .map(|&e| {
+                let mut ed = self.e[e].clone();
+                ed.start = map[&ed.start];
+                ed.end = map[&ed.end];
+                self.e.push(ed);
+                self.e.len() - 1
+            })
+            .collect();
+        (edges, map)
+    }
+
     /// Straight edges through the points, each new vertex shared by its two edges
     /// (GarmentCode's `EdgeSeqFactory.from_verts`); with `close`, back to the first.
     pub fn polyline(&mut self, pts: &[P2], close: bool) -> Result<Vec<EId>, BuildError> {

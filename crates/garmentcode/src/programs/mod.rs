@@ -2,6 +2,7 @@
 //! into a [`Garment`] and returns the [`Part`] it made.
 
 pub mod bands;
+pub mod many_panels;
 pub mod skirt2;
 pub mod skirt_circle;
 
@@ -60,7 +61,7 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
     let lower = match bottom {
         None => None,
         Some(b) => Some(match b {
-            "SkirtCircle" => skirt_circle::skirt_circle(
+            "SkirtCircle" | "AsymmSkirtCircle" => skirt_circle::skirt_circle(
                 &mut g,
                 body,
                 design,
@@ -68,8 +69,9 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
                 None,
                 forced_rise,
                 true,
-                false,
+                b == "AsymmSkirtCircle",
             )?,
+            "SkirtManyPanels" => many_panels::skirt_many_panels(&mut g, body, design, forced_rise)?,
             "Skirt2" => skirt2::skirt2(&mut g, body, design, "", None, forced_rise, true, true)?,
             other => {
                 return Err(BuildError::Geometry(format!(

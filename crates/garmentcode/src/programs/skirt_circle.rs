@@ -90,11 +90,6 @@ pub fn skirt_circle(
         None => hips_depth + d.num("flare-skirt.length")? * body.get("_leg_length")?,
     }
     .max(5.0);
-    if asymm {
-        return Err(BuildError::Geometry(
-            "AsymmSkirtCircle is not ported yet".into(),
-        ));
-    }
     if slit && d.flag("flare-skirt.cut.add")? {
         return Err(BuildError::Geometry(
             "circle skirt cuts are not ported yet".into(),
@@ -105,24 +100,45 @@ pub fn skirt_circle(
     } else {
         format!("_{tag}")
     };
-    let suns = d.num("flare-skirt.suns")?;
     let front_match = body.get("waist")? - body.get("waist_back_width")?;
-    let f = circle_panel_from_suns(
-        g,
-        &format!("skirt_front{suffix}"),
-        length,
-        waist / 2.0,
-        suns / 2.0,
-        Some(front_match),
-    )?;
-    let b = circle_panel_from_suns(
-        g,
-        &format!("skirt_back{suffix}"),
-        length,
-        waist / 2.0,
-        suns / 2.0,
-        Some(body.get("waist_back_width")?),
-    )?;
+    let back_match = body.get("waist_back_width")?;
+    let (front_name, back_name) = (
+        format!("skirt_front{suffix}"),
+        format!("skirt_back{suffix}"),
+    );
+    let (f, b, part_length) = if asymm {
+        let r = waist / 2.0 / PI;
+        let front = d.num("flare-skirt.asymm.front_length")? * length;
+        let total = 2.0 * r + length + front;
+        let del = total / 2.0 - front - r;
+        let side = ((total / 2.0).powi(2) - del * del).sqrt() - r;
+        (
+            asym_half_circle_panel(g, &front_name, r, front, side, Some(front_match))?,
+            asym_half_circle_panel(g, &back_name, r, length, side, Some(back_match))?,
+            side,
+        )
+    } else {
+        let suns = d.num("flare-skirt.suns")?;
+        (
+            circle_panel_from_suns(
+                g,
+                &front_name,
+                length,
+                waist / 2.0,
+                suns / 2.0,
+                Some(front_match),
+            )?,
+            circle_panel_from_suns(
+                g,
+                &back_name,
+                length,
+                waist / 2.0,
+                suns / 2.0,
+                Some(back_match),
+            )?,
+            length,
+        )
+    };
     let level = body.get("_waist_level")?;
     g.panels[f].translate_to(&mut g.sketch, [0.0, level, 15.0]);
     g.panels[b].translate_to(&mut g.sketch, [0.0, level, -15.0]);
@@ -132,7 +148,7 @@ pub fn skirt_circle(
     }
     let mut part = Part {
         panels: vec![f, b],
-        length,
+        length: part_length,
         rise,
         ..Default::default()
     };
@@ -145,4 +161,39 @@ pub fn skirt_circle(
     part.interfaces.insert("bottom_f".into(), fb);
     part.interfaces.insert("bottom_b".into(), bb);
     Ok(part)
+}
+
+/// GarmentCode's `AsymHalfCirclePanel`: a half annulus whose hem arc reaches `len_f` below
+/// the waist in the middle and `len_s` at the sides.
+pub fn asym_half_circle_panel(
+    g: &mut Garment,
+    name: &str,
+    r: f64,
+    len_f: f64,
+    len_s: f64,
+    match_top: Option<f64>,
+) -> Result<usize, BuildError> {
+    let sk = &mut g.sketch;
+    let v = [
+        sk.vertex([-r, 0.0]),
+        sk.vertex([r, 0.0]),
+        sk.vertex([r + len_s, 0.0]),
+        sk.vertex([-(r + len_s), 0.0]),
+    ];
+    let e0 = sk.arc_radius(v[0], v[1], r, false, true)?;
+    let e1 = sk.line(v[1], v[2])?;
+    let e2 = sk.arc_three_points(v[2], v[3], [0.0, -(r + len_f)])?;
+    let e3 = sk.line(v[3], v[0])?;
+    let rt = match_top.map_or(1.0, |m| g.sketch.length(e0) / m);
+    let id = g.panels.len();
+    let mut p = Panel::new(name, vec![e0, e1, e2, e3]);
+    p.interfaces
+        .insert("top".into(), Interface::new(id, vec![e0], rt).reverse(true));
+    p.interfaces
+        .insert("bottom".into(), Interface::new(id, vec![e2], 1.0));
+    p.interfaces
+        .insert("left".into(), Interface::new(id, vec![e1], 1.0));
+    p.interfaces
+        .insert("right".into(), Interface::new(id, vec![e3], 1.0));
+    Ok(g.add_panel(p))
 }
