@@ -88,6 +88,24 @@ impl Garment {
         self.add_panel(copy)
     }
 
+    /// Puts `new` in place of edge `old` in panel `p`'s loop and in its interfaces.
+    pub fn substitute_edge(
+        &mut self,
+        p: usize,
+        old: usize,
+        new: &[usize],
+    ) -> Result<(), BuildError> {
+        let panel = &mut self.panels[p];
+        let at = panel.edges.iter().position(|&e| e == old).ok_or_else(|| {
+            BuildError::Geometry(format!("edge {old} is not in panel {}", panel.name))
+        })?;
+        panel.edges.splice(at..=at, new.iter().copied());
+        for inter in panel.interfaces.values_mut() {
+            inter.substitute_edge(old, new);
+        }
+        Ok(())
+    }
+
     /// Moves panels (each re-checks its orientation, as GarmentCode's translate_by does).
     pub fn translate_panels(&mut self, panels: &[usize], d: V3) {
         for &p in panels {

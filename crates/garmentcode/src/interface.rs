@@ -95,6 +95,13 @@ impl Interface {
         l.iter().map(|x| x / total).collect()
     }
 
+    /// Replaces edge `old`, wherever the interface has it, by `pieces`.
+    pub fn substitute_edge(&mut self, old: EId, pieces: &[EId]) {
+        if let Some(i) = self.edges.iter().position(|&e| e == old) {
+            self.substitute(i, pieces);
+        }
+    }
+
     /// Replaces edge `i` by `pieces` (in interface order), which inherit its flags.
     fn substitute(&mut self, i: usize, pieces: &[EId]) {
         let k = pieces.len();

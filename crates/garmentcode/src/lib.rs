@@ -8,6 +8,7 @@
 pub mod curve;
 pub mod garment;
 pub mod interface;
+pub mod operators;
 pub mod panel;
 pub mod programs;
 pub mod sketch;

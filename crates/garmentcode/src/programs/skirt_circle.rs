@@ -6,6 +6,7 @@ use garmentgen_design::{BodyParams, Design};
 
 use super::{eval_rise, Part};
 use crate::interface::Interface;
+use crate::operators::{cut_into_edge, dart_shape};
 use crate::panel::Panel;
 use crate::{BuildError, Garment};
 
@@ -90,11 +91,6 @@ pub fn skirt_circle(
         None => hips_depth + d.num("flare-skirt.length")? * body.get("_leg_length")?,
     }
     .max(5.0);
-    if slit && d.flag("flare-skirt.cut.add")? {
-        return Err(BuildError::Geometry(
-            "circle skirt cuts are not ported yet".into(),
-        ));
-    }
     let suffix = if tag.is_empty() {
         String::new()
     } else {
@@ -142,6 +138,23 @@ pub fn skirt_circle(
     let level = body.get("_waist_level")?;
     g.panels[f].translate_to(&mut g.sketch, [0.0, level, 15.0]);
     g.panels[b].translate_to(&mut g.sketch, [0.0, level, -15.0]);
+    if slit && d.flag("flare-skirt.cut.add")? {
+        // an open cut into the hem, on the front or the back
+        let place = d.num("flare-skirt.cut.place")?;
+        let panel = if place > 0.0 { f } else { b };
+        let w = d.num("flare-skirt.cut.width")? * length;
+        let depth = d.num("flare-skirt.cut.depth")? * length;
+        let edge = g.interface(panel, "bottom")?.edges[0];
+        let l = g.sketch.length(edge);
+        let offset = (place.abs() * l).clamp(w / 2.0, l - w / 2.0);
+        let (s, e) = (
+            g.sketch.v[g.sketch.e[edge].start],
+            g.sketch.v[g.sketch.e[edge].end],
+        );
+        let shape = dart_shape(&mut g.sketch, w, Some(depth), None)?;
+        let cut = cut_into_edge(&mut g.sketch, &shape, edge, offset, s[0] > e[0])?;
+        g.substitute_edge(panel, edge, &cut.all)?;
+    }
     for side in ["right", "left"] {
         let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
         g.stitch(&x, &y)?;

@@ -1,0 +1,187 @@
+//! GarmentCode's operators that change panel outlines (`operators.py`).
+
+use crate::curve::{self, Seg};
+use crate::sketch::{EId, Sketch};
+use crate::{BuildError, P2};
+
+/// GarmentCode's `EdgeSeqFactory.dart_shape`: (0, 0) -> (w/2, -depth) -> (w, 0), as a new
+/// chain. With `side_len` instead of a depth, the depth makes sides of that length.
+pub fn dart_shape(
+    sk: &mut Sketch,
+    width: f64,
+    depth: Option<f64>,
+    side_len: Option<f64>,
+) -> Result<Vec<EId>, BuildError> {
+    let depth = match (depth, side_len) {
+        (Some(d), _) => d,
+        (None, Some(s)) => {
+            if width / 2.0 > s {
+                return Err(BuildError::Geometry(format!(
+                    "dart sides of {s} cm cannot span {width} cm"
+                )));
+            }
+            (s * s - width * width / 4.0).sqrt()
+        }
+        (None, None) => {
+            return Err(BuildError::Geometry(
+                "a dart needs a depth or a side length".into(),
+            ))
+        }
+    };
+    sk.polyline(&[[0.0, 0.0], [width / 2.0, -depth], [width, 0.0]], false)
+}
+
+/// What [`cut_into_edge`] made.
+#[derive(Clone, Debug)]
+pub struct Cut {
+    /// What replaces the base edge, in order: the base before the cut, the shape, the base after.
+    pub all: Vec<EId>,
+    /// The inserted shape (a copy of the one given).
+    pub shape: Vec<EId>,
+    /// The remaining pieces of the base edge.
+    pub leftovers: Vec<EId>,
+}
+
+/// Where on `seg` two points at equal distance from P(t0) are `w` apart: returns (s0, s1) with
+/// |P(t0 + s0) - P(t0 - s1)| = w and |P(t0 + s0) - P(t0)| = |P(t0 - s1) - P(t0)|, the
+/// solution GarmentCode's minimisation looks for (exact for straight edges).
+fn symmetric_span(seg: &Seg, t0: f64, w: f64) -> Option<(f64, f64)> {
+    if let Seg::Line(a, b) = seg {
+        let s = w / (2.0 * curve::norm(curve::sub(*b, *a)));
+        return Some((s, s));
+    }
+    let p0 = seg.point(t0);
+    let dist = |t: f64| curve::norm(curve::sub(seg.point(t), p0));
+    // the parameter offset in direction `dir` at distance rho from P(t0)
+    let reach = |rho: f64, dir: f64| -> Option<f64> {
+        let (mut lo, mut hi) = (0.0, 1.0);
+        if dist(t0 + dir * hi) < rho {
+            return None;
+        }
+        for _ in 0..100 {
+            let m = 0.5 * (lo + hi);
+            if dist(t0 + dir * m) < rho {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        Some(0.5 * (lo + hi))
+    };
+    let chord = |rho: f64| -> Option<(f64, f64, f64)> {
+        let (s0, s1) = (reach(rho, 1.0)?, reach(rho, -1.0)?);
+        Some((
+            curve::norm(curve::sub(seg.point(t0 + s0), seg.point(t0 - s1))),
+            s0,
+            s1,
+        ))
+    };
+    let (mut lo, mut hi) = (0.0, w);
+    let mut best = None;
+    for _ in 0..100 {
+        let m = 0.5 * (lo + hi);
+        match chord(m) {
+            Some((c, s0, s1)) => {
+                best = Some((s0, s1));
+                if c < w {
+                    lo = m;
+                } else {
+                    hi = m;
+                }
+            }
+            None => hi = m,
+        }
+    }
+    best
+}
+
+/// GarmentCode's `cut_into_edge` (single shape): inserts a copy of the chain `shape` into edge
+/// `base`, its ends on the edge, centred `offset` cm from the edge's start, on the edge's right
+/// (`right`) or left side. Leaves the base edge unused; the caller substitutes `all` for it.
+pub fn cut_into_edge(
+    sk: &mut Sketch,
+    shape: &[EId],
+    base: EId,
+    offset: f64,
+    right: bool,
+) -> Result<Cut, BuildError> {
+    const TOL: f64 = 1e-2;
+    let (new, _) = sk.copy_chain(shape);
+    let first = sk.e[new[0]].start;
+    let last = sk.e[*new.last().unwrap()].end;
+    let origin = sk.v[first];
+    sk.translate_seq(&new, curve::scale(origin, -1.0));
+    let shortcut = curve::sub(sk.v[last], sk.v[first]);
+    let w = curve::norm(shortcut);
+    let seg = sk.seg(base);
+    let len = seg.length();
+    if offset < w / 2.0 - TOL || offset > len - w / 2.0 + TOL {
+        return Err(BuildError::Geometry(format!(
+            "a cut {w:.3} cm wide does not fit {offset:.3} cm along an edge of {len:.3} cm"
+        )));
+    }
+    let t0 = seg.t_at_length(offset);
+    let (s0, s1) = symmetric_span(&seg, t0, w)
+        .ok_or_else(|| BuildError::Geometry("the cut does not fit on its curved edge".into()))?;
+    if t0 + s0 > 1.0 + TOL || t0 - s1 < -TOL {
+        return Err(BuildError::Geometry(
+            "the cut runs past the end of its edge".into(),
+        ));
+    }
+    let (t_in, t_fin) = (t0 - s1, t0 + s0);
+    let (base_start, base_end) = (sk.e[base].start, sk.e[base].end);
+    let ins: P2 = if t_in <= TOL {
+        sk.v[base_start]
+    } else {
+        seg.point(t_in)
+    };
+    let fin: P2 = if t_fin >= 1.0 - TOL {
+        sk.v[base_end]
+    } else {
+        seg.point(t_fin)
+    };
+    // turn the shape onto the chord and move it there
+    let target = curve::sub(fin, ins);
+    let angle = curve::cross(shortcut, target).atan2(curve::dot(shortcut, target));
+    sk.rotate_seq(&new, [0.0, 0.0], angle);
+    sk.translate_seq(&new, ins);
+    let verts = sk.chain_vertices(&new);
+    let n = verts.len() as f64;
+    let avg = [
+        verts.iter().map(|&v| sk.v[v][0]).sum::<f64>() / n,
+        verts.iter().map(|&v| sk.v[v][1]).sum::<f64>() / n,
+    ];
+    let on_right = curve::cross(target, curve::sub(avg, sk.v[first])) < 0.0;
+    if on_right != right {
+        let (a, b) = (sk.v[first], sk.v[last]);
+        sk.reflect_seq(&new, a, b);
+    }
+    let mut all = Vec::new();
+    let mut leftovers = Vec::new();
+    let (new_first, new_last) = (new[0], *new.last().unwrap());
+    if t_in <= TOL {
+        sk.e[new_first].start = base_start;
+    } else {
+        let before = sk.subdivide(base, &[t_in, 1.0 - t_in], false)?[0];
+        sk.e[before].end = sk.e[new_first].start;
+        all.push(before);
+        leftovers.push(before);
+    }
+    all.extend(&new);
+    if t_fin >= 1.0 - TOL {
+        sk.e[new_last].end = base_end;
+    } else {
+        let after = *sk
+            .subdivide(base, &[t_fin, 1.0 - t_fin], false)?
+            .last()
+            .unwrap();
+        sk.e[after].start = sk.e[new_last].end;
+        all.push(after);
+        leftovers.push(after);
+    }
+    Ok(Cut {
+        all,
+        shape: new,
+        leftovers,
+    })
+}
