@@ -2,6 +2,7 @@
 //! into a [`Garment`] and returns the [`Part`] it made.
 
 pub mod bands;
+pub mod levels;
 pub mod many_panels;
 pub mod skirt2;
 pub mod skirt_circle;
@@ -71,6 +72,7 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
                 true,
                 b == "AsymmSkirtCircle",
             )?,
+            "SkirtLevels" => levels::skirt_levels(&mut g, body, design, forced_rise)?,
             "SkirtManyPanels" => many_panels::skirt_many_panels(&mut g, body, design, forced_rise)?,
             "Skirt2" => skirt2::skirt2(&mut g, body, design, "", None, forced_rise, true, true)?,
             other => {
