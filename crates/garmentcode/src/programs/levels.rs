@@ -7,6 +7,7 @@ use super::{skirt2, skirt_circle, Part};
 use crate::{BuildError, Garment};
 
 /// A skirt class usable as a base or a level, at the given length (cm), without slits.
+#[allow(clippy::too_many_arguments)]
 fn skirt(
     g: &mut Garment,
     class: &str,
