@@ -67,6 +67,27 @@ impl Interface {
         self
     }
 
+    /// Toggles every flipped flag (GarmentCode's `flip_edges`).
+    pub fn flip_edges(mut self) -> Self {
+        for f in &mut self.flipped {
+            *f = !*f;
+        }
+        self
+    }
+
+    /// Per-edge ruffle coefficients, merged into runs of equal value.
+    pub fn with_ruffles(panel: usize, edges: Vec<EId>, ruffles: &[f64]) -> Self {
+        let mut inter = Interface::new(panel, edges, 1.0);
+        inter.ruffle.clear();
+        for (i, &c) in ruffles.iter().enumerate() {
+            match inter.ruffle.last_mut() {
+                Some(r) if r.0 == c => r.2 = i + 1,
+                _ => inter.ruffle.push((c, i, i + 1)),
+            }
+        }
+        inter
+    }
+
     fn coefficient(&self, i: usize) -> f64 {
         self.ruffle
             .iter()

@@ -9,6 +9,7 @@ pub mod curve;
 pub mod garment;
 pub mod interface;
 pub mod operators;
+pub mod optimize;
 pub mod panel;
 pub mod programs;
 pub mod sketch;

@@ -185,3 +185,45 @@ pub fn cut_into_edge(
         leftovers,
     })
 }
+
+/// GarmentCode's `CurveEdgeFactory.curve_from_tangents`: the quadratic Bézier from vertex
+/// `start` to vertex `end` whose end tangents point along `tan0` / `tan1` (absolute
+/// directions; either may be absent), found as GarmentCode finds it: BFGS from the
+/// edge-relative control point `guess`.
+pub fn curve_from_tangents(
+    sk: &mut Sketch,
+    start: crate::sketch::VId,
+    end: crate::sketch::VId,
+    tan0: Option<P2>,
+    tan1: Option<P2>,
+    guess: P2,
+) -> Result<EId, BuildError> {
+    let (s, e) = (sk.v[start], sk.v[end]);
+    let d = curve::sub(e, s);
+    let l2 = curve::dot(d, d);
+    let rel = |v: P2| {
+        let r = [curve::dot(v, d) / l2, curve::cross(d, v) / l2];
+        curve::scale(r, 1.0 / curve::norm(r))
+    };
+    let (t0, t1) = (tan0.map(rel), tan1.map(rel));
+    let unit = |v: P2| curve::scale(v, 1.0 / curve::norm(v));
+    let objective = |c: &[f64]| -> f64 {
+        let mut f = 0.0;
+        if let Some(t) = t0 {
+            let u = unit([c[0], c[1]]);
+            f += (u[0] - t[0]).powi(2) + (u[1] - t[1]).powi(2);
+        }
+        if let Some(t) = t1 {
+            let u = unit([1.0 - c[0], -c[1]]);
+            f += (u[0] - t[0]).powi(2) + (u[1] - t[1]).powi(2);
+        }
+        f
+    };
+    let c = crate::optimize::bfgs(&objective, &guess);
+    if !c.iter().all(|x| x.is_finite()) {
+        return Err(BuildError::Geometry(
+            "no curve with the given tangents".into(),
+        ));
+    }
+    sk.edge(start, end, crate::sketch::Shape::Bezier(vec![[c[0], c[1]]]))
+}

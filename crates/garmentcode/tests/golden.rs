@@ -54,6 +54,30 @@ fn compare(ours: &Specification, theirs: &Specification) -> (Vec<String>, f64) {
             continue;
         }
         for (k, (a, b)) in o.edges.iter().zip(&t.edges).enumerate() {
+            // control points, in cm along the edge (edge-relative times the edge length)
+            use garmentgen_pattern::spec::Curvature as C;
+            let span = {
+                let (p, q) = (t.vertices[b.endpoints[0]], t.vertices[b.endpoints[1]]);
+                ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()
+            };
+            let ctrl = |c: &Option<C>| -> Vec<[f64; 2]> {
+                match c {
+                    Some(C::Quadratic(p)) => vec![*p],
+                    Some(C::Cubic(p, q)) => vec![*p, *q],
+                    Some(C::Circle { radius, .. }) => vec![[*radius / span.max(1e-9), 0.0]],
+                    _ => vec![],
+                }
+            };
+            for (p, q) in ctrl(&a.curvature).iter().zip(ctrl(&b.curvature)) {
+                let dcm = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() * span;
+                if dcm > 0.5 {
+                    problems.push(format!(
+                        "{name} edge {k}: curvature {:?} vs {:?} ({dcm:.3} cm)",
+                        a.curvature, b.curvature
+                    ));
+                }
+                CTRL_WORST.with(|w| w.set(w.get().max(dcm)));
+            }
             let kind = |e: &garmentgen_pattern::spec::Edge| {
                 format!("{:?}", e.curvature)
                     .split('(')
@@ -116,6 +140,10 @@ fn compare(ours: &Specification, theirs: &Specification) -> (Vec<String>, f64) {
     (problems, worst)
 }
 
+thread_local! {
+    static CTRL_WORST: std::cell::Cell<f64> = const { std::cell::Cell::new(0.0) };
+}
+
 #[test]
 fn ported_programs_match_garmentcode() {
     let body_text =
@@ -153,6 +181,10 @@ fn ported_programs_match_garmentcode() {
         }
     }
     println!("matched {} cases: {matched:?}", matched.len());
+    println!(
+        "worst control point / arc radius difference: {:.2e} cm",
+        CTRL_WORST.with(|w| w.get())
+    );
     println!("not ported yet ({}): {not_ported:?}", not_ported.len());
     assert!(failures.is_empty(), "{failures:#?}");
     assert!(

@@ -3,7 +3,7 @@
 
 use garmentgen_design::{BodyParams, Design};
 
-use super::{skirt2, skirt_circle, Part};
+use super::{pencil, skirt2, skirt_circle, Part};
 use crate::{BuildError, Garment};
 
 /// A skirt class usable as a base or a level, at the given length (cm), without slits.
@@ -20,6 +20,7 @@ fn skirt(
 ) -> Result<Part, BuildError> {
     match class {
         "Skirt2" => skirt2::skirt2(g, body, d, tag, Some(length), rise, false, top_ruffles),
+        "PencilSkirt" => pencil::pencil_skirt(g, body, d, tag, Some(length), rise, false),
         "SkirtCircle" => {
             skirt_circle::skirt_circle(g, body, d, tag, Some(length), rise, false, false)
         }

@@ -4,6 +4,7 @@
 pub mod bands;
 pub mod levels;
 pub mod many_panels;
+pub mod pencil;
 pub mod skirt2;
 pub mod skirt_circle;
 
@@ -72,6 +73,9 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
                 true,
                 b == "AsymmSkirtCircle",
             )?,
+            "PencilSkirt" => {
+                pencil::pencil_skirt(&mut g, body, design, "", None, forced_rise, true)?
+            }
             "SkirtLevels" => levels::skirt_levels(&mut g, body, design, forced_rise)?,
             "SkirtManyPanels" => many_panels::skirt_many_panels(&mut g, body, design, forced_rise)?,
             "Skirt2" => skirt2::skirt2(&mut g, body, design, "", None, forced_rise, true, true)?,
