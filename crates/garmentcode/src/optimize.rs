@@ -185,8 +185,7 @@ fn search_wolfe1(
         if stage == 1 && f <= ftest && g >= 0.0 {
             stage = 2;
         }
-        if (brackt && (stp <= stmin || stp >= stmax))
-            || (brackt && stmax - stmin <= xtol * stmax)
+        if (brackt && (stp <= stmin || stp >= stmax || stmax - stmin <= xtol * stmax))
             || (stp == amax && f <= ftest && g <= gtest)
             || (stp == amin && (f > ftest || g >= gtest))
         {
@@ -247,7 +246,7 @@ fn search_wolfe1(
             stmax = stp + 4.0 * (stp - stx);
         }
         stp = stp.max(amin).min(amax);
-        if (brackt && (stp <= stmin || stp >= stmax)) || (brackt && stmax - stmin <= xtol * stmax) {
+        if brackt && (stp <= stmin || stp >= stmax || stmax - stmin <= xtol * stmax) {
             stp = stx;
         }
     }
