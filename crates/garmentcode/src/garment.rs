@@ -10,6 +10,17 @@ use crate::panel::{euler_xyz_degrees, Panel};
 use crate::sketch::{Shape, Sketch};
 use crate::{BuildError, V3};
 
+/// Which point of two boxes [`Garment::place_by_interface_aligned`] brings together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Align {
+    Center,
+    /// The body's left: the largest x.
+    Left,
+    Right,
+    Top,
+    Bottom,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct Garment {
     pub sketch: Sketch,
@@ -139,14 +150,48 @@ impl Garment {
         target: &Interface,
         gap: f64,
     ) {
+        self.place_by_interface_aligned(panels, own, target, gap, Align::Center);
+    }
+
+    /// As [`Garment::place_by_interface`], aligning the boxes' centres, or their left (+x) or
+    /// right (-x) sides, or their tops or bottoms; the gap runs from the centre of the own
+    /// interface's box away from the centre of the moved panels.
+    pub fn place_by_interface_aligned(
+        &mut self,
+        panels: &[usize],
+        own: &Interface,
+        target: &Interface,
+        gap: f64,
+        align: Align,
+    ) {
         let centre = |b: (V3, V3)| [0, 1, 2].map(|k| 0.5 * (b.0[k] + b.1[k]));
-        let out = centre(self.interface_bbox(target));
-        let me = centre(self.interface_bbox(own));
+        let point = |b: (V3, V3)| {
+            let mut c = centre(b);
+            match align {
+                Align::Center => {}
+                Align::Left => c[0] = b.1[0],
+                Align::Right => c[0] = b.0[0],
+                Align::Top => c[1] = b.1[1],
+                Align::Bottom => c[1] = b.0[1],
+            }
+            c
+        };
+        let out = point(self.interface_bbox(target));
+        let own_box = self.interface_bbox(own);
+        let me = point(own_box);
+        let me_centre = centre(own_box);
         let whole = centre(self.bbox_3d(panels));
-        let dir = [0, 1, 2].map(|k| me[k] - whole[k]);
+        let dir = [0, 1, 2].map(|k| me_centre[k] - whole[k]);
         let n = (dir.iter().map(|x| x * x).sum::<f64>()).sqrt();
         let d = [0, 1, 2].map(|k| out[k] - (me[k] + gap * dir[k] / n));
         self.translate_panels(panels, d);
+    }
+
+    /// GarmentCode's `place_below`: moves `panels` straight down until their top is `gap` below
+    /// the bottom of `above`.
+    pub fn place_below(&mut self, panels: &[usize], above: &[usize], gap: f64) {
+        let (a, b) = (self.bbox_3d(above), self.bbox_3d(panels));
+        self.translate_panels(panels, [0.0, a.0[1] - b.1[1] - gap, 0.0]);
     }
 
     /// The 3-D box of some panels.

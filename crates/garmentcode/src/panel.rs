@@ -167,6 +167,16 @@ impl Panel {
         self.autonorm(sk);
     }
 
+    /// Mirrors the panel across the world plane x = 0 (GarmentCode's `mirror`): the outline
+    /// x -> -x (features flip), translation x negated, the 2nd and 3rd XYZ Euler angles negated.
+    pub fn mirror(&mut self, sk: &mut Sketch) {
+        sk.reflect_seq(&self.edges, [0.0, 0.0], [0.0, 1.0]);
+        self.translation[0] = -self.translation[0];
+        let [a, b, c] = euler_xyz_degrees(&self.rotation);
+        self.rotation = mat_mul(&mat_mul(&rot_x(a), &rot_y(-b)), &rot_z(-c));
+        self.autonorm(sk);
+    }
+
     /// Moves the local origin to `p` (GarmentCode's `set_pivot`): the vertices shift by
     /// `trunc(p)` only (Python's int()), while with `replicate` the translation moves by the
     /// exact image of p: the panel moves by the fractional part, as GarmentCode's does.

@@ -2,8 +2,10 @@
 //! into a [`Garment`] and returns the [`Part`] it made.
 
 pub mod bands;
+pub mod cuffs;
 pub mod levels;
 pub mod many_panels;
+pub mod pants;
 pub mod pencil;
 pub mod skirt2;
 pub mod skirt_circle;
@@ -73,6 +75,7 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
                 true,
                 b == "AsymmSkirtCircle",
             )?,
+            "Pants" => pants::pants(&mut g, body, design, forced_rise)?,
             "PencilSkirt" => {
                 pencil::pencil_skirt(&mut g, body, design, "", None, forced_rise, true)?
             }
