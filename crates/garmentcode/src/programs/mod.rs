@@ -3,6 +3,7 @@
 
 pub mod bands;
 pub mod cuffs;
+pub mod godet;
 pub mod levels;
 pub mod many_panels;
 pub mod pants;
@@ -75,6 +76,7 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
                 true,
                 b == "AsymmSkirtCircle",
             )?,
+            "GodetSkirt" => godet::godet_skirt(&mut g, body, design, forced_rise)?,
             "Pants" => pants::pants(&mut g, body, design, forced_rise)?,
             "PencilSkirt" => {
                 pencil::pencil_skirt(&mut g, body, design, "", None, forced_rise, true)?
