@@ -64,6 +64,8 @@ pub struct StagesConfig {
     #[serde(default)]
     pub measurements: garmentgen_stage_measurements::MeasurementsParams,
     #[serde(default)]
+    pub patterns: garmentgen_stage_patterns::PatternsParams,
+    #[serde(default)]
     pub meshes: garmentgen_stage_meshes::MeshesParams,
     #[serde(default)]
     pub drapes: garmentgen_stage_drapes::DrapesParams,

@@ -8,6 +8,7 @@ use garmentgen_stage_bodies::BodiesStage;
 use garmentgen_stage_drapes::DrapesStage;
 use garmentgen_stage_measurements::MeasurementsStage;
 use garmentgen_stage_meshes::MeshesStage;
+use garmentgen_stage_patterns::PatternsStage;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -18,6 +19,8 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         .with_context(|| cfg.source.clone())?;
     let measurements = MeasurementsStage::new(cfg.config.stages.measurements.clone())
         .with_context(|| cfg.source.clone())?;
+    let patterns = PatternsStage::new(cfg.config.stages.patterns.clone(), base)
+        .with_context(|| cfg.source.clone())?;
     let meshes = MeshesStage::new(cfg.config.stages.meshes.clone(), base)
         .with_context(|| cfg.source.clone())?;
     let drapes =
@@ -25,6 +28,7 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     Ok(vec![
         Arc::new(bodies),
         Arc::new(measurements),
+        Arc::new(patterns),
         Arc::new(meshes),
         Arc::new(drapes),
     ])

@@ -5,6 +5,7 @@
 //! matching that splits edges so that seams meet vertex to vertex, and the garment programs
 //! built on them. Everything is in centimetres and the panel's 2-D frame (x right, y up).
 
+pub mod checks;
 pub mod curve;
 pub mod garment;
 pub mod interface;
@@ -12,6 +13,7 @@ pub mod operators;
 pub mod optimize;
 pub mod panel;
 pub mod programs;
+pub mod sampling;
 pub mod sketch;
 
 pub use garment::Garment;

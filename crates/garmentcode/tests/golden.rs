@@ -170,6 +170,15 @@ fn ported_programs_match_garmentcode() {
             Err(e) => failures.push(format!("{case}: {e}")),
             Ok((mut garment, length)) => {
                 let ours = garment.assemble().unwrap();
+                // GarmentCode's own verdict on self-intersection
+                let crossing =
+                    !garmentgen_garmentcode::checks::self_intersecting_panels(&ours).is_empty();
+                if crossing != g["self_intersecting"].as_bool().unwrap() {
+                    failures.push(format!(
+                        "{case}: self-intersecting {crossing}, GarmentCode says {}",
+                        g["self_intersecting"]
+                    ));
+                }
                 let (problems, worst) = compare(&ours, &theirs);
                 let want_len = g["total_length"].as_f64().unwrap();
                 if !problems.is_empty() || worst > 0.5 || (length - want_len).abs() > 0.5 {

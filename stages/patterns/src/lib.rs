@@ -1,0 +1,375 @@
+//! The patterns stage: each sample is one design drawn from GarmentCode's design space
+//! (GarmentCodeData's sampler: defaults with their probability, else uniform), rejected and
+//! redrawn until it passes GarmentCodeData's checks, and fitted to the neutral (mean) body and to
+//! one random body of the dataset: the garment programs rerun with each body's measurements.
+
+use anyhow::{bail, Context};
+use garmentgen_core::stage::{
+    sample_seed, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan,
+    SampleRef, Stage, TableSpec,
+};
+use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
+use garmentgen_design::{BodyParams, DesignSpace, Kind, Value as DValue};
+use garmentgen_garmentcode::sampling::{garment_type, sample_valid, Fitted, Reject};
+use garmentgen_pattern::geometry::{outline, signed_area};
+use garmentgen_pattern::Specification;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// GarmentCodeData's default design space (data/design_space/default.yaml).
+pub const DEFAULT_SPACE: &str = include_str!("../../../data/design_space/default.yaml");
+
+/// `[stages.patterns]` in pipeline.toml.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PatternsParams {
+    /// "embedded" (GarmentCodeData's default space) or a design-space YAML in GarmentCode's
+    /// format, relative to pipeline.toml.
+    pub design_space: String,
+    /// Designs drawn per sample before it is recorded as failed (GarmentCodeData: 100).
+    pub max_attempts: usize,
+    /// Resolution of the pattern drawings.
+    pub png_px_per_cm: f64,
+}
+
+impl Default for PatternsParams {
+    fn default() -> Self {
+        Self {
+            design_space: "embedded".into(),
+            max_attempts: 100,
+            png_px_per_cm: 3.0,
+        }
+    }
+}
+
+pub struct PatternsStage {
+    params: PatternsParams,
+    space: DesignSpace,
+    /// Column names of the rejection counts and of the design parameters (made once: the
+    /// table's column names are static strings).
+    reject_columns: Vec<&'static str>,
+    design_columns: Vec<&'static str>,
+    /// The design space file's text, hashed into every sample's fingerprint.
+    space_text: String,
+}
+
+impl PatternsStage {
+    pub fn new(params: PatternsParams, base: &Path) -> anyhow::Result<Self> {
+        if params.max_attempts == 0 {
+            bail!("stages.patterns.max_attempts: must be at least 1");
+        }
+        let (text, name) = if params.design_space == "embedded" {
+            (
+                DEFAULT_SPACE.to_string(),
+                "data/design_space/default.yaml".to_string(),
+            )
+        } else {
+            let path = base.join(&params.design_space);
+            (
+                std::fs::read_to_string(&path)
+                    .with_context(|| format!("stages.patterns.design_space: {}", path.display()))?,
+                path.display().to_string(),
+            )
+        };
+        let space = DesignSpace::from_yaml(&text, &name)?;
+        let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+        Ok(Self {
+            params,
+            reject_columns: Reject::ALL
+                .iter()
+                .map(|r| leak(format!("rejected_{r}")))
+                .collect(),
+            design_columns: space
+                .leaves
+                .iter()
+                .map(|l| leak(format!("design.{}", l.path)))
+                .collect(),
+            space,
+            space_text: text,
+        })
+    }
+}
+
+/// Total panel area of a specification (cm², from the exact edge curves).
+fn area(spec: &Specification) -> f64 {
+    spec.pattern
+        .panels
+        .iter()
+        .filter_map(|(n, p)| outline(n, p, 32).ok())
+        .map(|o| signed_area(&o).abs())
+        .sum()
+}
+
+fn body(ctx: &SampleContext, sample: &str) -> anyhow::Result<BodyParams> {
+    let path = ctx.input_file(
+        &SampleRef {
+            stage: "measurements".into(),
+            sample: sample.into(),
+        },
+        "measurements.yaml",
+    );
+    let text = std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
+    Ok(BodyParams::from_yaml(&text, &path.display().to_string())?)
+}
+
+fn design_column(kind: Kind) -> T {
+    match kind {
+        Kind::Float => T::F64,
+        Kind::Int => T::I64,
+        Kind::Bool => T::Bool,
+        Kind::Select | Kind::SelectNull => T::Str,
+    }
+}
+
+impl Stage for PatternsStage {
+    fn name(&self) -> &'static str {
+        "patterns"
+    }
+    fn code_version(&self) -> &'static str {
+        "patterns-1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["measurements"]
+    }
+    fn params(&self) -> serde_json::Value {
+        json!({
+            "design_space": garmentgen_core::artifact::hash_bytes(self.space_text.as_bytes()),
+            "max_attempts": self.params.max_attempts,
+            "png_px_per_cm": self.params.png_px_per_cm,
+        })
+    }
+    fn table(&self) -> TableSpec {
+        let mut columns = vec![
+            ColumnSpec::new("sample_id", T::Str, "", "design id"),
+            ColumnSpec::new(
+                "garment_type",
+                T::Str,
+                "",
+                "GarmentCodeData's type: upper_garment, dress, jumpsuit, skirt or pants",
+            ),
+            ColumnSpec::new(
+                "upper",
+                T::Str,
+                "",
+                "upper garment class (Shirt, FittedShirt) or null",
+            ),
+            ColumnSpec::new(
+                "waistband",
+                T::Str,
+                "",
+                "waistband class (StraightWB, FittedWB) or null",
+            ),
+            ColumnSpec::new("bottom", T::Str, "", "lower garment class or null"),
+            ColumnSpec::new(
+                "random_body",
+                T::Str,
+                "",
+                "the measurements sample the second fit was made for",
+            ),
+            ColumnSpec::new(
+                "panels",
+                T::I64,
+                "",
+                "panel count (the same on both bodies)",
+            ),
+            ColumnSpec::new("stitches", T::I64, "", "stitch count on the neutral body"),
+            ColumnSpec::new(
+                "area_mean_cm2",
+                T::F64,
+                "cm²",
+                "total panel area fitted to the neutral body",
+            ),
+            ColumnSpec::new(
+                "area_random_cm2",
+                T::F64,
+                "cm²",
+                "total panel area fitted to the random body",
+            ),
+            ColumnSpec::new(
+                "length_mean_cm",
+                T::F64,
+                "cm",
+                "GarmentCode's total length on the neutral body (checked against the floor)",
+            ),
+            ColumnSpec::new(
+                "length_random_cm",
+                T::F64,
+                "cm",
+                "the same on the random body",
+            ),
+            ColumnSpec::new(
+                "attempts",
+                T::I64,
+                "",
+                "designs drawn until this one passed",
+            ),
+        ];
+        for &name in &self.reject_columns {
+            columns.push(ColumnSpec::new(
+                name,
+                T::I64,
+                "",
+                "designs drawn for this sample and rejected for this reason",
+            ));
+        }
+        for (&name, leaf) in self.design_columns.iter().zip(&self.space.leaves) {
+            columns.push(ColumnSpec::new(
+                name,
+                design_column(leaf.kind),
+                "",
+                "design parameter (GarmentCode's design space)",
+            ));
+        }
+        TableSpec {
+            file: "designs.parquet",
+            columns,
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![
+            FileSpec { name: "design_params.yaml", doc: "the design: GarmentCode's design-space YAML with the drawn values as `v`, full precision" },
+            FileSpec { name: "specification_mean.json", doc: "the sewing pattern fitted to the neutral body (GarmentCode's specification JSON, cm)" },
+            FileSpec { name: "specification_random.json", doc: "the sewing pattern fitted to the random body" },
+            FileSpec { name: "pattern_mean.svg", doc: "the neutral-body pattern drawn flat, with panel names" },
+            FileSpec { name: "pattern_mean.png", doc: "the same as an image (png_px_per_cm), without text" },
+            FileSpec { name: "pattern_random.svg", doc: "the random-body pattern drawn flat" },
+            FileSpec { name: "pattern_random.png", doc: "the same as an image" },
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        let bodies = (ctx.upstream_samples)("measurements");
+        if !bodies.iter().any(|b| b == "mean") {
+            return Ok(Vec::new()); // waits for the neutral body
+        }
+        let others: Vec<&String> = bodies.iter().filter(|b| *b != "mean").collect();
+        Ok((0..ctx.dataset_size)
+            .map(|i| {
+                let id = format!("design_{i:05}");
+                let seed = sample_seed(ctx.seed, "patterns", &id);
+                // the second body, drawn from the sample's own seed
+                let random = if others.is_empty() {
+                    "mean".to_string()
+                } else {
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6f74_6865_725f_626f);
+                    others[rng.random_range(0..others.len())].clone()
+                };
+                let mut inputs = vec![SampleRef {
+                    stage: "measurements".into(),
+                    sample: "mean".into(),
+                }];
+                if random != "mean" {
+                    inputs.push(SampleRef {
+                        stage: "measurements".into(),
+                        sample: random.clone(),
+                    });
+                }
+                SamplePlan {
+                    id,
+                    inputs,
+                    params: json!({"seed": seed, "random_body": random}),
+                }
+            })
+            .collect())
+    }
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let seed = sample.params["seed"].as_u64().context("seed")?;
+        let random = sample.params["random_body"]
+            .as_str()
+            .context("random_body")?
+            .to_string();
+        let neutral = body(ctx, "mean")?;
+        let other = if random == "mean" {
+            neutral.clone()
+        } else {
+            body(ctx, &random)?
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let result = sample_valid(
+            &self.space,
+            &neutral,
+            &other,
+            &mut rng,
+            self.params.max_attempts,
+        )
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let Some(acc) = result.accepted else {
+            bail!(
+                "no valid design in {} attempts: {:?}{}",
+                result.attempts,
+                result.rejections,
+                result
+                    .last_error
+                    .map(|e| format!("; last build error: {e}"))
+                    .unwrap_or_default()
+            );
+        };
+        let d = &acc.design;
+        let mut files = vec![OutputFile {
+            name: "design_params.yaml".into(),
+            bytes: self.space.to_yaml(Some(d)).into_bytes(),
+        }];
+        for (tag, fitted) in [("mean", &acc.neutral), ("random", &acc.other)] {
+            let Fitted { spec, .. } = fitted;
+            files.push(OutputFile {
+                name: format!("specification_{tag}.json"),
+                bytes: spec.to_json().into_bytes(),
+            });
+            files.push(OutputFile {
+                name: format!("pattern_{tag}.svg"),
+                bytes: garmentgen_pattern::draw::svg(spec)?.into_bytes(),
+            });
+            files.push(OutputFile {
+                name: format!("pattern_{tag}.png"),
+                bytes: garmentgen_pattern::draw::png(spec, self.params.png_px_per_cm)?,
+            });
+        }
+        let mut row = Row::new();
+        let s = |v: Option<&str>| v.map_or(Value::Null, |x| Value::Str(x.into()));
+        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
+        row.insert("garment_type".into(), Value::Str(garment_type(d)?.into()));
+        row.insert("upper".into(), s(d.class("meta.upper")?));
+        row.insert("waistband".into(), s(d.class("meta.wb")?));
+        row.insert("bottom".into(), s(d.class("meta.bottom")?));
+        row.insert("random_body".into(), Value::Str(random));
+        row.insert(
+            "panels".into(),
+            Value::I64(acc.neutral.spec.pattern.panels.len() as i64),
+        );
+        row.insert(
+            "stitches".into(),
+            Value::I64(acc.neutral.spec.pattern.stitches.len() as i64),
+        );
+        row.insert("area_mean_cm2".into(), Value::F64(area(&acc.neutral.spec)));
+        row.insert("area_random_cm2".into(), Value::F64(area(&acc.other.spec)));
+        row.insert("length_mean_cm".into(), Value::F64(acc.neutral.length));
+        row.insert("length_random_cm".into(), Value::F64(acc.other.length));
+        row.insert("attempts".into(), Value::I64(result.attempts as i64));
+        for r in Reject::ALL {
+            let n = result.rejections.get(r).copied().unwrap_or(0);
+            row.insert(format!("rejected_{r}"), Value::I64(n as i64));
+        }
+        for leaf in &self.space.leaves {
+            let v = d.get(&leaf.path).cloned().unwrap_or(DValue::Null);
+            let cell = match (leaf.kind, &v) {
+                (_, DValue::Null) => Value::Null,
+                (Kind::Float, v) => Value::F64(v.as_f64().unwrap_or(f64::NAN)),
+                (Kind::Int, v) => Value::I64(v.as_f64().unwrap_or(0.0) as i64),
+                (Kind::Bool, v) => Value::Bool(v.as_bool().unwrap_or(false)),
+                (_, v) => Value::Str(match v {
+                    DValue::Str(s) => s.clone(),
+                    other => other.to_yaml(),
+                }),
+            };
+            row.insert(format!("design.{}", leaf.path), cell);
+        }
+        Ok(SampleOutput { files, row })
+    }
+}
+
+/// The resolved design-space file, for messages.
+pub fn design_space_path(params: &PatternsParams, base: &Path) -> Option<PathBuf> {
+    (params.design_space != "embedded").then(|| base.join(&params.design_space))
+}
