@@ -359,3 +359,63 @@ pub fn bench_accuracy(
     let png = garmentgen_render::png_bytes(tw, th, &img).map_err(anyhow::Error::msg)?;
     Ok((table, png))
 }
+
+/// Designs per second on one thread (see `garmentgen bench patterns`).
+pub fn bench_patterns(
+    designs: usize,
+    neutral: &std::path::Path,
+    other: &std::path::Path,
+    seed: u64,
+) -> anyhow::Result<String> {
+    use anyhow::Context;
+    use garmentgen_design::{BodyParams, DesignSpace};
+    use garmentgen_garmentcode::sampling::{garment_type, sample_valid};
+    use rand::SeedableRng;
+    let read = |p: &std::path::Path| -> anyhow::Result<BodyParams> {
+        let text = std::fs::read_to_string(p).with_context(|| p.display().to_string())?;
+        Ok(BodyParams::from_yaml(&text, &p.display().to_string())?)
+    };
+    let (a, b) = (read(neutral)?, read(other)?);
+    let space = DesignSpace::from_yaml(garmentgen_stage_patterns::DEFAULT_SPACE, "embedded")?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut attempts = 0usize;
+    let mut rejections: std::collections::BTreeMap<&str, usize> = Default::default();
+    let mut types: std::collections::BTreeMap<&str, usize> = Default::default();
+    let mut failed = 0usize;
+    let t = Instant::now();
+    for _ in 0..designs {
+        let r = sample_valid(&space, &a, &b, &mut rng, 100).map_err(|e| anyhow::anyhow!(e))?;
+        attempts += r.attempts;
+        for (k, v) in r.rejections {
+            *rejections.entry(k).or_default() += v;
+        }
+        match r.accepted {
+            Some(acc) => *types.entry(garment_type(&acc.design)?).or_default() += 1,
+            None => failed += 1,
+        }
+    }
+    let secs = t.elapsed().as_secs_f64();
+    let mut out = format!(
+        "patterns: {designs} designs ({failed} without a valid draw in 100), {attempts} draws, one thread\n\
+         {:.0} accepted designs per second ({:.2} ms each, two bodies, checks included); {:.0} draws per second\n\
+         acceptance: {:.1} % of draws\n\nrejections (share of draws):\n",
+        (designs - failed) as f64 / secs,
+        secs * 1e3 / designs as f64,
+        attempts as f64 / secs,
+        100.0 * (designs - failed) as f64 / attempts.max(1) as f64
+    );
+    for (k, v) in &rejections {
+        out.push_str(&format!(
+            "  {k}: {v} ({:.1} %)\n",
+            100.0 * *v as f64 / attempts as f64
+        ));
+    }
+    out.push_str("\ngarment types (accepted):\n");
+    for (k, v) in &types {
+        out.push_str(&format!(
+            "  {k}: {v} ({:.1} %)\n",
+            100.0 * *v as f64 / (designs - failed).max(1) as f64
+        ));
+    }
+    Ok(out)
+}

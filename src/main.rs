@@ -125,6 +125,26 @@ enum BenchTarget {
         #[arg(long, default_value_t = 5)]
         repeats: usize,
     },
+    /// Designs per second on one thread: drawn from the embedded design space, checked, and
+    /// fitted to two bodies (GarmentCode body YAMLs), rejected ones redrawn; with the
+    /// acceptance rate, the rejection reasons and the garment types.
+    Patterns {
+        /// Accepted designs to make.
+        #[arg(long, default_value_t = 1000)]
+        designs: usize,
+        #[arg(
+            long,
+            default_value = "../shared/reference/garmentcode/bodies/mean_all.yaml"
+        )]
+        neutral: PathBuf,
+        #[arg(
+            long,
+            default_value = "../shared/reference/garmentcode/bodies/mean_female.yaml"
+        )]
+        other: PathBuf,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 fn main() {
@@ -245,6 +265,21 @@ fn real_main() -> anyhow::Result<()> {
             what: BenchTarget::Meshes { folder, repeats },
         } => {
             print!("{}", garmentgen::bench::bench_meshes(folder, *repeats)?);
+            return Ok(());
+        }
+        Command::Bench {
+            what:
+                BenchTarget::Patterns {
+                    designs,
+                    neutral,
+                    other,
+                    seed,
+                },
+        } => {
+            print!(
+                "{}",
+                garmentgen::bench::bench_patterns(*designs, neutral, other, *seed)?
+            );
             return Ok(());
         }
         _ => {}
