@@ -10,13 +10,13 @@ use garmentgen_design::DesignSpace;
 use garmentgen_pattern::Specification;
 use std::time::Duration;
 
-fn run(dir: &std::path::Path, size: usize) -> std::path::PathBuf {
+fn run(dir: &std::path::Path, size: usize, target: &str) -> std::path::PathBuf {
     let text = format!("[dataset]\nsize = {size}\nseed = 7\nout = \"ds\"\n");
     std::fs::write(dir.join("pipeline.toml"), text).unwrap();
     let cfg = load_config(Some(&dir.join("pipeline.toml"))).unwrap();
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
-        targets: vec!["patterns".into()],
+        targets: vec![target.into()],
         dry_run: false,
         retry_failed: false,
         jobs: 2,
@@ -31,7 +31,7 @@ fn run(dir: &std::path::Path, size: usize) -> std::path::PathBuf {
 #[test]
 fn designs_are_sampled_fitted_and_reproducible() {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let root = run(a.path(), 6);
+    let root = run(a.path(), 6, "meshes");
     let df = read_parquet(&root.join("patterns/designs.parquet")).unwrap();
     assert_eq!(df.height(), 6);
     let space =
@@ -95,8 +95,15 @@ fn designs_are_sampled_fitted_and_reproducible() {
     let col = df.column("attempts").unwrap().i64().unwrap();
     let attempts: i64 = (0..df.height()).map(|i| col.get(i).unwrap()).sum();
     assert!(attempts >= 6);
+    // the meshes stage meshes every design on both of its bodies, each in one piece
+    let meshes = read_parquet(&root.join("meshes/meshes.parquet")).unwrap();
+    assert_eq!(meshes.height(), 12);
+    let pieces = meshes.column("components").unwrap().i64().unwrap();
+    assert!((0..12).all(|i| pieces.get(i) == Some(1)));
+    let bodies = meshes.column("body").unwrap().str().unwrap();
+    assert!((0..12).any(|i| bodies.get(i) != Some("bodies/mean")));
     // same seed, same dataset
-    let root_b = run(b.path(), 6);
+    let root_b = run(b.path(), 6, "patterns");
     for id in ["design_00000", "design_00005"] {
         for f in [
             "design_params.yaml",

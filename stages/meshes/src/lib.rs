@@ -1,5 +1,5 @@
-//! The meshes stage: every GarmentCode specification of the configured folders (and, once it
-//! exists, of the patterns stage) becomes a box mesh: an OBJ in centimetres with UVs, per-vertex
+//! The meshes stage: every GarmentCode specification of the configured folders and every
+//! design of the patterns stage (fitted to the neutral and to its random body) becomes a box mesh: an OBJ in centimetres with UVs, per-vertex
 //! and per-face labels, the rest length of every edge, and flat drawings of the pattern.
 
 use anyhow::{bail, Context};
@@ -243,7 +243,7 @@ impl Stage for MeshesStage {
         "meshes-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
-        &["bodies"]
+        &["bodies", "patterns"]
     }
     fn params(&self) -> serde_json::Value {
         json!({
@@ -314,41 +314,91 @@ impl Stage for MeshesStage {
                 params: json!({"spec": f.path.display().to_string(), "spec_hash": f.hash, "body": body}),
             });
         }
+        // every design of the patterns stage, fitted to the neutral and to its random body
+        for design in (ctx.upstream_samples)("patterns") {
+            for tag in ["mean", "random"] {
+                plans.push(SamplePlan {
+                    id: format!("{design}_{tag}"),
+                    inputs: vec![SampleRef {
+                        stage: "patterns".into(),
+                        sample: design.clone(),
+                    }],
+                    params: json!({"patterns": design, "tag": tag}),
+                });
+            }
+        }
         Ok(plans)
     }
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
-        let f = self
-            .files
-            .iter()
-            .find(|f| f.id == sample.id)
-            .context("specification vanished from the plan")?;
-        let text =
-            std::fs::read_to_string(&f.path).with_context(|| f.path.display().to_string())?;
-        let spec = Specification::from_json(&text)
-            .with_context(|| format!("{}: not a GarmentCode specification", f.path.display()))?;
         let params = BoxMeshParams {
             resolution_cm: self.params.resolution_cm,
             min_angle_deg: self.params.min_angle_deg,
             refine: true,
         };
-        let mesh = box_mesh(&spec, &params).with_context(|| f.path.display().to_string())?;
+        // the specification and the body it was fitted to: a design of the patterns stage, or
+        // a file of a source folder
+        let (text, spec_path, body_source) = if let Some(design) = sample.params.get("patterns") {
+            let design = design.as_str().context("patterns")?;
+            let tag = sample.params["tag"].as_str().context("tag")?;
+            let input = SampleRef {
+                stage: "patterns".into(),
+                sample: design.into(),
+            };
+            let path = ctx.input_file(&input, &format!("specification_{tag}.json"));
+            let bodies_path = ctx.input_file(&input, "bodies.json");
+            let bodies: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(&bodies_path)
+                    .with_context(|| bodies_path.display().to_string())?,
+            )
+            .with_context(|| bodies_path.display().to_string())?;
+            let body = bodies[tag]
+                .as_str()
+                .with_context(|| format!("{}: no body for {tag}", bodies_path.display()))?
+                .to_string();
+            let text =
+                std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
+            (
+                text,
+                format!("patterns/{design}/specification_{tag}.json"),
+                Err(body),
+            )
+        } else {
+            let f = self
+                .files
+                .iter()
+                .find(|f| f.id == sample.id)
+                .context("specification vanished from the plan")?;
+            let text =
+                std::fs::read_to_string(&f.path).with_context(|| f.path.display().to_string())?;
+            (text, f.path.display().to_string(), Ok(f.source))
+        };
+        let spec = Specification::from_json(&text)
+            .with_context(|| format!("{spec_path}: not a GarmentCode specification"))?;
+        let mesh = box_mesh(&spec, &params).with_context(|| spec_path.clone())?;
         ctx.check_cancelled()?;
-        let (body, body_name, body_json) = match &self.bodies[f.source] {
-            Some((obj, seg, _)) => (
-                load_body(obj, seg.as_deref())?,
-                obj.display().to_string(),
-                json!({"obj": obj.display().to_string(), "segmentation": seg.as_ref().map(|s| s.display().to_string()), "in_dataset": false}),
-            ),
-            None => {
-                let input = sample.inputs.first().context("no body for the pattern")?;
-                let obj = ctx.input_file(input, "body.obj");
-                let seg = ctx.input_file(input, "segmentation_ggg.json");
-                (
-                    load_body(&obj, Some(&seg))?,
-                    "bodies/mean".to_string(),
-                    json!({"obj": "bodies/mean/body.obj", "segmentation": "bodies/mean/segmentation_ggg.json", "in_dataset": true}),
-                )
-            }
+        let in_dataset = |id: &str| -> anyhow::Result<(LabelledBody, String, serde_json::Value)> {
+            let obj = ctx.root.join("bodies").join(id).join("body.obj");
+            let seg = ctx
+                .root
+                .join("bodies")
+                .join(id)
+                .join("segmentation_ggg.json");
+            Ok((
+                load_body(&obj, Some(&seg))?,
+                format!("bodies/{id}"),
+                json!({"obj": format!("bodies/{id}/body.obj"), "segmentation": format!("bodies/{id}/segmentation_ggg.json"), "in_dataset": true}),
+            ))
+        };
+        let (body, body_name, body_json) = match body_source {
+            Err(id) => in_dataset(&id)?,
+            Ok(source) => match &self.bodies[source] {
+                Some((obj, seg, _)) => (
+                    load_body(obj, seg.as_deref())?,
+                    obj.display().to_string(),
+                    json!({"obj": obj.display().to_string(), "segmentation": seg.as_ref().map(|s| s.display().to_string()), "in_dataset": false}),
+                ),
+                None => in_dataset("mean")?,
+            },
         };
         let vparts = vertex_body_parts(&mesh, Some(&body));
         let fparts = face_body_parts(&mesh, &vparts);
@@ -410,7 +460,7 @@ impl Stage for MeshesStage {
             })
             .collect();
         let header = vec![
-            format!("garmentgen box mesh of {} (cm, y up)", f.path.display()),
+            format!("garmentgen box mesh of {spec_path} (cm, y up)"),
             format!("{} panels: {}", names.len(), names.join(", ")),
         ];
         let obj = write_obj_with_uvs(
@@ -432,7 +482,7 @@ impl Stage for MeshesStage {
         };
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(sample.id.clone()));
-        row.insert("spec_file".into(), Value::Str(f.path.display().to_string()));
+        row.insert("spec_file".into(), Value::Str(spec_path.clone()));
         row.insert("body".into(), Value::Str(body_name));
         row.insert("vertices".into(), Value::I64(mesh.positions.len() as i64));
         row.insert("edges".into(), Value::I64(edges as i64));

@@ -231,6 +231,7 @@ impl Stage for PatternsStage {
     fn files(&self) -> Vec<FileSpec> {
         vec![
             FileSpec { name: "design_params.yaml", doc: "the design: GarmentCode's design-space YAML with the drawn values as `v`, full precision" },
+            FileSpec { name: "bodies.json", doc: "the bodies the two fits were made for: `{\"mean\": \"mean\", \"random\": <bodies sample id>}`" },
             FileSpec { name: "specification_mean.json", doc: "the sewing pattern fitted to the neutral body (GarmentCode's specification JSON, cm)" },
             FileSpec { name: "specification_random.json", doc: "the sewing pattern fitted to the random body" },
             FileSpec { name: "pattern_mean.svg", doc: "the neutral-body pattern drawn flat, with panel names" },
@@ -307,10 +308,16 @@ impl Stage for PatternsStage {
             );
         };
         let d = &acc.design;
-        let mut files = vec![OutputFile {
-            name: "design_params.yaml".into(),
-            bytes: self.space.to_yaml(Some(d)).into_bytes(),
-        }];
+        let mut files = vec![
+            OutputFile {
+                name: "design_params.yaml".into(),
+                bytes: self.space.to_yaml(Some(d)).into_bytes(),
+            },
+            OutputFile {
+                name: "bodies.json".into(),
+                bytes: serde_json::to_vec_pretty(&json!({"mean": "mean", "random": random}))?,
+            },
+        ];
         for (tag, fitted) in [("mean", &acc.neutral), ("random", &acc.other)] {
             let Fitted { spec, .. } = fitted;
             files.push(OutputFile {
@@ -333,7 +340,7 @@ impl Stage for PatternsStage {
         row.insert("upper".into(), s(d.class("meta.upper")?));
         row.insert("waistband".into(), s(d.class("meta.wb")?));
         row.insert("bottom".into(), s(d.class("meta.bottom")?));
-        row.insert("random_body".into(), Value::Str(random));
+        row.insert("random_body".into(), Value::Str(random.clone()));
         row.insert(
             "panels".into(),
             Value::I64(acc.neutral.spec.pattern.panels.len() as i64),
