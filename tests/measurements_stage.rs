@@ -11,7 +11,7 @@ use std::time::Duration;
 
 fn opts() -> RunOptions {
     RunOptions {
-        targets: vec![],
+        targets: vec!["measurements".into()],
         dry_run: false,
         retry_failed: false,
         jobs: 2,

@@ -348,7 +348,7 @@ fn kill_9_loses_only_samples_in_flight() {
         }
     }
     let out = Command::new(bin())
-        .args(["--config", cfg_path.to_str().unwrap(), "run"])
+        .args(["--config", cfg_path.to_str().unwrap(), "run", "bodies"])
         .output()
         .unwrap();
     assert!(
@@ -450,7 +450,12 @@ fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
     );
     let cfg = config(dir.path(), 10, &extra);
     let p = build_pipeline(&cfg, None).unwrap();
-    let s = p.run(&opts()).unwrap();
+    let s = p
+        .run(&RunOptions {
+            targets: vec!["measurements".into()],
+            ..opts()
+        })
+        .unwrap();
     assert_eq!(
         get(&s, "bodies").done,
         3,
