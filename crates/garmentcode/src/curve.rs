@@ -1,5 +1,7 @@
-//! Curves in absolute panel coordinates: evaluation, arc length (adaptive Gauss–Legendre),
-//! the parameter at a given length, and splitting.
+//! 2-D vector helpers, edge-relative coordinates and GarmentCode's circular-arc conventions.
+//! The curves themselves are the pattern crate's [`Curve`].
+
+pub use garmentgen_pattern::geometry::{rel_to_abs, Curve};
 
 use crate::P2;
 
@@ -29,12 +31,6 @@ pub fn rot90(a: P2) -> P2 {
     [-a[1], a[0]]
 }
 
-/// Edge-relative to absolute: `S + x e + y rot90(e)` with `e = E - S`.
-pub fn rel_to_abs(s: P2, e: P2, p: P2) -> P2 {
-    let d = sub(e, s);
-    add(s, add(scale(d, p[0]), scale(rot90(d), p[1])))
-}
-
 /// Absolute to edge-relative.
 pub fn abs_to_rel(s: P2, e: P2, p: P2) -> P2 {
     let d = sub(e, s);
@@ -43,225 +39,9 @@ pub fn abs_to_rel(s: P2, e: P2, p: P2) -> P2 {
     [dot(q, d) / l2, cross(d, q) / l2]
 }
 
-/// One curve, parameter t in [0, 1].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Seg {
-    Line(P2, P2),
-    Quad(P2, P2, P2),
-    Cubic(P2, P2, P2, P2),
-    /// Centre, radius, start angle, signed sweep (radians, positive counter-clockwise);
-    /// uniform in angle, hence in arc length.
-    Arc {
-        centre: P2,
-        radius: f64,
-        start: f64,
-        sweep: f64,
-    },
-}
-
-/// 10-point Gauss–Legendre nodes and weights on [-1, 1].
-const GL: [(f64, f64); 5] = [
-    (0.148_874_338_981_631_2, 0.295_524_224_714_752_9),
-    (0.433_395_394_129_247_2, 0.269_266_719_309_996_4),
-    (0.679_409_568_299_024_4, 0.219_086_362_515_982_04),
-    (0.865_063_366_688_984_5, 0.149_451_349_150_580_6),
-    (0.973_906_528_517_171_7, 0.066_671_344_308_688_14),
-];
-
-impl Seg {
-    pub fn start(&self) -> P2 {
-        self.point(0.0)
-    }
-    pub fn end(&self) -> P2 {
-        self.point(1.0)
-    }
-
-    pub fn point(&self, t: f64) -> P2 {
-        match *self {
-            Seg::Line(a, b) => lerp(a, b, t),
-            Seg::Quad(a, c, b) => lerp(lerp(a, c, t), lerp(c, b, t), t),
-            Seg::Cubic(a, c1, c2, b) => {
-                let (p, q, r) = (lerp(a, c1, t), lerp(c1, c2, t), lerp(c2, b, t));
-                lerp(lerp(p, q, t), lerp(q, r, t), t)
-            }
-            Seg::Arc {
-                centre,
-                radius,
-                start,
-                sweep,
-            } => {
-                let a = start + t * sweep;
-                [centre[0] + radius * a.cos(), centre[1] + radius * a.sin()]
-            }
-        }
-    }
-
-    pub fn derivative(&self, t: f64) -> P2 {
-        match *self {
-            Seg::Line(a, b) => sub(b, a),
-            Seg::Quad(a, c, b) => add(scale(sub(c, a), 2.0 * (1.0 - t)), scale(sub(b, c), 2.0 * t)),
-            Seg::Cubic(a, c1, c2, b) => {
-                let u = 1.0 - t;
-                add(
-                    add(
-                        scale(sub(c1, a), 3.0 * u * u),
-                        scale(sub(c2, c1), 6.0 * u * t),
-                    ),
-                    scale(sub(b, c2), 3.0 * t * t),
-                )
-            }
-            Seg::Arc {
-                radius,
-                start,
-                sweep,
-                ..
-            } => {
-                let a = start + t * sweep;
-                [-radius * sweep * a.sin(), radius * sweep * a.cos()]
-            }
-        }
-    }
-
-    fn speed_integral(&self, t0: f64, t1: f64) -> f64 {
-        let (m, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
-        GL.iter()
-            .map(|&(x, w)| {
-                w * (norm(self.derivative(m - h * x)) + norm(self.derivative(m + h * x)))
-            })
-            .sum::<f64>()
-            * h
-    }
-
-    fn adaptive(&self, t0: f64, t1: f64, whole: f64, depth: u32) -> f64 {
-        let m = 0.5 * (t0 + t1);
-        let (a, b) = (self.speed_integral(t0, m), self.speed_integral(m, t1));
-        if depth == 0 || (a + b - whole).abs() <= 1e-12 * (1.0 + whole.abs()) {
-            a + b
-        } else {
-            self.adaptive(t0, m, a, depth - 1) + self.adaptive(m, t1, b, depth - 1)
-        }
-    }
-
-    /// Arc length from t0 to t1 (to about 1e-12 relative for Béziers).
-    pub fn length_between(&self, t0: f64, t1: f64) -> f64 {
-        match *self {
-            Seg::Line(a, b) => norm(sub(b, a)) * (t1 - t0),
-            Seg::Arc { radius, sweep, .. } => radius * sweep.abs() * (t1 - t0),
-            _ => {
-                let whole = self.speed_integral(t0, t1);
-                self.adaptive(t0, t1, whole, 20)
-            }
-        }
-    }
-
-    pub fn length(&self) -> f64 {
-        self.length_between(0.0, 1.0)
-    }
-
-    /// The parameter at arc length `s` from the start (bisection to |s(t) - s| < 1e-10, as
-    /// GarmentCode's `ilength(s, s_tol=1e-10)`; exact for lines and arcs).
-    pub fn t_at_length(&self, s: f64) -> f64 {
-        let total = self.length();
-        if total <= 0.0 {
-            return 0.0;
-        }
-        match self {
-            Seg::Line(..) | Seg::Arc { .. } => (s / total).clamp(0.0, 1.0),
-            _ => {
-                let (mut lo, mut hi) = (0.0, 1.0);
-                let mut t = (s / total).clamp(0.0, 1.0);
-                for _ in 0..200 {
-                    let l = self.length_between(0.0, t);
-                    if (l - s).abs() < 1e-10 {
-                        break;
-                    }
-                    if l < s {
-                        lo = t;
-                    } else {
-                        hi = t;
-                    }
-                    t = 0.5 * (lo + hi);
-                }
-                t
-            }
-        }
-    }
-
-    /// The pieces [0, t] and [t, 1].
-    pub fn split(&self, t: f64) -> (Seg, Seg) {
-        match *self {
-            Seg::Line(a, b) => {
-                let m = lerp(a, b, t);
-                (Seg::Line(a, m), Seg::Line(m, b))
-            }
-            Seg::Quad(a, c, b) => {
-                let (p, q) = (lerp(a, c, t), lerp(c, b, t));
-                let m = lerp(p, q, t);
-                (Seg::Quad(a, p, m), Seg::Quad(m, q, b))
-            }
-            Seg::Cubic(a, c1, c2, b) => {
-                let (p, q, r) = (lerp(a, c1, t), lerp(c1, c2, t), lerp(c2, b, t));
-                let (u, v) = (lerp(p, q, t), lerp(q, r, t));
-                let m = lerp(u, v, t);
-                (Seg::Cubic(a, p, u, m), Seg::Cubic(m, v, r, b))
-            }
-            Seg::Arc {
-                centre,
-                radius,
-                start,
-                sweep,
-            } => (
-                Seg::Arc {
-                    centre,
-                    radius,
-                    start,
-                    sweep: sweep * t,
-                },
-                Seg::Arc {
-                    centre,
-                    radius,
-                    start: start + sweep * t,
-                    sweep: sweep * (1.0 - t),
-                },
-            ),
-        }
-    }
-
-    /// Signed curvature at t.
-    pub fn curvature(&self, t: f64) -> f64 {
-        let d1 = self.derivative(t);
-        let d2 = match *self {
-            Seg::Line(..) => [0.0, 0.0],
-            Seg::Quad(a, c, b) => scale(add(sub(b, scale(c, 2.0)), a), 2.0),
-            Seg::Cubic(a, c1, c2, b) => add(
-                scale(add(sub(c2, scale(c1, 2.0)), a), 6.0 * (1.0 - t)),
-                scale(add(sub(b, scale(c2, 2.0)), c1), 6.0 * t),
-            ),
-            Seg::Arc {
-                radius,
-                start,
-                sweep,
-                ..
-            } => {
-                let a = start + t * sweep;
-                [
-                    -radius * sweep * sweep * a.cos(),
-                    -radius * sweep * sweep * a.sin(),
-                ]
-            }
-        };
-        let s = norm(d1);
-        if s == 0.0 {
-            0.0
-        } else {
-            cross(d1, d2) / (s * s * s)
-        }
-    }
-}
-
 /// The circular arc from `s` to `e` whose midpoint has edge-relative y `cy` (GarmentCode's
 /// CircleEdge): cy > 0 bulges to the left of s -> e.
-pub fn arc_from_cy(s: P2, e: P2, cy: f64) -> Seg {
+pub fn arc_from_cy(s: P2, e: P2, cy: f64) -> Curve {
     let d = sub(e, s);
     let len = norm(d);
     let rho = (0.25 + cy * cy) / (2.0 * cy.abs());
@@ -276,7 +56,7 @@ pub fn arc_from_cy(s: P2, e: P2, cy: f64) -> Seg {
         theta
     };
     let a0 = (s[1] - centre[1]).atan2(s[0] - centre[0]);
-    Seg::Arc {
+    Curve::Arc {
         centre,
         radius,
         start: a0,
@@ -325,7 +105,7 @@ mod tests {
             );
             assert_eq!(right, cy < 0.0);
             // length = radius x angle
-            if let Seg::Arc { radius, sweep, .. } = a {
+            if let Curve::Arc { radius, sweep, .. } = a {
                 assert!((a.length() - radius * sweep.abs()).abs() < 1e-12);
             }
         }
@@ -334,7 +114,7 @@ mod tests {
     #[test]
     fn bezier_lengths_and_inverse() {
         // a quadratic's closed-form length
-        let q = Seg::Quad([0.0, 0.0], [1.0, 2.0], [2.0, 0.0]);
+        let q = Curve::Quad([0.0, 0.0], [1.0, 2.0], [2.0, 0.0]);
         let want = {
             // |B'(t)| = 2 |(1-2t, 2 - 4t)| ... integrate numerically at high resolution
             let n = 200_000;
@@ -348,7 +128,7 @@ mod tests {
                 .sum::<f64>()
         };
         assert!((q.length() - want).abs() < 1e-8, "{} {want}", q.length());
-        let c = Seg::Cubic([0.0, 0.0], [1.0, 3.0], [3.0, -2.0], [4.0, 1.0]);
+        let c = Curve::Cubic([0.0, 0.0], [1.0, 3.0], [3.0, -2.0], [4.0, 1.0]);
         let l = c.length();
         for f in [0.1, 0.37, 0.5, 0.93] {
             let t = c.t_at_length(f * l);

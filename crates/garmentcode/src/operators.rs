@@ -1,6 +1,6 @@
 //! GarmentCode's operators that change panel outlines (`operators.py`).
 
-use crate::curve::{self, Seg};
+use crate::curve::{self, Curve};
 use crate::sketch::{EId, Sketch};
 use crate::{BuildError, P2};
 
@@ -45,8 +45,8 @@ pub struct Cut {
 /// Where on `seg` two points at equal distance from P(t0) are `w` apart: returns (s0, s1) with
 /// |P(t0 + s0) - P(t0 - s1)| = w and |P(t0 + s0) - P(t0)| = |P(t0 - s1) - P(t0)|, the
 /// solution GarmentCode's minimisation looks for (exact for straight edges).
-fn symmetric_span(seg: &Seg, t0: f64, w: f64) -> Option<(f64, f64)> {
-    if let Seg::Line(a, b) = seg {
+fn symmetric_span(seg: &Curve, t0: f64, w: f64) -> Option<(f64, f64)> {
+    if let Curve::Line(a, b) = seg {
         let s = w / (2.0 * curve::norm(curve::sub(*b, *a)));
         return Some((s, s));
     }

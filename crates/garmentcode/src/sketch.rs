@@ -3,7 +3,7 @@
 //! moves every edge that has it. Control points of Béziers are edge-relative (they follow
 //! their edge).
 
-use crate::curve::{self, arc_from_cy, cy_from_radius, rel_to_abs, Seg};
+use crate::curve::{self, arc_from_cy, cy_from_radius, rel_to_abs, Curve};
 use crate::{BuildError, P2};
 
 pub type VId = usize;
@@ -170,14 +170,14 @@ impl Sketch {
     }
 
     /// The edge as a curve in the panel frame.
-    pub fn seg(&self, e: EId) -> Seg {
+    pub fn seg(&self, e: EId) -> Curve {
         let edge = &self.e[e];
         let (s, t) = (self.v[edge.start], self.v[edge.end]);
         match &edge.shape {
-            Shape::Line => Seg::Line(s, t),
+            Shape::Line => Curve::Line(s, t),
             Shape::Circle { cy } => arc_from_cy(s, t, *cy),
-            Shape::Bezier(c) if c.len() == 1 => Seg::Quad(s, rel_to_abs(s, t, c[0]), t),
-            Shape::Bezier(c) => Seg::Cubic(s, rel_to_abs(s, t, c[0]), rel_to_abs(s, t, c[1]), t),
+            Shape::Bezier(c) if c.len() == 1 => Curve::Quad(s, rel_to_abs(s, t, c[0]), t),
+            Shape::Bezier(c) => Curve::Cubic(s, rel_to_abs(s, t, c[0]), rel_to_abs(s, t, c[1]), t),
         }
     }
 
@@ -275,7 +275,7 @@ impl Sketch {
             let v_end = if last { end } else { self.vertex(piece.end()) };
             let shape = match (&self.e[e].shape, piece) {
                 (Shape::Line, _) => Shape::Line,
-                (Shape::Circle { .. }, Seg::Arc { .. }) => {
+                (Shape::Circle { .. }, Curve::Arc { .. }) => {
                     // the piece's midpoint height relative to its own chord
                     let (a, b) = (piece.start(), piece.end());
                     let m = piece.point(0.5);
@@ -283,8 +283,8 @@ impl Sketch {
                         cy: curve::abs_to_rel(a, b, m)[1],
                     }
                 }
-                (_, Seg::Quad(a, c, b)) => Shape::Bezier(vec![curve::abs_to_rel(a, b, c)]),
-                (_, Seg::Cubic(a, c1, c2, b)) => Shape::Bezier(vec![
+                (_, Curve::Quad(a, c, b)) => Shape::Bezier(vec![curve::abs_to_rel(a, b, c)]),
+                (_, Curve::Cubic(a, c1, c2, b)) => Shape::Bezier(vec![
                     curve::abs_to_rel(a, b, c1),
                     curve::abs_to_rel(a, b, c2),
                 ]),

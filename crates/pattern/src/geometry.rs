@@ -6,8 +6,8 @@ use crate::PatternError;
 
 pub type P2 = [f64; 2];
 
-/// One edge as a curve.
-#[derive(Clone, Debug)]
+/// One edge as a curve, parameter t in [0, 1].
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Curve {
     Line(P2, P2),
     Quad(P2, P2, P2),
@@ -25,6 +25,22 @@ fn lerp(a: P2, b: P2, t: f64) -> P2 {
     [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
 }
 
+fn add(a: P2, b: P2) -> P2 {
+    [a[0] + b[0], a[1] + b[1]]
+}
+fn sub(a: P2, b: P2) -> P2 {
+    [a[0] - b[0], a[1] - b[1]]
+}
+fn scale(a: P2, s: f64) -> P2 {
+    [a[0] * s, a[1] * s]
+}
+fn norm(a: P2) -> f64 {
+    (a[0] * a[0] + a[1] * a[1]).sqrt()
+}
+fn cross(a: P2, b: P2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
 fn dist(a: P2, b: P2) -> f64 {
     ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
 }
@@ -37,6 +53,15 @@ pub fn rel_to_abs(s: P2, e: P2, p: P2) -> P2 {
         s[1] + p[0] * d[1] + p[1] * d[0],
     ]
 }
+
+/// 10-point Gauss–Legendre nodes and weights on [-1, 1].
+const GL: [(f64, f64); 5] = [
+    (0.148_874_338_981_631_2, 0.295_524_224_714_752_9),
+    (0.433_395_394_129_247_2, 0.269_266_719_309_996_4),
+    (0.679_409_568_299_024_4, 0.219_086_362_515_982_04),
+    (0.865_063_366_688_984_5, 0.149_451_349_150_580_6),
+    (0.973_906_528_517_171_7, 0.066_671_344_308_688_14),
+];
 
 /// Samples used to tabulate arc length of Béziers.
 const TABLE: usize = 1024;
@@ -151,11 +176,175 @@ impl Curve {
         acc
     }
 
+    /// Arc length (adaptive Gauss–Legendre for Béziers, to about 1e-12 relative).
     pub fn length(&self) -> f64 {
+        self.length_between(0.0, 1.0)
+    }
+
+    pub fn start(&self) -> P2 {
+        self.point(0.0)
+    }
+    pub fn end(&self) -> P2 {
+        self.point(1.0)
+    }
+
+    pub fn derivative(&self, t: f64) -> P2 {
         match *self {
-            Curve::Line(a, b) => dist(a, b),
-            Curve::Arc { radius, sweep, .. } => radius * sweep.abs(),
-            _ => *self.table().last().unwrap(),
+            Curve::Line(a, b) => sub(b, a),
+            Curve::Quad(a, c, b) => {
+                add(scale(sub(c, a), 2.0 * (1.0 - t)), scale(sub(b, c), 2.0 * t))
+            }
+            Curve::Cubic(a, c1, c2, b) => {
+                let u = 1.0 - t;
+                add(
+                    add(
+                        scale(sub(c1, a), 3.0 * u * u),
+                        scale(sub(c2, c1), 6.0 * u * t),
+                    ),
+                    scale(sub(b, c2), 3.0 * t * t),
+                )
+            }
+            Curve::Arc {
+                radius,
+                start,
+                sweep,
+                ..
+            } => {
+                let a = start + t * sweep;
+                [-radius * sweep * a.sin(), radius * sweep * a.cos()]
+            }
+        }
+    }
+
+    fn speed_integral(&self, t0: f64, t1: f64) -> f64 {
+        let (m, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+        GL.iter()
+            .map(|&(x, w)| {
+                w * (norm(self.derivative(m - h * x)) + norm(self.derivative(m + h * x)))
+            })
+            .sum::<f64>()
+            * h
+    }
+
+    fn adaptive(&self, t0: f64, t1: f64, whole: f64, depth: u32) -> f64 {
+        let m = 0.5 * (t0 + t1);
+        let (a, b) = (self.speed_integral(t0, m), self.speed_integral(m, t1));
+        if depth == 0 || (a + b - whole).abs() <= 1e-12 * (1.0 + whole.abs()) {
+            a + b
+        } else {
+            self.adaptive(t0, m, a, depth - 1) + self.adaptive(m, t1, b, depth - 1)
+        }
+    }
+
+    /// Arc length from t0 to t1 (to about 1e-12 relative for Béziers).
+    pub fn length_between(&self, t0: f64, t1: f64) -> f64 {
+        match *self {
+            Curve::Line(a, b) => norm(sub(b, a)) * (t1 - t0),
+            Curve::Arc { radius, sweep, .. } => radius * sweep.abs() * (t1 - t0),
+            _ => {
+                let whole = self.speed_integral(t0, t1);
+                self.adaptive(t0, t1, whole, 20)
+            }
+        }
+    }
+
+    /// The parameter at arc length `s` from the start (bisection to |s(t) - s| < 1e-10, as
+    /// GarmentCode's `ilength(s, s_tol=1e-10)`; exact for lines and arcs).
+    pub fn t_at_length(&self, s: f64) -> f64 {
+        let total = self.length();
+        if total <= 0.0 {
+            return 0.0;
+        }
+        match self {
+            Curve::Line(..) | Curve::Arc { .. } => (s / total).clamp(0.0, 1.0),
+            _ => {
+                let (mut lo, mut hi) = (0.0, 1.0);
+                let mut t = (s / total).clamp(0.0, 1.0);
+                for _ in 0..200 {
+                    let l = self.length_between(0.0, t);
+                    if (l - s).abs() < 1e-10 {
+                        break;
+                    }
+                    if l < s {
+                        lo = t;
+                    } else {
+                        hi = t;
+                    }
+                    t = 0.5 * (lo + hi);
+                }
+                t
+            }
+        }
+    }
+
+    /// The pieces [0, t] and [t, 1].
+    pub fn split(&self, t: f64) -> (Curve, Curve) {
+        match *self {
+            Curve::Line(a, b) => {
+                let m = lerp(a, b, t);
+                (Curve::Line(a, m), Curve::Line(m, b))
+            }
+            Curve::Quad(a, c, b) => {
+                let (p, q) = (lerp(a, c, t), lerp(c, b, t));
+                let m = lerp(p, q, t);
+                (Curve::Quad(a, p, m), Curve::Quad(m, q, b))
+            }
+            Curve::Cubic(a, c1, c2, b) => {
+                let (p, q, r) = (lerp(a, c1, t), lerp(c1, c2, t), lerp(c2, b, t));
+                let (u, v) = (lerp(p, q, t), lerp(q, r, t));
+                let m = lerp(u, v, t);
+                (Curve::Cubic(a, p, u, m), Curve::Cubic(m, v, r, b))
+            }
+            Curve::Arc {
+                centre,
+                radius,
+                start,
+                sweep,
+            } => (
+                Curve::Arc {
+                    centre,
+                    radius,
+                    start,
+                    sweep: sweep * t,
+                },
+                Curve::Arc {
+                    centre,
+                    radius,
+                    start: start + sweep * t,
+                    sweep: sweep * (1.0 - t),
+                },
+            ),
+        }
+    }
+
+    /// Signed curvature at t.
+    pub fn curvature(&self, t: f64) -> f64 {
+        let d1 = self.derivative(t);
+        let d2 = match *self {
+            Curve::Line(..) => [0.0, 0.0],
+            Curve::Quad(a, c, b) => scale(add(sub(b, scale(c, 2.0)), a), 2.0),
+            Curve::Cubic(a, c1, c2, b) => add(
+                scale(add(sub(c2, scale(c1, 2.0)), a), 6.0 * (1.0 - t)),
+                scale(add(sub(b, scale(c2, 2.0)), c1), 6.0 * t),
+            ),
+            Curve::Arc {
+                radius,
+                start,
+                sweep,
+                ..
+            } => {
+                let a = start + t * sweep;
+                [
+                    -radius * sweep * sweep * a.cos(),
+                    -radius * sweep * sweep * a.sin(),
+                ]
+            }
+        };
+        let s = norm(d1);
+        if s == 0.0 {
+            0.0
+        } else {
+            cross(d1, d2) / (s * s * s)
         }
     }
 
