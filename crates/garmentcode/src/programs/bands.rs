@@ -3,7 +3,7 @@
 use garmentgen_design::{BodyParams, Design};
 
 use super::skirt_circle::circle_arc_panel;
-use super::Part;
+use super::{front_back_part, Part};
 use crate::interface::Interface;
 use crate::panel::Panel;
 use crate::{BuildError, Garment};
@@ -89,30 +89,10 @@ pub fn waistband(
     let level = body.get("_waist_level")?;
     g.panels[f].translate_by(&mut g.sketch, [0.0, level, 20.0]);
     g.panels[b].translate_by(&mut g.sketch, [0.0, level, -15.0]);
-    for side in ["right", "left"] {
-        let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
-        g.stitch(&x, &y)?;
-    }
     let length = if fitted {
         h
     } else {
         g.panels[f].length(&g.sketch)
     };
-    let mut part = Part {
-        panels: vec![f, b],
-        length,
-        rise,
-        ..Default::default()
-    };
-    let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
-    let (fb, bb) = (g.interface(f, "bottom")?, g.interface(b, "bottom")?);
-    part.interfaces
-        .insert("top".into(), Interface::concat(&[&ft, &bt]));
-    part.interfaces
-        .insert("bottom".into(), Interface::concat(&[&fb, &bb]));
-    part.interfaces.insert("top_f".into(), ft);
-    part.interfaces.insert("top_b".into(), bt);
-    part.interfaces.insert("bottom_f".into(), fb);
-    part.interfaces.insert("bottom_b".into(), bb);
-    Ok(part)
+    front_back_part(g, f, b, length, rise)
 }

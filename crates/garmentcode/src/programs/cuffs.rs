@@ -3,8 +3,7 @@
 
 use super::bands::straight_band_panel;
 use super::skirt2::skirt_panel;
-use super::Part;
-use crate::interface::Interface;
+use super::{front_back_part, Part};
 use crate::{BuildError, Garment};
 
 /// The cuff design (cm where noted).
@@ -22,22 +21,7 @@ pub struct CuffDesign {
 fn front_back(g: &mut Garment, f: usize, b: usize, length: f64) -> Result<Part, BuildError> {
     g.panels[f].translate_by(&mut g.sketch, [0.0, 0.0, 15.0]);
     g.panels[b].translate_by(&mut g.sketch, [0.0, 0.0, -15.0]);
-    for side in ["right", "left"] {
-        let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
-        g.stitch(&x, &y)?;
-    }
-    let mut part = Part {
-        panels: vec![f, b],
-        length,
-        ..Default::default()
-    };
-    let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
-    let (fb, bb) = (g.interface(f, "bottom")?, g.interface(b, "bottom")?);
-    part.interfaces
-        .insert("top".into(), Interface::concat(&[&ft, &bt]));
-    part.interfaces
-        .insert("bottom".into(), Interface::concat(&[&fb, &bb]));
-    Ok(part)
+    front_back_part(g, f, b, length, 1.0)
 }
 
 /// GarmentCode's `CuffBand`: a straight band in two halves.

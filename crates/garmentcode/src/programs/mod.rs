@@ -36,6 +36,39 @@ impl Part {
     }
 }
 
+/// A front and a back panel sewn at their `right` and `left` interfaces, as most of
+/// GarmentCode's two-panel components are: the part with `top` and `bottom` (front then back)
+/// and their front and back halves (`top_f`, `top_b`, `bottom_f`, `bottom_b`).
+pub fn front_back_part(
+    g: &mut Garment,
+    f: usize,
+    b: usize,
+    length: f64,
+    rise: f64,
+) -> Result<Part, BuildError> {
+    for side in ["right", "left"] {
+        let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
+        g.stitch(&x, &y)?;
+    }
+    let mut part = Part {
+        panels: vec![f, b],
+        length,
+        rise,
+        ..Default::default()
+    };
+    let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
+    let (fb, bb) = (g.interface(f, "bottom")?, g.interface(b, "bottom")?);
+    part.interfaces
+        .insert("top".into(), Interface::concat(&[&ft, &bt]));
+    part.interfaces
+        .insert("bottom".into(), Interface::concat(&[&fb, &bb]));
+    part.interfaces.insert("top_f".into(), ft);
+    part.interfaces.insert("top_b".into(), bt);
+    part.interfaces.insert("bottom_f".into(), fb);
+    part.interfaces.insert("bottom_b".into(), bb);
+    Ok(part)
+}
+
 /// The rise level (GarmentCode's `eval_rise`): 1 is the waist, 0 the hip line. Returns the
 /// waist circumference, hip depth and back waist width at that level.
 pub fn eval_rise(body: &BodyParams, rise: f64) -> Result<(f64, f64, f64), BuildError> {

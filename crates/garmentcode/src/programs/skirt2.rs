@@ -2,7 +2,7 @@
 
 use garmentgen_design::{BodyParams, Design};
 
-use super::{eval_rise, Part};
+use super::{eval_rise, front_back_part, Part};
 use crate::interface::Interface;
 use crate::panel::Panel;
 use crate::{BuildError, Garment};
@@ -131,25 +131,6 @@ pub fn skirt2(
         flare,
     )?;
     g.panels[b].translate_to(&mut g.sketch, [0.0, level, -20.0]);
-    for side in ["right", "left"] {
-        let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
-        g.stitch(&x, &y)?;
-    }
-    let mut part = Part {
-        panels: vec![f, b],
-        length: g.panels[f].length(&g.sketch),
-        rise,
-        ..Default::default()
-    };
-    let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
-    let (fb, bb) = (g.interface(f, "bottom")?, g.interface(b, "bottom")?);
-    part.interfaces
-        .insert("top".into(), Interface::concat(&[&ft, &bt]));
-    part.interfaces.insert("top_f".into(), ft);
-    part.interfaces.insert("top_b".into(), bt);
-    part.interfaces
-        .insert("bottom".into(), Interface::concat(&[&fb, &bb]));
-    part.interfaces.insert("bottom_f".into(), fb);
-    part.interfaces.insert("bottom_b".into(), bb);
-    Ok(part)
+    let length = g.panels[f].length(&g.sketch);
+    front_back_part(g, f, b, length, rise)
 }

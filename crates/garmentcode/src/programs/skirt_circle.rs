@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use garmentgen_design::{BodyParams, Design};
 
-use super::{eval_rise, Part};
+use super::{eval_rise, front_back_part, Part};
 use crate::interface::Interface;
 use crate::operators::{cut_into_edge, dart_shape};
 use crate::panel::Panel;
@@ -155,25 +155,7 @@ pub fn skirt_circle(
         let cut = cut_into_edge(&mut g.sketch, &shape, edge, offset, s[0] > e[0])?;
         g.substitute_edge(panel, edge, &cut.all)?;
     }
-    for side in ["right", "left"] {
-        let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
-        g.stitch(&x, &y)?;
-    }
-    let mut part = Part {
-        panels: vec![f, b],
-        length: part_length,
-        rise,
-        ..Default::default()
-    };
-    let (ft, bt) = (g.interface(f, "top")?, g.interface(b, "top")?);
-    let (fb, bb) = (g.interface(f, "bottom")?, g.interface(b, "bottom")?);
-    part.interfaces
-        .insert("top".into(), Interface::concat(&[&ft, &bt]));
-    part.interfaces
-        .insert("bottom".into(), Interface::concat(&[&fb, &bb]));
-    part.interfaces.insert("bottom_f".into(), fb);
-    part.interfaces.insert("bottom_b".into(), bb);
-    Ok(part)
+    front_back_part(g, f, b, part_length, rise)
 }
 
 /// GarmentCode's `AsymHalfCirclePanel`: a half annulus whose hem arc reaches `len_f` below
