@@ -313,30 +313,37 @@ fn closest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> (V3, Feature) {
     (add(a, add(scale(ab, v), scale(ac, w))), Feature::Face)
 }
 
+/// The unit octahedron (vertices, outward-wound faces), a closed test body.
+#[cfg(test)]
+pub(crate) fn octahedron_mesh() -> (Vec<V3>, Vec<[u32; 3]>) {
+    let p = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let f = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    (p, f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// A closed octahedron of radius 1.
     fn octahedron() -> BodyBvh {
-        let p = vec![
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, -1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            [0.0, 0.0, -1.0],
-        ];
-        let f = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
+        let (p, f) = super::octahedron_mesh();
         BodyBvh::new(p, f, |_| true)
     }
 

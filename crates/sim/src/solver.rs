@@ -665,24 +665,7 @@ mod tests {
     /// A ball (an octahedron subdivided four times onto a sphere of radius 10 cm) under a
     /// 40 x 40 cloth grid that falls onto it.
     fn ball_and_cloth() -> (BodyBvh, ClothScene) {
-        let mut p: Vec<V3> = vec![
-            [1.0, 0.0, 0.0],
-            [-1.0, 0.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.0, -1.0, 0.0],
-            [0.0, 0.0, 1.0],
-            [0.0, 0.0, -1.0],
-        ];
-        let mut f: Vec<[u32; 3]> = vec![
-            [0, 2, 4],
-            [2, 1, 4],
-            [1, 3, 4],
-            [3, 0, 4],
-            [2, 0, 5],
-            [1, 2, 5],
-            [3, 1, 5],
-            [0, 3, 5],
-        ];
+        let (mut p, mut f) = crate::bvh::octahedron_mesh();
         for _ in 0..4 {
             let mut mid = std::collections::HashMap::new();
             let mut nf = Vec::new();
