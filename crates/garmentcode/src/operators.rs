@@ -227,3 +227,102 @@ pub fn curve_from_tangents(
     }
     sk.edge(start, end, crate::sketch::Shape::Bezier(vec![[c[0], c[1]]]))
 }
+
+/// GarmentCode's `cut_corner`: replaces the corner between the chained straight edges
+/// `corner[0]` -> `corner[1]` of panel `p` by a copy of the chain `shape`, its ends placed on
+/// the two edges. The corner's edges are replaced in the panel's loop and in its interfaces.
+/// Returns the inserted shape's edges.
+pub fn cut_corner(
+    g: &mut crate::Garment,
+    p: usize,
+    shape: &[EId],
+    corner: [EId; 2],
+) -> Result<Vec<EId>, BuildError> {
+    let sk = &mut g.sketch;
+    let (mut e1, mut e2) = (corner[0], corner[1]);
+    if sk.e[e1].start == sk.e[e2].end {
+        std::mem::swap(&mut e1, &mut e2);
+    }
+    let (mut new, _) = sk.copy_chain(shape);
+    if sk.e[new[0]].start == sk.e[*new.last().unwrap()].end {
+        new.reverse();
+    }
+    let first_y = sk.v[sk.e[new[0]].start][1];
+    let last_y = sk.v[sk.e[*new.last().unwrap()].end][1];
+    if first_y > last_y {
+        sk.reverse_seq(&mut new);
+        let o = sk.v[sk.e[new[0]].start];
+        sk.translate_seq(&new, curve::scale(o, -1.0));
+    }
+    let s = curve::sub(
+        sk.v[sk.e[*new.last().unwrap()].end],
+        sk.v[sk.e[new[0]].start],
+    );
+    let (c1, c2) = (sk.seg(e1), sk.seg(e2));
+    let swapped = sk.v[sk.e[e1].start][1] > sk.v[sk.e[e2].end][1];
+    let (lower, upper) = if swapped { (c2, c1) } else { (c1, c2) };
+    let (Curve::Line(a0, a1), Curve::Line(b0, b1)) = (lower, upper) else {
+        return Err(BuildError::Geometry(
+            "cut_corner needs two straight edges".into(),
+        ));
+    };
+    // minimise |b0 + t2 v - a0 - t1 u - s|^2 over [0, 1]^2 (GarmentCode's L-BFGS-B problem,
+    // solved exactly: a bounded linear least-squares problem in two unknowns)
+    let (u, v) = (curve::sub(a1, a0), curve::sub(b1, b0));
+    let r0 = curve::sub(curve::sub(b0, a0), s);
+    let cost = |t1: f64, t2: f64| {
+        let r = curve::add(r0, curve::sub(curve::scale(v, t2), curve::scale(u, t1)));
+        curve::dot(r, r)
+    };
+    let clamp = |t: f64| t.clamp(0.0, 1.0);
+    let mut candidates = Vec::new();
+    // the free minimum: [u.u, -u.v; -u.v, v.v] (t1, t2) = (u.r0, -v.r0)
+    let (uu, vv, uv) = (curve::dot(u, u), curve::dot(v, v), curve::dot(u, v));
+    let det = uu * vv - uv * uv;
+    if det.abs() > 1e-12 {
+        let (b1v, b2v) = (curve::dot(u, r0), -curve::dot(v, r0));
+        candidates.push(((b1v * vv + uv * b2v) / det, (uu * b2v + uv * b1v) / det));
+    }
+    // on each side of the box: one unknown fixed, the other at its own minimum
+    for fixed in [0.0, 1.0] {
+        candidates.push((fixed, clamp((uv * fixed - curve::dot(v, r0)) / vv)));
+        candidates.push((clamp((curve::dot(u, r0) + uv * fixed) / uu), fixed));
+    }
+    let (mut t1, mut t2) = candidates
+        .into_iter()
+        .filter(|&(a, b)| (0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b))
+        .min_by(|x, y| cost(x.0, x.1).total_cmp(&cost(y.0, y.1)))
+        .ok_or_else(|| BuildError::Geometry("no place for the corner cut".into()))?;
+    let at = curve::lerp(a0, a1, t1);
+    let o = sk.v[sk.e[new[0]].start];
+    sk.translate_seq(&new, curve::sub(at, o));
+    if swapped {
+        sk.reverse_seq(&mut new);
+        std::mem::swap(&mut t1, &mut t2);
+    }
+    let cut1 = sk.subdivide(e1, &[t1, 1.0 - t1], false)?[0];
+    let cut2 = sk.subdivide(e2, &[t2, 1.0 - t2], false)?[1];
+    sk.e[cut1].end = sk.e[new[0]].start;
+    sk.e[cut2].start = sk.e[*new.last().unwrap()].end;
+    let mut chain = vec![cut1];
+    chain.extend(&new);
+    chain.push(cut2);
+    let panel = &mut g.panels[p];
+    let i1 = panel
+        .edges
+        .iter()
+        .position(|&e| e == e1)
+        .ok_or_else(|| BuildError::Geometry("corner edge not in the panel".into()))?;
+    panel.edges.remove(i1);
+    let i2 = panel
+        .edges
+        .iter()
+        .position(|&e| e == e2)
+        .ok_or_else(|| BuildError::Geometry("corner edge not in the panel".into()))?;
+    panel.edges.splice(i2..=i2, chain.iter().copied());
+    for inter in panel.interfaces.values_mut() {
+        inter.substitute_edge(e1, &[cut1]);
+        inter.substitute_edge(e2, &[cut2]);
+    }
+    Ok(new)
+}

@@ -2,6 +2,7 @@
 //! into a [`Garment`] and returns the [`Part`] it made.
 
 pub mod bands;
+pub mod bodice;
 pub mod cuffs;
 pub mod godet;
 pub mod levels;
@@ -88,14 +89,24 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
     let upper = design.class("meta.upper")?;
     let belt = design.class("meta.wb")?;
     let bottom = design.class("meta.bottom")?;
+    let mut length = 0.0;
+    let mut previous_bottom: Option<Interface> = None;
     if let Some(u) = upper {
-        return Err(BuildError::Geometry(format!(
-            "upper garment {u} is not ported yet"
-        )));
+        let top = match u {
+            "FittedShirt" => bodice::shirt(&mut g, body, design, true)?,
+            "Shirt" => bodice::shirt(&mut g, body, design, false)?,
+            other => {
+                return Err(BuildError::Geometry(format!(
+                    "unknown upper garment {other}"
+                )))
+            }
+        };
+        g.set_panel_label(&top.panels, "body", false);
+        length += top.length;
+        previous_bottom = Some(top.interface("bottom")?.clone());
     }
     // a fitted top holds the bottoms at the waist
     let forced_rise = upper.filter(|u| u.contains("Fitted")).map(|_| 1.0);
-    let mut length = 0.0;
     let lower = match bottom {
         None => None,
         Some(b) => Some(match b {
@@ -124,7 +135,6 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
             }
         }),
     };
-    let mut previous_bottom: Option<Interface> = None;
     if let Some(kind) = belt {
         let fitted = match kind {
             "StraightWB" => false,
@@ -133,7 +143,11 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
         };
         let rise = lower.as_ref().map_or(1.0, |l| l.rise);
         let wb = bands::waistband(&mut g, body, design, rise, fitted)?;
-        let top = wb.interface("top")?.clone();
+        let mut top = wb.interface("top")?.clone();
+        if let Some(prev) = &previous_bottom {
+            g.place_by_interface(&wb.panels, &top, prev, 5.0);
+            top = g.stitch(prev, &top)?.1;
+        }
         g.label_edges(&top, "lower_interface");
         g.set_panel_label(&wb.panels, "body", false);
         length += wb.length;

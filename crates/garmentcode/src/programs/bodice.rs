@@ -1,0 +1,471 @@
+//! Tops (GarmentCode's `bodice.py`, `sleeves.py`, `collars.py`): the fitted bodice halves, the
+//! armhole and neckline cut-outs, the strapless top and the shirt made of two mirrored halves.
+//! Ported so far: fitted tops without sleeves and without collar panels.
+
+use std::f64::consts::PI;
+
+use garmentgen_design::{BodyParams, Design};
+
+use super::pencil::add_dart;
+use super::Part;
+use crate::interface::Interface;
+use crate::operators::{curve_from_tangents, cut_corner, dart_shape};
+use crate::panel::Panel;
+use crate::sketch::{EId, Shape};
+use crate::{BuildError, Garment, P2};
+
+fn not_ported(what: &str) -> BuildError {
+    BuildError::Geometry(format!("{what} is not ported yet"))
+}
+
+/// A torso panel with the interfaces the bodice needs.
+struct Torso {
+    panel: usize,
+    shoulder_corner: [EId; 2],
+    collar_corner: [EId; 2],
+    /// Half-width at `level` cm below the shoulder tip: (slope x/y of the side, shoulder_w / 2);
+    /// None: constant `w`.
+    width: WidthRule,
+}
+
+enum WidthRule {
+    /// Along the side edge's slope (GarmentCode's `BaseBodicePanel.get_width`).
+    Slope,
+    Constant(f64),
+}
+
+impl Torso {
+    fn get_width(&self, g: &Garment, body: &BodyParams, level: f64) -> Result<f64, BuildError> {
+        match self.width {
+            WidthRule::Constant(w) => Ok(w),
+            WidthRule::Slope => {
+                let side = *g.interface(self.panel, "outside")?.edges.last().unwrap();
+                let e = &g.sketch.e[side];
+                let (a, b) = (g.sketch.v[e.start], g.sketch.v[e.end]);
+                let (mut x, mut y) = (b[0] - a[0], b[1] - a[1]);
+                if y < 0.0 {
+                    (x, y) = (-x, -y);
+                }
+                Ok(level * x / y + body.get("shoulder_w")? / 2.0)
+            }
+        }
+    }
+}
+
+fn tan_s(body: &BodyParams) -> Result<f64, BuildError> {
+    Ok(body.get("_shoulder_incl")?.to_radians().tan())
+}
+
+/// GarmentCode's `BodiceFrontHalf`: the fitted front (right half, x <= 0) with a side dart and
+/// a waist dart.
+fn bodice_front(g: &mut Garment, name: &str, body: &BodyParams) -> Result<Torso, BuildError> {
+    let b = |k: &str| body.get(k);
+    let tan = tan_s(body)?;
+    let w = (b("bust")? - b("back_width")?) / 2.0;
+    let waist = (b("waist")? - b("waist_back_width")?) / 2.0;
+    let shoulder_incl = tan * w;
+    let bottom_d_width = (w - waist) * 2.0 / 3.0;
+    let max_len = b("waist_over_bust_line")? - tan * (w - b("shoulder_w")? / 2.0);
+    let front_frac = (b("bust")? - b("back_width")?) / 2.0 / b("bust")?;
+    let fb_diff = (front_frac - (0.5 - front_frac)) * b("bust")?;
+    let side_len =
+        b("waist_line")? - tan * (b("back_width")? / 2.0 - b("shoulder_w")? / 2.0) - tan * fb_diff;
+    let e = g.sketch.polyline(
+        &[
+            [0.0, 0.0],
+            [-w, 0.0],
+            [-w, max_len],
+            [0.0, max_len + shoulder_incl],
+        ],
+        true,
+    )?;
+    let id = g.add_panel(Panel::new(&format!("{name}_ftorso"), e.clone()));
+    // side dart, then the shoulder tip moves in to the shoulder width
+    let bust_line = b("waist_line")? - b("_bust_line")?;
+    let side_d_width = max_len - side_len;
+    let shape = dart_shape(
+        &mut g.sketch,
+        side_d_width,
+        None,
+        Some(0.75 * (w - b("bust_points")? / 2.0)),
+    )?;
+    let side = add_dart(g, id, &shape, e[1], bust_line + side_d_width / 2.0)?;
+    let tip = g.sketch.e[*side.last().unwrap()].end;
+    g.sketch.v[tip][0] += w - b("shoulder_w")? / 2.0;
+    g.sketch.v[tip][1] += tan * (w - b("shoulder_w")? / 2.0);
+    // waist dart, then the side corner moves to the waist
+    let shape = dart_shape(&mut g.sketch, bottom_d_width, None, Some(0.9 * bust_line))?;
+    let bottom = add_dart(
+        g,
+        id,
+        &shape,
+        e[0],
+        b("bust_points")? / 2.0 + bottom_d_width / 2.0,
+    )?;
+    let corner = g.sketch.e[*bottom.last().unwrap()].end;
+    g.sketch.v[corner][0] = -(waist + bottom_d_width);
+    let edges = g.panels[id].edges.clone();
+    let n = edges.len();
+    let p = &mut g.panels[id];
+    p.interfaces
+        .insert("outside".into(), Interface::new(id, side.clone(), 1.0));
+    p.interfaces
+        .insert("inside".into(), Interface::new(id, vec![edges[n - 1]], 1.0));
+    p.interfaces.insert(
+        "shoulder".into(),
+        Interface::new(id, vec![edges[n - 2]], 1.0),
+    );
+    p.interfaces
+        .insert("bottom".into(), Interface::new(id, bottom, 1.0));
+    let y = b("height")? - b("head_l")? - max_len - shoulder_incl;
+    p.translate_to(&mut g.sketch, [0.0, y, 0.0]);
+    Ok(Torso {
+        panel: id,
+        shoulder_corner: [edges[n - 3], edges[n - 2]],
+        collar_corner: [edges[n - 2], edges[n - 1]],
+        width: WidthRule::Slope,
+    })
+}
+
+/// GarmentCode's `BodiceBackHalf`: the fitted back with two waist darts.
+fn bodice_back(g: &mut Garment, name: &str, body: &BodyParams) -> Result<Torso, BuildError> {
+    let b = |k: &str| body.get(k);
+    let tan = tan_s(body)?;
+    let w = b("back_width")? / 2.0;
+    let waist = b("waist_back_width")? / 2.0;
+    let waist_width = if waist < w { w } else { waist };
+    let shoulder_incl = tan * w;
+    let length = b("waist_line")? - tan * (w - b("shoulder_w")? / 2.0);
+    let sk = &mut g.sketch;
+    let v0 = sk.vertex([0.0, shoulder_incl / 4.0]);
+    let v1 = sk.vertex([-waist_width, 0.0]);
+    let e0 = curve_from_tangents(sk, v0, v1, Some([-1.0, 0.0]), None, [0.5, 0.0])?;
+    let v2 = sk.vertex([-w, b("waist_line")? - b("_bust_line")?]);
+    let v3 = sk.vertex([-w, length]);
+    let v4 = sk.vertex([0.0, length + shoulder_incl]);
+    let e1 = sk.line(v1, v2)?;
+    let e2 = sk.line(v2, v3)?;
+    let e3 = sk.line(v3, v4)?;
+    let e4 = sk.line(v4, v0)?;
+    let id = g.add_panel(Panel::new(
+        &format!("{name}_btorso"),
+        vec![e0, e1, e2, e3, e4],
+    ));
+    let mut bottom = vec![e0];
+    if waist < w {
+        let w_diff = waist_width - waist;
+        let side_adj = if w_diff < 4.0 { 0.0 } else { w_diff / 6.0 };
+        let dw = (w_diff - side_adj) / 2.0;
+        let depth = length - b("_bust_line")?;
+        let pos = b("bum_points")? / 2.0;
+        let dist = pos / 2.0;
+        let shape = dart_shape(&mut g.sketch, dw, None, Some(0.9 * depth))?;
+        let mut pieces = add_dart(g, id, &shape, e0, pos + dist / 2.0 + dw + dw / 2.0)?;
+        let first = pieces.remove(0);
+        let shape = dart_shape(&mut g.sketch, dw, None, Some(depth))?;
+        let mut left = add_dart(g, id, &shape, first, pos - dist / 2.0 + dw / 2.0)?;
+        left.extend(pieces);
+        bottom = left;
+        let corner = g.sketch.e[*bottom.last().unwrap()].end;
+        g.sketch.v[corner][0] += side_adj;
+    }
+    let p = &mut g.panels[id];
+    p.interfaces
+        .insert("outside".into(), Interface::new(id, vec![e1, e2], 1.0));
+    p.interfaces
+        .insert("inside".into(), Interface::new(id, vec![e4], 1.0));
+    p.interfaces
+        .insert("shoulder".into(), Interface::new(id, vec![e3], 1.0));
+    p.interfaces
+        .insert("bottom".into(), Interface::new(id, bottom, 1.0));
+    let y = b("height")? - b("head_l")? - length - shoulder_incl;
+    p.translate_to(&mut g.sketch, [0.0, y, 0.0]);
+    Ok(Torso {
+        panel: id,
+        shoulder_corner: [e2, e3],
+        collar_corner: [e3, e4],
+        width: WidthRule::Constant(w),
+    })
+}
+
+/// An armhole cut-out (GarmentCode's armhole shape functions, the bodice side only).
+fn armhole_projection(
+    g: &mut Garment,
+    kind: &str,
+    incl: f64,
+    width: f64,
+    coeff: f64,
+) -> Result<Vec<EId>, BuildError> {
+    let sk = &mut g.sketch;
+    Ok(match kind {
+        "ArmholeSquare" => sk.polyline(&[[0.0, 0.0], [incl, 0.0], [incl, width]], false)?,
+        "ArmholeAngle" => {
+            let di = incl * (1.0 - coeff);
+            sk.polyline(&[[0.0, 0.0], [di, coeff * width], [incl, width]], false)?
+        }
+        "ArmholeCurve" => {
+            // GarmentCode reverses the curve from (incl, width) to (0, 0): these are its control
+            // points after the reversal
+            let (a, b) = (sk.vertex([0.0, 0.0]), sk.vertex([incl, width]));
+            vec![sk.edge(a, b, Shape::Bezier(vec![[0.2, -0.35], [0.5, -0.2]]))?]
+        }
+        other => {
+            return Err(BuildError::Geometry(format!(
+                "unknown armhole shape {other}"
+            )))
+        }
+    })
+}
+
+/// A neckline half (GarmentCode's `*NeckHalf`): from (0, 0) to (width / 2, -depth).
+#[allow(clippy::too_many_arguments)]
+fn neckline(
+    g: &mut Garment,
+    kind: &str,
+    depth: f64,
+    width: f64,
+    angle: f64,
+    flip: bool,
+    bx: f64,
+    by: f64,
+) -> Result<Vec<EId>, BuildError> {
+    let sk = &mut g.sketch;
+    let end: P2 = [width / 2.0, -depth];
+    let v_neck = |sk: &mut crate::Sketch| sk.polyline(&[[0.0, 0.0], end], false);
+    Ok(match kind {
+        "VNeckHalf" => v_neck(sk)?,
+        "SquareNeckHalf" => sk.polyline(&[[0.0, 0.0], [0.0, -depth], end], false)?,
+        "TrapezoidNeckHalf" => {
+            let a = angle.to_radians();
+            if (angle).abs() < 1.0 || (angle - 180.0).abs() < 1.0 {
+                v_neck(sk)?
+            } else {
+                let x = -depth * a.cos() / a.sin();
+                if x > width / 2.0 {
+                    v_neck(sk)?
+                } else {
+                    sk.polyline(&[[0.0, 0.0], [x, -depth], end], false)?
+                }
+            }
+        }
+        "CurvyNeckHalf" => {
+            let s = if flip { -1.0 } else { 1.0 };
+            let (a, b) = (sk.vertex([0.0, 0.0]), sk.vertex(end));
+            vec![sk.edge(a, b, Shape::Bezier(vec![[0.4, s * 0.3], [0.8, -s * 0.3]]))?]
+        }
+        "CircleArcNeckHalf" => {
+            // GarmentCode's CircleEdgeFactory.from_points_angle
+            let mut alpha = angle.to_radians();
+            let sum = alpha > PI;
+            if sum {
+                alpha = 2.0 * PI - alpha;
+            }
+            let rho = 1.0 / (2.0 * (alpha / 2.0).sin());
+            let h = 1.0 / (2.0 * (alpha / 2.0).tan());
+            let mut cy = if sum { rho + h } else { rho - h };
+            if !flip {
+                cy = -cy; // right = not flip
+            }
+            let (a, b) = (sk.vertex([0.0, 0.0]), sk.vertex(end));
+            vec![sk.edge(a, b, Shape::Circle { cy })?]
+        }
+        "CircleNeckHalf" => {
+            let (a, b) = (sk.vertex([0.0, 0.0]), sk.vertex([width, 0.0]));
+            let arc = sk.arc_three_points(a, b, end)?;
+            vec![sk.subdivide(arc, &[0.5, 0.5], true)?[0]]
+        }
+        "Bezier2NeckHalf" => {
+            let s = if flip { 1.0 } else { -1.0 };
+            let (a, b) = (sk.vertex([0.0, 0.0]), sk.vertex(end));
+            vec![sk.edge(a, b, Shape::Bezier(vec![[bx, s * by]]))?]
+        }
+        other => return Err(BuildError::Geometry(format!("unknown neckline {other}"))),
+    })
+}
+
+/// GarmentCode's `_adjust_top_level` (strapless tops): lowers the shoulder edge's neck end by
+/// `in_level` and slides its outer end down the side by `out_level`.
+fn adjust_top_level(
+    g: &mut Garment,
+    t: &Torso,
+    mut out_level: f64,
+    in_level: f64,
+    target_remove: Option<f64>,
+) -> Result<(), BuildError> {
+    let top = g.interface(t.panel, "shoulder")?.edges[0];
+    let (s, e) = (g.sketch.e[top].start, g.sketch.e[top].end);
+    let min_y = g.sketch.v[s][1].min(g.sketch.v[e][1]);
+    let (ins, out) = if g.sketch.v[s][1] > g.sketch.v[e][1] {
+        (s, e)
+    } else {
+        (e, s)
+    };
+    g.sketch.v[ins][1] = min_y - in_level;
+    let side = *g.interface(t.panel, "outside")?.edges.last().unwrap();
+    let (a, b2) = (g.sketch.e[side].start, g.sketch.e[side].end);
+    let bot = if a != out { a } else { b2 };
+    let (po, pb) = (g.sketch.v[out], g.sketch.v[bot]);
+    if let Some(remove) = target_remove {
+        let sin_a = (po[1] - pb[1]).abs() / g.sketch.length(side);
+        out_level += (remove - out_level / sin_a) * sin_a;
+    }
+    g.sketch.v[out][0] -= out_level * (po[0] - pb[0]).abs() / (po[1] - pb[1]).abs();
+    g.sketch.v[out][1] = min_y - out_level;
+    Ok(())
+}
+
+/// GarmentCode's `BodiceHalf` (fitted): the torso front and back of one half with their
+/// armhole and neckline, or the strapless top.
+fn bodice_half(
+    g: &mut Garment,
+    name: &str,
+    body: &BodyParams,
+    d: &Design,
+) -> Result<Part, BuildError> {
+    let front = bodice_front(g, name, body)?;
+    g.panels[front.panel].translate_by(&mut g.sketch, [0.0, 0.0, 30.0]);
+    let back = bodice_back(g, name, body)?;
+    g.panels[back.panel].translate_by(&mut g.sketch, [0.0, 0.0, -25.0]);
+    let tan = tan_s(body)?;
+    // the design values in cm (GarmentCode's eval_dep_params)
+    let max_cw = g.sketch.length(front.shoulder_corner[0]) - 1.0;
+    let min_cw = body.get("_armscye_depth")?;
+    let cw = (min_cw * (1.0 + d.num("sleeve.connecting_width")?)).min(max_cw);
+    let (max_w, min_w) = (body.get("_base_sleeve_balance")? - 2.0, body.get("neck_w")?);
+    let v = d.num("collar.width")?;
+    let width = if v >= 0.0 {
+        (1.0 - v) * min_w + v * max_w
+    } else {
+        v.mul_add(0.0, (1.0 + v) * min_w)
+    };
+    let fw0 = front.get_width(g, body, 0.0)?;
+    let bw0 = back.get_width(g, body, 0.0)?;
+    let f_adj = tan * (fw0 - width / 2.0);
+    let b_adj = tan * (bw0 - width / 2.0);
+    let max_f = g.sketch.length(front.collar_corner[1]) - tan * fw0 - 1.0;
+    let max_b = g.sketch.length(back.collar_corner[1]) - tan * bw0 - 1.0;
+    let bust_line = body.get("_bust_line")?;
+    let f_strapless = (d.num("collar.fc_depth")? * bust_line).min(max_f);
+    let b_strapless = (d.num("collar.bc_depth")? * bust_line).min(max_b);
+    let (fc_depth, bc_depth) = (f_strapless + f_adj, b_strapless + b_adj);
+    if d.flag("shirt.strapless")? {
+        let out = cw - tan * (bw0 - body.get("_base_sleeve_balance")? / 2.0);
+        adjust_top_level(g, &back, out, b_strapless, None)?;
+        let (fo, bo) = (
+            g.interface(front.panel, "outside")?,
+            g.interface(back.panel, "outside")?,
+        );
+        let remove = g.sketch.seq_length(&fo.edges) - g.sketch.seq_length(&bo.edges);
+        adjust_top_level(g, &front, out, f_strapless, Some(remove))?;
+        for t in [&front, &back] {
+            let top = g.interface(t.panel, "shoulder")?;
+            g.label_edges(&top, "strapless_top");
+        }
+    } else {
+        if !d.flag("sleeve.sleeveless")? {
+            return Err(not_ported("a top with sleeves"));
+        }
+        // the armhole cut-outs (GarmentCode's Sleeve, sleeveless: no panels)
+        let balance = body.get("_base_sleeve_balance")? / 2.0;
+        let shape = d
+            .class("sleeve.armhole_shape")?
+            .unwrap_or("ArmholeCurve")
+            .to_string();
+        let sm = d.num("sleeve.smoothing_coeff")?;
+        let label = format!("{name}_armhole");
+        for t in [&front, &back] {
+            let incl = t.get_width(g, body, cw)? - balance;
+            let proj = armhole_projection(g, &shape, incl, cw, sm)?;
+            let cut = cut_corner(g, t.panel, &proj, t.shoulder_corner)?;
+            g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
+        }
+        if d.class("collar.component.style")?.is_some() {
+            return Err(not_ported("a collar or hood"));
+        }
+        // the necklines (GarmentCode's NoPanelsCollar); the sleeve cut replaced the shoulder
+        // edge, so the corner is the current shoulder edge and the centre edge
+        let label = format!("{name}_collar");
+        for (t, p, depth) in [(&front, "f", fc_depth), (&back, "b", bc_depth)] {
+            let kind = d
+                .class(&format!("collar.{p}_collar"))?
+                .unwrap_or("CircleNeckHalf")
+                .to_string();
+            let shape = neckline(
+                g,
+                &kind,
+                depth,
+                width,
+                d.num(&format!("collar.{p}c_angle"))?,
+                d.flag(&format!("collar.{p}_flip_curve"))?,
+                d.num(&format!("collar.{p}_bezier_x"))?,
+                d.num(&format!("collar.{p}_bezier_y"))?,
+            )?;
+            let shoulder = g.interface(t.panel, "shoulder")?.edges[0];
+            let cut = cut_corner(g, t.panel, &shape, [shoulder, t.collar_corner[1]])?;
+            g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
+        }
+        let (fs, bs) = (
+            g.interface(front.panel, "shoulder")?,
+            g.interface(back.panel, "shoulder")?,
+        );
+        g.stitch(&fs, &bs)?;
+    }
+    let (fo, bo) = (
+        g.interface(front.panel, "outside")?,
+        g.interface(back.panel, "outside")?,
+    );
+    g.stitch(&fo, &bo)?;
+    let mut part = Part {
+        panels: vec![front.panel, back.panel],
+        length: g.panels[back.panel].length(&g.sketch),
+        rise: 1.0,
+        ..Default::default()
+    };
+    part.interfaces
+        .insert("f_bottom".into(), g.interface(front.panel, "bottom")?);
+    part.interfaces
+        .insert("b_bottom".into(), g.interface(back.panel, "bottom")?);
+    part.interfaces
+        .insert("front_in".into(), g.interface(front.panel, "inside")?);
+    part.interfaces
+        .insert("back_in".into(), g.interface(back.panel, "inside")?);
+    Ok(part)
+}
+
+/// GarmentCode's `Shirt` / `FittedShirt`: a right half and a mirrored left half sewn at the
+/// centre front and back.
+pub fn shirt(
+    g: &mut Garment,
+    body: &BodyParams,
+    d: &Design,
+    fitted: bool,
+) -> Result<Part, BuildError> {
+    if !fitted {
+        return Err(not_ported("the Shirt (loose torso panels)"));
+    }
+    if d.flag("left.enable_asym")? {
+        return Err(not_ported("an asymmetric top"));
+    }
+    let right = bodice_half(g, "right", body, d)?;
+    let left = bodice_half(g, "left", body, d)?;
+    for &p in &left.panels {
+        g.panels[p].mirror(&mut g.sketch);
+    }
+    for name in ["front_in", "back_in"] {
+        g.stitch(right.interface(name)?, left.interface(name)?)?;
+    }
+    let mut part = Part {
+        panels: right.panels.iter().chain(&left.panels).copied().collect(),
+        length: right.length,
+        rise: 1.0,
+        ..Default::default()
+    };
+    let bottom = Interface::concat(&[
+        &right.interface("f_bottom")?.clone().reverse(false),
+        left.interface("f_bottom")?,
+        &left.interface("b_bottom")?.clone().reverse(false),
+        right.interface("b_bottom")?,
+    ]);
+    part.interfaces.insert("bottom".into(), bottom);
+    Ok(part)
+}
