@@ -1,6 +1,6 @@
 //! Tops (GarmentCode's `bodice.py`, `sleeves.py`, `collars.py`): the fitted bodice halves, the
 //! armhole and neckline cut-outs, the strapless top and the shirt made of two mirrored halves.
-//! Ported so far: fitted tops without sleeves and without collar panels.
+//! Ported so far: tops without sleeves and without collar panels.
 
 use std::f64::consts::PI;
 
@@ -32,12 +32,19 @@ enum WidthRule {
     /// Along the side edge's slope (GarmentCode's `BaseBodicePanel.get_width`).
     Slope,
     Constant(f64),
+    /// From `w` at the shoulder to `b_w` at `length` below it (the loose torso panels).
+    Linear {
+        w: f64,
+        b_w: f64,
+        length: f64,
+    },
 }
 
 impl Torso {
     fn get_width(&self, g: &Garment, body: &BodyParams, level: f64) -> Result<f64, BuildError> {
         match self.width {
             WidthRule::Constant(w) => Ok(w),
+            WidthRule::Linear { w, b_w, length } => Ok(w + level * (b_w - w) / length),
             WidthRule::Slope => {
                 let side = *g.interface(self.panel, "outside")?.edges.last().unwrap();
                 let e = &g.sketch.e[side];
@@ -188,6 +195,67 @@ fn bodice_back(g: &mut Garment, name: &str, body: &BodyParams) -> Result<Torso, 
     })
 }
 
+/// GarmentCode's `TorsoFrontHalfPanel` / `TorsoBackHalfPanel` (the loose Shirt): a trapezoid
+/// `shirt.width` of the bust wide, flaring by `shirt.flare` to the hem.
+fn torso_panel(
+    g: &mut Garment,
+    name: &str,
+    body: &BodyParams,
+    d: &Design,
+    front: bool,
+) -> Result<Torso, BuildError> {
+    let b = |k: &str| body.get(k);
+    let tan = tan_s(body)?;
+    let m_w = d.num("shirt.width")? * b("bust")?;
+    let frac = if front {
+        (b("bust")? - b("back_width")?) / 2.0 / b("bust")?
+    } else {
+        b("back_width")? / 2.0 / b("bust")?
+    };
+    let w = frac * m_w;
+    let b_w = frac * d.num("shirt.flare")? * m_w;
+    let shoulder_incl = tan * w;
+    let mut length = d.num("shirt.length")? * b("waist_line")?;
+    if front {
+        length -= tan * (frac - (0.5 - frac)) * b("bust")?;
+    }
+    let e = g.sketch.polyline(
+        &[
+            [0.0, 0.0],
+            [-b_w, 0.0],
+            [-w, length],
+            [0.0, length + shoulder_incl],
+        ],
+        true,
+    )?;
+    let suffix = if front { "ftorso" } else { "btorso" };
+    let id = g.add_panel(Panel::new(&format!("{name}_{suffix}"), e.clone()));
+    let waist_part = if front {
+        (b("waist")? - b("waist_back_width")?) / 2.0
+    } else {
+        b("waist_back_width")? / 2.0
+    };
+    let p = &mut g.panels[id];
+    p.interfaces
+        .insert("outside".into(), Interface::new(id, vec![e[1]], 1.0));
+    p.interfaces
+        .insert("inside".into(), Interface::new(id, vec![e[3]], 1.0));
+    p.interfaces
+        .insert("shoulder".into(), Interface::new(id, vec![e[2]], 1.0));
+    p.interfaces.insert(
+        "bottom".into(),
+        Interface::new(id, vec![e[0]], b_w / waist_part),
+    );
+    let y = b("height")? - b("head_l")? - length - shoulder_incl;
+    p.translate_to(&mut g.sketch, [0.0, y, 0.0]);
+    Ok(Torso {
+        panel: id,
+        shoulder_corner: [e[1], e[2]],
+        collar_corner: [e[2], e[3]],
+        width: WidthRule::Linear { w, b_w, length },
+    })
+}
+
 /// An armhole cut-out (GarmentCode's armhole shape functions, the bodice side only).
 fn armhole_projection(
     g: &mut Garment,
@@ -314,17 +382,26 @@ fn adjust_top_level(
     Ok(())
 }
 
-/// GarmentCode's `BodiceHalf` (fitted): the torso front and back of one half with their
-/// armhole and neckline, or the strapless top.
+/// GarmentCode's `BodiceHalf`: the torso front and back of one half (fitted or loose) with
+/// their armhole and neckline, or the fitted strapless top.
 fn bodice_half(
     g: &mut Garment,
     name: &str,
     body: &BodyParams,
     d: &Design,
+    fitted: bool,
 ) -> Result<Part, BuildError> {
-    let front = bodice_front(g, name, body)?;
+    let front = if fitted {
+        bodice_front(g, name, body)?
+    } else {
+        torso_panel(g, name, body, d, true)?
+    };
     g.panels[front.panel].translate_by(&mut g.sketch, [0.0, 0.0, 30.0]);
-    let back = bodice_back(g, name, body)?;
+    let back = if fitted {
+        bodice_back(g, name, body)?
+    } else {
+        torso_panel(g, name, body, d, false)?
+    };
     g.panels[back.panel].translate_by(&mut g.sketch, [0.0, 0.0, -25.0]);
     let tan = tan_s(body)?;
     // the design values in cm (GarmentCode's eval_dep_params)
@@ -348,7 +425,7 @@ fn bodice_half(
     let f_strapless = (d.num("collar.fc_depth")? * bust_line).min(max_f);
     let b_strapless = (d.num("collar.bc_depth")? * bust_line).min(max_b);
     let (fc_depth, bc_depth) = (f_strapless + f_adj, b_strapless + b_adj);
-    if d.flag("shirt.strapless")? {
+    if fitted && d.flag("shirt.strapless")? {
         let out = cw - tan * (bw0 - body.get("_base_sleeve_balance")? / 2.0);
         adjust_top_level(g, &back, out, b_strapless, None)?;
         let (fo, bo) = (
@@ -440,14 +517,11 @@ pub fn shirt(
     d: &Design,
     fitted: bool,
 ) -> Result<Part, BuildError> {
-    if !fitted {
-        return Err(not_ported("the Shirt (loose torso panels)"));
-    }
     if d.flag("left.enable_asym")? {
         return Err(not_ported("an asymmetric top"));
     }
-    let right = bodice_half(g, "right", body, d)?;
-    let left = bodice_half(g, "left", body, d)?;
+    let right = bodice_half(g, "right", body, d, fitted)?;
+    let left = bodice_half(g, "left", body, d, fitted)?;
     for &p in &left.panels {
         g.panels[p].mirror(&mut g.sketch);
     }
