@@ -6,6 +6,7 @@ use std::f64::consts::PI;
 
 use garmentgen_design::{BodyParams, Design};
 
+use super::bands::straight_band_panel;
 use super::pencil::add_dart;
 use super::Part;
 use crate::interface::Interface;
@@ -404,6 +405,7 @@ fn bodice_half(
     };
     g.panels[back.panel].translate_by(&mut g.sketch, [0.0, 0.0, -25.0]);
     let tan = tan_s(body)?;
+    let mut collar: Option<(usize, usize)> = None;
     // the design values in cm (GarmentCode's eval_dep_params)
     let max_cw = g.sketch.length(front.shoulder_corner[0]) - 1.0;
     let min_cw = body.get("_armscye_depth")?;
@@ -456,18 +458,22 @@ fn bodice_half(
             let cut = cut_corner(g, t.panel, &proj, t.shoulder_corner)?;
             g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
         }
-        if d.class("collar.component.style")?.is_some() {
-            return Err(not_ported("a collar or hood"));
-        }
-        // the necklines (GarmentCode's NoPanelsCollar); the sleeve cut replaced the shoulder
-        // edge, so the corner is the current shoulder edge and the centre edge
+        // the necklines; the sleeve cut replaced the shoulder edge, so each corner is the
+        // current shoulder edge and the centre edge
         let label = format!("{name}_collar");
-        for (t, p, depth) in [(&front, "f", fc_depth), (&back, "b", bc_depth)] {
-            let kind = d
-                .class(&format!("collar.{p}_collar"))?
-                .unwrap_or("CircleNeckHalf")
-                .to_string();
-            let shape = neckline(
+        let neck_shape = |g: &mut Garment,
+                          p: &str,
+                          depth: f64,
+                          kind: Option<&str>|
+         -> Result<Vec<EId>, BuildError> {
+            let kind = match kind {
+                Some(k) => k.to_string(),
+                None => d
+                    .class(&format!("collar.{p}_collar"))?
+                    .unwrap_or("CircleNeckHalf")
+                    .to_string(),
+            };
+            neckline(
                 g,
                 &kind,
                 depth,
@@ -476,10 +482,56 @@ fn bodice_half(
                 d.flag(&format!("collar.{p}_flip_curve"))?,
                 d.num(&format!("collar.{p}_bezier_x"))?,
                 d.num(&format!("collar.{p}_bezier_y"))?,
-            )?;
-            let shoulder = g.interface(t.panel, "shoulder")?.edges[0];
-            let cut = cut_corner(g, t.panel, &shape, [shoulder, t.collar_corner[1]])?;
-            g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
+            )
+        };
+        let cut_neck =
+            |g: &mut Garment, t: &Torso, shape: &[EId]| -> Result<Vec<EId>, BuildError> {
+                let shoulder = g.interface(t.panel, "shoulder")?.edges[0];
+                cut_corner(g, t.panel, shape, [shoulder, t.collar_corner[1]])
+            };
+        match d.class("collar.component.style")? {
+            None => {
+                // GarmentCode's NoPanelsCollar: the neckline shapes only
+                for (t, p, depth) in [(&front, "f", fc_depth), (&back, "b", bc_depth)] {
+                    let shape = neck_shape(g, p, depth, None)?;
+                    let cut = cut_neck(g, t, &shape)?;
+                    g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
+                }
+            }
+            Some("Turtle") => {
+                // GarmentCode's Turtle: a straight band around round necklines
+                let fproj = neck_shape(g, "f", fc_depth, Some("CircleNeckHalf"))?;
+                let bproj = neck_shape(g, "b", bc_depth, Some("CircleNeckHalf"))?;
+                let (lf, lb) = (g.sketch.seq_length(&fproj), g.sketch.seq_length(&bproj));
+                let depth = d.num("collar.component.depth")?;
+                let hp = body.get("height")? - body.get("head_l")? + depth;
+                let cf = straight_band_panel(g, &format!("{name}_collar_front"), lf, depth, None)?;
+                g.panels[cf].translate_by(&mut g.sketch, [-lf / 2.0, hp, 10.0]);
+                let cb = straight_band_panel(g, &format!("{name}_collar_back"), lb, depth, None)?;
+                g.panels[cb].translate_by(&mut g.sketch, [-lb / 2.0, hp, -10.0]);
+                let (x, y) = (g.interface(cf, "right")?, g.interface(cb, "right")?);
+                g.stitch(&x, &y)?;
+                let fc = cut_neck(g, &front, &fproj)?;
+                let bc = cut_neck(g, &back, &bproj)?;
+                let neck = Interface::concat(&[
+                    &Interface::new(front.panel, fc.clone(), 1.0),
+                    &Interface::new(back.panel, bc.clone(), 1.0),
+                ]);
+                let band =
+                    Interface::concat(&[&g.interface(cf, "bottom")?, &g.interface(cb, "bottom")?]);
+                g.stitch(&neck, &band)?;
+                // labelled after the stitch, on the edges as cut (GarmentCode's order: an edge
+                // the stitch split loses the label)
+                for (t, cut) in [(&front, fc), (&back, bc)] {
+                    let alive: Vec<EId> = cut
+                        .into_iter()
+                        .filter(|e| g.panels[t.panel].edges.contains(e))
+                        .collect();
+                    g.label_edges(&Interface::new(t.panel, alive, 1.0), &label);
+                }
+                collar = Some((cf, cb));
+            }
+            Some(other) => return Err(not_ported(&format!("the collar {other}"))),
         }
         let (fs, bs) = (
             g.interface(front.panel, "shoulder")?,
@@ -502,10 +554,16 @@ fn bodice_half(
         .insert("f_bottom".into(), g.interface(front.panel, "bottom")?);
     part.interfaces
         .insert("b_bottom".into(), g.interface(back.panel, "bottom")?);
-    part.interfaces
-        .insert("front_in".into(), g.interface(front.panel, "inside")?);
-    part.interfaces
-        .insert("back_in".into(), g.interface(back.panel, "inside")?);
+    let mut front_in = g.interface(front.panel, "inside")?;
+    let mut back_in = g.interface(back.panel, "inside")?;
+    if let Some((cf, cb)) = collar {
+        // the centre seams go on up the collar
+        front_in = Interface::concat(&[&front_in, &g.interface(cf, "left")?]);
+        back_in = Interface::concat(&[&back_in, &g.interface(cb, "left")?]);
+        part.panels.extend([cf, cb]);
+    }
+    part.interfaces.insert("front_in".into(), front_in);
+    part.interfaces.insert("back_in".into(), back_in);
     Ok(part)
 }
 
@@ -517,11 +575,24 @@ pub fn shirt(
     d: &Design,
     fitted: bool,
 ) -> Result<Part, BuildError> {
-    if d.flag("left.enable_asym")? {
-        return Err(not_ported("an asymmetric top"));
-    }
-    let right = bodice_half(g, "right", body, d, fitted)?;
-    let left = bodice_half(g, "left", body, d, fitted)?;
+    // an asymmetric top: the left half reads the `left` group (GarmentCode's eval_dep_params:
+    // no collar panels on either half; the left half keeps the right's length and depths)
+    let (right_d, left_d) = if d.flag("left.enable_asym")? {
+        let mut r = d.clone();
+        r.set("collar.component.style", garmentgen_design::Value::Null);
+        let mut l = r.clone();
+        for (path, v) in d.iter() {
+            if let Some(rest) = path.strip_prefix("left.") {
+                l.set(rest, v.clone());
+            }
+        }
+        l.set("collar.component.style", garmentgen_design::Value::Null);
+        (r, l)
+    } else {
+        (d.clone(), d.clone())
+    };
+    let right = bodice_half(g, "right", body, &right_d, fitted)?;
+    let left = bodice_half(g, "left", body, &left_d, fitted)?;
     for &p in &left.panels {
         g.panels[p].mirror(&mut g.sketch);
     }
