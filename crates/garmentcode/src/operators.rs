@@ -58,7 +58,8 @@ fn symmetric_span(seg: &Curve, t0: f64, w: f64) -> Option<(f64, f64)> {
         if dist(t0 + dir * hi) < rho {
             return None;
         }
-        for _ in 0..100 {
+        // 60 halvings: below 1e-18, past f64 resolution on [0, 1]
+        for _ in 0..60 {
             let m = 0.5 * (lo + hi);
             if dist(t0 + dir * m) < rho {
                 lo = m;
@@ -78,7 +79,7 @@ fn symmetric_span(seg: &Curve, t0: f64, w: f64) -> Option<(f64, f64)> {
     };
     let (mut lo, mut hi) = (0.0, w);
     let mut best = None;
-    for _ in 0..100 {
+    for _ in 0..60 {
         let m = 0.5 * (lo + hi);
         match chord(m) {
             Some((c, s0, s1)) => {

@@ -258,9 +258,11 @@ impl Curve {
         match self {
             Curve::Line(..) | Curve::Arc { .. } => (s / total).clamp(0.0, 1.0),
             _ => {
+                // Newton steps on s(t) (its derivative is the speed), kept inside a shrinking
+                // bracket; bisection where a step would leave it
                 let (mut lo, mut hi) = (0.0, 1.0);
                 let mut t = (s / total).clamp(0.0, 1.0);
-                for _ in 0..200 {
+                for _ in 0..100 {
                     let l = self.length_between(0.0, t);
                     if (l - s).abs() < 1e-10 {
                         break;
@@ -270,7 +272,13 @@ impl Curve {
                     } else {
                         hi = t;
                     }
-                    t = 0.5 * (lo + hi);
+                    let speed = norm(self.derivative(t));
+                    let next = t - (l - s) / speed;
+                    t = if speed > 0.0 && next > lo && next < hi {
+                        next
+                    } else {
+                        0.5 * (lo + hi)
+                    };
                 }
                 t
             }
