@@ -146,7 +146,7 @@ fn dcstep(
 }
 
 /// MINPACK-2 `dcsrch` driven as scipy's `scalar_search_wolfe1` drives it: the step along the
-/// search direction, with the function value and gradient there, or None when it fails.
+/// search direction, or None when it fails.
 fn search_wolfe1(
     phi: &mut dyn FnMut(f64) -> (f64, f64),
     phi0: f64,
@@ -155,8 +155,7 @@ fn search_wolfe1(
     amin: f64,
     amax: f64,
 ) -> Option<f64> {
-    let (ftol, gtol, xtol) = (1e-4, 0.9, 1e-14);
-    let mut stp = if derphi0 != 0.0 {
+    let stp = if derphi0 != 0.0 {
         let a = (1.01 * 2.0 * (phi0 - old_phi0) / derphi0).min(1.0);
         if a < 0.0 {
             1.0
@@ -166,6 +165,34 @@ fn search_wolfe1(
     } else {
         1.0
     };
+    dcsrch(
+        phi,
+        stp,
+        phi0,
+        derphi0,
+        [1e-4, 0.9, 1e-14],
+        amin,
+        amax,
+        100,
+        false,
+    )
+}
+
+/// MINPACK-2 `dcsrch` from step `stp`: a step meeting the strong Wolfe conditions with
+/// `[ftol, gtol, xtol]`, or None when it fails. With `accept_warnings` (L-BFGS-B's use), a
+/// search that ends on one of dcsrch's warnings returns its last step.
+#[allow(clippy::too_many_arguments)]
+fn dcsrch(
+    phi: &mut dyn FnMut(f64) -> (f64, f64),
+    mut stp: f64,
+    phi0: f64,
+    derphi0: f64,
+    [ftol, gtol, xtol]: [f64; 3],
+    amin: f64,
+    amax: f64,
+    maxiter: usize,
+    accept_warnings: bool,
+) -> Option<f64> {
     if stp < amin || stp > amax || derphi0 >= 0.0 {
         return None;
     }
@@ -179,7 +206,7 @@ fn search_wolfe1(
     let mut stmax = stp + 4.0 * stp;
     let mut brackt = false;
     let mut stage = 1;
-    for _ in 0..100 {
+    for _ in 0..maxiter {
         let (f, g) = phi(stp);
         let ftest = finit + stp * gtest;
         if stage == 1 && f <= ftest && g >= 0.0 {
@@ -189,7 +216,8 @@ fn search_wolfe1(
             || (stp == amax && f <= ftest && g <= gtest)
             || (stp == amin && (f > ftest || g >= gtest))
         {
-            return None; // scipy treats dcsrch's warnings as a failed search
+            // scipy's BFGS treats dcsrch's warnings as a failed search, L-BFGS-B as its end
+            return accept_warnings.then_some(stp);
         }
         if f <= ftest && g.abs() <= gtol * (-ginit) {
             return Some(stp);
@@ -251,6 +279,114 @@ fn search_wolfe1(
         }
     }
     None
+}
+
+/// Minimises `f` from `x0` as scipy's L-BFGS-B does without bounds (memory 10, forward
+/// difference gradients with step 1e-8, dcsrch with ftol 1e-3, gtol 0.9, xtol 0.1 and at most
+/// 20 steps, the first step 1 / |d|; stops when the gradient's max norm is below 1e-5 or the
+/// value falls by less than 2.2e-9 relative).
+pub fn lbfgs(f: &dyn Fn(&[f64]) -> f64, x0: &[f64]) -> Vec<f64> {
+    const H: f64 = 1e-8;
+    let grad = |x: &[f64], fx: f64| -> Vec<f64> {
+        (0..x.len())
+            .map(|i| {
+                let mut y = x.to_vec();
+                y[i] = x[i] + H;
+                let dx = y[i] - x[i];
+                (f(&y) - fx) / dx
+            })
+            .collect()
+    };
+    let n = x0.len();
+    let mut x = x0.to_vec();
+    let mut fx = f(&x);
+    let mut g = grad(&x, fx);
+    let mut hist: std::collections::VecDeque<(Vec<f64>, Vec<f64>)> = Default::default();
+    let gmax = |g: &[f64]| g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for iter in 0..15000 {
+        if gmax(&g) <= 1e-5 {
+            break;
+        }
+        // two-loop recursion with H0 = (s.y / y.y) I
+        let mut q = g.clone();
+        let mut alphas = Vec::new();
+        for (s, y) in hist.iter().rev() {
+            let a = dot(s, &q) / dot(y, s);
+            for i in 0..n {
+                q[i] -= a * y[i];
+            }
+            alphas.push(a);
+        }
+        if let Some((s, y)) = hist.back() {
+            let gamma = dot(s, y) / dot(y, y);
+            q.iter_mut().for_each(|v| *v *= gamma);
+        }
+        for ((s, y), a) in hist.iter().zip(alphas.iter().rev()) {
+            let b = dot(y, &q) / dot(y, s);
+            for i in 0..n {
+                q[i] += s[i] * (a - b);
+            }
+        }
+        let d: Vec<f64> = q.iter().map(|v| -v).collect();
+        let derphi0 = dot(&g, &d);
+        if derphi0 >= 0.0 {
+            break;
+        }
+        let dnorm = dot(&d, &d).sqrt();
+        let stp0 = if iter == 0 {
+            (1.0 / dnorm).min(1e10)
+        } else {
+            1.0
+        };
+        let mut last: Option<(f64, f64, Vec<f64>)> = None;
+        let mut phi = |a: f64| -> (f64, f64) {
+            let y: Vec<f64> = (0..n).map(|i| x[i] + a * d[i]).collect();
+            let fy = f(&y);
+            let gy = grad(&y, fy);
+            let dd = dot(&gy, &d);
+            last = Some((a, fy, gy));
+            (fy, dd)
+        };
+        let Some(alpha) = dcsrch(
+            &mut phi,
+            stp0,
+            fx,
+            derphi0,
+            [1e-3, 0.9, 0.1],
+            0.0,
+            1e10,
+            20,
+            true,
+        ) else {
+            break;
+        };
+        let (fnew, gnew) = match last.take() {
+            Some((a, fy, gy)) if a == alpha => (fy, gy),
+            _ => {
+                let y: Vec<f64> = (0..n).map(|i| x[i] + alpha * d[i]).collect();
+                let fy = f(&y);
+                (fy, grad(&y, fy))
+            }
+        };
+        let s: Vec<f64> = d.iter().map(|v| alpha * v).collect();
+        let yk: Vec<f64> = (0..n).map(|i| gnew[i] - g[i]).collect();
+        for i in 0..n {
+            x[i] += s[i];
+        }
+        let fold = fx;
+        fx = fnew;
+        g = gnew;
+        if (fold - fx) / fold.abs().max(fx.abs()).max(1.0) <= 1e7 * f64::EPSILON {
+            break;
+        }
+        if dot(&s, &yk) > f64::EPSILON * dot(&yk, &yk) {
+            if hist.len() == 10 {
+                hist.pop_front();
+            }
+            hist.push_back((s, yk));
+        }
+    }
+    x
 }
 
 /// A backtracking Armijo search, the fallback when dcsrch fails (scipy then tries its other
@@ -354,6 +490,16 @@ pub fn bfgs(f: &dyn Fn(&[f64]) -> f64, x0: &[f64]) -> Vec<f64> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn lbfgs_finds_the_minimum_of_rosenbrock() {
+        let f = |x: &[f64]| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
+        let x = super::lbfgs(&f, &[-1.2, 1.0]);
+        assert!(
+            (x[0] - 1.0).abs() < 1e-2 && (x[1] - 1.0).abs() < 2e-2,
+            "{x:?}"
+        );
+    }
+
     #[test]
     fn bfgs_finds_the_minimum_of_rosenbrock() {
         let f = |x: &[f64]| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
