@@ -187,6 +187,20 @@ impl Garment {
         self.translate_panels(panels, d);
     }
 
+    /// GarmentCode's `Component.rotate_by`: every panel turns by `r` about its own pivot and
+    /// moves with the turn about the group's pivot (the top centre of their box).
+    pub fn rotate_panels(&mut self, panels: &[usize], r: &crate::panel::M3) {
+        let (lo, hi) = self.bbox_3d(panels);
+        let c = [0.5 * (lo[0] + hi[0]), hi[1], 0.5 * (lo[2] + hi[2])];
+        for &p in panels {
+            let t = self.panels[p].translation;
+            let rel = [t[0] - c[0], t[1] - c[1], t[2] - c[2]];
+            let turned = crate::panel::mat_vec(r, rel);
+            self.panels[p].rotate_by(&mut self.sketch, r);
+            self.panels[p].translate_by(&mut self.sketch, [0, 1, 2].map(|k| turned[k] - rel[k]));
+        }
+    }
+
     /// GarmentCode's `place_below`: moves `panels` straight down until their top is `gap` below
     /// the bottom of `above`.
     pub fn place_below(&mut self, panels: &[usize], above: &[usize], gap: f64) {

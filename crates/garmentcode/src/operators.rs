@@ -327,3 +327,39 @@ pub fn cut_corner(
     }
     Ok(new)
 }
+
+/// GarmentCode's `curve_match_tangents` (cubic only): the cubic from `p[0]` with end tangents
+/// along `tan0` and `tan1`, of length `target_len`, with as little curvature as it can: the
+/// inner control points move freely and the end moves along the chord, as L-BFGS-B moves them
+/// from the given curve. Returns the new control points (absolute).
+pub fn curve_match_tangents(p: [P2; 4], tan0: P2, tan1: P2, target_len: f64) -> [P2; 4] {
+    let unit = |v: P2| curve::scale(v, 1.0 / curve::norm(v));
+    let (t0, t1) = (unit(tan0), unit(tan1));
+    let dir = unit(curve::sub(p[3], p[0]));
+    let make = |s: &[f64]| -> [P2; 4] {
+        [
+            p[0],
+            [p[1][0] + s[0], p[1][1] + s[1]],
+            [p[2][0] + s[2], p[2][1] + s[3]],
+            curve::add(p[3], curve::scale(dir, s[4])),
+        ]
+    };
+    let objective = |s: &[f64]| -> f64 {
+        let c = make(s);
+        let cv = Curve::Cubic(c[0], c[1], c[2], c[3]);
+        let len = cv.length();
+        let u0 = unit(cv.derivative(0.0));
+        let u1 = unit(cv.derivative(1.0));
+        let max_curv = (0..70)
+            .map(|k| cv.curvature(k as f64 / 69.0).abs())
+            .fold(0.0f64, f64::max);
+        (len - target_len).powi(2)
+            + (u0[0] - t0[0]).powi(2)
+            + (u0[1] - t0[1]).powi(2)
+            + (u1[0] - t1[0]).powi(2)
+            + (u1[1] - t1[1]).powi(2)
+            + max_curv * max_curv
+            + 0.001 * s[4] * s[4]
+    };
+    make(&crate::optimize::lbfgs(&objective, &[0.0; 5]))
+}

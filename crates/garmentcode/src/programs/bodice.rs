@@ -406,6 +406,7 @@ fn bodice_half(
     g.panels[back.panel].translate_by(&mut g.sketch, [0.0, 0.0, -25.0]);
     let tan = tan_s(body)?;
     let mut collar: Option<(usize, usize)> = None;
+    let mut sleeve_panels: Vec<usize> = Vec::new();
     // the design values in cm (GarmentCode's eval_dep_params)
     let max_cw = g.sketch.length(front.shoulder_corner[0]) - 1.0;
     let min_cw = body.get("_armscye_depth")?;
@@ -441,22 +442,51 @@ fn bodice_half(
             g.label_edges(&top, "strapless_top");
         }
     } else {
-        if !d.flag("sleeve.sleeveless")? {
-            return Err(not_ported("a top with sleeves"));
-        }
-        // the armhole cut-outs (GarmentCode's Sleeve, sleeveless: no panels)
-        let balance = body.get("_base_sleeve_balance")? / 2.0;
-        let shape = d
-            .class("sleeve.armhole_shape")?
-            .unwrap_or("ArmholeCurve")
-            .to_string();
-        let sm = d.num("sleeve.smoothing_coeff")?;
         let label = format!("{name}_armhole");
-        for t in [&front, &back] {
-            let incl = t.get_width(g, body, cw)? - balance;
-            let proj = armhole_projection(g, &shape, incl, cw, sm)?;
-            let cut = cut_corner(g, t.panel, &proj, t.shoulder_corner)?;
-            g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
+        if d.flag("sleeve.sleeveless")? {
+            // the armhole cut-outs (GarmentCode's Sleeve, sleeveless: no panels)
+            let balance = body.get("_base_sleeve_balance")? / 2.0;
+            let shape = d
+                .class("sleeve.armhole_shape")?
+                .unwrap_or("ArmholeCurve")
+                .to_string();
+            let sm = d.num("sleeve.smoothing_coeff")?;
+            for t in [&front, &back] {
+                let incl = t.get_width(g, body, cw)? - balance;
+                let proj = armhole_projection(g, &shape, incl, cw, sm)?;
+                let cut = cut_corner(g, t.panel, &proj, t.shoulder_corner)?;
+                g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
+            }
+        } else {
+            // GarmentCode's add_sleeves: the sleeve, its armhole cut into the torso, sewn in
+            let (fw, bw) = (front.get_width(g, body, cw)?, back.get_width(g, body, cw)?);
+            let sl = super::sleeves::sleeve(g, name, body, d, fw, bw, cw)?;
+            let f_int = cut_corner(g, front.panel, &sl.front_proj, front.shoulder_corner)?;
+            let b_int = cut_corner(g, back.panel, &sl.back_proj, back.shoulder_corner)?;
+            let bint = Interface::concat(&[
+                &Interface::new(front.panel, f_int.clone(), 1.0).reverse(true),
+                &Interface::new(back.panel, b_int.clone(), 1.0).reverse(false),
+            ]);
+            let sin = sl.part.interface("in")?.clone();
+            let (sin, bint) = g.stitch(&sin, &bint)?;
+            let gap = -1.0 - body.get("arm_pose_angle")? / 10.0;
+            g.place_by_interface_aligned(
+                &sl.part.panels,
+                &sin,
+                &bint,
+                gap,
+                crate::garment::Align::Top,
+            );
+            // labelled after the stitch, on the edges as cut: an edge the stitch split loses the
+            // label (GarmentCode's order)
+            for (t, cut) in [(&front, f_int), (&back, b_int)] {
+                let alive: Vec<EId> = cut
+                    .into_iter()
+                    .filter(|e| g.panels[t.panel].edges.contains(e))
+                    .collect();
+                g.label_edges(&Interface::new(t.panel, alive, 1.0), &label);
+            }
+            sleeve_panels = sl.part.panels;
         }
         // the necklines; the sleeve cut replaced the shoulder edge, so each corner is the
         // current shoulder edge and the centre edge
@@ -554,6 +584,7 @@ fn bodice_half(
         .insert("f_bottom".into(), g.interface(front.panel, "bottom")?);
     part.interfaces
         .insert("b_bottom".into(), g.interface(back.panel, "bottom")?);
+    part.panels.extend(&sleeve_panels);
     let mut front_in = g.interface(front.panel, "inside")?;
     let mut back_in = g.interface(back.panel, "inside")?;
     if let Some((cf, cb)) = collar {

@@ -11,6 +11,7 @@ pub mod pants;
 pub mod pencil;
 pub mod skirt2;
 pub mod skirt_circle;
+pub mod sleeves;
 
 use garmentgen_design::{BodyParams, Design};
 use indexmap::IndexMap;
