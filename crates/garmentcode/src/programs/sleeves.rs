@@ -223,11 +223,6 @@ pub fn sleeve(
     bw: f64,
     cw: f64,
 ) -> Result<Sleeve, BuildError> {
-    if d.class("sleeve.cuff.type")?.is_some() {
-        return Err(BuildError::Geometry(
-            "sleeve cuffs are not ported yet".into(),
-        ));
-    }
     let balance = body.get("_base_sleeve_balance")? / 2.0;
     let rest = d
         .num("sleeve.sleeve_angle")?
@@ -240,9 +235,30 @@ pub fn sleeve(
         let tol = 0.2 / g.sketch.seq_length(&fopen);
         even_armhole_openings(g, &mut fopen, &mut bopen, tol)?;
     }
-    let f = sleeve_panel(g, &format!("{tag}_sleeve_f"), body, d, &mut fopen, 0.0)?;
+    let cuff_class = d.class("sleeve.cuff.type")?.map(str::to_string);
+    let arm = body.get("arm_length")?;
+    let cuff_adj = if cuff_class.is_some() {
+        (d.num("sleeve.cuff.cuff_len")? * arm).min(0.7 * d.num("sleeve.length")? * arm)
+    } else {
+        0.0
+    };
+    let f = sleeve_panel(
+        g,
+        &format!("{tag}_sleeve_f"),
+        body,
+        d,
+        &mut fopen,
+        -cuff_adj,
+    )?;
     g.panels[f].translate_by(&mut g.sketch, [0.0, 0.0, 15.0]);
-    let b = sleeve_panel(g, &format!("{tag}_sleeve_b"), body, d, &mut bopen, 0.0)?;
+    let b = sleeve_panel(
+        g,
+        &format!("{tag}_sleeve_b"),
+        body,
+        d,
+        &mut bopen,
+        -cuff_adj,
+    )?;
     g.panels[b].translate_by(&mut g.sketch, [0.0, 0.0, -15.0]);
     for side in ["top", "bottom"] {
         let (x, y) = (g.interface(f, side)?, g.interface(b, side)?);
@@ -258,10 +274,27 @@ pub fn sleeve(
         "in".into(),
         Interface::concat(&[&g.interface(f, "in")?, &g.interface(b, "in")?.reverse(true)]),
     );
-    part.interfaces.insert(
-        "out".into(),
-        Interface::concat(&[&g.interface(f, "out")?, &g.interface(b, "out")?]),
-    );
+    let out = Interface::concat(&[&g.interface(f, "out")?, &g.interface(b, "out")?]);
+    part.interfaces.insert("out".into(), out.clone());
+    if let Some(class) = cuff_class {
+        // the cuff: as wide as the sleeve end (at least the wrist), turned to hang from it
+        let c = super::cuffs::CuffDesign {
+            b_width: (g.sketch.seq_length(&out.edges) / d.num("sleeve.cuff.top_ruffle")?)
+                .max(body.get("wrist")?),
+            cuff_len: cuff_adj,
+            skirt_fraction: d.num("sleeve.cuff.skirt_fraction")?,
+            skirt_flare: d.num("sleeve.cuff.skirt_flare")?,
+            skirt_ruffle: d.num("sleeve.cuff.skirt_ruffle")?,
+        };
+        let cf = super::cuffs::cuff(g, &class, &format!("sl_{tag}"), &c)?;
+        g.rotate_panels(&cf.panels, &rot_z(-90.0));
+        let top = cf.interface("top")?.clone();
+        g.place_by_interface_aligned(&cf.panels, &top, &out, 2.0, crate::garment::Align::Top);
+        g.stitch(&top, &out)?;
+        part.panels.extend(&cf.panels);
+        part.interfaces
+            .insert("out".into(), cf.interface("bottom")?.clone());
+    }
     // turned down to the body's arm angle, about the sleeve's pivot (GarmentCode's
     // Component.rotate_by)
     let r = rot_z(body.get("arm_pose_angle")?);
