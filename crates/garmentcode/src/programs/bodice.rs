@@ -9,6 +9,7 @@ use garmentgen_design::{BodyParams, Design};
 use super::bands::straight_band_panel;
 use super::pencil::add_dart;
 use super::Part;
+use crate::curve::Curve;
 use crate::interface::Interface;
 use crate::operators::{curve_from_tangents, cut_corner, dart_shape};
 use crate::panel::Panel;
@@ -58,6 +59,34 @@ impl Torso {
             }
         }
     }
+}
+
+/// Collar panels and the interfaces that continue the centre seams up them.
+struct CollarPanels {
+    panels: Vec<usize>,
+    front: Option<Interface>,
+    back: Option<Interface>,
+}
+
+/// GarmentCode's `SimpleLapelPanel`: (0, 0) -> (depth, 0) -> (depth, -length), and a quadratic
+/// back to the start.
+fn lapel_panel(g: &mut Garment, name: &str, length: f64, depth: f64) -> Result<usize, BuildError> {
+    let sk = &mut g.sketch;
+    let v = [
+        sk.vertex([0.0, 0.0]),
+        sk.vertex([depth, 0.0]),
+        sk.vertex([depth, -length]),
+    ];
+    let e0 = sk.line(v[0], v[1])?;
+    let e1 = sk.line(v[1], v[2])?;
+    let e2 = sk.edge(v[2], v[0], Shape::Bezier(vec![[0.7, 0.2]]))?;
+    let id = g.panels.len();
+    let mut p = Panel::new(name, vec![e0, e1, e2]);
+    p.interfaces
+        .insert("to_collar".into(), Interface::new(id, vec![e0], 1.0));
+    p.interfaces
+        .insert("to_bodice".into(), Interface::new(id, vec![e1], 1.0));
+    Ok(g.add_panel(p))
 }
 
 fn tan_s(body: &BodyParams) -> Result<f64, BuildError> {
@@ -405,7 +434,7 @@ fn bodice_half(
     };
     g.panels[back.panel].translate_by(&mut g.sketch, [0.0, 0.0, -25.0]);
     let tan = tan_s(body)?;
-    let mut collar: Option<(usize, usize)> = None;
+    let mut collar: Option<CollarPanels> = None;
     let mut sleeve_panels: Vec<usize> = Vec::new();
     // the design values in cm (GarmentCode's eval_dep_params)
     let max_cw = g.sketch.length(front.shoulder_corner[0]) - 1.0;
@@ -528,28 +557,120 @@ fn bodice_half(
                     g.label_edges(&Interface::new(t.panel, cut, 1.0), &label);
                 }
             }
-            Some("Turtle") => {
-                // GarmentCode's Turtle: a straight band around round necklines
-                let fproj = neck_shape(g, "f", fc_depth, Some("CircleNeckHalf"))?;
-                let bproj = neck_shape(g, "b", bc_depth, Some("CircleNeckHalf"))?;
-                let (lf, lb) = (g.sketch.seq_length(&fproj), g.sketch.seq_length(&bproj));
+            Some(style) => {
+                // collar panels: their projections cut into the necklines, their bottom sewn
+                // to the cuts
                 let depth = d.num("collar.component.depth")?;
-                let hp = body.get("height")? - body.get("head_l")? + depth;
-                let cf = straight_band_panel(g, &format!("{name}_collar_front"), lf, depth, None)?;
-                g.panels[cf].translate_by(&mut g.sketch, [-lf / 2.0, hp, 10.0]);
-                let cb = straight_band_panel(g, &format!("{name}_collar_back"), lb, depth, None)?;
-                g.panels[cb].translate_by(&mut g.sketch, [-lb / 2.0, hp, -10.0]);
-                let (x, y) = (g.interface(cf, "right")?, g.interface(cb, "right")?);
-                g.stitch(&x, &y)?;
+                let head = body.get("height")? - body.get("head_l")?;
+                let round = Some("CircleNeckHalf");
+                let (fproj, bproj, panels, bottom, front_ext, back_ext) = match style {
+                    "Turtle" => {
+                        // GarmentCode's Turtle: a straight band around round necklines
+                        let fproj = neck_shape(g, "f", fc_depth, round)?;
+                        let bproj = neck_shape(g, "b", bc_depth, round)?;
+                        let (lf, lb) = (g.sketch.seq_length(&fproj), g.sketch.seq_length(&bproj));
+                        let hp = head + depth;
+                        let cf = straight_band_panel(
+                            g,
+                            &format!("{name}_collar_front"),
+                            lf,
+                            depth,
+                            None,
+                        )?;
+                        g.panels[cf].translate_by(&mut g.sketch, [-lf / 2.0, hp, 10.0]);
+                        let cb = straight_band_panel(
+                            g,
+                            &format!("{name}_collar_back"),
+                            lb,
+                            depth,
+                            None,
+                        )?;
+                        g.panels[cb].translate_by(&mut g.sketch, [-lb / 2.0, hp, -10.0]);
+                        let (x, y) = (g.interface(cf, "right")?, g.interface(cb, "right")?);
+                        g.stitch(&x, &y)?;
+                        let bottom = Interface::concat(&[
+                            &g.interface(cf, "bottom")?,
+                            &g.interface(cb, "bottom")?,
+                        ]);
+                        let (fe, be) = (g.interface(cf, "left")?, g.interface(cb, "left")?);
+                        (fproj, bproj, vec![cf, cb], bottom, Some(fe), Some(be))
+                    }
+                    "SimpleLapel" => {
+                        let standing = d.flag("collar.component.lapel_standing")?;
+                        let kind = d
+                            .class("collar.f_collar")?
+                            .unwrap_or("CircleNeckHalf")
+                            .to_string();
+                        let fproj = neckline(
+                            g,
+                            &kind,
+                            fc_depth,
+                            width,
+                            d.num("collar.fc_angle")?,
+                            d.flag("collar.f_flip_curve")?,
+                            0.5,
+                            0.3,
+                        )?;
+                        let bproj = neck_shape(g, "b", bc_depth, round)?;
+                        let (lf, lb) = (g.sketch.seq_length(&fproj), g.sketch.seq_length(&bproj));
+                        let hp = head + 2.0 * depth;
+                        let cf = lapel_panel(g, &format!("{name}_collar_front"), lf, depth)?;
+                        g.panels[cf].translate_by(&mut g.sketch, [-2.0 * depth, hp, 35.0]);
+                        let back_name = format!("{name}_collar_back");
+                        let cb = if standing {
+                            let cb = straight_band_panel(g, &back_name, lb, depth, None)?;
+                            g.panels[cb].translate_by(&mut g.sketch, [-lb / 2.0, hp, -10.0]);
+                            let mut right = g.interface(cb, "right")?;
+                            right.right_wrong.iter_mut().for_each(|f| *f = true);
+                            g.panels[cb].interfaces.insert("right".into(), right);
+                            cb
+                        } else {
+                            let arc = g.sketch.seg(bproj[0]);
+                            let Curve::Arc { radius, sweep, .. } = arc else {
+                                return Err(BuildError::Geometry(
+                                    "the back neckline is not an arc".into(),
+                                ));
+                            };
+                            let cb = super::skirt_circle::circle_arc_panel(
+                                g,
+                                &back_name,
+                                radius,
+                                depth,
+                                sweep.abs(),
+                                None,
+                                None,
+                            )?;
+                            g.panels[cb].translate_by(&mut g.sketch, [-lb, hp, -10.0]);
+                            // GarmentCode's two-axis rotation: scipy's intrinsic XYZ [90, 45, 0]
+                            let r = crate::panel::mat_mul(
+                                &crate::panel::rot_x(90.0),
+                                &crate::panel::rot_y(45.0),
+                            );
+                            g.panels[cb].rotate_by(&mut g.sketch, &r);
+                            cb
+                        };
+                        let (x, y) = (g.interface(cf, "to_collar")?, g.interface(cb, "right")?);
+                        g.stitch(&x, &y)?;
+                        let mut to_bodice = g.interface(cf, "to_bodice")?;
+                        to_bodice.right_wrong.iter_mut().for_each(|f| *f = true);
+                        let mut back_side =
+                            g.interface(cb, if standing { "bottom" } else { "top" })?;
+                        if !standing {
+                            back_side.right_wrong.iter_mut().for_each(|f| *f = true);
+                        }
+                        let bottom = Interface::concat(&[&to_bodice, &back_side]);
+                        let be = g.interface(cb, "left")?;
+                        (fproj, bproj, vec![cf, cb], bottom, None, Some(be))
+                    }
+                    other => return Err(not_ported(&format!("the collar {other}"))),
+                };
                 let fc = cut_neck(g, &front, &fproj)?;
                 let bc = cut_neck(g, &back, &bproj)?;
                 let neck = Interface::concat(&[
                     &Interface::new(front.panel, fc.clone(), 1.0),
                     &Interface::new(back.panel, bc.clone(), 1.0),
                 ]);
-                let band =
-                    Interface::concat(&[&g.interface(cf, "bottom")?, &g.interface(cb, "bottom")?]);
-                g.stitch(&neck, &band)?;
+                g.stitch(&neck, &bottom)?;
                 // labelled after the stitch, on the edges as cut (GarmentCode's order: an edge
                 // the stitch split loses the label)
                 for (t, cut) in [(&front, fc), (&back, bc)] {
@@ -559,9 +680,12 @@ fn bodice_half(
                         .collect();
                     g.label_edges(&Interface::new(t.panel, alive, 1.0), &label);
                 }
-                collar = Some((cf, cb));
+                collar = Some(CollarPanels {
+                    panels,
+                    front: front_ext,
+                    back: back_ext,
+                });
             }
-            Some(other) => return Err(not_ported(&format!("the collar {other}"))),
         }
         let (fs, bs) = (
             g.interface(front.panel, "shoulder")?,
@@ -587,11 +711,15 @@ fn bodice_half(
     part.panels.extend(&sleeve_panels);
     let mut front_in = g.interface(front.panel, "inside")?;
     let mut back_in = g.interface(back.panel, "inside")?;
-    if let Some((cf, cb)) = collar {
+    if let Some(c) = collar {
         // the centre seams go on up the collar
-        front_in = Interface::concat(&[&front_in, &g.interface(cf, "left")?]);
-        back_in = Interface::concat(&[&back_in, &g.interface(cb, "left")?]);
-        part.panels.extend([cf, cb]);
+        if let Some(f) = c.front {
+            front_in = Interface::concat(&[&front_in, &f]);
+        }
+        if let Some(b) = c.back {
+            back_in = Interface::concat(&[&back_in, &b]);
+        }
+        part.panels.extend(c.panels);
     }
     part.interfaces.insert("front_in".into(), front_in);
     part.interfaces.insert("back_in".into(), back_in);
