@@ -22,8 +22,6 @@ pub enum Reject {
     TooLong,
     /// A panel outline crosses itself on either body.
     SelfIntersecting,
-    /// A garment program this port does not have yet.
-    NotPorted,
     /// The construction failed (GarmentCode raises; the design is resampled).
     BuildFailed,
 }
@@ -34,18 +32,16 @@ impl Reject {
             Reject::Combination(n) => n,
             Reject::TooLong => "too_long",
             Reject::SelfIntersecting => "self_intersecting",
-            Reject::NotPorted => "not_ported",
             Reject::BuildFailed => "build_failed",
         }
     }
     /// Every reason, for tables with a column per reason.
-    pub const ALL: [&'static str; 7] = [
+    pub const ALL: [&'static str; 6] = [
         "empty_or_belt_only",
         "skirt2_ruffles_without_snug_belt",
         "flare_skirt_without_snug_belt",
         "too_long",
         "self_intersecting",
-        "not_ported",
         "build_failed",
     ];
 }
@@ -82,9 +78,6 @@ type FitResult = Result<Result<Fitted, (Reject, Option<String>)>, String>;
 fn fit(body: &BodyParams, d: &Design) -> FitResult {
     let (mut g, length) = match meta_garment(body, d) {
         Ok(x) => x,
-        Err(BuildError::Geometry(m)) if m.contains("not ported yet") => {
-            return Ok(Err((Reject::NotPorted, Some(m))))
-        }
         Err(e @ (BuildError::Design(_) | BuildError::Body(_))) => return Err(e.to_string()),
         Err(e) => return Ok(Err((Reject::BuildFailed, Some(e.to_string())))),
     };

@@ -129,7 +129,7 @@ impl Stage for PatternsStage {
         "patterns"
     }
     fn code_version(&self) -> &'static str {
-        "patterns-1"
+        "patterns-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["measurements"]

@@ -1,6 +1,5 @@
 //! Tops (GarmentCode's `bodice.py`, `sleeves.py`, `collars.py`): the fitted bodice halves, the
 //! armhole and neckline cut-outs, the strapless top and the shirt made of two mirrored halves.
-//! Ported so far: tops without sleeves and without collar panels.
 
 use std::f64::consts::PI;
 
@@ -15,10 +14,6 @@ use crate::operators::{curve_from_tangents, cut_corner, dart_shape};
 use crate::panel::Panel;
 use crate::sketch::{EId, Shape};
 use crate::{BuildError, Garment, P2};
-
-fn not_ported(what: &str) -> BuildError {
-    BuildError::Geometry(format!("{what} is not ported yet"))
-}
 
 /// A torso panel with the interfaces the bodice needs.
 struct Torso {
@@ -87,6 +82,70 @@ fn lapel_panel(g: &mut Garment, name: &str, length: f64, depth: f64) -> Result<u
     p.interfaces
         .insert("to_bodice".into(), Interface::new(id, vec![e1], 1.0));
     Ok(g.add_panel(p))
+}
+
+/// GarmentCode's `HoodPanel`: the neck curves (fitted to the neckline lengths by
+/// curve_match_tangents), the top and the back of the hood.
+#[allow(clippy::too_many_arguments)]
+fn hood_panel(
+    g: &mut Garment,
+    name: &str,
+    f_depth: f64,
+    b_depth: f64,
+    f_length: f64,
+    b_length: f64,
+    width: f64,
+    in_length: f64,
+    depth: f64,
+) -> Result<usize, BuildError> {
+    use crate::curve::rel_to_abs;
+    use crate::operators::curve_match_tangents;
+    let w = width / 2.0;
+    let length = in_length + w / 2.0;
+    let cubic = |s: P2, e: P2, c: [P2; 2]| [s, rel_to_abs(s, e, c[0]), rel_to_abs(s, e, c[1]), e];
+    let back = curve_match_tangents(
+        cubic([-w, -b_depth], [0.0, 0.0], [[0.3, -0.2], [0.6, 0.2]]),
+        [1.0, 0.0],
+        [1.0, 0.0],
+        b_length,
+    );
+    let front = curve_match_tangents(
+        cubic(back[3], [w, -f_depth], [[0.3, 0.2], [0.6, -0.2]]),
+        [1.0, 0.0],
+        [1.0, 0.0],
+        f_length,
+    );
+    let sk = &mut g.sketch;
+    let rel = |c: &[P2; 4]| {
+        vec![
+            crate::curve::abs_to_rel(c[0], c[3], c[1]),
+            crate::curve::abs_to_rel(c[0], c[3], c[2]),
+        ]
+    };
+    // curve_match_tangents gives each curve its own end points (assembly merges equal ones)
+    let (a0, a1) = (sk.vertex(back[0]), sk.vertex(back[3]));
+    let e0 = sk.edge(a0, a1, Shape::Bezier(rel(&back)))?;
+    let (b0, b1) = (sk.vertex(front[0]), sk.vertex(front[3]));
+    let e1 = sk.edge(b0, b1, Shape::Bezier(rel(&front)))?;
+    let v2 = sk.vertex([1.2 * w, length]);
+    let v3 = sk.vertex([1.2 * w - depth, length]);
+    let e2 = sk.line(b1, v2)?;
+    let e3 = sk.line(v2, v3)?;
+    let e4 = sk.edge(v3, a0, Shape::Bezier(vec![[0.2, -0.5]]))?;
+    let id = g.panels.len();
+    let mut p = Panel::new(name, vec![e0, e1, e2, e3, e4]);
+    p.interfaces.insert(
+        "to_other_side".into(),
+        Interface::new(id, vec![e3, e4], 1.0),
+    );
+    p.interfaces.insert(
+        "to_bodice".into(),
+        Interface::new(id, vec![e0, e1], 1.0).reverse(false),
+    );
+    g.add_panel(p);
+    g.panels[id].rotate_by(&mut g.sketch, &crate::panel::rot_y(-90.0));
+    g.panels[id].translate_by(&mut g.sketch, [-w, 0.0, 0.0]);
+    Ok(id)
 }
 
 fn tan_s(body: &BodyParams) -> Result<f64, BuildError> {
@@ -662,7 +721,31 @@ fn bodice_half(
                         let be = g.interface(cb, "left")?;
                         (fproj, bproj, vec![cf, cb], bottom, None, Some(be))
                     }
-                    other => return Err(not_ported(&format!("the collar {other}"))),
+                    "Hood2Panels" => {
+                        // GarmentCode's Hood2Panels: one hood panel per half over round necklines
+                        let fproj = neck_shape(g, "f", fc_depth, round)?;
+                        let bproj = neck_shape(g, "b", bc_depth, round)?;
+                        let (lf, lb) = (g.sketch.seq_length(&fproj), g.sketch.seq_length(&bproj));
+                        let in_length =
+                            body.get("head_l")? * d.num("collar.component.hood_length")?;
+                        let hood_depth = width / 2.0 * d.num("collar.component.hood_depth")?;
+                        let h = hood_panel(
+                            g,
+                            &format!("{name}_hood"),
+                            fc_depth,
+                            bc_depth,
+                            lf,
+                            lb,
+                            width,
+                            in_length,
+                            hood_depth,
+                        )?;
+                        g.panels[h].translate_by(&mut g.sketch, [0.0, head + 10.0, 0.0]);
+                        let bottom = g.interface(h, "to_bodice")?;
+                        let back_side = g.interface(h, "to_other_side")?;
+                        (fproj, bproj, vec![h], bottom, None, Some(back_side))
+                    }
+                    other => return Err(BuildError::Geometry(format!("unknown collar {other}"))),
                 };
                 let fc = cut_neck(g, &front, &fproj)?;
                 let bc = cut_neck(g, &back, &bproj)?;

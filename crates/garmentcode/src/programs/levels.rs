@@ -28,7 +28,7 @@ fn skirt(
             skirt_circle::skirt_circle(g, body, d, tag, Some(length), rise, false, true)
         }
         other => Err(BuildError::Geometry(format!(
-            "skirt {other} as a level base is not ported yet"
+            "unknown levels-skirt base or level {other}"
         ))),
     }
 }

@@ -131,7 +131,7 @@ pub fn meta_garment(body: &BodyParams, design: &Design) -> Result<(Garment, f64)
             "Skirt2" => skirt2::skirt2(&mut g, body, design, "", None, forced_rise, true, true)?,
             other => {
                 return Err(BuildError::Geometry(format!(
-                    "lower garment {other} is not ported yet"
+                    "unknown lower garment {other}"
                 )))
             }
         }),

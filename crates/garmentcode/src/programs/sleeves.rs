@@ -155,10 +155,20 @@ fn sleeve_panel(
         (d.num("sleeve.end_width")? * (o0[1] - o1[1]).abs()).max(body.get("wrist")? / 2.0);
     let ruffle = d.num("sleeve.connect_ruffle")?;
     if ruffle != 1.0 {
-        return Err(BuildError::Geometry(
-            "gathered sleeve caps are not ported yet".into(),
-        ));
+        // GarmentCode's EdgeSequence.extend: the opening stretched by the ruffle along its
+        // chord, its first vertex fixed (control points follow, being edge-relative)
+        let v0 = sk.v[sk.e[open[0]].start];
+        let chord = curve::sub(sk.v[sk.e[*open.last().unwrap()].end], v0);
+        let u = curve::scale(chord, 1.0 / curve::norm(chord));
+        for v in sk.chain_vertices(open) {
+            let along = curve::dot(curve::sub(sk.v[v], v0), u);
+            sk.v[v] = curve::sub(sk.v[v], curve::scale(u, (1.0 - ruffle) * along));
+        }
     }
+    let (o0, o1) = (
+        sk.v[sk.e[open[0]].start],
+        sk.v[sk.e[*open.last().unwrap()].end],
+    );
     let (open_len, arm_w) = ((o1[0] - o0[0]).abs(), (o1[1] - o0[1]).abs());
     let length =
         (d.num("sleeve.length")? * (body.get("arm_length")? - open_len) + length_shift).max(5.0);
