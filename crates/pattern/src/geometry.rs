@@ -21,22 +21,28 @@ pub enum Curve {
     },
 }
 
+#[inline]
 fn lerp(a: P2, b: P2, t: f64) -> P2 {
     [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
 }
 
+#[inline]
 fn add(a: P2, b: P2) -> P2 {
     [a[0] + b[0], a[1] + b[1]]
 }
+#[inline]
 fn sub(a: P2, b: P2) -> P2 {
     [a[0] - b[0], a[1] - b[1]]
 }
+#[inline]
 fn scale(a: P2, s: f64) -> P2 {
     [a[0] * s, a[1] * s]
 }
+#[inline]
 fn norm(a: P2) -> f64 {
     (a[0] * a[0] + a[1] * a[1]).sqrt()
 }
+#[inline]
 fn cross(a: P2, b: P2) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
@@ -141,6 +147,7 @@ impl Curve {
         })
     }
 
+    #[inline]
     pub fn point(&self, t: f64) -> P2 {
         match *self {
             Curve::Line(a, b) => lerp(a, b, t),
@@ -177,6 +184,7 @@ impl Curve {
     }
 
     /// Arc length (adaptive Gauss–Legendre for Béziers, to about 1e-12 relative).
+    #[inline]
     pub fn length(&self) -> f64 {
         self.length_between(0.0, 1.0)
     }
@@ -188,6 +196,7 @@ impl Curve {
         self.point(1.0)
     }
 
+    #[inline]
     pub fn derivative(&self, t: f64) -> P2 {
         match *self {
             Curve::Line(a, b) => sub(b, a),
@@ -216,6 +225,7 @@ impl Curve {
         }
     }
 
+    #[inline]
     fn speed_integral(&self, t0: f64, t1: f64) -> f64 {
         let (m, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
         GL.iter()
@@ -237,6 +247,7 @@ impl Curve {
     }
 
     /// Arc length from t0 to t1 (to about 1e-12 relative for Béziers).
+    #[inline]
     pub fn length_between(&self, t0: f64, t1: f64) -> f64 {
         match *self {
             Curve::Line(a, b) => norm(sub(b, a)) * (t1 - t0),
@@ -326,6 +337,7 @@ impl Curve {
     }
 
     /// Signed curvature at t.
+    #[inline]
     pub fn curvature(&self, t: f64) -> f64 {
         let d1 = self.derivative(t);
         let d2 = match *self {
