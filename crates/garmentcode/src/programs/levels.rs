@@ -45,10 +45,7 @@ pub fn skirt_levels(
     let level_len = (total - base_len) / levels as f64;
     // GarmentCode adds the design's own rise here, even when the caller forces another
     base_len += body.get("hips_line")? * d.num("levels-skirt.rise")?;
-    let rise = match rise {
-        Some(r) => r,
-        None => d.num("levels-skirt.rise")?,
-    };
+    let rise = super::rise_of(d, "levels-skirt", rise)?;
     let base_class = d
         .class("levels-skirt.base")?
         .unwrap_or("PencilSkirt")

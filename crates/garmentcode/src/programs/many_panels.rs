@@ -61,12 +61,9 @@ pub fn skirt_many_panels(
     rise: Option<f64>,
 ) -> Result<Part, BuildError> {
     let n = d.num("flare-skirt.skirt-many-panels.n_panels")? as usize;
-    let rise = match rise {
-        Some(r) => r,
-        None => d.num("flare-skirt.rise")?,
-    };
+    let rise = super::rise_of(d, "flare-skirt", rise)?;
     let (waist, hips_depth, _) = eval_rise(body, rise)?;
-    let length = (hips_depth + d.num("flare-skirt.length")? * body.get("_leg_length")?).max(5.0);
+    let length = super::skirt_length(body, d, "flare-skirt", None, hips_depth)?;
     let k = 1.0 + d.num("flare-skirt.suns")? * length * 2.0 * PI / waist;
     let pw = waist / n as f64;
     let curve = d.num("flare-skirt.skirt-many-panels.panel_curve")?;

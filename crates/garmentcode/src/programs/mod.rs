@@ -71,6 +71,39 @@ pub fn front_back_part(
     Ok(part)
 }
 
+/// The rise a skirt of design group `group` is made at: the caller's, else the group's own.
+pub fn rise_of(d: &Design, group: &str, rise: Option<f64>) -> Result<f64, BuildError> {
+    match rise {
+        Some(r) => Ok(r),
+        None => Ok(d.num(&format!("{group}.rise"))?),
+    }
+}
+
+/// A skirt's length (cm): the caller's, else the hip depth plus the group's `length` fraction
+/// of the leg; at least 5 cm (GarmentCode's `min_len`).
+pub fn skirt_length(
+    body: &BodyParams,
+    d: &Design,
+    group: &str,
+    length: Option<f64>,
+    hips_depth: f64,
+) -> Result<f64, BuildError> {
+    let l = match length {
+        Some(l) => l,
+        None => hips_depth + d.num(&format!("{group}.length"))? * body.get("_leg_length")?,
+    };
+    Ok(l.max(5.0))
+}
+
+/// The panel-name suffix of a tag ("" for none, else "_tag").
+pub fn tag_suffix(tag: &str) -> String {
+    if tag.is_empty() {
+        String::new()
+    } else {
+        format!("_{tag}")
+    }
+}
+
 /// The rise level (GarmentCode's `eval_rise`): 1 is the waist, 0 the hip line. Returns the
 /// waist circumference, hip depth and back waist width at that level.
 pub fn eval_rise(body: &BodyParams, rise: f64) -> Result<(f64, f64, f64), BuildError> {

@@ -141,10 +141,7 @@ fn pants_half(
     d: &Design,
     rise: Option<f64>,
 ) -> Result<Part, BuildError> {
-    let rise = match rise {
-        Some(r) => r,
-        None => d.num("pants.rise")?,
-    };
+    let rise = super::rise_of(d, "pants", rise)?;
     let (waist, hips_depth, back) = eval_rise(body, rise)?;
     let (hips, hip_back) = (body.get("hips")?, body.get("hip_back_width")?);
     let min_ext = body.get("leg_circ")? - hips / 2.0 + 5.0;

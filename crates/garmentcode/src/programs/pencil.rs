@@ -2,7 +2,7 @@
 
 use garmentgen_design::{BodyParams, Design};
 
-use super::{eval_rise, front_back_part, Part};
+use super::{eval_rise, front_back_part, rise_of, tag_suffix, Part};
 use crate::interface::Interface;
 use crate::operators::{curve_from_tangents, cut_into_edge, dart_shape};
 use crate::panel::Panel;
@@ -180,20 +180,13 @@ pub fn pencil_skirt(
     rise: Option<f64>,
     slit: bool,
 ) -> Result<Part, BuildError> {
-    let rise = match rise {
-        Some(r) => r,
-        None => d.num("pencil-skirt.rise")?,
-    };
+    let rise = rise_of(d, "pencil-skirt", rise)?;
     let (waist, hips_depth, back) = eval_rise(body, rise)?;
     let length = match length {
         Some(l) => l - hips_depth,
         None => d.num("pencil-skirt.length")? * body.get("_leg_length")?,
     };
-    let suffix = if tag.is_empty() {
-        String::new()
-    } else {
-        format!("_{tag}")
-    };
+    let suffix = tag_suffix(tag);
     let slits = |k: &str| -> Result<f64, BuildError> { Ok(if slit { d.num(k)? } else { 0.0 }) };
     let (hips, hip_back) = (body.get("hips")?, body.get("hip_back_width")?);
     let (b_waist, waist_back) = (body.get("waist")?, body.get("waist_back_width")?);

@@ -2,7 +2,7 @@
 
 use garmentgen_design::{BodyParams, Design};
 
-use super::{eval_rise, front_back_part, Part};
+use super::{eval_rise, front_back_part, rise_of, skirt_length, tag_suffix, Part};
 use crate::interface::Interface;
 use crate::panel::Panel;
 use crate::{BuildError, Garment};
@@ -81,21 +81,10 @@ pub fn skirt2(
     slit: bool,
     top_ruffles: bool,
 ) -> Result<Part, BuildError> {
-    let rise = match rise {
-        Some(r) => r,
-        None => d.num("skirt.rise")?,
-    };
+    let rise = rise_of(d, "skirt", rise)?;
     let (waist, hips_depth, back) = eval_rise(body, rise)?;
-    let length = match length {
-        Some(l) => l,
-        None => hips_depth + d.num("skirt.length")? * body.get("_leg_length")?,
-    }
-    .max(5.0);
-    let suffix = if tag.is_empty() {
-        String::new()
-    } else {
-        format!("_{tag}")
-    };
+    let length = skirt_length(body, d, "skirt", length, hips_depth)?;
+    let suffix = tag_suffix(tag);
     let ruffles = if top_ruffles {
         d.num("skirt.ruffle")?
     } else {

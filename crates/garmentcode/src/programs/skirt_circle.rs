@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use garmentgen_design::{BodyParams, Design};
 
-use super::{eval_rise, front_back_part, Part};
+use super::{eval_rise, front_back_part, rise_of, skirt_length, tag_suffix, Part};
 use crate::interface::Interface;
 use crate::operators::{cut_into_edge, dart_shape};
 use crate::panel::Panel;
@@ -81,21 +81,10 @@ pub fn skirt_circle(
     slit: bool,
     asymm: bool,
 ) -> Result<Part, BuildError> {
-    let rise = match rise {
-        Some(r) => r,
-        None => d.num("flare-skirt.rise")?,
-    };
+    let rise = rise_of(d, "flare-skirt", rise)?;
     let (waist, hips_depth, _back) = eval_rise(body, rise)?;
-    let length = match length {
-        Some(l) => l,
-        None => hips_depth + d.num("flare-skirt.length")? * body.get("_leg_length")?,
-    }
-    .max(5.0);
-    let suffix = if tag.is_empty() {
-        String::new()
-    } else {
-        format!("_{tag}")
-    };
+    let length = skirt_length(body, d, "flare-skirt", length, hips_depth)?;
+    let suffix = tag_suffix(tag);
     let front_match = body.get("waist")? - body.get("waist_back_width")?;
     let back_match = body.get("waist_back_width")?;
     let (front_name, back_name) = (
