@@ -77,6 +77,8 @@ fn drape_shirt(backend: &str) {
     // mid-drape (the seams still closing) a few seam vertices may still cross the arms
     assert!(f("min_body_distance_cm").is_finite());
     assert!(i("vertices_inside_body") < 50, "a handful at most");
+    // GarmentCodeData's intersection counts are recorded (40 frames in, the seams closing)
+    assert!(i("body_intersections") >= 0 && i("self_intersections") >= 0);
     // the drape keeps the box mesh's UVs and faces; only positions change
     let boxm = std::fs::read_to_string(p.root.join("meshes/shirt/box_mesh.obj")).unwrap();
     let drape = std::fs::read_to_string(p.root.join("drapes/shirt/drape.obj")).unwrap();

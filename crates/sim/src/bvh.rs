@@ -125,6 +125,48 @@ impl BodyBvh {
         }
     }
 
+    /// How many faces the segment a -> b crosses (interior crossings; faces having a vertex in
+    /// `skip` are left out, so that a mesh's own edges can be tested against it).
+    pub fn segment_crossings(&self, a: V3, b: V3, skip: [u32; 2]) -> usize {
+        if self.nodes.is_empty() {
+            return 0;
+        }
+        let (lo, hi) = (
+            [0, 1, 2].map(|k| a[k].min(b[k])),
+            [0, 1, 2].map(|k| a[k].max(b[k])),
+        );
+        let mut count = 0;
+        let mut stack = [0u32; 64];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            if (0..3).any(|k| node.hi[k] < lo[k] || node.lo[k] > hi[k]) {
+                continue;
+            }
+            if node.count > 0 {
+                let range = node.start as usize..(node.start + node.count) as usize;
+                for (&fi, &([p, q, r], _)) in self.order[range.clone()]
+                    .iter()
+                    .zip(&self.leaf_faces[range])
+                {
+                    let f = self.faces[fi as usize];
+                    if f.iter().any(|v| skip.contains(v)) {
+                        continue;
+                    }
+                    if segment_hits_triangle(a, b, p, q, r) {
+                        count += 1;
+                    }
+                }
+            } else {
+                stack[top] = node.left;
+                stack[top + 1] = node.right;
+                top += 2;
+            }
+        }
+        count
+    }
+
     /// The closest point of the surface to `p` within `max_distance`, or None.
     pub fn closest(&self, p: V3, max_distance: f32) -> Option<Closest> {
         if self.nodes.is_empty() {
@@ -259,6 +301,31 @@ fn build(
     id
 }
 
+/// Whether the segment a -> b passes through the interior of triangle pqr (Möller–Trumbore;
+/// grazing the triangle's edges or lying in its plane does not count).
+fn segment_hits_triangle(a: V3, b: V3, p: V3, q: V3, r: V3) -> bool {
+    let d = sub(b, a);
+    let (e1, e2) = (sub(q, p), sub(r, p));
+    let h = cross(d, e2);
+    let det = dot(e1, h);
+    if det.abs() < 1e-12 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = sub(a, p);
+    let u = dot(s, h) * inv;
+    if u <= 0.0 || u >= 1.0 {
+        return false;
+    }
+    let qv = cross(s, e1);
+    let v = dot(d, qv) * inv;
+    if v <= 0.0 || u + v >= 1.0 {
+        return false;
+    }
+    let t = dot(e2, qv) * inv;
+    t > 0.0 && t < 1.0
+}
+
 /// Squared distance from `p` to the box (0 inside), without branches.
 fn box_distance2(p: V3, lo: V3, hi: V3) -> f32 {
     let mut d2 = 0.0;
@@ -345,6 +412,35 @@ mod tests {
     fn octahedron() -> BodyBvh {
         let (p, f) = super::octahedron_mesh();
         BodyBvh::new(p, f, |_| true)
+    }
+
+    #[test]
+    fn segments_crossing_the_surface_are_counted() {
+        let b = octahedron();
+        // through the middle: in one face, out of the opposite one
+        assert_eq!(
+            b.segment_crossings([-2.0, 0.1, 0.2], [2.0, 0.1, 0.2], [u32::MAX; 2]),
+            2
+        );
+        // ending inside: one crossing
+        assert_eq!(
+            b.segment_crossings([-2.0, 0.1, 0.2], [0.0, 0.1, 0.2], [u32::MAX; 2]),
+            1
+        );
+        // outside, and inside: none
+        assert_eq!(
+            b.segment_crossings([2.0, 2.0, 2.0], [3.0, 2.0, 2.0], [u32::MAX; 2]),
+            0
+        );
+        assert_eq!(
+            b.segment_crossings([0.1, 0.1, 0.1], [-0.1, 0.0, 0.1], [u32::MAX; 2]),
+            0
+        );
+        // faces around vertex 0 (+x) skipped: the exit through the +x side is not counted
+        assert_eq!(
+            b.segment_crossings([-2.0, 0.1, 0.2], [2.0, 0.1, 0.2], [0, u32::MAX]),
+            1
+        );
     }
 
     #[test]

@@ -138,6 +138,8 @@ pub struct Solver<'a> {
     pub(crate) w: Vec<f32>,
     pub(crate) springs: Vec<(u32, u32, f32)>,
     pub(crate) bends: Vec<[u32; 4]>,
+    /// The garment's triangles (for the intersection counts).
+    faces: Vec<[u32; 3]>,
     /// The springs and bends in SIMD lane blocks (the CPU backend's layout).
     blocks: Blocks,
     /// Per worker: the sum of the corrections of its share of the constraints.
@@ -262,6 +264,7 @@ impl<'a> Solver<'a> {
             w,
             springs,
             bends,
+            faces: scene.faces.clone(),
             blocks,
             acc: Vec::new(),
             attached,
@@ -567,6 +570,29 @@ impl<'a> Solver<'a> {
         (((s2 / self.springs.len().max(1) as f64).sqrt()) as f32, mx)
     }
 
+    /// GarmentCodeData's intersection counts of the current drape: garment edges that cross the
+    /// body surface, and garment edges that cross a garment triangle not their own.
+    pub fn intersection_counts(&self) -> (usize, usize) {
+        let body = self
+            .springs
+            .par_iter()
+            .filter(|&&(i, j, _)| {
+                self.body
+                    .segment_crossings(self.x[i as usize], self.x[j as usize], [u32::MAX; 2])
+                    > 0
+            })
+            .count();
+        let cloth = BodyBvh::new(self.x.clone(), self.faces.clone(), |_| true);
+        let own = self
+            .springs
+            .par_iter()
+            .filter(|&&(i, j, _)| {
+                cloth.segment_crossings(self.x[i as usize], self.x[j as usize], [i, j]) > 0
+            })
+            .count();
+        (body, own)
+    }
+
     /// Smallest signed distance of a particle to the body surface (cm) and the count inside.
     pub fn body_clearance(&self) -> (f32, usize) {
         let res: Vec<f32> = self
@@ -760,6 +786,35 @@ mod tests {
             );
         }
         assert!(solver.all_finite());
+    }
+
+    /// The counts see a cloth pushed through the ball and one folded through itself, and
+    /// nothing on a flat cloth beside it.
+    #[test]
+    fn intersections_are_counted() {
+        let (body, scene) = ball_and_cloth();
+        let solver = Solver::new(&scene, &body, None, SimParams::default());
+        assert_eq!(solver.intersection_counts(), (0, 0));
+        let mut through = scene.clone();
+        for p in &mut through.positions {
+            p[1] = 0.3; // the grid's plane cuts the ball near its centre
+        }
+        let s = Solver::new(&through, &body, None, SimParams::default());
+        let (b, own) = s.intersection_counts();
+        assert!(b > 50 && own == 0, "{b} {own}");
+        // the right half folded over onto the left one, tilted so that it passes through it
+        let mut folded = scene.clone();
+        for p in folded.positions.iter_mut().filter(|p| p[0] > 0.1) {
+            let x = p[0];
+            p[0] = -x + 0.31;
+            p[1] = 11.0 + (x - 7.0) * 0.2;
+        }
+        let s = Solver::new(&folded, &body, None, SimParams::default());
+        assert!(
+            s.intersection_counts().1 > 10,
+            "{:?}",
+            s.intersection_counts()
+        );
     }
 
     /// The contact search skips particles that cannot be in reach; the contacts it finds are

@@ -100,7 +100,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-1"
+        "drapes-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
@@ -125,6 +125,8 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("stretch_residual_max", T::F64, "", "largest relative spring error"),
                 ColumnSpec::new("min_body_distance_cm", T::F64, "cm", "smallest signed distance of a garment vertex to the body surface (negative: inside)"),
                 ColumnSpec::new("vertices_inside_body", T::I64, "", "garment vertices inside the body"),
+                ColumnSpec::new("body_intersections", T::I64, "", "garment edges that cross the body surface (GarmentCodeData's QC: at most 35)"),
+                ColumnSpec::new("self_intersections", T::I64, "", "garment edges that cross a garment triangle not their own (GarmentCodeData's QC: at most 300)"),
                 ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
                 ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
                 ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
@@ -338,6 +340,7 @@ impl Stage for DrapesStage {
         }
         let (rms, max) = solver.stretch_residual();
         let (clearance, inside) = solver.body_clearance();
+        let (body_crossings, self_crossings) = solver.intersection_counts();
         // the drape: the box mesh's OBJ with its v records replaced
         let mut out = String::with_capacity(obj_text.len());
         out.push_str(&format!(
@@ -425,6 +428,14 @@ impl Stage for DrapesStage {
         row.insert("stretch_residual_max".into(), Value::F64(max as f64));
         row.insert("min_body_distance_cm".into(), Value::F64(clearance as f64));
         row.insert("vertices_inside_body".into(), Value::I64(inside as i64));
+        row.insert(
+            "body_intersections".into(),
+            Value::I64(body_crossings as i64),
+        );
+        row.insert(
+            "self_intersections".into(),
+            Value::I64(self_crossings as i64),
+        );
         row.insert(
             "moving_fraction".into(),
             Value::F64(history.last().map_or(1.0, |h| h.moving_fraction) as f64),
