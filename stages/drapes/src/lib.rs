@@ -253,31 +253,16 @@ impl Stage for DrapesStage {
             .iter()
             .map(|p| p.map(|c| c as f32 * 100.0))
             .collect();
-        let body = BodyBvh::new(body_cm.clone(), body_mesh.faces.clone(), |_| true);
-        let no_arms = if ignore_arms.iter().any(|&b| b) {
-            let seg = resolve("segmentation");
-            let arm: Vec<bool> = match seg.as_deref().map(std::fs::read_to_string) {
-                Some(Ok(text)) => {
-                    let map: std::collections::BTreeMap<String, Vec<usize>> =
-                        serde_json::from_str(&text)?;
-                    let mut a = vec![false; body_cm.len()];
-                    for (k, ids) in map {
-                        if k.ends_with("_arm") {
-                            let n = a.len();
-                            ids.into_iter().filter(|&i| i < n).for_each(|i| a[i] = true);
-                        }
-                    }
-                    a
-                }
-                _ => vec![false; body_cm.len()],
-            };
-            let faces = body_mesh.faces.clone();
-            Some(BodyBvh::new(body_cm, body_mesh.faces.clone(), |f| {
-                faces[f].iter().filter(|&&v| arm[v as usize]).count() < 2
-            }))
-        } else {
-            None
+        let seg_text = match resolve("segmentation")
+            .as_deref()
+            .map(std::fs::read_to_string)
+        {
+            Some(Ok(t)) => Some(t),
+            _ => None,
         };
+        let need_no_arms = ignore_arms.iter().any(|&b| b);
+        let (body, no_arms) =
+            colliders(body_cm, &body_mesh.faces, seg_text.as_deref(), need_no_arms)?;
         let seed = sample.params["seed"].as_u64().unwrap_or(0);
         let material = &self.params.materials[(seed % self.params.materials.len() as u64) as usize];
         let bend_ke = MATERIALS
@@ -492,4 +477,72 @@ fn run_cpu<'a>(mut solver: Solver<'a>, ctx: &SampleContext) -> Drape<'a> {
 /// The threads the solver's data parallelism runs on (the runner gives each sample its share).
 fn rayon_threads() -> usize {
     rayon::current_num_threads()
+}
+
+/// The body as a collider, by GarmentCodeData's collision filters from the segmentation
+/// (GarmentCode's layout, `{part: [vertex, ...]}`): every garment ignores the faces of the
+/// internal mouth and eye geometry (`face_internal`); with `no_arms`, a second collider without
+/// the arms, for skirts and trousers. A face belongs to a part when two of its vertices do.
+pub fn colliders(
+    positions: Vec<[f32; 3]>,
+    faces: &[[u32; 3]],
+    segmentation: Option<&str>,
+    no_arms: bool,
+) -> anyhow::Result<(BodyBvh, Option<BodyBvh>)> {
+    let (mut arm, mut internal) = (vec![false; positions.len()], vec![false; positions.len()]);
+    if let Some(text) = segmentation {
+        let map: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(text)?;
+        for (k, ids) in map {
+            let flags = if k.ends_with("_arm") {
+                &mut arm
+            } else if k == "face_internal" {
+                &mut internal
+            } else {
+                continue;
+            };
+            let n = flags.len();
+            ids.into_iter()
+                .filter(|&i| i < n)
+                .for_each(|i| flags[i] = true);
+        }
+    }
+    let majority =
+        |flags: &[bool], f: usize| faces[f].iter().filter(|&&v| flags[v as usize]).count() >= 2;
+    let body = BodyBvh::new(positions.clone(), faces.to_vec(), |f| {
+        !majority(&internal, f)
+    });
+    let without_arms =
+        no_arms.then(|| BodyBvh::new(positions, faces.to_vec(), |f| !majority(&arm, f)));
+    Ok((body, without_arms))
+}
+
+#[cfg(test)]
+mod tests {
+    /// A triangle labelled face_internal inside a closed body is no collider; the same
+    /// triangle labelled as an arm goes only from the collider without arms.
+    #[test]
+    fn collision_filters_leave_out_internal_faces_and_arms() {
+        // a tetrahedron around the origin, and a small triangle inside it
+        let mut p = vec![
+            [0.0, 10.0, 0.0],
+            [-10.0, -5.0, -5.0],
+            [10.0, -5.0, -5.0],
+            [0.0, -5.0, 10.0],
+        ];
+        let mut f = vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]];
+        p.extend([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]);
+        f.push([4, 5, 6]);
+        let query = [0.0, 0.2, 0.3];
+        let near_inner = |b: &garmentgen_sim::BodyBvh| b.closest(query, 50.0).map(|c| c.face);
+        let (all, _) = super::colliders(p.clone(), &f, None, false).unwrap();
+        assert_eq!(near_inner(&all), Some(4));
+        let seg = r#"{"body": [0, 1, 2, 3], "face_internal": [4, 5, 6]}"#;
+        let (body, none) = super::colliders(p.clone(), &f, Some(seg), false).unwrap();
+        assert_ne!(near_inner(&body), Some(4));
+        assert!(none.is_none());
+        let seg = r#"{"body": [0, 1, 2, 3], "left_arm": [4, 5, 6]}"#;
+        let (body, no_arms) = super::colliders(p, &f, Some(seg), true).unwrap();
+        assert_eq!(near_inner(&body), Some(4));
+        assert_ne!(near_inner(&no_arms.unwrap()), Some(4));
+    }
 }
