@@ -22,33 +22,96 @@ pub enum Curve {
 }
 
 #[inline]
-fn lerp(a: P2, b: P2, t: f64) -> P2 {
-    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
-}
-
-#[inline]
-fn add(a: P2, b: P2) -> P2 {
+pub fn add(a: P2, b: P2) -> P2 {
     [a[0] + b[0], a[1] + b[1]]
 }
 #[inline]
-fn sub(a: P2, b: P2) -> P2 {
+pub fn sub(a: P2, b: P2) -> P2 {
     [a[0] - b[0], a[1] - b[1]]
 }
 #[inline]
-fn scale(a: P2, s: f64) -> P2 {
+pub fn scale(a: P2, s: f64) -> P2 {
     [a[0] * s, a[1] * s]
 }
 #[inline]
-fn norm(a: P2) -> f64 {
-    (a[0] * a[0] + a[1] * a[1]).sqrt()
+pub fn dot(a: P2, b: P2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
 }
 #[inline]
-fn cross(a: P2, b: P2) -> f64 {
+pub fn cross(a: P2, b: P2) -> f64 {
     a[0] * b[1] - a[1] * b[0]
+}
+#[inline]
+pub fn norm(a: P2) -> f64 {
+    dot(a, a).sqrt()
+}
+#[inline]
+pub fn lerp(a: P2, b: P2, t: f64) -> P2 {
+    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+}
+/// 90° counter-clockwise, same length.
+#[inline]
+pub fn rot90(a: P2) -> P2 {
+    [-a[1], a[0]]
+}
+
+/// Absolute to edge-relative.
+pub fn abs_to_rel(s: P2, e: P2, p: P2) -> P2 {
+    let d = sub(e, s);
+    let l2 = dot(d, d);
+    let q = sub(p, s);
+    [dot(q, d) / l2, cross(d, q) / l2]
+}
+
+/// The circular arc from `s` to `e` whose midpoint has edge-relative y `cy` (GarmentCode's
+/// CircleEdge): cy > 0 bulges to the left of s -> e.
+pub fn arc_from_cy(s: P2, e: P2, cy: f64) -> Curve {
+    let d = sub(e, s);
+    let len = norm(d);
+    let rho = (0.25 + cy * cy) / (2.0 * cy.abs());
+    // centre at relative (0.5, k), k = cy - sign(cy) rho
+    let k = cy - cy.signum() * rho;
+    let centre = rel_to_abs(s, e, [0.5, k]);
+    let radius = rho * len;
+    let theta = 2.0 * (1.0 / (2.0 * rho)).clamp(-1.0, 1.0).asin();
+    let mag = if cy.abs() > rho {
+        2.0 * std::f64::consts::PI - theta
+    } else {
+        theta
+    };
+    let a0 = (s[1] - centre[1]).atan2(s[0] - centre[0]);
+    Curve::Arc {
+        centre,
+        radius,
+        start: a0,
+        sweep: if cy < 0.0 { mag } else { -mag },
+    }
+}
+
+/// GarmentCode's arc serialisation: (radius, large_arc, right) of the arc through s, e with
+/// relative midpoint height cy.
+pub fn arc_flags(s: P2, e: P2, cy: f64) -> (f64, bool, bool) {
+    let rho = (0.25 + cy * cy) / (2.0 * cy.abs());
+    (rho * norm(sub(e, s)), cy.abs() > rho, cy < 0.0)
+}
+
+/// The relative midpoint height of the arc from s to e with radius `r` (GarmentCode's
+/// `from_points_radius`; `right`: the arc bulges to the right of s -> e).
+pub fn cy_from_radius(s: P2, e: P2, r: f64, large_arc: bool, right: bool) -> f64 {
+    let d = norm(sub(e, s));
+    let h2 = r * r - d * d / 4.0;
+    let h = if h2.abs() < 1e-3 { 0.0 } else { h2.sqrt() };
+    let sag = if large_arc { r + h } else { r - h };
+    let cy = sag / d;
+    if right {
+        -cy
+    } else {
+        cy
+    }
 }
 
 fn dist(a: P2, b: P2) -> f64 {
-    ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt()
+    norm(sub(b, a))
 }
 
 /// Edge-relative to absolute: `S + x e + y rot90(e)`.
@@ -113,29 +176,9 @@ impl Curve {
                 large_arc,
                 right,
             }) => {
+                // a radius shorter than half the chord reads as the half circle
                 let r = radius.abs().max(d / 2.0);
-                let h2 = r * r - d * d / 4.0;
-                let h = if h2.abs() < 1e-3 {
-                    0.0
-                } else {
-                    h2.max(0.0).sqrt()
-                };
-                let n = [-(e[1] - s[1]) / d, (e[0] - s[0]) / d]; // left of s->e
-                let m = lerp(s, e, 0.5);
-                let sigma = if *right { -1.0 } else { 1.0 };
-                let off = sigma * if *large_arc { h } else { -h };
-                let centre = [m[0] + off * n[0], m[1] + off * n[1]];
-                let a0 = (s[1] - centre[1]).atan2(s[0] - centre[0]);
-                let a1 = (e[1] - centre[1]).atan2(e[0] - centre[0]);
-                let tau = 2.0 * std::f64::consts::PI;
-                let ccw = (a1 - a0).rem_euclid(tau);
-                let sweep = if *right { ccw } else { ccw - tau };
-                Curve::Arc {
-                    centre,
-                    radius: r,
-                    start: a0,
-                    sweep,
-                }
+                arc_from_cy(s, e, cy_from_radius(s, e, r, *large_arc, *right))
             }
             Some(Curvature::Other(v)) => {
                 return Err(PatternError::at(
