@@ -152,7 +152,7 @@ lanes_kernel!(
     /// Projects spring blocks `springs` and bend blocks `bends`, accumulating their multipliers
     /// in `lambda_s` / `lambda_b` (one entry per block of the ranges) and adding every position
     /// correction to `acc`.
-    fn project => project_checked(
+    fn project => project_lanes(
         blocks: &Blocks,
         springs: Range<usize>,
         bends: Range<usize>,
@@ -163,26 +163,6 @@ lanes_kernel!(
         acc: &mut [P4],
     )
 );
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn project_checked<L: Lanes>(
-    blocks: &Blocks,
-    springs: Range<usize>,
-    bends: Range<usize>,
-    state: Predicted,
-    k: Coefficients,
-    lambda_s: &mut [F8],
-    lambda_b: &mut [F8],
-    acc: &mut [P4],
-) {
-    // every index of every block is below `particles` (and the padding is 0): once checked
-    // here, the kernels gather and scatter without bounds checks
-    let n = blocks.particles;
-    assert!(state.xw.len() >= n && state.v.len() >= n && acc.len() >= n);
-    assert!(springs.end <= blocks.spring_blocks() && bends.end <= blocks.bend_blocks());
-    project_lanes::<L>(blocks, springs, bends, state, k, lambda_s, lambda_b, acc)
-}
 
 /// Integration settings of a substep (cm, s).
 #[derive(Clone, Copy, Debug)]
@@ -298,8 +278,6 @@ fn apply_lanes<L: Lanes>(
     }
 }
 
-/// SAFETY of the gathers and scatters below: [`project`] has checked that every index of
-/// every block is in bounds of `s.xw`, `s.v` and `acc`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn project_lanes<L: Lanes>(
@@ -312,6 +290,11 @@ fn project_lanes<L: Lanes>(
     lambda_b: &mut [F8],
     acc: &mut [P4],
 ) {
+    // SAFETY of the gathers and scatters below: every index of every block is below
+    // `particles` (and the padding is 0), so once this holds they need no bounds checks
+    let n = blocks.particles;
+    assert!(s.xw.len() >= n && s.v.len() >= n && acc.len() >= n);
+    assert!(springs.end <= blocks.spring_blocks() && bends.end <= blocks.bend_blocks());
     let dt = k.dt;
     for (b, lambda) in springs.zip(lambda_s.iter_mut()) {
         let (bi, bj) = (&blocks.spring_i[b], &blocks.spring_j[b]);
@@ -441,7 +424,7 @@ mod tests {
         let mut ls = vec![F8::ZERO; blocks.spring_blocks()];
         let mut lb = vec![F8::ZERO; blocks.bend_blocks()];
         for _ in 0..iterations {
-            project_checked::<L>(
+            project_lanes::<L>(
                 blocks,
                 0..blocks.spring_blocks(),
                 0..blocks.bend_blocks(),
