@@ -47,26 +47,20 @@ pub fn cuff_skirt(
 ) -> Result<Part, BuildError> {
     let l = length.unwrap_or(c.cuff_len);
     let flare = (c.skirt_flare - 1.0) * c.b_width / 2.0;
-    let f = skirt_panel(
-        g,
-        &format!("{tag}_cuff_skirt_f"),
-        c.b_width / 2.0,
-        l,
-        c.skirt_ruffle,
-        None,
-        0.0,
-        flare,
-    )?;
-    let b = skirt_panel(
-        g,
-        &format!("{tag}_cuff_skirt_b"),
-        c.b_width / 2.0,
-        l,
-        c.skirt_ruffle,
-        None,
-        0.0,
-        flare,
-    )?;
+    let mut half = |side: &str| {
+        let name = format!("{tag}_cuff_skirt_{side}");
+        skirt_panel(
+            g,
+            &name,
+            c.b_width / 2.0,
+            l,
+            c.skirt_ruffle,
+            None,
+            0.0,
+            flare,
+        )
+    };
+    let (f, b) = (half("f")?, half("b")?);
     let len = g.panels[f].length(&g.sketch);
     front_back(g, f, b, len)
 }
