@@ -14,6 +14,11 @@
 //   csr (u32): slot_start[n + 1] | slots | attach_start[n + 1]
 //   aux:    contacts (bx, by, bz, nx, ny, nz, flag) per particle | attachments
 //           (px, py, pz, nx, ny, nz, ke, kd)
+//   selfc (u32): record_start[n + 1] | self-contact records of 8 words, sorted by the particle
+//           they move: kind, own, a, b, c, then three f32 (as bits): kind 0 point-triangle
+//           (own off triangle a b c, f.x its side), kind 1 edge-edge (edge own-a off edge b-c,
+//           f the direction between them when found), kind 2 drag (own pulled to f).
+//           Found once per frame on the CPU (crates/sim/src/selfcontact.rs), as the body contacts.
 
 struct Params {
     n: u32,
@@ -37,9 +42,9 @@ struct Params {
     attach_start_offset: u32,
     attach_offset: u32,
     thickness: f32,
+    self_thickness: f32,
+    self_offset: u32,
     pad0: u32,
-    pad1: u32,
-    pad2: u32,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -50,6 +55,7 @@ struct Params {
 @group(0) @binding(5) var<storage, read> csr: array<u32>;
 @group(0) @binding(6) var<storage, read> aux: array<f32>;
 @group(0) @binding(7) var<storage, read_write> lambda: array<f32>;
+@group(0) @binding(8) var<storage, read> selfc: array<u32>;
 
 fn ld(base: u32, i: u32) -> vec3<f32> {
     let k = base + 3u * i;
@@ -229,7 +235,126 @@ fn correction(i: u32) -> vec3<f32> {
             }
         }
     }
-    return d;
+    return d + self_correction(i, xi, wi);
+}
+
+// Closest point on triangle abc to p (Ericson 5.1.5); w = 1 when it lies inside the face.
+fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec4<f32> {
+    let ab = b - a;
+    let ac = c - a;
+    let ap = p - a;
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if (d1 <= 0.0 && d2 <= 0.0) { return vec4<f32>(a, 0.0); }
+    let bp = p - b;
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if (d3 >= 0.0 && d4 <= d3) { return vec4<f32>(b, 0.0); }
+    let vc = d1 * d4 - d3 * d2;
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+        return vec4<f32>(a + ab * (d1 / (d1 - d3)), 0.0);
+    }
+    let cp = p - c;
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if (d6 >= 0.0 && d5 <= d6) { return vec4<f32>(c, 0.0); }
+    let vb = d5 * d2 - d1 * d6;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+        return vec4<f32>(a + ac * (d2 / (d2 - d6)), 0.0);
+    }
+    let va = d3 * d6 - d5 * d4;
+    if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
+        return vec4<f32>(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), 0.0);
+    }
+    let denom = 1.0 / (va + vb + vc);
+    return vec4<f32>(a + ab * (vb * denom) + ac * (vc * denom), 1.0);
+}
+
+// Closest points of segments p0p1 and q0q1 (Ericson 5.1.9): their parameters (s, t).
+fn closest_segments(p0: vec3<f32>, p1: vec3<f32>, q0: vec3<f32>, q1: vec3<f32>) -> vec2<f32> {
+    let d1 = p1 - p0;
+    let d2 = q1 - q0;
+    let r = p0 - q0;
+    let a = dot(d1, d1);
+    let e = dot(d2, d2);
+    let f = dot(d2, r);
+    let eps = 1e-12;
+    if (a <= eps && e <= eps) { return vec2<f32>(0.0, 0.0); }
+    if (a <= eps) { return vec2<f32>(0.0, clamp(f / e, 0.0, 1.0)); }
+    let c = dot(d1, r);
+    if (e <= eps) { return vec2<f32>(clamp(-c / a, 0.0, 1.0), 0.0); }
+    let b = dot(d1, d2);
+    let denom = a * e - b * b;
+    var s = 0.0;
+    if (denom > eps * a * e) { s = clamp((b * f - c * e) / denom, 0.0, 1.0); }
+    var t = (b * s + f) / e;
+    if (t < 0.0) {
+        t = 0.0;
+        s = clamp(-c / a, 0.0, 1.0);
+    } else if (t > 1.0) {
+        t = 1.0;
+        s = clamp((b - c) / a, 0.0, 1.0);
+    }
+    return vec2<f32>(s, t);
+}
+
+// Particle i's self corrections (as selfcontact::particle_correction): contacts averaged over
+// the active ones, drags added.
+fn self_correction(i: u32, xi: vec3<f32>, wi: f32) -> vec3<f32> {
+    var sum = vec3<f32>(0.0);
+    var count = 0u;
+    var drag = vec3<f32>(0.0);
+    let k0 = selfc[i];
+    let k1 = selfc[i + 1u];
+    for (var k = k0; k < k1; k = k + 1u) {
+        let q = P.self_offset + 8u * k;
+        let kind = selfc[q];
+        let f = vec3<f32>(bitcast<f32>(selfc[q + 5u]), bitcast<f32>(selfc[q + 6u]), bitcast<f32>(selfc[q + 7u]));
+        if (kind == 2u) {
+            drag = drag + (f - xi);
+            continue;
+        }
+        let ia = selfc[q + 2u];
+        let ib = selfc[q + 3u];
+        let ic = selfc[q + 4u];
+        let xa = ld(X(), ia);
+        let xb = ld(X(), ib);
+        let xc = ld(X(), ic);
+        if (kind == 0u) {
+            let nr = cross(xb - xa, xc - xa);
+            let l2 = dot(nr, nr);
+            if (l2 < 1e-12) { continue; }
+            let cp = closest_on_triangle(xi, xa, xb, xc);
+            let dv = xi - cp.xyz;
+            let dl = length(dv);
+            var nn = nr * (f.x / sqrt(l2));
+            if (cp.w < 0.5 && dl >= 1e-6) { nn = dv / dl; }
+            let cv = dot(nn, dv) - P.self_thickness;
+            if (cv < 0.0) {
+                sum = sum + nn * (-cv * wi / (wi + W(ia)));
+                count = count + 1u;
+            }
+        } else {
+            let st = closest_segments(xi, xa, xb, xc);
+            let l = mix(xb, xc, st.y) - mix(xi, xa, st.x);
+            let dist = length(l);
+            var dir = f;
+            if (dist > 1e-7) { dir = l / dist; }
+            if (dot(dir, f) < 0.0) { dir = -dir; }
+            let cv = dot(dir, l) - P.self_thickness;
+            if (cv < 0.0) {
+                let s = st.x;
+                let t = st.y;
+                let den = wi * (1.0 - s) * (1.0 - s) + W(ia) * s * s + W(ib) * (1.0 - t) * (1.0 - t) + W(ic) * t * t;
+                if (den > 1e-5) {
+                    sum = sum + dir * (cv / den * wi * (1.0 - s));
+                    count = count + 1u;
+                }
+            }
+        }
+    }
+    if (count > 1u) { sum = sum / f32(count); }
+    return sum + drag;
 }
 
 // A particle that the summed corrections left closer to the body surface itself than its

@@ -131,6 +131,12 @@ pub struct SceneRun {
     pub ms_per_substep_median: f64,
     /// Share of the timed wall time spent in the per-frame body contact search.
     pub contact_search_share: f64,
+    /// Mean over the timed frames, and the share of the self-collision search in it.
+    pub ms_per_frame_mean: f64,
+    pub self_search_share: f64,
+    /// GarmentCodeData's QC counts of the final drape.
+    pub body_intersections: usize,
+    pub self_intersections: usize,
     pub frames: u32,
     pub final_positions: Vec<[f32; 3]>,
     pub min_body_distance_cm: f32,
@@ -148,20 +154,56 @@ pub fn bench_scene(
     frames: u32,
     threads: usize,
     gpu: bool,
+    self_collision: bool,
 ) -> anyhow::Result<SceneRun> {
-    bench_scene_with(scene_file, size, frames, threads, gpu, 10, 1)
+    bench_scene_with(
+        scene_file,
+        size,
+        frames,
+        Settings {
+            threads,
+            gpu,
+            self_collision,
+            ..Settings::default()
+        },
+    )
 }
 
-/// As [`bench_scene`] with `substeps` per frame and `iterations` per substep.
+/// How [`bench_scene_with`] drapes: threads (0 = all), backend, steps, self-collision.
+pub struct Settings {
+    pub threads: usize,
+    pub gpu: bool,
+    pub substeps: u32,
+    pub iterations: u32,
+    pub self_collision: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            threads: 0,
+            gpu: false,
+            substeps: 10,
+            iterations: 1,
+            self_collision: true,
+        }
+    }
+}
+
+/// As [`bench_scene`] with the settings `run`.
 pub fn bench_scene_with(
     scene_file: &std::path::Path,
     size: &str,
     frames: u32,
-    threads: usize,
-    gpu: bool,
-    substeps: u32,
-    iterations: u32,
+    run: Settings,
 ) -> anyhow::Result<SceneRun> {
+    let Settings {
+        threads,
+        gpu,
+        substeps,
+        iterations,
+        self_collision,
+    } = run;
     use anyhow::Context;
     use garmentgen_sim::{Attachment, BodyBvh, ClothScene, SimParams, Solver};
     let scene: serde_json::Value = serde_json::from_str(
@@ -241,6 +283,7 @@ pub fn bench_scene_with(
         static_fraction: -1.0,
         substeps,
         iterations,
+        self_collision,
         ..SimParams::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -250,33 +293,44 @@ pub fn bench_scene_with(
     pool.install(|| {
         let mut times = Vec::new();
         let mut search = Vec::new();
+        let mut self_search = Vec::new();
+        let mut record = |st: garmentgen_sim::FrameStats, t: Instant| {
+            search.push(st.contact_search_s as f64);
+            self_search.push(st.self_search_s as f64);
+            times.push(t.elapsed().as_secs_f64());
+        };
         let solver = if gpu {
             let mut g =
                 garmentgen_sim::gpu::GpuSolver::new(Solver::new(&sc, &bvh, None, params.clone()))?;
             for _ in 0..frames {
                 let t = Instant::now();
-                search.push(g.step_frame().contact_search_s as f64);
-                times.push(t.elapsed().as_secs_f64());
+                record(g.step_frame(), t);
             }
             g.host
         } else {
             let mut s = Solver::new(&sc, &bvh, None, params.clone());
             for _ in 0..frames {
                 let t = Instant::now();
-                search.push(s.step_frame().contact_search_s as f64);
-                times.push(t.elapsed().as_secs_f64());
+                record(s.step_frame(), t);
             }
             s
         };
-        let contact_search_share =
-            search.iter().skip(5).sum::<f64>() / times.iter().skip(5).sum::<f64>().max(1e-12);
+        let total = times.iter().skip(5).sum::<f64>().max(1e-12);
+        let contact_search_share = search.iter().skip(5).sum::<f64>() / total;
+        let self_search_share = self_search.iter().skip(5).sum::<f64>() / total;
+        let ms_per_frame_mean = total * 1e3 / times.len().saturating_sub(5).max(1) as f64;
         let mut timed: Vec<f64> = times.iter().skip(5).copied().collect();
         timed.sort_by(f64::total_cmp);
         let median = timed.get(timed.len() / 2).copied().unwrap_or(0.0);
         let (clear, inside) = solver.body_clearance();
         let (stretch_rms, stretch_max) = solver.stretch_residual();
+        let (body_intersections, self_intersections) = solver.intersection_counts();
         Ok(SceneRun {
             threads,
+            ms_per_frame_mean,
+            self_search_share,
+            body_intersections,
+            self_intersections,
             ms_per_frame_median: median * 1e3,
             ms_per_substep_median: median * 1e3 / params.substeps as f64,
             contact_search_share,
@@ -299,7 +353,16 @@ pub fn bench_accuracy(
     frames: u32,
 ) -> anyhow::Result<(String, Vec<u8>)> {
     let (ref_substeps, ref_iterations) = (40, 4);
-    let reference = bench_scene_with(scene, size, frames, 0, false, ref_substeps, ref_iterations)?;
+    let reference = bench_scene_with(
+        scene,
+        size,
+        frames,
+        Settings {
+            substeps: ref_substeps,
+            iterations: ref_iterations,
+            ..Settings::default()
+        },
+    )?;
     let mut table = format!(
         "reference: {ref_substeps} substeps x {ref_iterations} iterations, {frames} frames of the {size} scene\n\n\
          | substeps | iterations | wall s | stretch residual rms | max strain | mean distance to reference, cm | max, cm |\n|---:|---:|---:|---:|---:|---:|---:|\n"
@@ -315,7 +378,16 @@ pub fn bench_accuracy(
     for (ci, substeps) in [5u32, 10, 20].into_iter().enumerate() {
         for (ii, iterations) in [1u32, 2, 4].into_iter().enumerate() {
             let t = Instant::now();
-            let r = bench_scene_with(scene, size, frames, 0, false, substeps, iterations)?;
+            let r = bench_scene_with(
+                scene,
+                size,
+                frames,
+                Settings {
+                    substeps,
+                    iterations,
+                    ..Settings::default()
+                },
+            )?;
             let wall = t.elapsed().as_secs_f64();
             let d: Vec<f64> = r
                 .final_positions

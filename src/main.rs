@@ -100,7 +100,8 @@ enum BenchTarget {
         /// Where to write the final drapes (<dir>/garmentgen_<size>_<threads>t.obj).
         #[arg(long, default_value = "bench-results")]
         out: PathBuf,
-        /// Which runs: cpu1 (CPU backend, one thread), cpu (all threads), gpu (wgpu backend).
+        /// Which runs: cpu1 (CPU backend, one thread), cpu (all threads), gpu (wgpu backend);
+        /// each with -noself for self-collision off (the cost of self-collision).
         #[arg(long, value_delimiter = ',', default_value = "cpu1,cpu,gpu")]
         runs: Vec<String>,
     },
@@ -199,47 +200,66 @@ fn real_main() -> anyhow::Result<()> {
         } => {
             let runs = runs
                 .iter()
-                .map(|r| match r.as_str() {
-                    "cpu1" => Ok((1, false)),
-                    "cpu" => Ok((0, false)),
-                    "gpu" => Ok((0, true)),
-                    other => Err(anyhow::anyhow!(
-                        "--runs: unknown run {other:?} (cpu1, cpu or gpu)"
-                    )),
+                .map(|r| {
+                    let (base, self_collision) = match r.strip_suffix("-noself") {
+                        Some(b) => (b, false),
+                        None => (r.as_str(), true),
+                    };
+                    match base {
+                        "cpu1" => Ok((1, false, self_collision)),
+                        "cpu" => Ok((0, false, self_collision)),
+                        "gpu" => Ok((0, true, self_collision)),
+                        _ => Err(anyhow::anyhow!(
+                            "--runs: unknown run {r:?} (cpu1, cpu or gpu, each optionally with -noself)"
+                        )),
+                    }
                 })
                 .collect::<anyhow::Result<Vec<_>>>()?;
             std::fs::create_dir_all(out)?;
-            println!("| backend | threads | frames | wall ms/frame (median) | ms/substep | contact search share | min body distance cm | vertices inside | max edge strain |");
-            println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|");
-            for (threads, gpu) in runs {
-                let r = match garmentgen::bench::bench_scene(scene, size, *frames, threads, gpu) {
+            println!("| backend | threads | self-collision | frames | wall ms/frame (median) | mean | ms/substep (median) | contact search share | self search share | min body distance cm | vertices inside | body / self intersections | max edge strain |");
+            println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+            for (threads, gpu, self_collision) in runs {
+                let r = match garmentgen::bench::bench_scene(
+                    scene,
+                    size,
+                    *frames,
+                    threads,
+                    gpu,
+                    self_collision,
+                ) {
                     Ok(r) => r,
                     Err(e) if gpu => {
-                        println!("| gpu | | | {e} | | | | | |");
+                        println!("| gpu | | | | {e} | | | | | | | | |");
                         continue;
                     }
                     Err(e) => return Err(e),
                 };
                 println!(
-                    "| {} | {} | {} | {:.1} | {:.2} | {:.1} % | {:.3} | {} | {:.1} % |",
+                    "| {} | {} | {} | {} | {:.1} | {:.1} | {:.2} | {:.1} % | {:.1} % | {:.3} | {} | {} / {} | {:.1} % |",
                     if gpu { "gpu" } else { "cpu" },
                     r.threads,
+                    if self_collision { "on" } else { "off" },
                     r.frames,
                     r.ms_per_frame_median,
+                    r.ms_per_frame_mean,
                     r.ms_per_substep_median,
                     r.contact_search_share * 100.0,
+                    r.self_search_share * 100.0,
                     r.min_body_distance_cm,
                     r.inside,
+                    r.body_intersections,
+                    r.self_intersections,
                     r.stretch_max * 100.0
                 );
                 let mut obj = String::new();
                 for p in &r.final_positions {
                     obj.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
                 }
+                let suffix = if self_collision { "" } else { "_noself" };
                 let name = if gpu {
-                    format!("garmentgen_{size}_gpu.obj")
+                    format!("garmentgen_{size}_gpu{suffix}.obj")
                 } else {
-                    format!("garmentgen_{size}_{}t.obj", r.threads)
+                    format!("garmentgen_{size}_{}t{suffix}.obj", r.threads)
                 };
                 garmentgen_core::artifact::write_atomic(&out.join(name), obj.as_bytes())?;
             }

@@ -16,7 +16,7 @@ struct Node {
 
 /// Where the closest point lies on its triangle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Feature {
+pub(crate) enum Feature {
     Face,
     Edge(u8),
     Vertex(u8),
@@ -303,7 +303,7 @@ fn build(
 
 /// Whether the segment a -> b passes through the interior of triangle pqr (Möller–Trumbore;
 /// grazing the triangle's edges or lying in its plane does not count).
-fn segment_hits_triangle(a: V3, b: V3, p: V3, q: V3, r: V3) -> bool {
+pub(crate) fn segment_hits_triangle(a: V3, b: V3, p: V3, q: V3, r: V3) -> bool {
     let d = sub(b, a);
     let (e1, e2) = (sub(q, p), sub(r, p));
     let h = cross(d, e2);
@@ -338,7 +338,7 @@ fn box_distance2(p: V3, lo: V3, hi: V3) -> f32 {
 
 /// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5), with the
 /// feature it lies on.
-fn closest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> (V3, Feature) {
+pub(crate) fn closest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> (V3, Feature) {
     let ab = sub(b, a);
     let ac = sub(c, a);
     let ap = sub(p, a);

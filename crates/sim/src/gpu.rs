@@ -1,7 +1,8 @@
 //! The GPU backend: the same substep as the CPU backend, as WGSL compute shaders
 //! (shaders/xpbd.wgsl) run through wgpu on any Vulkan, Metal or DX12 device (or Mesa's
-//! lavapipe on a machine without a GPU). Body contacts are found once per frame on the CPU
-//! (the BVH query) and uploaded; positions come back once per frame for the static test.
+//! lavapipe on a machine without a GPU). Body contacts and self contacts are found once per
+//! frame on the CPU (the BVH queries) and uploaded; the GPU resolves them every substep;
+//! positions and velocities come back once per frame for the static test and the next search.
 
 use wgpu::util::DeviceExt;
 
@@ -43,8 +44,11 @@ struct Params {
     attach_start_offset: u32,
     attach_offset: u32,
     thickness: f32,
+    self_thickness: f32,
+    /// Where the self-contact records start in `selfc` (after the n + 1 offsets).
+    self_offset: u32,
     /// to a multiple of 16 bytes
-    pad: [u32; 3],
+    pad: u32,
 }
 
 /// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
@@ -60,6 +64,11 @@ pub struct GpuSolver<'a> {
     state: wgpu::Buffer,
     aux: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// The self contacts of the frame (offsets, records), grown as needed; the bind group's
+    /// layout and its other buffers, to rebind it when it grows.
+    selfc: wgpu::Buffer,
+    layout: wgpu::BindGroupLayout,
+    bound: Vec<wgpu::Buffer>,
     attach_offset: u32,
     slots_offset: u32,
     attach_start_offset: u32,
@@ -198,7 +207,7 @@ impl<'a> GpuSolver<'a> {
         });
         let staging = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("staging"),
-            size: (3 * n * 4) as u64,
+            size: (6 * n * 4) as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -229,29 +238,21 @@ impl<'a> GpuSolver<'a> {
                 entry(5, ro),
                 entry(6, ro),
                 entry(7, rw),
+                entry(8, ro),
             ],
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("xpbd"),
-            layout: &layout,
-            entries: &[
-                &params,
-                &state_buf,
-                &topo_buf,
-                &rest_buf,
-                &deltas_buf,
-                &csr_buf,
-                &aux_buf,
-                &lambda_buf,
-            ]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect::<Vec<_>>(),
-        });
+        let selfc = self_buffer(&device, 4 * (n + 1) + 32 * 1024);
+        let bound = vec![
+            params.clone(),
+            state_buf.clone(),
+            topo_buf,
+            rest_buf,
+            deltas_buf,
+            csr_buf,
+            aux_buf.clone(),
+            lambda_buf,
+        ];
+        let bind_group = bind(&device, &layout, &bound, &selfc);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("xpbd"),
             bind_group_layouts: &[Some(&layout)],
@@ -285,6 +286,9 @@ impl<'a> GpuSolver<'a> {
             state: state_buf,
             aux: aux_buf,
             staging,
+            selfc,
+            layout,
+            bound,
             attach_offset,
             slots_offset,
             attach_start_offset,
@@ -295,6 +299,21 @@ impl<'a> GpuSolver<'a> {
     pub fn step_frame(&mut self) -> FrameStats {
         let h = &mut self.host;
         let (searched, contact_search_s) = h.collide();
+        let self_search_s = h.collide_self();
+        // the self contacts: offsets, then the records, as words
+        let sc = &h.self_contacts;
+        let mut words: Vec<u32> = sc.offsets.clone();
+        words.resize(h.x.len() + 1, *sc.offsets.last().unwrap_or(&0));
+        let self_offset = words.len() as u32;
+        words.extend_from_slice(bytemuck::cast_slice(&sc.records));
+        let bytes = (4 * words.len()) as u64;
+        if bytes > self.selfc.size() {
+            self.selfc = self_buffer(&self.device, (2 * bytes) as usize);
+            self.bind_group = bind(&self.device, &self.layout, &self.bound, &self.selfc);
+        }
+        self.queue
+            .write_buffer(&self.selfc, 0, bytemuck::cast_slice(&words));
+        let h = &mut self.host;
         let start = h.x.clone();
         let p = h.params.clone();
         let n = h.x.len();
@@ -327,7 +346,9 @@ impl<'a> GpuSolver<'a> {
             attach_start_offset: self.attach_start_offset,
             attach_offset: self.attach_offset,
             thickness: p.body_thickness,
-            pad: [0; 3],
+            self_thickness: p.self_thickness,
+            self_offset,
+            pad: 0,
         };
         self.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -376,7 +397,8 @@ impl<'a> GpuSolver<'a> {
                 }
             }
         }
-        enc.copy_buffer_to_buffer(&self.state, 0, &self.staging, 0, (3 * n * 4) as u64);
+        // positions and velocities (the next frame's searches predict with them)
+        enc.copy_buffer_to_buffer(&self.state, 0, &self.staging, 0, (6 * n * 4) as u64);
         self.queue.submit([enc.finish()]);
         let slice = self.staging.slice(..);
         slice.map_async(wgpu::MapMode::Read, |_| {});
@@ -387,12 +409,22 @@ impl<'a> GpuSolver<'a> {
             for (i, p) in h.x.iter_mut().enumerate() {
                 *p = [xs[3 * i], xs[3 * i + 1], xs[3 * i + 2]];
             }
+            let vs = &xs[3 * n..];
+            for (i, v) in h.v.iter_mut().enumerate() {
+                *v = [vs[3 * i], vs[3 * i + 1], vs[3 * i + 2]];
+            }
         }
         self.staging.unmap();
         h.frame += 1;
+        let sc = &h.self_contacts;
         FrameStats {
             searched,
             contact_search_s,
+            self_search_s,
+            crossing_edges: sc.crossing_edges,
+            point_triangle: sc.point_triangle,
+            edge_edge: sc.edge_edge,
+            dragged: sc.dragged,
             ..crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
         }
     }
@@ -414,6 +446,38 @@ impl<'a> GpuSolver<'a> {
 /// Per particle, the slots of the correction buffer its springs (2 per spring: i, j) and bends
 /// (4 per bend) write, as CSR (start per particle, slot list): the GPU gathers instead of
 /// adding atomically.
+/// A buffer for the self contacts of `bytes` bytes.
+fn self_buffer(device: &wgpu::Device, bytes: usize) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("selfc"),
+        size: (bytes.div_ceil(16) * 16) as u64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    })
+}
+
+/// The bind group of the kernels: bindings 0 to 7 `bound`, 8 the self contacts.
+fn bind(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    bound: &[wgpu::Buffer],
+    selfc: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("xpbd"),
+        layout,
+        entries: &bound
+            .iter()
+            .chain([selfc])
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect::<Vec<_>>(),
+    })
+}
+
 fn constraint_slots(
     n: usize,
     springs: &[(u32, u32, f32)],

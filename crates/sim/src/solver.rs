@@ -11,6 +11,9 @@ use crate::bvh::BodyBvh;
 use crate::kernels::{Blocks, Coefficients, Integration, Predicted};
 use crate::lanes::P4;
 use crate::lanes::{F8, LANES};
+use crate::selfcontact::{
+    SelfContacts, SelfRecord, SelfSettings, SelfTopology, KIND_DRAG, NO_PART,
+};
 use crate::vec::*;
 
 /// Solver settings (GarmentCodeData's defaults).
@@ -47,6 +50,17 @@ pub struct SimParams {
     /// ...and the drape is static when fewer than this fraction of vertices move.
     pub static_fraction: f32,
     pub max_frames: u32,
+    /// Garment–garment contacts (point–triangle and edge–edge) with the intersection filter.
+    pub self_collision: bool,
+    /// Distance kept between garment layers (cm; GarmentCodeData: twice the particle radius).
+    pub self_thickness: f32,
+    /// Self contacts are made for pairs that may come within thickness + this in a frame.
+    pub self_margin: f32,
+    /// A tangled particle is dragged onto its own body part when farther from it than this (cm).
+    pub drag_margin: f32,
+    /// The self-contact search also keeps pairs this much farther apart (cm), and its contacts
+    /// serve the following frames until some particle may have closed half of it.
+    pub self_slack: f32,
 }
 
 impl Default for SimParams {
@@ -75,6 +89,11 @@ impl Default for SimParams {
             static_threshold: 0.04,
             static_fraction: 0.015,
             max_frames: 2400,
+            self_collision: true,
+            self_thickness: 0.2,
+            self_margin: 0.05,
+            drag_margin: 0.2,
+            self_slack: 0.5,
         }
     }
 }
@@ -110,6 +129,28 @@ pub struct ClothScene {
     pub ignore_arms: Vec<bool>,
 }
 
+/// The body parts as drag targets for tangled garment panels (indexed by
+/// [`crate::selfcontact::BODY_PARTS`]: body, left arm, right arm; both legs share one mesh):
+/// GarmentCodeData's reference meshes, each part's faces alone.
+pub struct PartMeshes {
+    pub body: Option<BodyBvh>,
+    pub left_arm: Option<BodyBvh>,
+    pub right_arm: Option<BodyBvh>,
+    pub legs: Option<BodyBvh>,
+}
+
+impl PartMeshes {
+    fn of(&self, part: u8) -> Option<&BodyBvh> {
+        match part {
+            0 => self.body.as_ref(),
+            1 => self.left_arm.as_ref(),
+            2 => self.right_arm.as_ref(),
+            3 | 4 => self.legs.as_ref(),
+            _ => None,
+        }
+    }
+}
+
 /// Why a drape stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
@@ -128,6 +169,13 @@ pub struct FrameStats {
     pub searched: usize,
     /// Wall time of the frame's contact search (s).
     pub contact_search_s: f32,
+    /// Self-collision: garment edges through garment triangles, point–triangle and edge–edge
+    /// contacts, particles dragged towards their body part; and the search's wall time (s).
+    pub crossing_edges: usize,
+    pub point_triangle: usize,
+    pub edge_edge: usize,
+    pub dragged: usize,
+    pub self_search_s: f32,
 }
 
 /// The state of a drape.
@@ -168,10 +216,17 @@ pub struct Solver<'a> {
     lambda_s: Vec<F8>,
     lambda_b: Vec<F8>,
     /// Per particle: its signed distance to the body when it was last probed, at `probe_at`
-    /// (-probe radius when nothing was within it: the sign is then unknown). The contact search
-    /// skips particles that cannot have come within reach since.
+    /// (-infinity before the first search). The contact search skips particles outside the body
+    /// that cannot have come within reach since.
     clearance: Vec<f32>,
     probe_at: Vec<V3>,
+    self_topology: SelfTopology,
+    /// Per particle: its body part (`NO_PART`: none) and the parts' meshes to drag it onto.
+    parts: Vec<u8>,
+    part_meshes: Option<&'a PartMeshes>,
+    /// This frame's self contacts and drags, and the positions they were searched at.
+    pub(crate) self_contacts: SelfContacts,
+    self_searched_at: Option<Vec<V3>>,
 }
 
 impl<'a> Solver<'a> {
@@ -282,9 +337,94 @@ impl<'a> Solver<'a> {
             attach_list,
             lambda_s: Vec::new(),
             lambda_b: Vec::new(),
-            clearance: vec![-1.0; n],
+            clearance: vec![f32::NEG_INFINITY; n],
             probe_at: scene.positions.clone(),
+            self_topology: SelfTopology::new(&scene.positions, &scene.faces),
+            parts: vec![NO_PART; n],
+            part_meshes: None,
+            self_contacts: SelfContacts::default(),
+            self_searched_at: None,
         }
+    }
+
+    /// Gives the garment's body parts (per particle, `NO_PART` for none) and the meshes that
+    /// tangled panels are dragged onto.
+    pub fn with_body_parts(mut self, parts: Vec<u8>, meshes: &'a PartMeshes) -> Self {
+        assert_eq!(parts.len(), self.x.len(), "one body part per particle");
+        self.parts = parts;
+        self.part_meshes = Some(meshes);
+        self
+    }
+
+    /// Self contacts for the coming frame (none when self-collision is off), with the drag
+    /// targets of tangled particles: the closest point of their own body part, for those
+    /// outside the body and farther from that part than the drag margin.
+    pub(crate) fn collide_self(&mut self) -> f32 {
+        let t0 = std::time::Instant::now();
+        let n = self.x.len();
+        let p = &self.params;
+        if !p.self_collision {
+            self.self_contacts = crate::selfcontact::sorted(SelfContacts::default(), Vec::new(), n);
+            return 0.0;
+        }
+        // the last search's contacts serve as long as no pair it left out can have come into
+        // reach: such a pair was at least thickness + margin + slack apart, and closes by at
+        // most the sum of both particles' moves since plus their reach in the coming frame.
+        // With tangles the filter and the drags are redone every frame.
+        if let Some(at) = &self.self_searched_at {
+            let c = &self.self_contacts;
+            if c.crossing_edges == 0 && c.dragged == 0 {
+                let frame_dt = 1.0 / p.fps;
+                let moved = self
+                    .x
+                    .par_iter()
+                    .zip(at.par_iter())
+                    .zip(self.v.par_iter())
+                    .with_min_len(4096)
+                    .map(|((x, a), v)| norm(sub(*x, *a)) + norm(*v) * frame_dt)
+                    .reduce(|| 0.0, f32::max);
+                if 2.0 * moved <= p.self_slack {
+                    return t0.elapsed().as_secs_f32();
+                }
+            }
+        }
+        let settings = SelfSettings {
+            thickness: p.self_thickness,
+            margin: p.self_margin + p.self_slack,
+            frame_dt: 1.0 / p.fps,
+        };
+        let (mut found, dragged) = crate::selfcontact::find(
+            &self.self_topology,
+            &self.faces,
+            &self.x,
+            &self.v,
+            &self.parts,
+            settings,
+        );
+        let mut records = std::mem::take(&mut found.records);
+        if let Some(meshes) = self.part_meshes {
+            let (x, parts, clearance) = (&self.x, &self.parts, &self.clearance);
+            let margin = p.drag_margin;
+            let drags: Vec<SelfRecord> = (0..n)
+                .into_par_iter()
+                .filter(|&i| dragged[i] && clearance[i] > 0.0)
+                .filter_map(|i| {
+                    let c = meshes.of(parts[i])?.closest(x[i], 1000.0)?;
+                    (norm(sub(c.point, x[i])) > margin).then_some(SelfRecord {
+                        kind: KIND_DRAG,
+                        own: i as u32,
+                        a: 0,
+                        b: 0,
+                        c: 0,
+                        f: c.point,
+                    })
+                })
+                .collect();
+            records.extend(drags);
+        }
+        self.self_contacts = crate::selfcontact::sorted(found, records, n);
+        self.self_searched_at = Some(self.x.clone());
+        t0.elapsed().as_secs_f32()
     }
 
     pub fn springs(&self) -> usize {
@@ -295,17 +435,18 @@ impl<'a> Solver<'a> {
     }
 
     /// Body contacts for the coming frame: every particle within the contact band of the
-    /// thickened body (or inside it, within reach) gets its closest body point. The distance to
-    /// a surface changes no faster than the point moves, so a particle whose last distance,
-    /// less how far it moved since, still exceeds the reach (or, outside the body, the contact
-    /// band: it cannot have crossed the surface either) is not searched: it cannot be in
-    /// contact, and skipping it changes nothing.
+    /// thickened body, or inside the body at any depth (it is pushed out to the nearest surface
+    /// point), gets its closest body point. The distance to a surface changes no faster than
+    /// the point moves, so a particle outside the body whose last distance, less how far it
+    /// moved since, still exceeds the contact band (it cannot have reached the band, nor
+    /// crossed the surface) is not searched: it cannot be in contact, and skipping it changes
+    /// nothing.
     pub(crate) fn collide(&mut self) -> (usize, f32) {
         let t0 = std::time::Instant::now();
         let p = &self.params;
-        let reach = p.body_thickness + p.contact_margin + p.particle_radius + 2.0;
-        // probed this far, a particle far from the body is left alone for a few frames
-        let probe = reach + 2.0;
+        // a first search this far; a particle outside it is then searched up to its last
+        // closest point, which is at most its last distance plus how far it moved away
+        let probe = p.body_thickness + p.contact_margin + p.particle_radius + 4.0;
         let band = p.contact_margin + p.particle_radius;
         let (body, no_arms, ignore) = (self.body, self.body_no_arms, &self.ignore_arms);
         let thickness = p.body_thickness;
@@ -319,8 +460,7 @@ impl<'a> Solver<'a> {
             .with_min_len(256)
             .map(|(i, ((contact, clear), at))| {
                 let moved = norm(sub(x[i], *at));
-                let lower = clear.abs() - moved;
-                if lower > reach || (*clear > 0.0 && lower > thickness + band) {
+                if *clear > 0.0 && *clear - moved > thickness + band {
                     *contact = None;
                     return 0;
                 }
@@ -329,24 +469,21 @@ impl<'a> Solver<'a> {
                 } else {
                     body
                 };
-                // the closest point found last time is now at most this far
-                let bound = if clear.abs() < probe {
-                    (clear.abs() + moved) * 1.0001 + 1e-4
-                } else {
-                    probe
-                };
+                // unknown (never searched): unbounded
+                let bound = (clear.abs() + moved) * 1.0001 + 1e-4;
                 *at = x[i];
                 let found = b
                     .closest(x[i], bound.min(probe))
-                    .or_else(|| (bound < probe).then(|| b.closest(x[i], probe)).flatten());
+                    .or_else(|| (bound > probe).then(|| b.closest(x[i], bound)).flatten());
                 let Some(c) = found else {
-                    *clear = -probe;
+                    // no body at all within reach (an empty collider)
+                    *clear = f32::INFINITY;
                     *contact = None;
                     return 1;
                 };
                 *clear = c.distance;
                 let d = c.distance - thickness;
-                *contact = (c.distance.abs() <= reach && d < band)
+                *contact = (c.distance < 0.0 || d < band)
                     .then(|| (sub(x[i], scale(c.normal, d)), c.normal));
                 1
             })
@@ -364,6 +501,7 @@ impl<'a> Solver<'a> {
     /// One frame: contacts, then `substeps` substeps. Returns how much moved.
     pub fn step_frame(&mut self) -> FrameStats {
         let (searched, contact_search_s) = self.collide();
+        let self_search_s = self.collide_self();
         let start = self.x.clone();
         let dt = 1.0 / (self.params.fps * self.params.substeps as f32);
         let gravity = if self.frame < self.params.zero_gravity_frames {
@@ -387,6 +525,11 @@ impl<'a> Solver<'a> {
         FrameStats {
             searched,
             contact_search_s,
+            self_search_s,
+            crossing_edges: self.self_contacts.crossing_edges,
+            point_triangle: self.self_contacts.point_triangle,
+            edge_edge: self.self_contacts.edge_edge,
+            dragged: self.self_contacts.dragged,
             ..frame_stats(
                 self.frame,
                 &self.x,
@@ -506,6 +649,29 @@ impl<'a> Solver<'a> {
                     let dl = -(c + gamma * dt * dot(a.normal, vpi)) / den;
                     add_to(&mut acc0[i], scale(a.normal, w[i] * dl));
                 }
+            }
+        }
+        // self contacts and drags: each particle sums its own records
+        let sc = &self.self_contacts;
+        if !sc.owners.is_empty() {
+            let h = p.self_thickness;
+            let moves: Vec<V3> = sc
+                .owners
+                .par_iter()
+                .with_min_len(256)
+                .map(|&i| {
+                    let r = &sc.records
+                        [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
+                    crate::selfcontact::particle_correction(
+                        r,
+                        |k| xyz(xw[k as usize]),
+                        |k| w[k as usize],
+                        h,
+                    )
+                })
+                .collect();
+            for (&i, d) in sc.owners.iter().zip(moves) {
+                add_to(&mut acc0[i as usize], d);
             }
         }
         // every particle moves by the sum of its corrections

@@ -1,0 +1,999 @@
+//! Self-collision of the garment (GarmentCodeData's, §2.8 of ../shared/notes/sim-pipeline.md),
+//! found once per frame on the CPU and resolved every substep by both backends:
+//!
+//! - a bounding-volume tree over the triangles, built once and refitted from the current
+//!   positions whenever contacts are searched, with normal cones that leave out flat connected
+//!   pieces (they cannot meet themselves);
+//! - the global intersection filter: every garment edge that passes through a garment triangle
+//!   not its own (ray–triangle test) marks its two vertices as *tangled*; tangled vertices get
+//!   no new self contacts (they would hold the wrong side in place) and, where the edge and the
+//!   triangle belong to panels of body parts that must not mix (a sleeve through the bodice), they
+//!   are *dragged* towards their own body part;
+//! - predictive contacts: point–triangle pairs and edge–edge pairs closer than the thickness
+//!   plus a margin plus how far they can approach in one frame, each with the side it started
+//!   on. With a slack added to the margin, a search serves the following frames as long as no
+//!   pair it left out can have come within reach (the solver checks how far particles moved).
+//!
+//! Every contact is stored as one record per particle it moves, sorted by that particle, so
+//! that a particle sums its own corrections (no scatter: the GPU gathers them the same way).
+//! Units: cm, s.
+
+use rayon::prelude::*;
+
+use crate::bvh::{closest_on_triangle, segment_hits_triangle, Feature};
+use crate::vec::*;
+
+/// A body part label of a garment vertex: index into [`BODY_PARTS`]; `NO_PART`: none.
+pub const NO_PART: u8 = u8::MAX;
+
+/// The body parts a garment vertex can belong to (the meshes stage's `body_part`); legs are
+/// one part for dragging (GarmentCodeData drags skirts towards both legs together).
+pub const BODY_PARTS: [&str; 5] = ["body", "left_arm", "right_arm", "left_leg", "right_leg"];
+
+/// Whether a garment edge of part `edge` tangled in a triangle of part `face` is pulled back
+/// onto its own part: arms against the torso or the legs (GarmentCodeData's drag pairs; legs
+/// against the torso is left out, it would fight the waist attachment, and left leg against
+/// right leg too, since skirts span both).
+pub fn drag_pair(edge: u8, face: u8) -> bool {
+    let arm = |p: u8| p == 1 || p == 2;
+    let other = |p: u8| p == 0 || p == 3 || p == 4;
+    edge != face
+        && edge != NO_PART
+        && face != NO_PART
+        && (arm(edge) && other(face) || arm(face) && other(edge))
+}
+
+/// One correction of one particle, 32 bytes (the GPU reads the same layout):
+/// - `KIND_POINT_TRIANGLE`: `own` is kept off triangle (a, b, c) on the side `f[0]` (±1);
+/// - `KIND_EDGE_EDGE`: edge (own, a) is kept off edge (b, c); `f` the direction from the first
+///   edge to the second when the contact was found;
+/// - `KIND_DRAG`: `own` is pulled to the point `f`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SelfRecord {
+    pub kind: u32,
+    pub own: u32,
+    pub a: u32,
+    pub b: u32,
+    pub c: u32,
+    pub f: [f32; 3],
+}
+
+pub const KIND_POINT_TRIANGLE: u32 = 0;
+pub const KIND_EDGE_EDGE: u32 = 1;
+pub const KIND_DRAG: u32 = 2;
+
+/// The garment's fixed topology, as self-collision needs it.
+pub struct SelfTopology {
+    pub edges: Vec<[u32; 2]>,
+    /// Per face: the indices of its three edges (v0v1, v1v2, v2v0).
+    face_edges: Vec<[u32; 3]>,
+    /// Per edge and per vertex: the first face that has it (it is tested from that face).
+    edge_first_face: Vec<u32>,
+    vertex_first_face: Vec<u32>,
+    /// The tree over the faces, on the box mesh's positions.
+    tree: ClothTree,
+}
+
+impl SelfTopology {
+    pub fn new(positions: &[V3], faces: &[[u32; 3]]) -> Self {
+        let mut index = std::collections::HashMap::new();
+        let mut edges = Vec::new();
+        let mut face_edges = Vec::with_capacity(faces.len());
+        let mut edge_first_face = Vec::new();
+        for (fi, f) in faces.iter().enumerate() {
+            let mut fe = [0u32; 3];
+            for k in 0..3 {
+                let (a, b) = (f[k], f[(k + 1) % 3]);
+                let key = (a.min(b), a.max(b));
+                fe[k] = *index.entry(key).or_insert_with(|| {
+                    edges.push([key.0, key.1]);
+                    edge_first_face.push(fi as u32);
+                    (edges.len() - 1) as u32
+                });
+            }
+            face_edges.push(fe);
+        }
+        let n = faces
+            .iter()
+            .flatten()
+            .map(|&v| v as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut vertex_first_face = vec![u32::MAX; n];
+        for (fi, f) in faces.iter().enumerate().rev() {
+            for &v in f {
+                vertex_first_face[v as usize] = fi as u32;
+            }
+        }
+        let tree = ClothTree::new(positions, faces, &face_edges);
+        Self {
+            edges,
+            face_edges,
+            edge_first_face,
+            vertex_first_face,
+            tree,
+        }
+    }
+}
+
+/// Settings of one frame's search.
+#[derive(Clone, Copy, Debug)]
+pub struct SelfSettings {
+    /// Distance kept between garment layers (cm): GarmentCodeData's 2 × particle radius.
+    pub thickness: f32,
+    /// Pairs are kept when they may come closer than thickness + margin within the frame.
+    pub margin: f32,
+    /// Length of a frame (s): the prediction horizon.
+    pub frame_dt: f32,
+}
+
+/// One frame's self contacts: records sorted by the particle they move, with offsets.
+#[derive(Default)]
+pub struct SelfContacts {
+    /// `records[offsets[i]..offsets[i + 1]]` move particle i.
+    pub offsets: Vec<u32>,
+    pub records: Vec<SelfRecord>,
+    /// Particles with a record (for the CPU's sparse pass).
+    pub owners: Vec<u32>,
+    /// Garment edges through a garment triangle not their own.
+    pub crossing_edges: usize,
+    /// Vertices of those edges (no new contacts for them this frame).
+    pub tangled: usize,
+    pub point_triangle: usize,
+    pub edge_edge: usize,
+    pub dragged: usize,
+}
+
+/// A bounding-volume tree over the garment's triangles: built once on the box mesh (each node a
+/// compact piece of the garment, with whether its triangles form one connected piece), refitted
+/// every frame with the triangles' boxes and a cone of their normals. A connected piece whose
+/// normals lie within 75 degrees of one direction is a height field over that direction's plane
+/// (up to its outline): it cannot meet itself, and is not searched (Volino and Magnenat-Thalmann's
+/// normal-cone culling). Only pieces that curve or fold, and pieces that come close, are.
+pub struct ClothTree {
+    /// Per node: its faces `order[start..end]`, and its children (`LEAF_NODE` for a leaf).
+    nodes: Vec<[u32; 4]>,
+    order: Vec<u32>,
+    connected: Vec<bool>,
+}
+
+const LEAF_NODE: u32 = u32::MAX;
+const LEAF_FACES: usize = 8;
+/// A node is flat when its normals lie within this angle of one direction (radians).
+const FLAT_CONE: f32 = 75.0 * std::f32::consts::PI / 180.0;
+
+impl ClothTree {
+    pub fn new(positions: &[V3], faces: &[[u32; 3]], face_edges: &[[u32; 3]]) -> Self {
+        let centroid: Vec<V3> = faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|i| positions[i as usize]);
+                scale(add(add(a, b), c), 1.0 / 3.0)
+            })
+            .collect();
+        let mut order: Vec<u32> = (0..faces.len() as u32).collect();
+        let mut nodes = Vec::new();
+        fn build(
+            nodes: &mut Vec<[u32; 4]>,
+            order: &mut [u32],
+            offset: usize,
+            centroid: &[V3],
+        ) -> u32 {
+            let id = nodes.len() as u32;
+            nodes.push([
+                offset as u32,
+                (offset + order.len()) as u32,
+                LEAF_NODE,
+                LEAF_NODE,
+            ]);
+            if order.len() <= LEAF_FACES {
+                return id;
+            }
+            let pts: Vec<V3> = order.iter().map(|&f| centroid[f as usize]).collect();
+            let (lo, hi) = bounds(&pts);
+            let axis = (0..3)
+                .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+                .unwrap_or(0);
+            let mid = order.len() / 2;
+            order.select_nth_unstable_by(mid, |&a, &b| {
+                centroid[a as usize][axis].total_cmp(&centroid[b as usize][axis])
+            });
+            let (l, r) = order.split_at_mut(mid);
+            let left = build(nodes, l, offset, centroid);
+            let right = build(nodes, r, offset + mid, centroid);
+            nodes[id as usize][2] = left;
+            nodes[id as usize][3] = right;
+            id
+        }
+        if !faces.is_empty() {
+            build(&mut nodes, &mut order, 0, &centroid);
+        }
+        // connectivity of each node's faces (through shared edges), by union–find
+        let mut edge_faces: std::collections::HashMap<u32, Vec<u32>> = Default::default();
+        for (f, es) in face_edges.iter().enumerate() {
+            for &e in es {
+                edge_faces.entry(e).or_default().push(f as u32);
+            }
+        }
+        let mut pos = vec![0u32; faces.len()];
+        for (i, &f) in order.iter().enumerate() {
+            pos[f as usize] = i as u32;
+        }
+        let connected = nodes
+            .par_iter()
+            .map(|&[start, end, ..]| {
+                let len = (end - start) as usize;
+                let mut parent: Vec<u32> = (0..len as u32).collect();
+                fn root(p: &mut [u32], mut i: u32) -> u32 {
+                    while p[i as usize] != i {
+                        p[i as usize] = p[p[i as usize] as usize];
+                        i = p[i as usize];
+                    }
+                    i
+                }
+                let mut pieces = len;
+                for k in start..end {
+                    let f = order[k as usize];
+                    for &e in &face_edges[f as usize] {
+                        for &g in &edge_faces[&e] {
+                            let q = pos[g as usize];
+                            if g != f && (start..end).contains(&q) {
+                                let (a, b) =
+                                    (root(&mut parent, k - start), root(&mut parent, q - start));
+                                if a != b {
+                                    parent[a as usize] = b;
+                                    pieces -= 1;
+                                }
+                            }
+                        }
+                    }
+                }
+                pieces == 1
+            })
+            .collect();
+        Self {
+            nodes,
+            order,
+            connected,
+        }
+    }
+
+    /// Pairs of distinct faces whose boxes overlap, leaving out pairs within flat connected
+    /// nodes; `boxes` and `normals` (unit, or zero for a degenerate face) per face.
+    fn candidate_pairs(&self, boxes: &[(V3, V3)], normals: &[V3]) -> Vec<(u32, u32)> {
+        if self.nodes.is_empty() {
+            return Vec::new();
+        }
+        // refit, children before parents; a subtree is a contiguous run of `nodes`
+        // (preorder), so big subtrees refit in parallel
+        let mut nb = vec![([0.0f32; 3], [0.0f32; 3]); self.nodes.len()];
+        let mut cone = vec![([0.0f32; 3], 0.0f32); self.nodes.len()];
+        self.refit(0, &mut nb, &mut cone, boxes, normals);
+        let flat: Vec<bool> = cone
+            .iter()
+            .zip(&self.connected)
+            .map(|(c, &conn)| conn && c.1 < FLAT_CONE)
+            .collect();
+        let t = Traversal {
+            tree: self,
+            boxes,
+            nb: &nb,
+            flat: &flat,
+        };
+        t.within(0)
+    }
+}
+
+impl ClothTree {
+    /// Refits the subtree at `id`, whose nodes are `nb` and `cone` (from index `id` on).
+    fn refit(
+        &self,
+        id: u32,
+        nb: &mut [(V3, V3)],
+        cone: &mut [(V3, f32)],
+        boxes: &[(V3, V3)],
+        normals: &[V3],
+    ) -> ((V3, V3), (V3, f32)) {
+        let [start, end, l, r] = self.nodes[id as usize];
+        let out = if l == LEAF_NODE {
+            let fs = &self.order[start as usize..end as usize];
+            let mut b = boxes[fs[0] as usize];
+            let mut sum = [0.0f32; 3];
+            for &f in fs {
+                b = union(b, boxes[f as usize]);
+                sum = add(sum, normals[f as usize]);
+            }
+            // the cone around the mean normal; a degenerate face (zero normal) makes it everything
+            let axis = normalize(sum);
+            let mut angle = 0.0f32;
+            for &f in fs {
+                let n = normals[f as usize];
+                angle = if dot(n, n) < 0.5 || dot(axis, axis) < 0.5 {
+                    std::f32::consts::PI
+                } else {
+                    angle.max(acos(dot(axis, n)) * 1.0001)
+                };
+            }
+            (b, (axis, angle))
+        } else {
+            // this node is at 0, its left subtree from 1, its right from r - id
+            let split = (r - id) as usize;
+            let (nb_here, nb_right) = nb.split_at_mut(split);
+            let (cone_here, cone_right) = cone.split_at_mut(split);
+            let (nl, cl) = (&mut nb_here[1..], &mut cone_here[1..]);
+            let ((bl, ccl), (br, ccr)) = if end - start > 4096 {
+                rayon::join(
+                    || self.refit(l, nl, cl, boxes, normals),
+                    || self.refit(r, nb_right, cone_right, boxes, normals),
+                )
+            } else {
+                (
+                    self.refit(l, nl, cl, boxes, normals),
+                    self.refit(r, nb_right, cone_right, boxes, normals),
+                )
+            };
+            (union(bl, br), merge_cones(ccl, ccr))
+        };
+        nb[0] = out.0;
+        cone[0] = out.1;
+        out
+    }
+}
+
+struct Traversal<'t> {
+    tree: &'t ClothTree,
+    boxes: &'t [(V3, V3)],
+    nb: &'t [(V3, V3)],
+    flat: &'t [bool],
+}
+
+impl Traversal<'_> {
+    fn faces(&self, id: u32) -> &[u32] {
+        let [start, end, ..] = self.tree.nodes[id as usize];
+        &self.tree.order[start as usize..end as usize]
+    }
+
+    /// Pairs within node `id` (its two halves in parallel near the root).
+    fn within(&self, id: u32) -> Vec<(u32, u32)> {
+        let [start, end, l, r] = self.tree.nodes[id as usize];
+        if end - start <= 4096 || l == LEAF_NODE || self.flat[id as usize] {
+            let mut out = Vec::new();
+            self.within_into(id, &mut out);
+            return out;
+        }
+        let (mut a, (b, c)) = rayon::join(
+            || self.within(l),
+            || rayon::join(|| self.within(r), || self.between(l, r)),
+        );
+        a.extend(b);
+        a.extend(c);
+        a
+    }
+
+    fn within_into(&self, id: u32, out: &mut Vec<(u32, u32)>) {
+        if self.flat[id as usize] {
+            return;
+        }
+        let [_, _, l, r] = self.tree.nodes[id as usize];
+        if l == LEAF_NODE {
+            let fs = self.faces(id);
+            for (i, &a) in fs.iter().enumerate() {
+                for &b in &fs[i + 1..] {
+                    if overlap(self.boxes[a as usize], self.boxes[b as usize]) {
+                        out.push((a, b));
+                    }
+                }
+            }
+            return;
+        }
+        self.within_into(l, out);
+        self.within_into(r, out);
+        self.between_into(l, r, out);
+    }
+
+    /// Pairs with one face in node `a` and one in node `b`.
+    fn between(&self, a: u32, b: u32) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        self.between_into(a, b, &mut out);
+        out
+    }
+
+    fn between_into(&self, a: u32, b: u32, out: &mut Vec<(u32, u32)>) {
+        if !overlap(self.nb[a as usize], self.nb[b as usize]) {
+            return;
+        }
+        let na = self.tree.nodes[a as usize];
+        let nb = self.tree.nodes[b as usize];
+        match (na[2] == LEAF_NODE, nb[2] == LEAF_NODE) {
+            (true, true) => {
+                for &fa in self.faces(a) {
+                    let ba = self.boxes[fa as usize];
+                    if !overlap(ba, self.nb[b as usize]) {
+                        continue;
+                    }
+                    for &fb in self.faces(b) {
+                        if overlap(ba, self.boxes[fb as usize]) {
+                            out.push((fa, fb));
+                        }
+                    }
+                }
+            }
+            // split the larger node
+            (false, true) => {
+                self.between_into(na[2], b, out);
+                self.between_into(na[3], b, out);
+            }
+            (true, false) => {
+                self.between_into(a, nb[2], out);
+                self.between_into(a, nb[3], out);
+            }
+            (false, false) => {
+                if na[1] - na[0] >= nb[1] - nb[0] {
+                    self.between_into(na[2], b, out);
+                    self.between_into(na[3], b, out);
+                } else {
+                    self.between_into(a, nb[2], out);
+                    self.between_into(a, nb[3], out);
+                }
+            }
+        }
+    }
+}
+
+fn overlap(a: (V3, V3), b: (V3, V3)) -> bool {
+    (0..3).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k])
+}
+
+fn union(a: (V3, V3), b: (V3, V3)) -> (V3, V3) {
+    (
+        [0, 1, 2].map(|k| a.0[k].min(b.0[k])),
+        [0, 1, 2].map(|k| a.1[k].max(b.1[k])),
+    )
+}
+
+/// A cone (axis, half-angle) holding two cones: its axis between theirs (in proportion to how far
+/// each must reach), its angle the larger of the two reaches from it (at least the smallest such
+/// cone, never smaller than needed).
+fn merge_cones(a: (V3, f32), b: (V3, f32)) -> (V3, f32) {
+    use std::f32::consts::PI;
+    if a.1 >= PI || b.1 >= PI {
+        return (a.0, PI);
+    }
+    let phi = acos(dot(a.0, b.0));
+    if phi + b.1 <= a.1 {
+        return a;
+    }
+    if phi + a.1 <= b.1 {
+        return b;
+    }
+    // past flat, only "not flat" matters (cones only grow towards the root)
+    let theta = 0.5 * (phi + a.1 + b.1);
+    if theta >= FLAT_CONE || phi < 1e-6 {
+        return (a.0, if theta >= FLAT_CONE { PI } else { theta });
+    }
+    let t = (theta - a.1) / phi;
+    let axis = normalize(add(scale(a.0, 1.0 - t), scale(b.0, t)));
+    let reach = (acos(dot(axis, a.0)) + a.1).max(acos(dot(axis, b.0)) + b.1);
+    (axis, reach * 1.0001)
+}
+
+fn bounds(points: &[V3]) -> (V3, V3) {
+    let mut lo = points[0];
+    let mut hi = points[0];
+    for p in &points[1..] {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+fn grow((lo, hi): (V3, V3), d: f32) -> (V3, V3) {
+    (
+        [lo[0] - d, lo[1] - d, lo[2] - d],
+        [hi[0] + d, hi[1] + d, hi[2] + d],
+    )
+}
+
+/// Closest points of segments p0p1 and q0q1 (Ericson 5.1.9): parameters (s, t) in [0, 1].
+pub(crate) fn closest_segments(p0: V3, p1: V3, q0: V3, q1: V3) -> (f32, f32) {
+    let (d1, d2, r) = (sub(p1, p0), sub(q1, q0), sub(p0, q0));
+    let (a, e, f) = (dot(d1, d1), dot(d2, d2), dot(d2, r));
+    const EPS: f32 = 1e-12;
+    if a <= EPS && e <= EPS {
+        return (0.0, 0.0);
+    }
+    if a <= EPS {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = dot(d1, r);
+    if e <= EPS {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = dot(d1, d2);
+    let denom = a * e - b * b;
+    let mut s = if denom > EPS * a * e {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
+}
+
+fn lerp(a: V3, b: V3, s: f32) -> V3 {
+    add(a, scale(sub(b, a), s))
+}
+
+/// Finds this frame's self contacts. `x`, `v`: positions and velocities at the frame start;
+/// `parts`: per particle its body part (`NO_PART`: none). Returns the contacts and, per
+/// particle, whether it is to be dragged onto its own body part.
+///
+/// One pass over the triangles: each triangle's box is grown by half the contact distance plus
+/// how far its corners can move in the frame, and each triangle meets every other whose grown
+/// box overlaps its own (a pair closer than that cannot be in reach). A triangle tests the
+/// vertices and edges it owns (every vertex and edge is owned by its first face) against the
+/// other: point–triangle, edge through triangle, and edge–edge (each pair once).
+pub fn find(
+    topo: &SelfTopology,
+    faces: &[[u32; 3]],
+    x: &[V3],
+    v: &[V3],
+    parts: &[u8],
+    s: SelfSettings,
+) -> (SelfContacts, Vec<bool>) {
+    let n = x.len();
+    let speed: Vec<f32> = v.iter().map(|v| norm(*v) * s.frame_dt).collect();
+    let keep = s.thickness + s.margin;
+    let face_speed: Vec<f32> = faces
+        .iter()
+        .map(|f| f.iter().map(|&k| speed[k as usize]).fold(0.0, f32::max))
+        .collect();
+    let boxes: Vec<(V3, V3)> = faces
+        .par_iter()
+        .zip(&face_speed)
+        .map(|(f, &sp)| grow(bounds(&f.map(|i| x[i as usize])), 0.5 * keep + sp))
+        .collect();
+    let normals: Vec<V3> = faces
+        .par_iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|i| x[i as usize]);
+            normalize(cross(sub(b, a), sub(c, a)))
+        })
+        .collect();
+    let pairs = topo.tree.candidate_pairs(&boxes, &normals);
+    let part_of = |f: &[u32]| {
+        f.iter()
+            .map(|&i| parts.get(i as usize).copied().unwrap_or(NO_PART))
+            .find(|&p| p != NO_PART)
+            .unwrap_or(NO_PART)
+    };
+    const END: f32 = 1e-3;
+
+    #[derive(Default)]
+    struct Finds {
+        crossing: Vec<u32>,
+        dragged: Vec<u32>,
+        pairs: Vec<(u32, u32, V3)>,
+        points: Vec<SelfRecord>,
+    }
+    let own_vertices = |t: usize| {
+        faces[t]
+            .into_iter()
+            .filter(move |&k| topo.vertex_first_face[k as usize] == t as u32)
+    };
+    let own_edges = |t: usize| {
+        topo.face_edges[t]
+            .into_iter()
+            .filter(move |&e| topo.edge_first_face[e as usize] == t as u32)
+    };
+    // face t's own vertices and edges against face u: point–triangle and edge through triangle
+    let one_way = |acc: &mut Finds, t: usize, u: usize, neighbours: bool| {
+        let fu = faces[u];
+        let [pa, pb, pc] = fu.map(|k| x[k as usize]);
+        let (ulo, uhi) = boxes[u];
+        for e in own_edges(t) {
+            let [a, b] = topo.edges[e as usize];
+            if fu.contains(&a) || fu.contains(&b) {
+                continue;
+            }
+            let (xa, xb) = (x[a as usize], x[b as usize]);
+            let (elo, ehi) = bounds(&[xa, xb]);
+            if (0..3).any(|k| elo[k] > uhi[k] || ehi[k] < ulo[k]) {
+                continue;
+            }
+            if segment_hits_triangle(xa, xb, pa, pb, pc) {
+                acc.crossing.push(e);
+                if drag_pair(part_of(&[a, b]), part_of(&fu)) {
+                    acc.dragged.extend([a, b]);
+                }
+            }
+        }
+        // neighbours (a shared corner) hold each other through springs and bending
+        if neighbours {
+            return;
+        }
+        let su = face_speed[u];
+        for i in own_vertices(t) {
+            let p = x[i as usize];
+            let reach = 0.5 * keep + speed[i as usize];
+            if (0..3).any(|k| p[k] < ulo[k] - reach || p[k] > uhi[k] + reach) {
+                continue;
+            }
+            let (q, _) = closest_on_triangle(p, pa, pb, pc);
+            if norm(sub(p, q)) - speed[i as usize] - su >= keep {
+                continue;
+            }
+            let nrm = cross(sub(pb, pa), sub(pc, pa));
+            if dot(nrm, nrm) < 1e-12 {
+                continue;
+            }
+            let side = if dot(nrm, sub(p, pa)) < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            acc.points.push(SelfRecord {
+                kind: KIND_POINT_TRIANGLE,
+                own: i,
+                a: fu[0],
+                b: fu[1],
+                c: fu[2],
+                f: [side, 0.0, 0.0],
+            });
+        }
+    };
+    let finds = pairs
+        .par_iter()
+        .with_min_len(1024)
+        .fold(Finds::default, |mut acc, &(t, u)| {
+            let (t, u) = (t as usize, u as usize);
+            let shared = faces[u].iter().filter(|k| faces[t].contains(k)).count();
+            // across a shared edge every edge of one touches the other: nothing to test
+            if shared >= 2 {
+                return acc;
+            }
+            let neighbours = shared == 1;
+            one_way(&mut acc, t, u, neighbours);
+            one_way(&mut acc, u, t, neighbours);
+            if neighbours {
+                return acc;
+            }
+            // edge–edge: the edges t owns against those u owns (each pair once)
+            for e in own_edges(t) {
+                let [a, b] = topo.edges[e as usize];
+                let (xa, xb) = (x[a as usize], x[b as usize]);
+                let sab = speed[a as usize].max(speed[b as usize]);
+                for g in own_edges(u) {
+                    let [c, d] = topo.edges[g as usize];
+                    let (xc, xd) = (x[c as usize], x[d as usize]);
+                    let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
+                    // contacts at an end of either edge are point–triangle contacts
+                    if !(END..=1.0 - END).contains(&s_ab) || !(END..=1.0 - END).contains(&t_cd) {
+                        continue;
+                    }
+                    let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
+                    let dist = norm(l);
+                    let scd = speed[c as usize].max(speed[d as usize]);
+                    if dist > 1e-6 && dist - sab - scd < keep {
+                        let (e, g, l) = if e < g {
+                            (e, g, l)
+                        } else {
+                            (g, e, scale(l, -1.0))
+                        };
+                        acc.pairs.push((e, g, scale(l, 1.0 / dist)));
+                    }
+                }
+            }
+            acc
+        })
+        .collect::<Vec<_>>();
+    let mut tangled = vec![false; n];
+    let mut dragged = vec![false; n];
+    let mut crossing = vec![false; topo.edges.len()];
+    for f in &finds {
+        for &e in &f.crossing {
+            crossing[e as usize] = true;
+            let [a, b] = topo.edges[e as usize];
+            tangled[a as usize] = true;
+            tangled[b as usize] = true;
+        }
+        f.dragged.iter().for_each(|&i| dragged[i as usize] = true);
+    }
+    let mut records = Vec::new();
+    let (mut edge_edge, mut point_triangle) = (0, 0);
+    for f in finds {
+        for &(e, g, l) in &f.pairs {
+            let [a, b] = topo.edges[e as usize];
+            let [c, d] = topo.edges[g as usize];
+            if [a, b, c, d].iter().any(|&i| tangled[i as usize]) {
+                continue;
+            }
+            edge_edge += 1;
+            let neg = scale(l, -1.0);
+            for (own, other, p, q, dir) in [
+                (a, b, c, d, l),
+                (b, a, c, d, l),
+                (c, d, a, b, neg),
+                (d, c, a, b, neg),
+            ] {
+                records.push(SelfRecord {
+                    kind: KIND_EDGE_EDGE,
+                    own,
+                    a: other,
+                    b: p,
+                    c: q,
+                    f: dir,
+                });
+            }
+        }
+        let before = records.len();
+        records.extend(f.points.into_iter().filter(|r| !tangled[r.own as usize]));
+        point_triangle += records.len() - before;
+    }
+    let contacts = SelfContacts {
+        crossing_edges: crossing.iter().filter(|&&c| c).count(),
+        tangled: tangled.iter().filter(|&&t| t).count(),
+        point_triangle,
+        edge_edge,
+        ..SelfContacts::default()
+    };
+    (sorted(contacts, records, n), dragged)
+}
+
+/// Sorts the records by the particle they move and sets the offsets and owners.
+pub fn sorted(mut c: SelfContacts, mut records: Vec<SelfRecord>, n: usize) -> SelfContacts {
+    records.par_sort_unstable_by_key(|r| (r.own, r.kind, r.a, r.b, r.c));
+    let mut offsets = vec![0u32; n + 1];
+    for r in &records {
+        offsets[r.own as usize + 1] += 1;
+    }
+    for i in 0..n {
+        offsets[i + 1] += offsets[i];
+    }
+    c.owners = (0..n as u32)
+        .filter(|&i| offsets[i as usize + 1] > offsets[i as usize])
+        .collect();
+    c.dragged = records.iter().filter(|r| r.kind == KIND_DRAG).count();
+    c.offsets = offsets;
+    c.records = records;
+    c
+}
+
+/// The correction one record asks of its particle, from the predicted positions `x` and inverse
+/// masses `w`, or `None` when it is not active. Point–triangle: the particle moves out to the
+/// thickness on its side, by its share w_p / (w_p + w_a) (GarmentCodeData's; where the closest
+/// point is on the triangle's boundary, away from it, so that a triangle's plane does not reach
+/// beyond the triangle); edge–edge: the
+/// XPBD step of the distance of the closest points, the particle's share; drag: all the way.
+#[inline]
+pub fn correction(
+    r: &SelfRecord,
+    x: impl Fn(u32) -> V3,
+    w: impl Fn(u32) -> f32,
+    thickness: f32,
+) -> Option<V3> {
+    let p = x(r.own);
+    match r.kind {
+        KIND_POINT_TRIANGLE => {
+            let (a, b, c) = (x(r.a), x(r.b), x(r.c));
+            let n = cross(sub(b, a), sub(c, a));
+            let l2 = dot(n, n);
+            if l2 < 1e-12 {
+                return None;
+            }
+            let (pc, feature) = closest_on_triangle(p, a, b, c);
+            // over the face: along its normal, on the side the contact started on; beside it
+            // (closest to an edge or a corner): along the line from there
+            let d = sub(p, pc);
+            let dl = norm(d);
+            let n = if feature == Feature::Face || dl < 1e-6 {
+                scale(n, r.f[0] / l2.sqrt())
+            } else {
+                scale(d, 1.0 / dl)
+            };
+            let cval = dot(n, d) - thickness;
+            if cval >= 0.0 {
+                return None;
+            }
+            let (wp, wa) = (w(r.own), w(r.a));
+            Some(scale(n, -cval * wp / (wp + wa)))
+        }
+        KIND_EDGE_EDGE => {
+            let (q, c, d) = (x(r.a), x(r.b), x(r.c));
+            let (s, t) = closest_segments(p, q, c, d);
+            let l = sub(lerp(c, d, t), lerp(p, q, s));
+            let dist = norm(l);
+            let mut dir = if dist > 1e-7 {
+                scale(l, 1.0 / dist)
+            } else {
+                r.f
+            };
+            if dot(dir, r.f) < 0.0 {
+                dir = scale(dir, -1.0);
+            }
+            let cval = dot(dir, l) - thickness;
+            if cval >= 0.0 {
+                return None;
+            }
+            let den = w(r.own) * (1.0 - s) * (1.0 - s)
+                + w(r.a) * s * s
+                + w(r.b) * (1.0 - t) * (1.0 - t)
+                + w(r.c) * t * t;
+            if den <= 1e-5 {
+                return None;
+            }
+            // dC/dp = -(1 - s) dir
+            Some(scale(dir, cval / den * w(r.own) * (1.0 - s)))
+        }
+        _ => Some(sub(r.f, p)),
+    }
+}
+
+/// The sum of a particle's self corrections: contacts averaged over the active ones (several
+/// triangles of one layer would otherwise each push the whole way), drags added.
+#[inline]
+pub fn particle_correction(
+    records: &[SelfRecord],
+    x: impl Fn(u32) -> V3 + Copy,
+    w: impl Fn(u32) -> f32 + Copy,
+    thickness: f32,
+) -> V3 {
+    let (mut sum, mut count, mut drag) = ([0.0f32; 3], 0u32, [0.0f32; 3]);
+    for r in records {
+        if let Some(d) = correction(r, x, w, thickness) {
+            if r.kind == KIND_DRAG {
+                drag = add(drag, d);
+            } else {
+                sum = add(sum, d);
+                count += 1;
+            }
+        }
+    }
+    if count > 1 {
+        sum = scale(sum, 1.0 / count as f32);
+    }
+    add(sum, drag)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two parallel square sheets 0.15 cm apart, each of two triangles.
+    fn two_sheets(gap: f32) -> (Vec<V3>, Vec<[u32; 3]>) {
+        let mut x = Vec::new();
+        for y in [0.0, gap] {
+            x.extend([[0.0, y, 0.0], [1.0, y, 0.0], [1.0, y, 1.0], [0.0, y, 1.0]]);
+        }
+        let faces = vec![[0, 2, 1], [0, 3, 2], [4, 6, 5], [4, 7, 6]];
+        (x, faces)
+    }
+
+    const S: SelfSettings = SelfSettings {
+        thickness: 0.2,
+        margin: 0.05,
+        frame_dt: 1.0 / 60.0,
+    };
+
+    #[test]
+    fn close_layers_get_contacts_that_push_them_apart() {
+        let (x, faces) = two_sheets(0.15);
+        let topo = SelfTopology::new(&x, &faces);
+        let v = vec![[0.0; 3]; x.len()];
+        let (c, dragged) = find(&topo, &faces, &x, &v, &[NO_PART; 8], S);
+        assert!(dragged.iter().all(|d| !d));
+        assert_eq!(c.crossing_edges, 0);
+        // the corners on the shared diagonal see both triangles of the other sheet, the other
+        // two corners one (the second is 0.7 cm away)
+        assert_eq!(c.point_triangle, 12);
+        for i in 0..8u32 {
+            let r = &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
+            let d = particle_correction(r, |k| x[k as usize], |_| 1.0, 0.2);
+            // lower sheet goes down, upper goes up, by half the missing 0.05 cm
+            let want = if i < 4 { -0.025 } else { 0.025 };
+            assert!(
+                (d[1] - want).abs() < 1e-6 && d[0].abs() < 1e-6,
+                "{i}: {d:?}"
+            );
+        }
+        // far apart: nothing
+        let (x, ..) = two_sheets(1.0);
+        let (c, _) = find(&topo, &faces, &x, &v, &[NO_PART; 8], S);
+        assert_eq!(c.records.len(), 0);
+    }
+
+    #[test]
+    fn an_edge_through_a_triangle_is_tangled_and_dragged_between_parts() {
+        // a sheet (body part 0), and a vertical triangle (arm, part 1) poking through it
+        let x = vec![
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [0.0, 0.0, 2.0],
+            [0.5, -0.5, 0.5],
+            [0.5, 0.5, 0.5],
+            [0.5, 0.5, 1.5],
+        ];
+        let faces = vec![[0, 2, 1], [3, 4, 5]];
+        let topo = SelfTopology::new(&x, &faces);
+        let v = vec![[0.0; 3]; 6];
+        let parts = [0, 0, 0, 1, 1, 1];
+        let (c, dragged) = find(&topo, &faces, &x, &v, &parts, S);
+        assert_eq!(c.crossing_edges, 2, "3-4 and 3-5 pass through the sheet");
+        assert_eq!(c.tangled, 3);
+        assert_eq!(dragged, vec![false, false, false, true, true, true]);
+        // tangled vertices get no new point–triangle contacts
+        assert!(c.records.iter().all(|r| ![3, 4, 5].contains(&r.own)));
+        // the same garment part: tangled, not dragged
+        let (c, dragged) = find(&topo, &faces, &x, &v, &[0; 6], S);
+        assert_eq!(c.crossing_edges, 2);
+        assert!(dragged.iter().all(|d| !d));
+    }
+
+    #[test]
+    fn crossing_edges_are_held_apart() {
+        // edge 0-1 along x at y = 0, edge 2-3 along z at y = 0.1: closer than the thickness
+        let x = vec![
+            [-1.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.1, -1.0],
+            [0.0, 0.1, 1.0],
+            [-1.0, 0.0, -3.0],
+            [0.0, 1.0, -4.0],
+        ];
+        // two faces far apart in the middle that carry the two edges
+        let faces = vec![[0, 1, 4], [2, 3, 5]];
+        let topo = SelfTopology::new(&x, &faces);
+        let (c, _) = find(&topo, &faces, &x, &[[0.0; 3]; 6], &[NO_PART; 6], S);
+        assert!(c.edge_edge >= 1);
+        let sum: V3 = (0..4u32)
+            .map(|i| {
+                let r =
+                    &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
+                let ee: Vec<SelfRecord> = r
+                    .iter()
+                    .filter(|r| r.kind == KIND_EDGE_EDGE)
+                    .copied()
+                    .collect();
+                particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2)
+            })
+            .fold([0.0; 3], add);
+        // momentum: the four moves cancel; the lower edge moves down
+        assert!(norm(sum) < 1e-6, "{sum:?}");
+        let r0 = &c.records[c.offsets[0] as usize..c.offsets[1] as usize];
+        let ee: Vec<SelfRecord> = r0
+            .iter()
+            .filter(|r| r.kind == KIND_EDGE_EDGE)
+            .copied()
+            .collect();
+        let d0 = particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2);
+        assert!(d0[1] < 0.0, "{d0:?}");
+    }
+
+    #[test]
+    fn segment_closest_points() {
+        let (s, t) = closest_segments(
+            [0.0, 0.0, 0.0],
+            [2.0, 0.0, 0.0],
+            [1.0, 1.0, -1.0],
+            [1.0, 1.0, 1.0],
+        );
+        assert!((s - 0.5).abs() < 1e-6 && (t - 0.5).abs() < 1e-6);
+        let (s, t) = closest_segments(
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [3.0, 0.0, 1.0],
+            [3.0, 0.0, 2.0],
+        );
+        assert!((s - 1.0).abs() < 1e-6 && t.abs() < 1e-6);
+    }
+}
