@@ -19,6 +19,9 @@
 //           (own off triangle a b c, f.x its side), kind 1 edge-edge (edge own-a off edge b-c,
 //           f the direction between them when found), kind 2 drag (own pulled to f).
 //           Found once per frame on the CPU (crates/sim/src/selfcontact.rs), as the body contacts.
+//   selfd:  per particle its self correction of the projection (contact xyz, drag xyz), written
+//           by `self_contacts` (which reads other particles' positions, so it runs as a pass of
+//           its own before `apply` / `gather` move them)
 
 struct Params {
     n: u32,
@@ -56,6 +59,7 @@ struct Params {
 @group(0) @binding(6) var<storage, read> aux: array<f32>;
 @group(0) @binding(7) var<storage, read_write> lambda: array<f32>;
 @group(0) @binding(8) var<storage, read> selfc: array<u32>;
+@group(0) @binding(9) var<storage, read_write> selfd: array<f32>;
 
 fn ld(base: u32, i: u32) -> vec3<f32> {
     let k = base + 3u * i;
@@ -235,7 +239,7 @@ fn correction(i: u32) -> vec3<f32> {
             }
         }
     }
-    return d + self_correction(i, xi, wi);
+    return d;
 }
 
 // Closest point on triangle abc to p (Ericson 5.1.5); w = 1 when it lies inside the face.
@@ -298,9 +302,16 @@ fn closest_segments(p0: vec3<f32>, p1: vec3<f32>, q0: vec3<f32>, q1: vec3<f32>) 
     return vec2<f32>(s, t);
 }
 
+struct SelfMove {
+    contact: vec3<f32>,
+    drag: vec3<f32>,
+};
+
 // Particle i's self corrections (as selfcontact::particle_correction): contacts averaged over
 // the active ones, drags added.
-fn self_correction(i: u32, xi: vec3<f32>, wi: f32) -> vec3<f32> {
+fn self_correction(i: u32) -> SelfMove {
+    let xi = ld(X(), i);
+    let wi = W(i);
     var sum = vec3<f32>(0.0);
     var count = 0u;
     var drag = vec3<f32>(0.0);
@@ -354,7 +365,19 @@ fn self_correction(i: u32, xi: vec3<f32>, wi: f32) -> vec3<f32> {
         }
     }
     if (count > 1u) { sum = sum / f32(count); }
-    return sum + drag;
+    return SelfMove(sum, drag);
+}
+
+// Contacts do not throw particles apart (selfcontact::inelastic): along the contact's move the
+// velocity keeps at most the speed it had before.
+fn inelastic(v: vec3<f32>, contact: vec3<f32>) -> vec3<f32> {
+    let l = length(contact);
+    if (l < 1e-9) { return v; }
+    let n = contact / l;
+    let vn = dot(v, n);
+    let cap = max(vn - l / P.dt, 0.0);
+    if (vn > cap) { return v - n * (vn - cap); }
+    return v;
 }
 
 // A particle that the summed corrections left closer to the body surface itself than its
@@ -374,7 +397,30 @@ fn onto_contact_plane(i: u32, x: vec3<f32>) -> vec3<f32> {
 fn apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
-    st(X(), i, onto_contact_plane(i, ld(X(), i) + correction(i)));
+    let sm = self_move(i);
+    st(X(), i, onto_contact_plane(i, ld(X(), i) + correction(i) + sm.contact + sm.drag));
+}
+
+@compute @workgroup_size(64)
+fn self_contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    let sm = self_correction(i);
+    let o = 6u * i;
+    selfd[o] = sm.contact.x;
+    selfd[o + 1u] = sm.contact.y;
+    selfd[o + 2u] = sm.contact.z;
+    selfd[o + 3u] = sm.drag.x;
+    selfd[o + 4u] = sm.drag.y;
+    selfd[o + 5u] = sm.drag.z;
+}
+
+fn self_move(i: u32) -> SelfMove {
+    let o = 6u * i;
+    return SelfMove(
+        vec3<f32>(selfd[o], selfd[o + 1u], selfd[o + 2u]),
+        vec3<f32>(selfd[o + 3u], selfd[o + 4u], selfd[o + 5u]),
+    );
 }
 
 @compute @workgroup_size(64)
@@ -382,13 +428,15 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
     let xp = ld(XPREV(), i);
-    var xn = ld(X(), i) + correction(i);
+    let sm = self_move(i);
+    var xn = ld(X(), i) + correction(i) + sm.contact + sm.drag;
     var vel = (xn - xp) / P.dt;
     let s = length(vel);
     if (P.max_velocity > 0.0 && s > P.max_velocity) {
         vel = vel * (P.max_velocity / s);
         xn = xp + vel * P.dt;
     }
+    vel = inelastic(vel, sm.contact);
     let xc = onto_contact_plane(i, xn);
     if (any(xc != xn)) {
         xn = xc;

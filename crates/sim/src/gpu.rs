@@ -81,6 +81,7 @@ struct Kernels {
     bends: [wgpu::ComputePipeline; 2],
     apply: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
+    self_contacts: wgpu::ComputePipeline,
 }
 
 impl<'a> GpuSolver<'a> {
@@ -239,6 +240,7 @@ impl<'a> GpuSolver<'a> {
                 entry(6, ro),
                 entry(7, rw),
                 entry(8, ro),
+                entry(9, rw),
             ],
         });
         let selfc = self_buffer(&device, 4 * (n + 1) + 32 * 1024);
@@ -251,6 +253,11 @@ impl<'a> GpuSolver<'a> {
             csr_buf,
             aux_buf.clone(),
             lambda_buf,
+            storage(
+                "selfd",
+                bytemuck::cast_slice(&vec![0.0f32; 6 * n.max(1)]),
+                wgpu::BufferUsages::empty(),
+            ),
         ];
         let bind_group = bind(&device, &layout, &bound, &selfc);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -274,6 +281,7 @@ impl<'a> GpuSolver<'a> {
             bends: [pipeline("bends_first"), pipeline("bends_more")],
             apply: pipeline("apply"),
             gather: pipeline("gather"),
+            self_contacts: pipeline("self_contacts"),
         };
         Ok(Self {
             adapter: format!("{} ({:?})", info.name, info.backend),
@@ -386,6 +394,8 @@ impl<'a> GpuSolver<'a> {
                     let more = (it > 0) as usize;
                     run(&k.springs[more], h.springs.len());
                     run(&k.bends[more], h.bends.len());
+                    // always: it also clears the corrections of a frame without self contacts
+                    run(&k.self_contacts, n);
                     run(
                         if it + 1 == iterations {
                             &k.gather
@@ -456,7 +466,7 @@ fn self_buffer(device: &wgpu::Device, bytes: usize) -> wgpu::Buffer {
     })
 }
 
-/// The bind group of the kernels: bindings 0 to 7 `bound`, 8 the self contacts.
+/// The bind group of the kernels: `bound` (bindings 0 to 7 and 9), the self contacts at 8.
 fn bind(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
@@ -466,9 +476,10 @@ fn bind(
     device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("xpbd"),
         layout,
-        entries: &bound
+        entries: &bound[..8]
             .iter()
             .chain([selfc])
+            .chain(&bound[8..])
             .enumerate()
             .map(|(i, b)| wgpu::BindGroupEntry {
                 binding: i as u32,

@@ -839,15 +839,15 @@ pub fn correction(
     }
 }
 
-/// The sum of a particle's self corrections: contacts averaged over the active ones (several
-/// triangles of one layer would otherwise each push the whole way), drags added.
+/// A particle's self corrections: (its contacts, averaged over the active ones: several
+/// triangles of one layer would otherwise each push the whole way; its drags, added).
 #[inline]
 pub fn particle_correction(
     records: &[SelfRecord],
     x: impl Fn(u32) -> V3 + Copy,
     w: impl Fn(u32) -> f32 + Copy,
     thickness: f32,
-) -> V3 {
+) -> (V3, V3) {
     let (mut sum, mut count, mut drag) = ([0.0f32; 3], 0u32, [0.0f32; 3]);
     for r in records {
         if let Some(d) = correction(r, x, w, thickness) {
@@ -862,7 +862,29 @@ pub fn particle_correction(
     if count > 1 {
         sum = scale(sum, 1.0 / count as f32);
     }
-    add(sum, drag)
+    (sum, drag)
+}
+
+/// Contacts do not throw particles apart: after a substep whose self contact moved a particle by
+/// `contact`, its velocity `v` along that move keeps at most the speed it had along it before
+/// (none if it was moving in: the contact is inelastic). Without this, layers started closer
+/// than the thickness fly apart at the speed limit, as the whole overlap is resolved in one
+/// substep and would turn into velocity.
+#[inline]
+pub fn inelastic(v: V3, contact: V3, dt: f32) -> V3 {
+    let l = norm(contact);
+    if l < 1e-9 {
+        return v;
+    }
+    let n = scale(contact, 1.0 / l);
+    let vn = dot(v, n);
+    let before = vn - l / dt;
+    let cap = before.max(0.0);
+    if vn > cap {
+        sub(v, scale(n, vn - cap))
+    } else {
+        v
+    }
 }
 
 #[cfg(test)]
@@ -898,7 +920,7 @@ mod tests {
         assert_eq!(c.point_triangle, 12);
         for i in 0..8u32 {
             let r = &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
-            let d = particle_correction(r, |k| x[k as usize], |_| 1.0, 0.2);
+            let d = particle_correction(r, |k| x[k as usize], |_| 1.0, 0.2).0;
             // lower sheet goes down, upper goes up, by half the missing 0.05 cm
             let want = if i < 4 { -0.025 } else { 0.025 };
             assert!(
@@ -964,7 +986,7 @@ mod tests {
                     .filter(|r| r.kind == KIND_EDGE_EDGE)
                     .copied()
                     .collect();
-                particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2)
+                particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2).0
             })
             .fold([0.0; 3], add);
         // momentum: the four moves cancel; the lower edge moves down
@@ -975,7 +997,7 @@ mod tests {
             .filter(|r| r.kind == KIND_EDGE_EDGE)
             .copied()
             .collect();
-        let d0 = particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2);
+        let d0 = particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2).0;
         assert!(d0[1] < 0.0, "{d0:?}");
     }
 

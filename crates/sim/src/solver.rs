@@ -227,6 +227,8 @@ pub struct Solver<'a> {
     /// This frame's self contacts and drags, and the positions they were searched at.
     pub(crate) self_contacts: SelfContacts,
     self_searched_at: Option<Vec<V3>>,
+    /// This projection's self corrections of the owners: (contacts, drags).
+    self_moves: Vec<(V3, V3)>,
 }
 
 impl<'a> Solver<'a> {
@@ -344,6 +346,7 @@ impl<'a> Solver<'a> {
             part_meshes: None,
             self_contacts: SelfContacts::default(),
             self_searched_at: None,
+            self_moves: Vec::new(),
         }
     }
 
@@ -655,7 +658,7 @@ impl<'a> Solver<'a> {
         let sc = &self.self_contacts;
         if !sc.owners.is_empty() {
             let h = p.self_thickness;
-            let moves: Vec<V3> = sc
+            let moves: Vec<(V3, V3)> = sc
                 .owners
                 .par_iter()
                 .with_min_len(256)
@@ -670,9 +673,12 @@ impl<'a> Solver<'a> {
                     )
                 })
                 .collect();
-            for (&i, d) in sc.owners.iter().zip(moves) {
-                add_to(&mut acc0[i as usize], d);
+            for (&i, (contact, drag)) in sc.owners.iter().zip(&moves) {
+                add_to(&mut acc0[i as usize], add(*contact, *drag));
             }
+            self.self_moves = moves;
+        } else {
+            self.self_moves.clear();
         }
         // every particle moves by the sum of its corrections
         let accs: Vec<&[P4]> = self.acc.iter().map(|a| &a[..]).collect();
@@ -692,6 +698,13 @@ impl<'a> Solver<'a> {
                 let part: Vec<&[P4]> = accs.iter().map(|a| &a[c * CHUNK..][..xw.len()]).collect();
                 crate::kernels::apply(xw, &part, None, dt, max_v);
             });
+        }
+        if last {
+            for (&i, (contact, _)) in self.self_contacts.owners.iter().zip(&self.self_moves) {
+                let v = &mut self.v4[i as usize];
+                let u = crate::selfcontact::inelastic(xyz(*v), *contact, dt);
+                *v = [u[0], u[1], u[2], 0.0];
+            }
         }
         // a particle that the summed corrections left closer to the body surface itself than
         // its radius (a stretched spring pulling it into the body outweighs the relaxed push;

@@ -13,7 +13,10 @@ use garmentgen_core::table::{
     dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use garmentgen_sim::gpu::GpuSolver;
-use garmentgen_sim::{Attachment, BodyBvh, ClothScene, Outcome, SimParams, Solver, MATERIALS};
+use garmentgen_sim::selfcontact::{BODY_PARTS, NO_PART};
+use garmentgen_sim::{
+    Attachment, BodyBvh, ClothScene, Outcome, PartMeshes, SimParams, Solver, MATERIALS,
+};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -40,6 +43,9 @@ pub struct DrapesParams {
     pub static_fraction: f32,
     /// Materials drawn in equal thirds: names from soft, mid_bending, minimal_bending.
     pub materials: Vec<String>,
+    /// Garment–garment collisions (point–triangle, edge–edge), the intersection filter and the
+    /// drag of tangled panels towards their body part.
+    pub self_collision: bool,
 }
 
 impl Default for DrapesParams {
@@ -53,6 +59,7 @@ impl Default for DrapesParams {
             static_threshold_cm: 0.04,
             static_fraction: 0.015,
             materials: MATERIALS.iter().map(|m| m.0.to_string()).collect(),
+            self_collision: true,
         }
     }
 }
@@ -100,7 +107,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-2"
+        "drapes-3"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
@@ -136,7 +143,7 @@ impl Stage for DrapesStage {
     fn files(&self) -> Vec<FileSpec> {
         vec![
             FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
-            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms" },
+            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms, crossing_edges, point_triangle, edge_edge, dragged, self_search_ms" },
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
@@ -261,6 +268,20 @@ impl Stage for DrapesStage {
             _ => None,
         };
         let need_no_arms = ignore_arms.iter().any(|&b| b);
+        let vertex_parts: Vec<u8> = parts
+            .iter()
+            .map(|p| {
+                p.as_deref()
+                    .and_then(|p| BODY_PARTS.iter().position(|b| *b == p))
+                    .map_or(NO_PART, |i| i as u8)
+            })
+            .collect();
+        let meshes = part_meshes(
+            &body_cm,
+            &body_mesh.faces,
+            seg_text.as_deref(),
+            &vertex_parts,
+        )?;
         let (body, no_arms) =
             colliders(body_cm, &body_mesh.faces, seg_text.as_deref(), need_no_arms)?;
         let seed = sample.params["seed"].as_u64().unwrap_or(0);
@@ -278,6 +299,7 @@ impl Stage for DrapesStage {
             attachment_frames: self.params.attachment_frames,
             static_threshold: self.params.static_threshold_cm,
             static_fraction: self.params.static_fraction,
+            self_collision: self.params.self_collision,
             ..SimParams::default()
         };
         let sim = sim_params.clone();
@@ -288,7 +310,8 @@ impl Stage for DrapesStage {
             attachments,
             ignore_arms,
         };
-        let solver = Solver::new(&scene, &body, no_arms.as_ref(), sim);
+        let solver = Solver::new(&scene, &body, no_arms.as_ref(), sim)
+            .with_body_parts(vertex_parts.clone(), &meshes);
         let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
             "cpu" => run_cpu(solver, ctx),
             want => match GpuSolver::with_adapter_choice(solver, want == "gpu") {
@@ -308,7 +331,8 @@ impl Stage for DrapesStage {
                     static SAID: std::sync::Once = std::sync::Once::new();
                     SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
                     run_cpu(
-                        Solver::new(&scene, &body, no_arms.as_ref(), sim_params.clone()),
+                        Solver::new(&scene, &body, no_arms.as_ref(), sim_params.clone())
+                            .with_body_parts(vertex_parts.clone(), &meshes),
                         ctx,
                     )
                 }
@@ -369,6 +393,26 @@ impl Stage for DrapesStage {
                 "ms",
                 "wall time of the frame's contact search",
             ),
+            ColumnSpec::new(
+                "crossing_edges",
+                T::I64,
+                "",
+                "garment edges through a garment triangle at the frame's start (the intersection filter; their vertices get no new self contacts)",
+            ),
+            ColumnSpec::new("point_triangle", T::I64, "", "point–triangle self contacts"),
+            ColumnSpec::new("edge_edge", T::I64, "", "edge–edge self contacts"),
+            ColumnSpec::new(
+                "dragged",
+                T::I64,
+                "",
+                "tangled vertices pulled towards their own body part",
+            ),
+            ColumnSpec::new(
+                "self_search_ms",
+                T::F64,
+                "ms",
+                "wall time of the frame's self-contact search (near zero when the last search still serves)",
+            ),
         ];
         let frame_rows: Vec<Row> = history
             .iter()
@@ -384,6 +428,14 @@ impl Stage for DrapesStage {
                 r.insert(
                     "contact_search_ms".into(),
                     Value::F64(h.contact_search_s as f64 * 1e3),
+                );
+                r.insert("crossing_edges".into(), Value::I64(h.crossing_edges as i64));
+                r.insert("point_triangle".into(), Value::I64(h.point_triangle as i64));
+                r.insert("edge_edge".into(), Value::I64(h.edge_edge as i64));
+                r.insert("dragged".into(), Value::I64(h.dragged as i64));
+                r.insert(
+                    "self_search_ms".into(),
+                    Value::F64(h.self_search_s as f64 * 1e3),
                 );
                 r
             })
@@ -514,6 +566,59 @@ pub fn colliders(
     let without_arms =
         no_arms.then(|| BodyBvh::new(positions, faces.to_vec(), |f| !majority(&arm, f)));
     Ok((body, without_arms))
+}
+
+/// The body parts that tangled garment panels are dragged onto (GarmentCodeData's reference
+/// meshes): for each part some garment vertex belongs to, the body faces whose three vertices
+/// are all in it (the segmentation's `{part: [vertex, ...]}`); both legs as one mesh. None
+/// without a segmentation.
+pub fn part_meshes(
+    positions: &[[f32; 3]],
+    faces: &[[u32; 3]],
+    segmentation: Option<&str>,
+    garment_parts: &[u8],
+) -> anyhow::Result<PartMeshes> {
+    let mut meshes = PartMeshes {
+        body: None,
+        left_arm: None,
+        right_arm: None,
+        legs: None,
+    };
+    let Some(text) = segmentation else {
+        return Ok(meshes);
+    };
+    let map: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(text)?;
+    let mesh_of = |names: &[&str]| -> Option<BodyBvh> {
+        let mut member = vec![false; positions.len()];
+        for name in names {
+            for &i in map.get(*name).into_iter().flatten() {
+                if i < member.len() {
+                    member[i] = true;
+                }
+            }
+        }
+        let keep: Vec<bool> = faces
+            .iter()
+            .map(|f| f.iter().all(|&v| member[v as usize]))
+            .collect();
+        keep.iter()
+            .any(|&k| k)
+            .then(|| BodyBvh::new(positions.to_vec(), faces.to_vec(), |f| keep[f]))
+    };
+    let used = |p: u8| garment_parts.contains(&p);
+    if used(0) {
+        meshes.body = mesh_of(&["body"]);
+    }
+    if used(1) {
+        meshes.left_arm = mesh_of(&["left_arm"]);
+    }
+    if used(2) {
+        meshes.right_arm = mesh_of(&["right_arm"]);
+    }
+    if used(3) || used(4) {
+        meshes.legs = mesh_of(&["left_leg", "right_leg"]);
+    }
+    Ok(meshes)
 }
 
 #[cfg(test)]

@@ -1,0 +1,224 @@
+//! Self-collision and initial collisions: layers closer than the thickness separate, on both
+//! backends; cloth started deep inside the body comes out; nothing turns NaN.
+
+use garmentgen_sim::gpu::GpuSolver;
+use garmentgen_sim::{BodyBvh, ClothScene, SimParams, Solver};
+
+/// A square sheet of n x n vertices, `h` cm apart, in the plane y = `y`.
+fn sheet(n: u32, h: f32, y: f32, offset: u32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+    let mut p = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            p.push([i as f32 * h, y, j as f32 * h]);
+        }
+    }
+    let mut f = Vec::new();
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = offset + i + n * j;
+            f.push([a, a + n, a + 1]);
+            f.push([a + 1, a + n, a + n + 1]);
+        }
+    }
+    (p, f)
+}
+
+fn scene(positions: Vec<[f32; 3]>, faces: Vec<[u32; 3]>) -> ClothScene {
+    let mut edges: Vec<(u32, u32)> = faces
+        .iter()
+        .flat_map(|t| (0..3).map(move |e| (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]))))
+        .collect();
+    edges.sort_unstable();
+    edges.dedup();
+    let len = |a: u32, b: u32| {
+        let (p, q) = (positions[a as usize], positions[b as usize]);
+        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
+    };
+    let rest_lengths = edges.iter().map(|&(a, b)| (a, b, len(a, b))).collect();
+    let n = positions.len();
+    ClothScene {
+        positions,
+        faces,
+        rest_lengths,
+        attachments: Vec::new(),
+        ignore_arms: vec![false; n],
+    }
+}
+
+/// Two 12 cm sheets lying 0.05 cm apart (a quarter of the thickness kept between layers).
+fn two_sheets() -> (ClothScene, usize) {
+    let n = 17;
+    let (mut p, mut f) = sheet(n, 0.75, 0.0, 0);
+    let (q, g) = sheet(n, 0.75, 0.05, n * n);
+    p.extend(q);
+    f.extend(g);
+    (scene(p, f), (n * n) as usize)
+}
+
+/// A body far away (the sheets never meet it).
+fn far_body() -> BodyBvh {
+    BodyBvh::new(
+        vec![
+            [500.0, 500.0, 500.0],
+            [501.0, 500.0, 500.0],
+            [500.0, 501.0, 500.0],
+            [500.0, 500.0, 501.0],
+        ],
+        vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        |_| true,
+    )
+}
+
+fn weightless(self_collision: bool) -> SimParams {
+    SimParams {
+        zero_gravity_frames: u32::MAX,
+        max_frames: 1000,
+        self_collision,
+        ..SimParams::default()
+    }
+}
+
+/// The smallest gap between the lower sheet's highest vertex and the upper sheet's lowest.
+fn gap(x: &[[f32; 3]], split: usize) -> f32 {
+    let top_of_lower = x[..split].iter().map(|p| p[1]).fold(f32::MIN, f32::max);
+    let bottom_of_upper = x[split..].iter().map(|p| p[1]).fold(f32::MAX, f32::min);
+    bottom_of_upper - top_of_lower
+}
+
+/// Overlapping panels separate to the thickness within 20 frames (each particle moves at most
+/// 0.42 cm a frame) and stay flat; without self-collision they stay where they were.
+#[test]
+fn overlapping_panels_separate() {
+    let (s, split) = two_sheets();
+    let body = far_body();
+    let mut solver = Solver::new(&s, &body, None, weightless(true));
+    let mut frames = 0;
+    while gap(&solver.x, split) < 0.9 * solver.params.self_thickness {
+        solver.step_frame();
+        frames += 1;
+        assert!(solver.all_finite(), "frame {frames}");
+        assert!(frames <= 20, "still {} cm apart", gap(&solver.x, split));
+    }
+    println!("separated after {frames} frames");
+    for _ in 0..30 {
+        solver.step_frame();
+    }
+    let g = gap(&solver.x, split);
+    assert!(g >= 0.9 * solver.params.self_thickness, "{g}");
+    assert!(
+        g < 2.0 * solver.params.self_thickness,
+        "pushed apart too far: {g}"
+    );
+    assert_eq!(solver.intersection_counts().1, 0);
+    let (rms, _) = solver.stretch_residual();
+    assert!(rms < 1e-3, "the sheets were deformed: {rms}");
+
+    let mut control = Solver::new(&s, &body, None, weightless(false));
+    for _ in 0..frames {
+        control.step_frame();
+    }
+    assert!(gap(&control.x, split) < 0.06);
+}
+
+/// The GPU backend resolves the same self contacts as the CPU backend.
+#[test]
+fn overlapping_panels_separate_on_the_gpu_as_on_the_cpu() {
+    let (s, split) = two_sheets();
+    let body = far_body();
+    let mut cpu = Solver::new(&s, &body, None, weightless(true));
+    let mut gpu = GpuSolver::new(Solver::new(&s, &body, None, weightless(true))).unwrap_or_else(|e| {
+        panic!("{e}: install a Vulkan driver (Debian: mesa-vulkan-drivers) to test the GPU backend")
+    });
+    for _ in 0..15 {
+        cpu.step_frame();
+        gpu.step_frame();
+    }
+    let worst = cpu
+        .x
+        .iter()
+        .zip(&gpu.host.x)
+        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0, f32::max))
+        .fold(0.0, f32::max);
+    assert!(worst < 1e-3, "GPU - CPU {worst} cm");
+    assert!(gap(&gpu.host.x, split) >= 0.9 * cpu.params.self_thickness);
+}
+
+/// A closed ball of radius 10 cm (a subdivided octahedron).
+fn ball() -> BodyBvh {
+    let mut p: Vec<[f32; 3]> = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    let mut f: Vec<[u32; 3]> = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    for _ in 0..4 {
+        let mut mid = std::collections::HashMap::new();
+        let mut nf = Vec::new();
+        for t in &f {
+            let m = [0, 1, 2].map(|e| {
+                let (a, b) = (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]));
+                *mid.entry((a, b)).or_insert_with(|| {
+                    let (u, v) = (p[a as usize], p[b as usize]);
+                    let s = [u[0] + v[0], u[1] + v[1], u[2] + v[2]];
+                    let l = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
+                    p.push([s[0] / l, s[1] / l, s[2] / l]);
+                    p.len() as u32 - 1
+                })
+            });
+            nf.extend([
+                [t[0], m[0], m[2]],
+                [m[0], t[1], m[1]],
+                [m[2], m[1], t[2]],
+                m,
+            ]);
+        }
+        f = nf;
+    }
+    BodyBvh::new(
+        p.iter()
+            .map(|q| [q[0] * 10.0, q[1] * 10.0, q[2] * 10.0])
+            .collect(),
+        f,
+        |_| true,
+    )
+}
+
+/// A cloth whose middle starts 4 cm deep inside the ball (beyond the contact band, where only
+/// the inside test finds it) ends outside it, the particle radius off its surface.
+#[test]
+fn cloth_started_deep_inside_the_body_ends_outside() {
+    let body = ball();
+    let (mut p, f) = sheet(41, 0.75, 6.0, 0);
+    for q in &mut p {
+        q[0] -= 15.0;
+        q[2] -= 15.0;
+    }
+    let s = scene(p, f);
+    let inside = |x: &[[f32; 3]]| {
+        x.iter()
+            .filter(|&&q| body.closest(q, 100.0).is_some_and(|c| c.distance < 0.0))
+            .count()
+    };
+    assert!(inside(&s.positions) > 100);
+    let mut solver = Solver::new(&s, &body, None, SimParams::default());
+    for frame in 0..60 {
+        solver.step_frame();
+        assert!(solver.all_finite(), "frame {frame}");
+    }
+    let (clear, n_inside) = solver.body_clearance();
+    assert_eq!(inside(&solver.x), 0);
+    assert_eq!(n_inside, 0);
+    assert!(clear > 0.05, "{clear}");
+}
