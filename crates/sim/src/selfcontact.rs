@@ -65,18 +65,25 @@ pub const KIND_DRAG: u32 = 2;
 
 /// The garment's fixed topology, as self-collision needs it.
 pub struct SelfTopology {
+    /// The garment's faces, in the tree's order.
+    faces: Vec<[u32; 3]>,
     pub edges: Vec<[u32; 2]>,
     /// Per face: the indices of its three edges (v0v1, v1v2, v2v0).
     face_edges: Vec<[u32; 3]>,
-    /// Per edge and per vertex: the first face that has it (it is tested from that face).
-    edge_first_face: Vec<u32>,
-    vertex_first_face: Vec<u32>,
     /// The tree over the faces, on the box mesh's positions.
     tree: ClothTree,
+    /// Per face: which of its corners (bits 0 to 2) and edges (bits 3 to 5) it owns (each
+    /// vertex and edge is owned by its first face, and tested from there).
+    owned: Vec<u8>,
 }
 
 impl SelfTopology {
     pub fn new(positions: &[V3], faces: &[[u32; 3]]) -> Self {
+        // the faces in the tree's order, so that the faces a search meets together lie together
+        // in memory; the tree then indexes them directly
+        let mut tree = ClothTree::new(positions, faces);
+        let faces: Vec<[u32; 3]> = tree.order.iter().map(|&f| faces[f as usize]).collect();
+        tree.order = (0..faces.len() as u32).collect();
         let mut index = std::collections::HashMap::new();
         let mut edges = Vec::new();
         let mut face_edges = Vec::with_capacity(faces.len());
@@ -106,13 +113,26 @@ impl SelfTopology {
                 vertex_first_face[v as usize] = fi as u32;
             }
         }
-        let tree = ClothTree::new(positions, faces, &face_edges);
+        let owned = (0..faces.len())
+            .map(|t| {
+                let mut m = 0u8;
+                for k in 0..3 {
+                    if vertex_first_face[faces[t][k] as usize] == t as u32 {
+                        m |= 1 << k;
+                    }
+                    if edge_first_face[face_edges[t][k] as usize] == t as u32 {
+                        m |= 8 << k;
+                    }
+                }
+                m
+            })
+            .collect();
         Self {
             edges,
             face_edges,
-            edge_first_face,
-            vertex_first_face,
+            faces,
             tree,
+            owned,
         }
     }
 }
@@ -143,10 +163,13 @@ pub struct SelfContacts {
     pub point_triangle: usize,
     pub edge_edge: usize,
     pub dragged: usize,
+    /// Triangle pairs the tree left to test.
+    pub candidate_pairs: usize,
 }
 
 /// A bounding-volume tree over the garment's triangles: built once on the box mesh (each node a
-/// compact piece of the garment, with whether its triangles form one connected piece), refitted
+/// compact piece of the garment, with whether its triangles form one piece joined at their
+/// corners), refitted
 /// every frame with the triangles' boxes and a cone of their normals. A connected piece whose
 /// normals lie within 75 degrees of one direction is a height field over that direction's plane
 /// (up to its outline): it cannot meet itself, and is not searched (Volino and Magnenat-Thalmann's
@@ -164,7 +187,7 @@ const LEAF_FACES: usize = 8;
 const FLAT_CONE: f32 = 75.0 * std::f32::consts::PI / 180.0;
 
 impl ClothTree {
-    pub fn new(positions: &[V3], faces: &[[u32; 3]], face_edges: &[[u32; 3]]) -> Self {
+    pub fn new(positions: &[V3], faces: &[[u32; 3]]) -> Self {
         let centroid: Vec<V3> = faces
             .iter()
             .map(|f| {
@@ -209,22 +232,18 @@ impl ClothTree {
         if !faces.is_empty() {
             build(&mut nodes, &mut order, 0, &centroid);
         }
-        // connectivity of each node's faces (through shared edges), by union–find
-        let mut edge_faces: std::collections::HashMap<u32, Vec<u32>> = Default::default();
-        for (f, es) in face_edges.iter().enumerate() {
-            for &e in es {
-                edge_faces.entry(e).or_default().push(f as u32);
-            }
-        }
-        let mut pos = vec![0u32; faces.len()];
-        for (i, &f) in order.iter().enumerate() {
-            pos[f as usize] = i as u32;
-        }
+        // connectivity of each node's faces (through shared corners), by union–find
         let connected = nodes
             .par_iter()
             .map(|&[start, end, ..]| {
-                let len = (end - start) as usize;
-                let mut parent: Vec<u32> = (0..len as u32).collect();
+                let fs = &order[start as usize..end as usize];
+                let mut corners: Vec<(u32, u32)> = fs
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(k, &f)| faces[f as usize].map(|v| (v, k as u32)))
+                    .collect();
+                corners.sort_unstable();
+                let mut parent: Vec<u32> = (0..fs.len() as u32).collect();
                 fn root(p: &mut [u32], mut i: u32) -> u32 {
                     while p[i as usize] != i {
                         p[i as usize] = p[p[i as usize] as usize];
@@ -232,20 +251,13 @@ impl ClothTree {
                     }
                     i
                 }
-                let mut pieces = len;
-                for k in start..end {
-                    let f = order[k as usize];
-                    for &e in &face_edges[f as usize] {
-                        for &g in &edge_faces[&e] {
-                            let q = pos[g as usize];
-                            if g != f && (start..end).contains(&q) {
-                                let (a, b) =
-                                    (root(&mut parent, k - start), root(&mut parent, q - start));
-                                if a != b {
-                                    parent[a as usize] = b;
-                                    pieces -= 1;
-                                }
-                            }
+                let mut pieces = fs.len();
+                for w in corners.windows(2) {
+                    if w[0].0 == w[1].0 {
+                        let (a, b) = (root(&mut parent, w[0].1), root(&mut parent, w[1].1));
+                        if a != b {
+                            parent[a as usize] = b;
+                            pieces -= 1;
                         }
                     }
                 }
@@ -259,9 +271,14 @@ impl ClothTree {
         }
     }
 
-    /// Pairs of distinct faces whose boxes overlap, leaving out pairs within flat connected
-    /// nodes; `boxes` and `normals` (unit, or zero for a degenerate face) per face.
-    fn candidate_pairs(&self, boxes: &[(V3, V3)], normals: &[V3]) -> Vec<(u32, u32)> {
+    /// Pairs of faces without a common corner whose boxes overlap, leaving out pairs within flat
+    /// connected nodes; `boxes` and `normals` (unit, or zero for a degenerate face) per face.
+    fn candidate_pairs(
+        &self,
+        faces: &[[u32; 3]],
+        boxes: &[(V3, V3)],
+        normals: &[V3],
+    ) -> Vec<(u32, u32)> {
         if self.nodes.is_empty() {
             return Vec::new();
         }
@@ -277,6 +294,7 @@ impl ClothTree {
             .collect();
         let t = Traversal {
             tree: self,
+            faces_of: faces,
             boxes,
             nb: &nb,
             flat: &flat,
@@ -343,12 +361,19 @@ impl ClothTree {
 
 struct Traversal<'t> {
     tree: &'t ClothTree,
+    faces_of: &'t [[u32; 3]],
     boxes: &'t [(V3, V3)],
     nb: &'t [(V3, V3)],
     flat: &'t [bool],
 }
 
 impl Traversal<'_> {
+    /// Faces with a common corner: springs and bending hold them.
+    fn neighbours(&self, a: u32, b: u32) -> bool {
+        let (fa, fb) = (self.faces_of[a as usize], self.faces_of[b as usize]);
+        fa.iter().any(|k| fb.contains(k))
+    }
+
     fn faces(&self, id: u32) -> &[u32] {
         let [start, end, ..] = self.tree.nodes[id as usize];
         &self.tree.order[start as usize..end as usize]
@@ -380,7 +405,9 @@ impl Traversal<'_> {
             let fs = self.faces(id);
             for (i, &a) in fs.iter().enumerate() {
                 for &b in &fs[i + 1..] {
-                    if overlap(self.boxes[a as usize], self.boxes[b as usize]) {
+                    if overlap(self.boxes[a as usize], self.boxes[b as usize])
+                        && !self.neighbours(a, b)
+                    {
                         out.push((a, b));
                     }
                 }
@@ -413,7 +440,7 @@ impl Traversal<'_> {
                         continue;
                     }
                     for &fb in self.faces(b) {
-                        if overlap(ba, self.boxes[fb as usize]) {
+                        if overlap(ba, self.boxes[fb as usize]) && !self.neighbours(fa, fb) {
                             out.push((fa, fb));
                         }
                     }
@@ -539,29 +566,49 @@ fn lerp(a: V3, b: V3, s: f32) -> V3 {
 /// particle, whether it is to be dragged onto its own body part.
 ///
 /// One pass over the triangles: each triangle's box is grown by half the contact distance plus
-/// how far its corners can move in the frame, and each triangle meets every other whose grown
-/// box overlaps its own (a pair closer than that cannot be in reach). A triangle tests the
+/// how far its corners can move in the frame apart from the garment's mean motion (a common
+/// motion does not bring two pieces closer), and each triangle meets every other whose grown
+/// box overlaps its own (a pair farther apart cannot come within reach). A triangle tests the
 /// vertices and edges it owns (every vertex and edge is owned by its first face) against the
-/// other: point–triangle, edge through triangle, and edge–edge (each pair once).
+/// other: point–triangle, edge through triangle, and edge–edge (each pair once); a pair is kept
+/// when its distance, less how fast its ends approach each other at most over the frame, is
+/// within reach.
 pub fn find(
     topo: &SelfTopology,
-    faces: &[[u32; 3]],
     x: &[V3],
     v: &[V3],
     parts: &[u8],
     s: SelfSettings,
 ) -> (SelfContacts, Vec<bool>) {
     let n = x.len();
-    let speed: Vec<f32> = v.iter().map(|v| norm(*v) * s.frame_dt).collect();
+    let faces = &topo.faces[..];
+    let mean_v = scale(
+        v.iter().fold([0.0f32; 3], |a, b| add(a, *b)),
+        1.0 / n.max(1) as f32,
+    );
+    // how far each particle moves in the frame apart from the mean motion
+    let deviation: Vec<f32> = v
+        .iter()
+        .map(|v| norm(sub(*v, mean_v)) * s.frame_dt)
+        .collect();
     let keep = s.thickness + s.margin;
     let face_speed: Vec<f32> = faces
         .iter()
-        .map(|f| f.iter().map(|&k| speed[k as usize]).fold(0.0, f32::max))
+        .map(|f| f.iter().map(|&k| deviation[k as usize]).fold(0.0, f32::max))
         .collect();
+    // the most two particles approach each other in the frame
+    let approach = |i: u32, j: u32| norm(sub(v[i as usize], v[j as usize])) * s.frame_dt;
+    // each face's box over the frame (its corners moving at their velocities less the mean)
     let boxes: Vec<(V3, V3)> = faces
         .par_iter()
-        .zip(&face_speed)
-        .map(|(f, &sp)| grow(bounds(&f.map(|i| x[i as usize])), 0.5 * keep + sp))
+        .map(|f| {
+            let ends = f.map(|i| {
+                let i = i as usize;
+                add(x[i], scale(sub(v[i], mean_v), s.frame_dt))
+            });
+            let start = bounds(&f.map(|i| x[i as usize]));
+            grow(union(start, bounds(&ends)), 0.5 * keep)
+        })
         .collect();
     let normals: Vec<V3> = faces
         .par_iter()
@@ -570,7 +617,7 @@ pub fn find(
             normalize(cross(sub(b, a), sub(c, a)))
         })
         .collect();
-    let pairs = topo.tree.candidate_pairs(&boxes, &normals);
+    let pairs = topo.tree.candidate_pairs(faces, &boxes, &normals);
     let part_of = |f: &[u32]| {
         f.iter()
             .map(|&i| parts.get(i as usize).copied().unwrap_or(NO_PART))
@@ -587,17 +634,19 @@ pub fn find(
         points: Vec<SelfRecord>,
     }
     let own_vertices = |t: usize| {
-        faces[t]
-            .into_iter()
-            .filter(move |&k| topo.vertex_first_face[k as usize] == t as u32)
+        let m = topo.owned[t];
+        (0..3)
+            .filter(move |k| m & (1 << k) != 0)
+            .map(move |k| faces[t][k])
     };
     let own_edges = |t: usize| {
-        topo.face_edges[t]
-            .into_iter()
-            .filter(move |&e| topo.edge_first_face[e as usize] == t as u32)
+        let m = topo.owned[t];
+        (0..3)
+            .filter(move |k| m & (8 << k) != 0)
+            .map(move |k| topo.face_edges[t][k])
     };
     // face t's own vertices and edges against face u: point–triangle and edge through triangle
-    let one_way = |acc: &mut Finds, t: usize, u: usize, neighbours: bool| {
+    let one_way = |acc: &mut Finds, t: usize, u: usize| {
         let fu = faces[u];
         let [pa, pb, pc] = fu.map(|k| x[k as usize]);
         let (ulo, uhi) = boxes[u];
@@ -618,19 +667,15 @@ pub fn find(
                 }
             }
         }
-        // neighbours (a shared corner) hold each other through springs and bending
-        if neighbours {
-            return;
-        }
-        let su = face_speed[u];
         for i in own_vertices(t) {
             let p = x[i as usize];
-            let reach = 0.5 * keep + speed[i as usize];
+            let reach = 0.5 * keep + deviation[i as usize];
             if (0..3).any(|k| p[k] < ulo[k] - reach || p[k] > uhi[k] + reach) {
                 continue;
             }
             let (q, _) = closest_on_triangle(p, pa, pb, pc);
-            if norm(sub(p, q)) - speed[i as usize] - su >= keep {
+            let closing = fu.iter().map(|&k| approach(i, k)).fold(0.0, f32::max);
+            if norm(sub(p, q)) - closing >= keep {
                 continue;
             }
             let nrm = cross(sub(pb, pa), sub(pc, pa));
@@ -657,25 +702,34 @@ pub fn find(
         .with_min_len(1024)
         .fold(Finds::default, |mut acc, &(t, u)| {
             let (t, u) = (t as usize, u as usize);
-            let shared = faces[u].iter().filter(|k| faces[t].contains(k)).count();
-            // across a shared edge every edge of one touches the other: nothing to test
-            if shared >= 2 {
+            // one triangle wholly on one side of the other's plane, beyond reach: nothing to
+            // find (boxes of long slivers, as the box mesh's seams start, overlap far too much)
+            let reach = keep + face_speed[t] + face_speed[u];
+            let apart = |a: usize, b: usize| {
+                let n = normals[a];
+                let o = x[faces[a][0] as usize];
+                let d = faces[b].map(|k| dot(n, sub(x[k as usize], o)));
+                d.iter().all(|&d| d > reach) || d.iter().all(|&d| d < -reach)
+            };
+            if apart(t, u) || apart(u, t) {
                 return acc;
             }
-            let neighbours = shared == 1;
-            one_way(&mut acc, t, u, neighbours);
-            one_way(&mut acc, u, t, neighbours);
-            if neighbours {
-                return acc;
-            }
+            one_way(&mut acc, t, u);
+            one_way(&mut acc, u, t);
             // edge–edge: the edges t owns against those u owns (each pair once)
             for e in own_edges(t) {
                 let [a, b] = topo.edges[e as usize];
                 let (xa, xb) = (x[a as usize], x[b as usize]);
-                let sab = speed[a as usize].max(speed[b as usize]);
+                let reach = keep + deviation[a as usize].max(deviation[b as usize]);
+                let (elo, ehi) = grow(bounds(&[xa, xb]), reach);
                 for g in own_edges(u) {
                     let [c, d] = topo.edges[g as usize];
                     let (xc, xd) = (x[c as usize], x[d as usize]);
+                    let dev = deviation[c as usize].max(deviation[d as usize]);
+                    let (glo, ghi) = grow(bounds(&[xc, xd]), dev);
+                    if (0..3).any(|k| glo[k] > ehi[k] || ghi[k] < elo[k]) {
+                        continue;
+                    }
                     let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
                     // contacts at an end of either edge are point–triangle contacts
                     if !(END..=1.0 - END).contains(&s_ab) || !(END..=1.0 - END).contains(&t_cd) {
@@ -683,8 +737,11 @@ pub fn find(
                     }
                     let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
                     let dist = norm(l);
-                    let scd = speed[c as usize].max(speed[d as usize]);
-                    if dist > 1e-6 && dist - sab - scd < keep {
+                    let closing = approach(a, c)
+                        .max(approach(a, d))
+                        .max(approach(b, c))
+                        .max(approach(b, d));
+                    if dist > 1e-6 && dist - closing < keep {
                         let (e, g, l) = if e < g {
                             (e, g, l)
                         } else {
@@ -745,6 +802,7 @@ pub fn find(
         tangled: tangled.iter().filter(|&&t| t).count(),
         point_triangle,
         edge_edge,
+        candidate_pairs: pairs.len(),
         ..SelfContacts::default()
     };
     (sorted(contacts, records, n), dragged)
@@ -912,7 +970,7 @@ mod tests {
         let (x, faces) = two_sheets(0.15);
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; x.len()];
-        let (c, dragged) = find(&topo, &faces, &x, &v, &[NO_PART; 8], S);
+        let (c, dragged) = find(&topo, &x, &v, &[NO_PART; 8], S);
         assert!(dragged.iter().all(|d| !d));
         assert_eq!(c.crossing_edges, 0);
         // the corners on the shared diagonal see both triangles of the other sheet, the other
@@ -930,7 +988,7 @@ mod tests {
         }
         // far apart: nothing
         let (x, ..) = two_sheets(1.0);
-        let (c, _) = find(&topo, &faces, &x, &v, &[NO_PART; 8], S);
+        let (c, _) = find(&topo, &x, &v, &[NO_PART; 8], S);
         assert_eq!(c.records.len(), 0);
     }
 
@@ -949,14 +1007,14 @@ mod tests {
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; 6];
         let parts = [0, 0, 0, 1, 1, 1];
-        let (c, dragged) = find(&topo, &faces, &x, &v, &parts, S);
+        let (c, dragged) = find(&topo, &x, &v, &parts, S);
         assert_eq!(c.crossing_edges, 2, "3-4 and 3-5 pass through the sheet");
         assert_eq!(c.tangled, 3);
         assert_eq!(dragged, vec![false, false, false, true, true, true]);
         // tangled vertices get no new point–triangle contacts
         assert!(c.records.iter().all(|r| ![3, 4, 5].contains(&r.own)));
         // the same garment part: tangled, not dragged
-        let (c, dragged) = find(&topo, &faces, &x, &v, &[0; 6], S);
+        let (c, dragged) = find(&topo, &x, &v, &[0; 6], S);
         assert_eq!(c.crossing_edges, 2);
         assert!(dragged.iter().all(|d| !d));
     }
@@ -975,7 +1033,7 @@ mod tests {
         // two faces far apart in the middle that carry the two edges
         let faces = vec![[0, 1, 4], [2, 3, 5]];
         let topo = SelfTopology::new(&x, &faces);
-        let (c, _) = find(&topo, &faces, &x, &[[0.0; 3]; 6], &[NO_PART; 6], S);
+        let (c, _) = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], S);
         assert!(c.edge_edge >= 1);
         let sum: V3 = (0..4u32)
             .map(|i| {

@@ -93,7 +93,7 @@ impl Default for SimParams {
             self_thickness: 0.2,
             self_margin: 0.05,
             drag_margin: 0.2,
-            self_slack: 0.5,
+            self_slack: 0.15,
         }
     }
 }
@@ -377,14 +377,27 @@ impl<'a> Solver<'a> {
         if let Some(at) = &self.self_searched_at {
             let c = &self.self_contacts;
             if c.crossing_edges == 0 && c.dragged == 0 {
+                // a motion common to all particles brings none closer: measured apart from the
+                // mean displacement and the mean velocity
                 let frame_dt = 1.0 / p.fps;
+                let inv = 1.0 / n.max(1) as f32;
+                let mean_d = scale(
+                    self.x
+                        .iter()
+                        .zip(at)
+                        .fold([0.0; 3], |s, (x, a)| add(s, sub(*x, *a))),
+                    inv,
+                );
+                let mean_v = scale(self.v.iter().fold([0.0; 3], |s, v| add(s, *v)), inv);
                 let moved = self
                     .x
                     .par_iter()
                     .zip(at.par_iter())
                     .zip(self.v.par_iter())
                     .with_min_len(4096)
-                    .map(|((x, a), v)| norm(sub(*x, *a)) + norm(*v) * frame_dt)
+                    .map(|((x, a), v)| {
+                        norm(sub(sub(*x, *a), mean_d)) + norm(sub(*v, mean_v)) * frame_dt
+                    })
                     .reduce(|| 0.0, f32::max);
                 if 2.0 * moved <= p.self_slack {
                     return t0.elapsed().as_secs_f32();
@@ -396,14 +409,8 @@ impl<'a> Solver<'a> {
             margin: p.self_margin + p.self_slack,
             frame_dt: 1.0 / p.fps,
         };
-        let (mut found, dragged) = crate::selfcontact::find(
-            &self.self_topology,
-            &self.faces,
-            &self.x,
-            &self.v,
-            &self.parts,
-            settings,
-        );
+        let (mut found, dragged) =
+            crate::selfcontact::find(&self.self_topology, &self.x, &self.v, &self.parts, settings);
         let mut records = std::mem::take(&mut found.records);
         if let Some(meshes) = self.part_meshes {
             let (x, parts, clearance) = (&self.x, &self.parts, &self.clearance);

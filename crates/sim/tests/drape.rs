@@ -85,11 +85,12 @@ fn sample_patterns_drape_to_static_equilibrium() {
         assert!(rms < 0.05, "{name}: stretch residual {rms}");
         assert_eq!(inside, 0, "{name}");
         assert!(clear > 0.1, "{name}: {clear}");
-        // GarmentCodeData's QC threshold of edges through the body: 35 (the garment's own
-        // crossings wait for self-collision, issue 7)
+        // GarmentCodeData's QC thresholds: edges through the body 35, through the garment 300
+        // (without self-collision the dress had 1962)
         let (body_x, self_x) = solver.intersection_counts();
         println!("{name}: {body_x} edges cross the body, {self_x} the garment");
         assert!(body_x <= 35, "{name}: {body_x}");
+        assert!(self_x <= 300, "{name}: {self_x}");
     }
 }
 

@@ -107,7 +107,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-3"
+        "drapes-4"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
