@@ -233,18 +233,6 @@ pub fn bench_scene_with(
         .iter()
         .map(|p| p.map(|c| c as f32))
         .collect();
-    let mut edges: Vec<(u32, u32)> = cloth
-        .faces
-        .iter()
-        .flat_map(|f| (0..3).map(move |k| (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]))))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    let len = |i: u32, j: u32| {
-        let (a, b) = (positions[i as usize], positions[j as usize]);
-        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-    };
-    let rest_lengths = edges.iter().map(|&(i, j)| (i, j, len(i, j))).collect();
     let att = &scene["attachment"];
     let top = positions
         .iter()
@@ -268,13 +256,9 @@ pub fn bench_scene_with(
     } else {
         vec![]
     };
-    let n = positions.len();
     let sc = ClothScene {
-        positions,
-        faces: cloth.faces.clone(),
-        rest_lengths,
         attachments,
-        ignore_arms: vec![false; n],
+        ..ClothScene::from_mesh(positions, cloth.faces.clone())
     };
     let params = SimParams {
         base_mass: 0.0,

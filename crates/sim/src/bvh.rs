@@ -381,8 +381,7 @@ pub(crate) fn closest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> (V3, Feature) {
 }
 
 /// The unit octahedron (vertices, outward-wound faces), a closed test body.
-#[cfg(test)]
-pub(crate) fn octahedron_mesh() -> (Vec<V3>, Vec<[u32; 3]>) {
+pub fn octahedron_mesh() -> (Vec<V3>, Vec<[u32; 3]>) {
     let p = vec![
         [1.0, 0.0, 0.0],
         [-1.0, 0.0, 0.0],
@@ -402,6 +401,33 @@ pub(crate) fn octahedron_mesh() -> (Vec<V3>, Vec<[u32; 3]>) {
         [0, 3, 5],
     ];
     (p, f)
+}
+
+/// A closed ball of `radius` around the origin: the octahedron subdivided `levels` times
+/// (8 * 4^levels outward-wound faces), its vertices on the sphere. A test and benchmark body.
+pub fn sphere_mesh(radius: f32, levels: u32) -> (Vec<V3>, Vec<[u32; 3]>) {
+    let (mut p, mut f) = octahedron_mesh();
+    for _ in 0..levels {
+        let mut mid = std::collections::HashMap::new();
+        let mut nf = Vec::with_capacity(4 * f.len());
+        for t in &f {
+            let m = [0, 1, 2].map(|e| {
+                let (a, b) = (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]));
+                *mid.entry((a, b)).or_insert_with(|| {
+                    p.push(normalize(add(p[a as usize], p[b as usize])));
+                    p.len() as u32 - 1
+                })
+            });
+            nf.extend([
+                [t[0], m[0], m[2]],
+                [m[0], t[1], m[1]],
+                [m[2], m[1], t[2]],
+                m,
+            ]);
+        }
+        f = nf;
+    }
+    (p.into_iter().map(|q| scale(q, radius)).collect(), f)
 }
 
 #[cfg(test)]

@@ -129,6 +129,37 @@ pub struct ClothScene {
     pub ignore_arms: Vec<bool>,
 }
 
+impl ClothScene {
+    /// A garment without seams: every edge of `faces` with its length in `positions` as the
+    /// rest length; no attachments, colliding with the whole body.
+    pub fn from_mesh(positions: Vec<V3>, faces: Vec<[u32; 3]>) -> Self {
+        let mut edges: Vec<(u32, u32)> = faces
+            .iter()
+            .flat_map(|t| (0..3).map(move |e| (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]))))
+            .collect();
+        edges.sort_unstable();
+        edges.dedup();
+        let rest_lengths = edges
+            .iter()
+            .map(|&(a, b)| {
+                (
+                    a,
+                    b,
+                    norm(sub(positions[a as usize], positions[b as usize])),
+                )
+            })
+            .collect();
+        let n = positions.len();
+        Self {
+            positions,
+            faces,
+            rest_lengths,
+            attachments: Vec::new(),
+            ignore_arms: vec![false; n],
+        }
+    }
+}
+
 /// The body parts as drag targets for tangled garment panels (indexed by
 /// [`crate::selfcontact::BODY_PARTS`]: body, left arm, right arm; both legs share one mesh):
 /// GarmentCodeData's reference meshes, each part's faces alone.
@@ -877,28 +908,8 @@ mod tests {
     /// A ball (an octahedron subdivided four times onto a sphere of radius 10 cm) under a
     /// 40 x 40 cloth grid that falls onto it.
     fn ball_and_cloth() -> (BodyBvh, ClothScene) {
-        let (mut p, mut f) = crate::bvh::octahedron_mesh();
-        for _ in 0..4 {
-            let mut mid = std::collections::HashMap::new();
-            let mut nf = Vec::new();
-            for t in &f {
-                let m = [0, 1, 2].map(|e| {
-                    let (a, b) = (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]));
-                    *mid.entry((a, b)).or_insert_with(|| {
-                        p.push(normalize(add(p[a as usize], p[b as usize])));
-                        p.len() as u32 - 1
-                    })
-                });
-                nf.extend([
-                    [t[0], m[0], m[2]],
-                    [m[0], t[1], m[1]],
-                    [m[2], m[1], t[2]],
-                    m,
-                ]);
-            }
-            f = nf;
-        }
-        let body = BodyBvh::new(p.iter().map(|q| scale(*q, 10.0)).collect(), f, |_| true);
+        let (p, f) = crate::bvh::sphere_mesh(10.0, 4);
+        let body = BodyBvh::new(p, f, |_| true);
         let n = 40u32;
         let mut positions = Vec::new();
         for j in 0..n {
@@ -914,33 +925,7 @@ mod tests {
                 faces.push([a + 1, a + n, a + n + 1]);
             }
         }
-        let mut edges: Vec<(u32, u32)> = faces
-            .iter()
-            .flat_map(|t| (0..3).map(move |e| (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]))))
-            .collect();
-        edges.sort_unstable();
-        edges.dedup();
-        let rest_lengths = edges
-            .iter()
-            .map(|&(a, b)| {
-                (
-                    a,
-                    b,
-                    norm(sub(positions[a as usize], positions[b as usize])),
-                )
-            })
-            .collect();
-        let count = positions.len();
-        (
-            body,
-            ClothScene {
-                positions,
-                faces,
-                rest_lengths,
-                attachments: Vec::new(),
-                ignore_arms: vec![false; count],
-            },
-        )
+        (body, ClothScene::from_mesh(positions, faces))
     }
 
     /// A cloth started through the top of the ball (up to 1 cm deep) is outside it, at least the

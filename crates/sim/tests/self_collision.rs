@@ -24,25 +24,7 @@ fn sheet(n: u32, h: f32, y: f32, offset: u32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) 
 }
 
 fn scene(positions: Vec<[f32; 3]>, faces: Vec<[u32; 3]>) -> ClothScene {
-    let mut edges: Vec<(u32, u32)> = faces
-        .iter()
-        .flat_map(|t| (0..3).map(move |e| (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]))))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    let len = |a: u32, b: u32| {
-        let (p, q) = (positions[a as usize], positions[b as usize]);
-        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-    };
-    let rest_lengths = edges.iter().map(|&(a, b)| (a, b, len(a, b))).collect();
-    let n = positions.len();
-    ClothScene {
-        positions,
-        faces,
-        rest_lengths,
-        attachments: Vec::new(),
-        ignore_arms: vec![false; n],
-    }
+    ClothScene::from_mesh(positions, faces)
 }
 
 /// Two 12 cm sheets lying 0.05 cm apart (a quarter of the thickness kept between layers).
@@ -145,54 +127,8 @@ fn overlapping_panels_separate_on_the_gpu_as_on_the_cpu() {
 
 /// A closed ball of radius 10 cm (a subdivided octahedron).
 fn ball() -> BodyBvh {
-    let mut p: Vec<[f32; 3]> = vec![
-        [1.0, 0.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [0.0, 1.0, 0.0],
-        [0.0, -1.0, 0.0],
-        [0.0, 0.0, 1.0],
-        [0.0, 0.0, -1.0],
-    ];
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 2, 4],
-        [2, 1, 4],
-        [1, 3, 4],
-        [3, 0, 4],
-        [2, 0, 5],
-        [1, 2, 5],
-        [3, 1, 5],
-        [0, 3, 5],
-    ];
-    for _ in 0..4 {
-        let mut mid = std::collections::HashMap::new();
-        let mut nf = Vec::new();
-        for t in &f {
-            let m = [0, 1, 2].map(|e| {
-                let (a, b) = (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]));
-                *mid.entry((a, b)).or_insert_with(|| {
-                    let (u, v) = (p[a as usize], p[b as usize]);
-                    let s = [u[0] + v[0], u[1] + v[1], u[2] + v[2]];
-                    let l = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]).sqrt();
-                    p.push([s[0] / l, s[1] / l, s[2] / l]);
-                    p.len() as u32 - 1
-                })
-            });
-            nf.extend([
-                [t[0], m[0], m[2]],
-                [m[0], t[1], m[1]],
-                [m[2], m[1], t[2]],
-                m,
-            ]);
-        }
-        f = nf;
-    }
-    BodyBvh::new(
-        p.iter()
-            .map(|q| [q[0] * 10.0, q[1] * 10.0, q[2] * 10.0])
-            .collect(),
-        f,
-        |_| true,
-    )
+    let (p, f) = garmentgen_sim::bvh::sphere_mesh(10.0, 4);
+    BodyBvh::new(p, f, |_| true)
 }
 
 /// A cloth whose middle starts 4 cm deep inside the ball (beyond the contact band, where only

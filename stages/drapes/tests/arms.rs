@@ -27,25 +27,9 @@ fn panel_through_the_arm() -> ClothScene {
             faces.push([a + 1, a + n, a + n + 1]);
         }
     }
-    let mut edges: Vec<(u32, u32)> = faces
-        .iter()
-        .flat_map(|t| (0..3).map(move |e| (t[e].min(t[(e + 1) % 3]), t[e].max(t[(e + 1) % 3]))))
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    let len = |a: u32, b: u32| {
-        let (p, q): ([f32; 3], [f32; 3]) = (positions[a as usize], positions[b as usize]);
-        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt()
-    };
-    let rest_lengths = edges.iter().map(|&(a, b)| (a, b, len(a, b))).collect();
-    let count = positions.len();
-    ClothScene {
-        positions,
-        faces,
-        rest_lengths,
-        attachments: vec![],
-        ignore_arms: vec![true; count],
-    }
+    let mut panel = ClothScene::from_mesh(positions, faces);
+    panel.ignore_arms = vec![true; panel.positions.len()];
+    panel
 }
 
 /// Started through the forearm, the panel falls past the hand (lowest point of the arm at
