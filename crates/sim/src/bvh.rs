@@ -430,6 +430,26 @@ pub fn sphere_mesh(radius: f32, levels: u32) -> (Vec<V3>, Vec<[u32; 3]>) {
     (p.into_iter().map(|q| scale(q, radius)).collect(), f)
 }
 
+/// A level square sheet of n x n vertices `spacing` cm apart from `origin` along x and z, two
+/// triangles per square (normals up). A test and benchmark cloth.
+pub fn grid_mesh(n: u32, spacing: f32, origin: V3) -> (Vec<V3>, Vec<[u32; 3]>) {
+    let mut p = Vec::with_capacity((n * n) as usize);
+    for j in 0..n {
+        for i in 0..n {
+            p.push(add(origin, [i as f32 * spacing, 0.0, j as f32 * spacing]));
+        }
+    }
+    let mut f = Vec::new();
+    for j in 0..n.saturating_sub(1) {
+        for i in 0..n - 1 {
+            let a = i + n * j;
+            f.push([a, a + n, a + 1]);
+            f.push([a + 1, a + n, a + n + 1]);
+        }
+    }
+    (p, f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

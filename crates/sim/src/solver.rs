@@ -910,21 +910,7 @@ mod tests {
     fn ball_and_cloth() -> (BodyBvh, ClothScene) {
         let (p, f) = crate::bvh::sphere_mesh(10.0, 4);
         let body = BodyBvh::new(p, f, |_| true);
-        let n = 40u32;
-        let mut positions = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                positions.push([i as f32 * 0.75 - 15.0, 11.0, j as f32 * 0.75 - 15.0]);
-            }
-        }
-        let mut faces = Vec::new();
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
-                let a = i + n * j;
-                faces.push([a, a + n, a + 1]);
-                faces.push([a + 1, a + n, a + n + 1]);
-            }
-        }
+        let (positions, faces) = crate::bvh::grid_mesh(40, 0.75, [-15.0, 11.0, -15.0]);
         (body, ClothScene::from_mesh(positions, faces))
     }
 

@@ -6,21 +6,8 @@ use garmentgen_sim::{BodyBvh, ClothScene, SimParams, Solver};
 
 /// A square sheet of n x n vertices, `h` cm apart, in the plane y = `y`.
 fn sheet(n: u32, h: f32, y: f32, offset: u32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
-    let mut p = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            p.push([i as f32 * h, y, j as f32 * h]);
-        }
-    }
-    let mut f = Vec::new();
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = offset + i + n * j;
-            f.push([a, a + n, a + 1]);
-            f.push([a + 1, a + n, a + n + 1]);
-        }
-    }
-    (p, f)
+    let (p, f) = garmentgen_sim::bvh::grid_mesh(n, h, [0.0, y, 0.0]);
+    (p, f.into_iter().map(|t| t.map(|v| v + offset)).collect())
 }
 
 fn scene(positions: Vec<[f32; 3]>, faces: Vec<[u32; 3]>) -> ClothScene {

@@ -12,21 +12,7 @@ fn shared() -> PathBuf {
 /// y = 100 cm around x = 52 cm: through mean_all's left forearm (which passes there at about
 /// x = 53 cm), outside the torso.
 fn panel_through_the_arm() -> ClothScene {
-    let n = 25u32;
-    let mut positions = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            positions.push([40.0 + i as f32, 100.0, -12.0 + j as f32]);
-        }
-    }
-    let mut faces = Vec::new();
-    for j in 0..n - 1 {
-        for i in 0..n - 1 {
-            let a = i + n * j;
-            faces.push([a, a + n, a + 1]);
-            faces.push([a + 1, a + n, a + n + 1]);
-        }
-    }
+    let (positions, faces) = garmentgen_sim::bvh::grid_mesh(25, 1.0, [40.0, 100.0, -12.0]);
     let mut panel = ClothScene::from_mesh(positions, faces);
     panel.ignore_arms = vec![true; panel.positions.len()];
     panel
