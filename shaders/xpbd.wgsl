@@ -242,36 +242,48 @@ fn correction(i: u32) -> vec3<f32> {
     return d;
 }
 
-// Closest point on triangle abc to p (Ericson 5.1.5); w = 1 when it lies inside the face.
-fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> vec4<f32> {
+struct OnTriangle {
+    p: vec3<f32>,
+    bary: vec3<f32>,
+    // whether it lies inside the face (not on an edge or a corner)
+    face: bool,
+};
+
+// Closest point on triangle abc to p (Ericson 5.1.5), with its barycentric coordinates.
+fn closest_on_triangle(p: vec3<f32>, a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> OnTriangle {
     let ab = b - a;
     let ac = c - a;
     let ap = p - a;
     let d1 = dot(ab, ap);
     let d2 = dot(ac, ap);
-    if (d1 <= 0.0 && d2 <= 0.0) { return vec4<f32>(a, 0.0); }
+    if (d1 <= 0.0 && d2 <= 0.0) { return OnTriangle(a, vec3<f32>(1.0, 0.0, 0.0), false); }
     let bp = p - b;
     let d3 = dot(ab, bp);
     let d4 = dot(ac, bp);
-    if (d3 >= 0.0 && d4 <= d3) { return vec4<f32>(b, 0.0); }
+    if (d3 >= 0.0 && d4 <= d3) { return OnTriangle(b, vec3<f32>(0.0, 1.0, 0.0), false); }
     let vc = d1 * d4 - d3 * d2;
     if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
-        return vec4<f32>(a + ab * (d1 / (d1 - d3)), 0.0);
+        let v = d1 / (d1 - d3);
+        return OnTriangle(a + ab * v, vec3<f32>(1.0 - v, v, 0.0), false);
     }
     let cp = p - c;
     let d5 = dot(ab, cp);
     let d6 = dot(ac, cp);
-    if (d6 >= 0.0 && d5 <= d6) { return vec4<f32>(c, 0.0); }
+    if (d6 >= 0.0 && d5 <= d6) { return OnTriangle(c, vec3<f32>(0.0, 0.0, 1.0), false); }
     let vb = d5 * d2 - d1 * d6;
     if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
-        return vec4<f32>(a + ac * (d2 / (d2 - d6)), 0.0);
+        let w = d2 / (d2 - d6);
+        return OnTriangle(a + ac * w, vec3<f32>(1.0 - w, 0.0, w), false);
     }
     let va = d3 * d6 - d5 * d4;
     if (va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0) {
-        return vec4<f32>(b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), 0.0);
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return OnTriangle(b + (c - b) * w, vec3<f32>(0.0, 1.0 - w, w), false);
     }
     let denom = 1.0 / (va + vb + vc);
-    return vec4<f32>(a + ab * (vb * denom) + ac * (vc * denom), 1.0);
+    let v = vb * denom;
+    let w = vc * denom;
+    return OnTriangle(a + ab * v + ac * w, vec3<f32>(1.0 - v - w, v, w), true);
 }
 
 // Closest points of segments p0p1 and q0q1 (Ericson 5.1.9): their parameters (s, t).
@@ -302,53 +314,81 @@ fn closest_segments(p0: vec3<f32>, p1: vec3<f32>, q0: vec3<f32>, q1: vec3<f32>) 
     return vec2<f32>(s, t);
 }
 
-struct SelfMove {
-    contact: vec3<f32>,
-    drag: vec3<f32>,
-};
-
-// Particle i's self corrections (as selfcontact::particle_correction): contacts averaged over
-// the active ones, drags added.
-fn self_correction(i: u32) -> SelfMove {
-    let xi = ld(X(), i);
-    let wi = W(i);
-    var sum = vec3<f32>(0.0);
-    var count = 0u;
+// Particle i's pull towards its own body part (its drag records, added).
+fn own_drag(i: u32, xi: vec3<f32>) -> vec3<f32> {
     var drag = vec3<f32>(0.0);
+    for (var k = selfc[i]; k < selfc[i + 1u]; k = k + 1u) {
+        let q = P.self_offset + 8u * k;
+        if (selfc[q] == 2u) {
+            drag = drag + (vec3<f32>(bitcast<f32>(selfc[q + 5u]), bitcast<f32>(selfc[q + 6u]), bitcast<f32>(selfc[q + 7u])) - xi);
+        }
+    }
+    return drag;
+}
+
+// Particle i's self contact correction (as selfcontact::particle_correction): averaged over
+// the active contacts.
+fn self_correction(i: u32) -> vec3<f32> {
+    let xi = ld(X(), i);
+    var sum = vec3<f32>(0.0);
+    var count = 0.0;
     let k0 = selfc[i];
     let k1 = selfc[i + 1u];
     for (var k = k0; k < k1; k = k + 1u) {
         let q = P.self_offset + 8u * k;
         let kind = selfc[q];
+        if (kind == 2u) { continue; }
         let f = vec3<f32>(bitcast<f32>(selfc[q + 5u]), bitcast<f32>(selfc[q + 6u]), bitcast<f32>(selfc[q + 7u]));
-        if (kind == 2u) {
-            drag = drag + (f - xi);
-            continue;
-        }
         let ia = selfc[q + 2u];
         let ib = selfc[q + 3u];
         let ic = selfc[q + 4u];
         let xa = ld(X(), ia);
         let xb = ld(X(), ib);
         let xc = ld(X(), ic);
-        if (kind == 0u) {
-            let nr = cross(xb - xa, xc - xa);
+        if (kind == 0u || kind == 3u) {
+            // the point and the triangle in the contact's order
+            var pq = xi;
+            var t0 = xa;
+            var wq = W(i);
+            var w0 = W(ia);
+            if (kind == 3u) {
+                pq = xa;
+                t0 = xi;
+                wq = W(ia);
+                w0 = W(i);
+            }
+            let nr = cross(xb - t0, xc - t0);
             let l2 = dot(nr, nr);
             if (l2 < 1e-12) { continue; }
-            let cp = closest_on_triangle(xi, xa, xb, xc);
-            let dv = xi - cp.xyz;
+            let cp = closest_on_triangle(pq, t0, xb, xc);
+            let dv = pq - cp.p;
             let dl = length(dv);
-            var nn = nr * (f.x / sqrt(l2));
-            if (cp.w < 0.5 && dl >= 1e-6) { nn = dv / dl; }
+            // apart by more than a frame's reach: no contact (selfcontact::REACH)
+            if (dl > 4.0 * P.self_thickness) { continue; }
+            let side = nr * (f.x / sqrt(l2));
+            var nn = side;
+            if (!cp.face && dl >= 1e-6 && dot(dv, side) >= 0.0) { nn = dv / dl; }
             let cv = dot(nn, dv) - P.self_thickness;
             if (cv < 0.0) {
-                sum = sum + nn * (-cv * wi / (wi + W(ia)));
-                count = count + 1u;
+                let b = cp.bary;
+                let den = wq + b.x * b.x * w0 + b.y * b.y * W(ib) + b.z * b.z * W(ic);
+                if (den > 1e-9) {
+                    let dlam = -cv / den;
+                    if (kind == 0u) {
+                        sum = sum + nn * (dlam * wq);
+                        count = count + 1.0;
+                    } else {
+                        // a triangle corner takes part by its barycentric weight
+                        sum = sum - nn * (dlam * b.x * w0);
+                        count = count + b.x;
+                    }
+                }
             }
         } else {
             let st = closest_segments(xi, xa, xb, xc);
             let l = mix(xb, xc, st.y) - mix(xi, xa, st.x);
             let dist = length(l);
+            if (dist > 4.0 * P.self_thickness) { continue; }
             var dir = f;
             if (dist > 1e-7) { dir = l / dist; }
             if (dot(dir, f) < 0.0) { dir = -dir; }
@@ -356,16 +396,17 @@ fn self_correction(i: u32) -> SelfMove {
             if (cv < 0.0) {
                 let s = st.x;
                 let t = st.y;
+                let wi = W(i);
                 let den = wi * (1.0 - s) * (1.0 - s) + W(ia) * s * s + W(ib) * (1.0 - t) * (1.0 - t) + W(ic) * t * t;
                 if (den > 1e-5) {
                     sum = sum + dir * (cv / den * wi * (1.0 - s));
-                    count = count + 1u;
+                    count = count + 1.0;
                 }
             }
         }
     }
-    if (count > 1u) { sum = sum / f32(count); }
-    return SelfMove(sum, drag);
+    if (count > 1.0) { sum = sum / count; }
+    return sum;
 }
 
 // Contacts do not throw particles apart (selfcontact::inelastic): along the contact's move the
@@ -393,54 +434,71 @@ fn onto_contact_plane(i: u32, x: vec3<f32>) -> vec3<f32> {
     return x;
 }
 
+// Not the last projection: the springs' and bends' corrections and the drags.
 @compute @workgroup_size(64)
 fn apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
-    let sm = self_move(i);
-    st(X(), i, onto_contact_plane(i, ld(X(), i) + correction(i) + sm.contact + sm.drag));
+    let x = ld(X(), i);
+    st(X(), i, x + correction(i) + own_drag(i, x));
 }
 
-@compute @workgroup_size(64)
-fn self_contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let i = gid.x;
-    if (i >= P.n) { return; }
-    let sm = self_correction(i);
-    let o = 6u * i;
-    selfd[o] = sm.contact.x;
-    selfd[o + 1u] = sm.contact.y;
-    selfd[o + 2u] = sm.contact.z;
-    selfd[o + 3u] = sm.drag.x;
-    selfd[o + 4u] = sm.drag.y;
-    selfd[o + 5u] = sm.drag.z;
-}
-
-fn self_move(i: u32) -> SelfMove {
-    let o = 6u * i;
-    return SelfMove(
-        vec3<f32>(selfd[o], selfd[o + 1u], selfd[o + 2u]),
-        vec3<f32>(selfd[o + 3u], selfd[o + 4u], selfd[o + 5u]),
-    );
-}
-
+// The last projection: the same, under the speed limit, and the velocities.
 @compute @workgroup_size(64)
 fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
     let xp = ld(XPREV(), i);
-    let sm = self_move(i);
-    var xn = ld(X(), i) + correction(i) + sm.contact + sm.drag;
+    let x = ld(X(), i);
+    var xn = x + correction(i) + own_drag(i, x);
     var vel = (xn - xp) / P.dt;
     let s = length(vel);
     if (P.max_velocity > 0.0 && s > P.max_velocity) {
         vel = vel * (P.max_velocity / s);
         xn = xp + vel * P.dt;
     }
-    vel = inelastic(vel, sm.contact);
+    st(X(), i, xn);
+    st(V(), i, vel);
+}
+
+// Self contacts on the positions the other corrections reached (they read other particles'
+// positions, so they are found in a pass of their own and applied in the next).
+@compute @workgroup_size(64)
+fn self_contacts(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    let c = self_correction(i);
+    let o = 3u * i;
+    selfd[o] = c.x;
+    selfd[o + 1u] = c.y;
+    selfd[o + 2u] = c.z;
+}
+
+fn self_move(i: u32) -> vec3<f32> {
+    let o = 3u * i;
+    return vec3<f32>(selfd[o], selfd[o + 1u], selfd[o + 2u]);
+}
+
+// After `apply`: the self contacts' moves, then the body's floor.
+@compute @workgroup_size(64)
+fn self_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    st(X(), i, onto_contact_plane(i, ld(X(), i) + self_move(i)));
+}
+
+// After `gather`: the same, and the velocities (inelastic contacts).
+@compute @workgroup_size(64)
+fn self_apply_last(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let i = gid.x;
+    if (i >= P.n) { return; }
+    let c = self_move(i);
+    var xn = ld(X(), i) + c;
+    var vel = inelastic(ld(V(), i) + c / P.dt, c);
     let xc = onto_contact_plane(i, xn);
     if (any(xc != xn)) {
         xn = xc;
-        vel = (xn - xp) / P.dt;
+        vel = (xn - ld(XPREV(), i)) / P.dt;
     }
     st(X(), i, xn);
     st(V(), i, vel);

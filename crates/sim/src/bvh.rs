@@ -128,14 +128,19 @@ impl BodyBvh {
     /// How many faces the segment a -> b crosses (interior crossings; faces having a vertex in
     /// `skip` are left out, so that a mesh's own edges can be tested against it).
     pub fn segment_crossings(&self, a: V3, b: V3, skip: [u32; 2]) -> usize {
+        self.crossed_faces(a, b, skip).len()
+    }
+
+    /// The faces the segment a -> b crosses, as [`BodyBvh::segment_crossings`] counts them.
+    pub fn crossed_faces(&self, a: V3, b: V3, skip: [u32; 2]) -> Vec<u32> {
+        let mut hits = Vec::new();
         if self.nodes.is_empty() {
-            return 0;
+            return hits;
         }
         let (lo, hi) = (
             [0, 1, 2].map(|k| a[k].min(b[k])),
             [0, 1, 2].map(|k| a[k].max(b[k])),
         );
-        let mut count = 0;
         let mut stack = [0u32; 64];
         let mut top = 1;
         while top > 0 {
@@ -155,7 +160,7 @@ impl BodyBvh {
                         continue;
                     }
                     if segment_hits_triangle(a, b, p, q, r) {
-                        count += 1;
+                        hits.push(fi);
                     }
                 }
             } else {
@@ -164,7 +169,7 @@ impl BodyBvh {
                 top += 2;
             }
         }
-        count
+        hits
     }
 
     /// The closest point of the surface to `p` within `max_distance`, or None.
@@ -339,45 +344,60 @@ fn box_distance2(p: V3, lo: V3, hi: V3) -> f32 {
 /// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection 5.1.5), with the
 /// feature it lies on.
 pub(crate) fn closest_on_triangle(p: V3, a: V3, b: V3, c: V3) -> (V3, Feature) {
+    let (q, _, f) = closest_on_triangle_bary(p, a, b, c);
+    (q, f)
+}
+
+/// The closest point of triangle (a, b, c) to p (Ericson's regions), with its barycentric
+/// coordinates and the feature it lies on.
+pub(crate) fn closest_on_triangle_bary(p: V3, a: V3, b: V3, c: V3) -> (V3, [f32; 3], Feature) {
     let ab = sub(b, a);
     let ac = sub(c, a);
     let ap = sub(p, a);
     let d1 = dot(ab, ap);
     let d2 = dot(ac, ap);
     if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, Feature::Vertex(0));
+        return (a, [1.0, 0.0, 0.0], Feature::Vertex(0));
     }
     let bp = sub(p, b);
     let d3 = dot(ab, bp);
     let d4 = dot(ac, bp);
     if d3 >= 0.0 && d4 <= d3 {
-        return (b, Feature::Vertex(1));
+        return (b, [0.0, 1.0, 0.0], Feature::Vertex(1));
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
         let v = d1 / (d1 - d3);
-        return (add(a, scale(ab, v)), Feature::Edge(0));
+        return (add(a, scale(ab, v)), [1.0 - v, v, 0.0], Feature::Edge(0));
     }
     let cp = sub(p, c);
     let d5 = dot(ab, cp);
     let d6 = dot(ac, cp);
     if d6 >= 0.0 && d5 <= d6 {
-        return (c, Feature::Vertex(2));
+        return (c, [0.0, 0.0, 1.0], Feature::Vertex(2));
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
         let w = d2 / (d2 - d6);
-        return (add(a, scale(ac, w)), Feature::Edge(2));
+        return (add(a, scale(ac, w)), [1.0 - w, 0.0, w], Feature::Edge(2));
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (add(b, scale(sub(c, b), w)), Feature::Edge(1));
+        return (
+            add(b, scale(sub(c, b), w)),
+            [0.0, 1.0 - w, w],
+            Feature::Edge(1),
+        );
     }
     let denom = 1.0 / (va + vb + vc);
     let v = vb * denom;
     let w = vc * denom;
-    (add(a, add(scale(ab, v), scale(ac, w))), Feature::Face)
+    (
+        add(a, add(scale(ab, v), scale(ac, w))),
+        [1.0 - v - w, v, w],
+        Feature::Face,
+    )
 }
 
 /// The unit octahedron (vertices, outward-wound faces), a closed test body.

@@ -82,6 +82,7 @@ struct Kernels {
     apply: wgpu::ComputePipeline,
     gather: wgpu::ComputePipeline,
     self_contacts: wgpu::ComputePipeline,
+    self_apply: [wgpu::ComputePipeline; 2],
 }
 
 impl<'a> GpuSolver<'a> {
@@ -255,7 +256,7 @@ impl<'a> GpuSolver<'a> {
             lambda_buf,
             storage(
                 "selfd",
-                bytemuck::cast_slice(&vec![0.0f32; 6 * n.max(1)]),
+                bytemuck::cast_slice(&vec![0.0f32; 3 * n.max(1)]),
                 wgpu::BufferUsages::empty(),
             ),
         ];
@@ -282,6 +283,7 @@ impl<'a> GpuSolver<'a> {
             apply: pipeline("apply"),
             gather: pipeline("gather"),
             self_contacts: pipeline("self_contacts"),
+            self_apply: [pipeline("self_apply"), pipeline("self_apply_last")],
         };
         Ok(Self {
             adapter: format!("{} ({:?})", info.name, info.backend),
@@ -392,18 +394,13 @@ impl<'a> GpuSolver<'a> {
                 run(&k.integrate, n);
                 for it in 0..iterations {
                     let more = (it > 0) as usize;
+                    let last = it + 1 == iterations;
                     run(&k.springs[more], h.springs.len());
                     run(&k.bends[more], h.bends.len());
+                    run(if last { &k.gather } else { &k.apply }, n);
                     // always: it also clears the corrections of a frame without self contacts
                     run(&k.self_contacts, n);
-                    run(
-                        if it + 1 == iterations {
-                            &k.gather
-                        } else {
-                            &k.apply
-                        },
-                        n,
-                    );
+                    run(&k.self_apply[last as usize], n);
                 }
             }
         }

@@ -20,7 +20,7 @@
 
 use rayon::prelude::*;
 
-use crate::bvh::{closest_on_triangle, segment_hits_triangle, Feature};
+use crate::bvh::{closest_on_triangle, closest_on_triangle_bary, segment_hits_triangle, Feature};
 use crate::vec::*;
 
 /// A body part label of a garment vertex: index into [`BODY_PARTS`]; `NO_PART`: none.
@@ -45,6 +45,8 @@ pub fn drag_pair(edge: u8, face: u8) -> bool {
 
 /// One correction of one particle, 32 bytes (the GPU reads the same layout):
 /// - `KIND_POINT_TRIANGLE`: `own` is kept off triangle (a, b, c) on the side `f[0]` (±1);
+/// - `KIND_TRIANGLE_POINT`: the other end of such a contact: triangle (own, b, c) (a rotation
+///   of the contact's triangle, so with its normal) is kept off point `a`; `f[0]` the side;
 /// - `KIND_EDGE_EDGE`: edge (own, a) is kept off edge (b, c); `f` the direction from the first
 ///   edge to the second when the contact was found;
 /// - `KIND_DRAG`: `own` is pulled to the point `f`.
@@ -62,6 +64,10 @@ pub struct SelfRecord {
 pub const KIND_POINT_TRIANGLE: u32 = 0;
 pub const KIND_EDGE_EDGE: u32 = 1;
 pub const KIND_DRAG: u32 = 2;
+pub const KIND_TRIANGLE_POINT: u32 = 3;
+
+/// Contacts act only while their pair is closer than this many thicknesses.
+pub const REACH: f32 = 4.0;
 
 /// The garment's fixed topology, as self-collision needs it.
 pub struct SelfTopology {
@@ -165,6 +171,20 @@ pub struct SelfContacts {
     pub dragged: usize,
     /// Triangle pairs the tree left to test.
     pub candidate_pairs: usize,
+}
+
+impl SelfContacts {
+    /// The record of this search for the same contact: kind, particle and partners.
+    pub fn remembered(&self, kind: u32, own: u32, a: u32, b: u32, c: u32) -> Option<&SelfRecord> {
+        let own = own as usize;
+        if own + 1 >= self.offsets.len() {
+            return None;
+        }
+        let r = &self.records[self.offsets[own] as usize..self.offsets[own + 1] as usize];
+        r.binary_search_by_key(&(kind, a, b, c), |r| (r.kind, r.a, r.b, r.c))
+            .ok()
+            .map(|i| &r[i])
+    }
 }
 
 /// A bounding-volume tree over the garment's triangles: built once on the box mesh (each node a
@@ -578,8 +598,10 @@ pub fn find(
     x: &[V3],
     v: &[V3],
     parts: &[u8],
+    exempt: Option<&[bool]>,
+    previous: Option<&SelfContacts>,
     s: SelfSettings,
-) -> (SelfContacts, Vec<bool>) {
+) -> (SelfContacts, Vec<bool>, Vec<bool>) {
     let n = x.len();
     let faces = &topo.faces[..];
     let mean_v = scale(
@@ -755,14 +777,20 @@ pub fn find(
         })
         .collect::<Vec<_>>();
     let mut tangled = vec![false; n];
+    let mut crossed = vec![false; n];
     let mut dragged = vec![false; n];
     let mut crossing = vec![false; topo.edges.len()];
+    let may_exempt = |i: u32| exempt.is_none_or(|e| e[i as usize]);
     for f in &finds {
         for &e in &f.crossing {
             crossing[e as usize] = true;
             let [a, b] = topo.edges[e as usize];
-            tangled[a as usize] = true;
-            tangled[b as usize] = true;
+            for i in [a, b] {
+                crossed[i as usize] = true;
+                if may_exempt(i) {
+                    tangled[i as usize] = true;
+                }
+            }
         }
         f.dragged.iter().for_each(|&i| dragged[i as usize] = true);
     }
@@ -776,6 +804,12 @@ pub fn find(
                 continue;
             }
             edge_edge += 1;
+            // a contact the last search had keeps its sides: if the edges have passed each
+            // other since, it pushes them back
+            let l = match previous.and_then(|p| p.remembered(KIND_EDGE_EDGE, a, b, c, d)) {
+                Some(r) if dot(r.f, l) < 0.0 => scale(l, -1.0),
+                _ => l,
+            };
             let neg = scale(l, -1.0);
             for (own, other, p, q, dir) in [
                 (a, b, c, d, l),
@@ -793,9 +827,30 @@ pub fn find(
                 });
             }
         }
-        let before = records.len();
-        records.extend(f.points.into_iter().filter(|r| !tangled[r.own as usize]));
-        point_triangle += records.len() - before;
+        // each point–triangle contact moves the point and the triangle's corners
+        for mut r in f.points.into_iter().filter(|r| !tangled[r.own as usize]) {
+            point_triangle += 1;
+            if let Some(p) =
+                previous.and_then(|p| p.remembered(KIND_POINT_TRIANGLE, r.own, r.a, r.b, r.c))
+            {
+                r.f = p.f;
+            }
+            let t = [r.a, r.b, r.c];
+            for k in 0..3 {
+                let own = t[k];
+                if !tangled[own as usize] {
+                    records.push(SelfRecord {
+                        kind: KIND_TRIANGLE_POINT,
+                        own,
+                        a: r.own,
+                        b: t[(k + 1) % 3],
+                        c: t[(k + 2) % 3],
+                        f: r.f,
+                    });
+                }
+            }
+            records.push(r);
+        }
     }
     let contacts = SelfContacts {
         crossing_edges: crossing.iter().filter(|&&c| c).count(),
@@ -805,7 +860,7 @@ pub fn find(
         candidate_pairs: pairs.len(),
         ..SelfContacts::default()
     };
-    (sorted(contacts, records, n), dragged)
+    (sorted(contacts, records, n), dragged, crossed)
 }
 
 /// Sorts the records by the particle they move and sets the offsets and owners.
@@ -839,23 +894,35 @@ pub fn correction(
     x: impl Fn(u32) -> V3,
     w: impl Fn(u32) -> f32,
     thickness: f32,
-) -> Option<V3> {
+) -> Option<(V3, f32)> {
     let p = x(r.own);
     match r.kind {
-        KIND_POINT_TRIANGLE => {
-            let (a, b, c) = (x(r.a), x(r.b), x(r.c));
+        KIND_POINT_TRIANGLE | KIND_TRIANGLE_POINT => {
+            // the point and the triangle's corners in the contact's order
+            let (q, a, b, c) = if r.kind == KIND_POINT_TRIANGLE {
+                (p, x(r.a), x(r.b), x(r.c))
+            } else {
+                (x(r.a), p, x(r.b), x(r.c))
+            };
             let n = cross(sub(b, a), sub(c, a));
             let l2 = dot(n, n);
             if l2 < 1e-12 {
                 return None;
             }
-            let (pc, feature) = closest_on_triangle(p, a, b, c);
+            let (pc, bary, feature) = closest_on_triangle_bary(q, a, b, c);
             // over the face: along its normal, on the side the contact started on; beside it
-            // (closest to an edge or a corner): along the line from there
-            let d = sub(p, pc);
+            let d = sub(q, pc);
             let dl = norm(d);
-            let n = if feature == Feature::Face || dl < 1e-6 {
-                scale(n, r.f[0] / l2.sqrt())
+            // a pair that has come apart by more than a frame's reach is no contact (its sides
+            // may have changed around the triangle's edge)
+            if dl > REACH * thickness {
+                return None;
+            }
+            // (closest to an edge or a corner): along the line from there, unless that line
+            // points to the other side (then the point has passed the triangle's plane)
+            let side = scale(n, r.f[0] / l2.sqrt());
+            let n = if feature == Feature::Face || dl < 1e-6 || dot(d, side) < 0.0 {
+                side
             } else {
                 scale(d, 1.0 / dl)
             };
@@ -863,14 +930,32 @@ pub fn correction(
             if cval >= 0.0 {
                 return None;
             }
-            let (wp, wa) = (w(r.own), w(r.a));
-            Some(scale(n, -cval * wp / (wp + wa)))
+            // XPBD: C = n . (q - sum b_i t_i) - h, grad_q = n, grad_t_i = -b_i n
+            let (wq, wt) = if r.kind == KIND_POINT_TRIANGLE {
+                (w(r.own), [w(r.a), w(r.b), w(r.c)])
+            } else {
+                (w(r.a), [w(r.own), w(r.b), w(r.c)])
+            };
+            let den = wq + (0..3).map(|k| bary[k] * bary[k] * wt[k]).sum::<f32>();
+            if den <= 1e-9 {
+                return None;
+            }
+            let dl = -cval / den;
+            // a triangle corner takes part by its barycentric weight
+            Some(if r.kind == KIND_POINT_TRIANGLE {
+                (scale(n, dl * wq), 1.0)
+            } else {
+                (scale(n, -dl * bary[0] * wt[0]), bary[0])
+            })
         }
         KIND_EDGE_EDGE => {
             let (q, c, d) = (x(r.a), x(r.b), x(r.c));
             let (s, t) = closest_segments(p, q, c, d);
             let l = sub(lerp(c, d, t), lerp(p, q, s));
             let dist = norm(l);
+            if dist > REACH * thickness {
+                return None;
+            }
             let mut dir = if dist > 1e-7 {
                 scale(l, 1.0 / dist)
             } else {
@@ -891,36 +976,34 @@ pub fn correction(
                 return None;
             }
             // dC/dp = -(1 - s) dir
-            Some(scale(dir, cval / den * w(r.own) * (1.0 - s)))
+            Some((scale(dir, cval / den * w(r.own) * (1.0 - s)), 1.0))
         }
-        _ => Some(sub(r.f, p)),
+        _ => Some((sub(r.f, p), 1.0)),
     }
 }
 
-/// A particle's self corrections: (its contacts, averaged over the active ones: several
-/// triangles of one layer would otherwise each push the whole way; its drags, added).
+/// A particle's self contact correction: its contacts' corrections averaged over the active ones
+/// (several triangles of one layer would otherwise each push the whole way), a triangle corner's
+/// counting by its barycentric weight. Drags are not
+/// contacts: the solver adds them with the other corrections.
 #[inline]
 pub fn particle_correction(
     records: &[SelfRecord],
     x: impl Fn(u32) -> V3 + Copy,
     w: impl Fn(u32) -> f32 + Copy,
     thickness: f32,
-) -> (V3, V3) {
-    let (mut sum, mut count, mut drag) = ([0.0f32; 3], 0u32, [0.0f32; 3]);
-    for r in records {
-        if let Some(d) = correction(r, x, w, thickness) {
-            if r.kind == KIND_DRAG {
-                drag = add(drag, d);
-            } else {
-                sum = add(sum, d);
-                count += 1;
-            }
+) -> V3 {
+    let (mut sum, mut count) = ([0.0f32; 3], 0.0f32);
+    for r in records.iter().filter(|r| r.kind != KIND_DRAG) {
+        if let Some((d, weight)) = correction(r, x, w, thickness) {
+            sum = add(sum, d);
+            count += weight;
         }
     }
-    if count > 1 {
-        sum = scale(sum, 1.0 / count as f32);
+    if count > 1.0 {
+        sum = scale(sum, 1.0 / count);
     }
-    (sum, drag)
+    sum
 }
 
 /// Contacts do not throw particles apart: after a substep whose self contact moved a particle by
@@ -970,7 +1053,7 @@ mod tests {
         let (x, faces) = two_sheets(0.15);
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; x.len()];
-        let (c, dragged) = find(&topo, &x, &v, &[NO_PART; 8], S);
+        let (c, dragged, _) = find(&topo, &x, &v, &[NO_PART; 8], None, None, S);
         assert!(dragged.iter().all(|d| !d));
         assert_eq!(c.crossing_edges, 0);
         // the corners on the shared diagonal see both triangles of the other sheet, the other
@@ -978,7 +1061,7 @@ mod tests {
         assert_eq!(c.point_triangle, 12);
         for i in 0..8u32 {
             let r = &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
-            let d = particle_correction(r, |k| x[k as usize], |_| 1.0, 0.2).0;
+            let d = particle_correction(r, |k| x[k as usize], |_| 1.0, 0.2);
             // lower sheet goes down, upper goes up, by half the missing 0.05 cm
             let want = if i < 4 { -0.025 } else { 0.025 };
             assert!(
@@ -988,7 +1071,7 @@ mod tests {
         }
         // far apart: nothing
         let (x, ..) = two_sheets(1.0);
-        let (c, _) = find(&topo, &x, &v, &[NO_PART; 8], S);
+        let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, None, S);
         assert_eq!(c.records.len(), 0);
     }
 
@@ -1007,14 +1090,14 @@ mod tests {
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; 6];
         let parts = [0, 0, 0, 1, 1, 1];
-        let (c, dragged) = find(&topo, &x, &v, &parts, S);
+        let (c, dragged, _) = find(&topo, &x, &v, &parts, None, None, S);
         assert_eq!(c.crossing_edges, 2, "3-4 and 3-5 pass through the sheet");
         assert_eq!(c.tangled, 3);
         assert_eq!(dragged, vec![false, false, false, true, true, true]);
         // tangled vertices get no new point–triangle contacts
         assert!(c.records.iter().all(|r| ![3, 4, 5].contains(&r.own)));
         // the same garment part: tangled, not dragged
-        let (c, dragged) = find(&topo, &x, &v, &[0; 6], S);
+        let (c, dragged, _) = find(&topo, &x, &v, &[0; 6], None, None, S);
         assert_eq!(c.crossing_edges, 2);
         assert!(dragged.iter().all(|d| !d));
     }
@@ -1033,7 +1116,7 @@ mod tests {
         // two faces far apart in the middle that carry the two edges
         let faces = vec![[0, 1, 4], [2, 3, 5]];
         let topo = SelfTopology::new(&x, &faces);
-        let (c, _) = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], S);
+        let (c, _, _) = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], None, None, S);
         assert!(c.edge_edge >= 1);
         let sum: V3 = (0..4u32)
             .map(|i| {
@@ -1044,7 +1127,7 @@ mod tests {
                     .filter(|r| r.kind == KIND_EDGE_EDGE)
                     .copied()
                     .collect();
-                particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2).0
+                particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2)
             })
             .fold([0.0; 3], add);
         // momentum: the four moves cancel; the lower edge moves down
@@ -1055,7 +1138,7 @@ mod tests {
             .filter(|r| r.kind == KIND_EDGE_EDGE)
             .copied()
             .collect();
-        let d0 = particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2).0;
+        let d0 = particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2);
         assert!(d0[1] < 0.0, "{d0:?}");
     }
 

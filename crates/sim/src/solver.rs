@@ -258,8 +258,14 @@ pub struct Solver<'a> {
     /// This frame's self contacts and drags, and the positions they were searched at.
     pub(crate) self_contacts: SelfContacts,
     self_searched_at: Option<Vec<V3>>,
-    /// This projection's self corrections of the owners: (contacts, drags).
-    self_moves: Vec<(V3, V3)>,
+    /// Per particle: whether it is in a tangle the box mesh started with (on an edge through
+    /// the garment, exempt from self contacts); None before the first search.
+    tangles: Option<Vec<bool>>,
+    /// The particles whose body contact this frame is an edge's lift off a sharp feature.
+    lifted: Vec<u32>,
+    /// The particles' neighbours along springs: `neighbour_list[neighbour_offsets[i]..]`.
+    neighbour_offsets: Vec<u32>,
+    neighbour_list: Vec<u32>,
 }
 
 impl<'a> Solver<'a> {
@@ -339,6 +345,22 @@ impl<'a> Solver<'a> {
             }
         }
         let blocks = Blocks::new(&springs, &bends);
+        let mut neighbour_offsets = vec![0u32; n + 1];
+        for &(i, j, _) in &springs {
+            neighbour_offsets[i as usize + 1] += 1;
+            neighbour_offsets[j as usize + 1] += 1;
+        }
+        for i in 0..n {
+            neighbour_offsets[i + 1] += neighbour_offsets[i];
+        }
+        let mut fill = neighbour_offsets.clone();
+        let mut neighbour_list = vec![0u32; 2 * springs.len()];
+        for &(i, j, _) in &springs {
+            for (a, b) in [(i, j), (j, i)] {
+                neighbour_list[fill[a as usize] as usize] = b;
+                fill[a as usize] += 1;
+            }
+        }
         let padded = n.div_ceil(LANES) * LANES;
         let attach_list = attached
             .iter()
@@ -377,7 +399,10 @@ impl<'a> Solver<'a> {
             part_meshes: None,
             self_contacts: SelfContacts::default(),
             self_searched_at: None,
-            self_moves: Vec::new(),
+            tangles: None,
+            lifted: Vec::new(),
+            neighbour_offsets,
+            neighbour_list,
         }
     }
 
@@ -440,8 +465,33 @@ impl<'a> Solver<'a> {
             margin: p.self_margin + p.self_slack,
             frame_dt: 1.0 / p.fps,
         };
-        let (mut found, dragged) =
-            crate::selfcontact::find(&self.self_topology, &self.x, &self.v, &self.parts, settings);
+        // GarmentCodeData's filter exempts every vertex of an edge through the garment from
+        // contacts, so that tangles can come apart. Here only the tangles the box mesh starts
+        // with are exempt, followed as they move (a crossing within two rings of one exempt at
+        // the last search is exempt too): a crossing that the drape makes itself keeps its
+        // contacts, with the sides they had, and is pushed back (exempt, its vertices would
+        // let the layers slide through each other)
+        let exempt = self.tangles.as_ref().map(|t| {
+            let grow = |f: &[bool]| -> Vec<bool> {
+                (0..n)
+                    .map(|i| f[i] || self.neighbours(i).iter().any(|&j| f[j as usize]))
+                    .collect()
+            };
+            grow(&grow(t))
+        });
+        let (mut found, dragged, crossed) = crate::selfcontact::find(
+            &self.self_topology,
+            &self.x,
+            &self.v,
+            &self.parts,
+            exempt.as_deref(),
+            Some(&self.self_contacts),
+            settings,
+        );
+        self.tangles = Some(match exempt {
+            Some(e) => crossed.iter().zip(&e).map(|(&c, &e)| c && e).collect(),
+            None => crossed,
+        });
         let mut records = std::mem::take(&mut found.records);
         if let Some(meshes) = self.part_meshes {
             let (x, parts, clearance) = (&self.x, &self.parts, &self.clearance);
@@ -529,6 +579,45 @@ impl<'a> Solver<'a> {
                 1
             })
             .sum::<usize>();
+        // a garment edge across a sharp body feature (toes, fingers, the rim of a sole) can
+        // cut through it with both ends outside: its ends then keep off the plane of the body
+        // point nearest the edge's middle, which lifts the whole edge off the feature
+        let contacts = &self.contacts;
+        let fixes: Vec<(u32, u32, V3, V3)> = self
+            .springs
+            .par_iter()
+            .with_min_len(1024)
+            .filter_map(|&(i, j, _)| {
+                let (iu, ju) = (i as usize, j as usize);
+                if contacts[iu].is_none() && contacts[ju].is_none() {
+                    return None;
+                }
+                let b = if ignore[iu] || ignore[ju] {
+                    no_arms.unwrap_or(body)
+                } else {
+                    body
+                };
+                if b.segment_crossings(x[iu], x[ju], [u32::MAX; 2]) == 0 {
+                    return None;
+                }
+                let m = scale(add(x[iu], x[ju]), 0.5);
+                let c = b.closest(m, 1000.0)?;
+                // only an edge lying across the feature, both ends in front of it (an edge
+                // through a finger has an end behind it, which is not to jump over)
+                let behind = |k: usize| dot(c.normal, sub(x[k], c.point)) < -EDGE_LIFT;
+                if behind(iu) || behind(ju) {
+                    return None;
+                }
+                let plane = sub(m, scale(c.normal, c.distance - thickness));
+                Some((i, j, plane, c.normal))
+            })
+            .collect();
+        self.lifted.clear();
+        for (i, j, plane, n) in fixes {
+            self.contacts[i as usize] = Some((plane, n));
+            self.contacts[j as usize] = Some((plane, n));
+            self.lifted.extend([i, j]);
+        }
         self.contact_list.clear();
         self.contact_list.extend(
             self.contacts
@@ -692,31 +781,17 @@ impl<'a> Solver<'a> {
                 }
             }
         }
-        // self contacts and drags: each particle sums its own records
+        // drags: each tangled particle's pull towards its own body part (with the springs,
+        // under the speed limit)
         let sc = &self.self_contacts;
-        if !sc.owners.is_empty() {
-            let h = p.self_thickness;
-            let moves: Vec<(V3, V3)> = sc
-                .owners
-                .par_iter()
-                .with_min_len(256)
-                .map(|&i| {
-                    let r = &sc.records
-                        [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
-                    crate::selfcontact::particle_correction(
-                        r,
-                        |k| xyz(xw[k as usize]),
-                        |k| w[k as usize],
-                        h,
-                    )
-                })
-                .collect();
-            for (&i, (contact, drag)) in sc.owners.iter().zip(&moves) {
-                add_to(&mut acc0[i as usize], add(*contact, *drag));
+        if sc.dragged > 0 {
+            for &i in &sc.owners {
+                let r = &sc.records
+                    [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
+                for d in r.iter().filter(|r| r.kind == KIND_DRAG) {
+                    add_to(&mut acc0[i as usize], sub(d.f, xyz(xw[i as usize])));
+                }
             }
-            self.self_moves = moves;
-        } else {
-            self.self_moves.clear();
         }
         // every particle moves by the sum of its corrections
         let accs: Vec<&[P4]> = self.acc.iter().map(|a| &a[..]).collect();
@@ -737,11 +812,35 @@ impl<'a> Solver<'a> {
                 crate::kernels::apply(xw, &part, None, dt, max_v);
             });
         }
-        if last {
-            for (&i, (contact, _)) in self.self_contacts.owners.iter().zip(&self.self_moves) {
-                let v = &mut self.v4[i as usize];
-                let u = crate::selfcontact::inelastic(xyz(*v), *contact, dt);
-                *v = [u[0], u[1], u[2], 0.0];
+        // self contacts, on the positions the other corrections reached: the springs' pull,
+        // large while seams close, would otherwise outweigh them under the speed limit
+        let sc = &self.self_contacts;
+        if !sc.owners.is_empty() {
+            let h = p.self_thickness;
+            let (xw, w) = (&self.xw, &self.w);
+            let moves: Vec<V3> = sc
+                .owners
+                .par_iter()
+                .with_min_len(256)
+                .map(|&i| {
+                    let r = &sc.records
+                        [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
+                    crate::selfcontact::particle_correction(
+                        r,
+                        |k| xyz(xw[k as usize]),
+                        |k| w[k as usize],
+                        h,
+                    )
+                })
+                .collect();
+            for (&i, contact) in sc.owners.iter().zip(&moves) {
+                add_to(&mut self.xw[i as usize], *contact);
+                if last {
+                    let v = &mut self.v4[i as usize];
+                    let moved = add(xyz(*v), scale(*contact, 1.0 / dt));
+                    let u = crate::selfcontact::inelastic(moved, *contact, dt);
+                    *v = [u[0], u[1], u[2], 0.0];
+                }
             }
         }
         // a particle that the summed corrections left closer to the body surface itself than
@@ -774,6 +873,16 @@ impl<'a> Solver<'a> {
             let st = self.step_frame();
             (st, self.x.iter().all(|p| p.iter().all(|c| c.is_finite())))
         })
+    }
+
+    fn neighbours(&self, i: usize) -> &[u32] {
+        &self.neighbour_list
+            [self.neighbour_offsets[i] as usize..self.neighbour_offsets[i + 1] as usize]
+    }
+
+    /// The self contacts in force this frame (as last searched).
+    pub fn self_contacts(&self) -> &SelfContacts {
+        &self.self_contacts
     }
 
     /// Relative stretch residual of the springs: (rms, max) of (length - rest) / rest.
@@ -828,6 +937,10 @@ impl<'a> Solver<'a> {
             .all(|p| p.iter().all(|c| c.is_finite()))
     }
 }
+
+/// A garment edge across a sharp body feature is lifted off it only when both its ends are at
+/// most this far behind the plane of the feature's point nearest the edge (cm).
+const EDGE_LIFT: f32 = 0.5;
 
 /// Particles per parallel task of the per-particle kernels (a multiple of eight).
 const CHUNK: usize = 1024;
@@ -998,6 +1111,9 @@ mod tests {
                     let d = c.distance - params.body_thickness;
                     (d < band).then(|| (sub(x, scale(c.normal, d)), c.normal))
                 });
+                if solver.lifted.contains(&(i as u32)) {
+                    continue;
+                }
                 match (want, solver.contacts[i]) {
                     (None, None) => {}
                     (Some((b, n)), Some((b2, n2))) => {

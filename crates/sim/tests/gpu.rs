@@ -20,11 +20,12 @@ fn largest_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
 }
 
 /// With GarmentCodeData's one projection per substep and with three (the XPBD multipliers
-/// accumulating over the iterations), 30 frames of the shirt on mean_all. "Agree to rounding"
-/// is measured: the CPU backend on one thread and on two (which sums the corrections in
-/// another order) differ by rounding only, and the GPU backend must stay as close to the
-/// one-thread CPU drape as that, or within 0.01 cm. (With three iterations the rounding
-/// differences grow to millimetres within 30 frames as folds form: that drape is chaotic.)
+/// accumulating over the iterations), the first 10 frames of the shirt on mean_all, while its
+/// seams close. "Agree to rounding" is measured: the CPU backend on one thread and on two
+/// (which sums the corrections in another order) differ by rounding only, and the GPU backend
+/// must stay as close to the one-thread CPU drape as that, or within 0.01 cm. (Later, as folds
+/// form and layers meet, the drape is chaotic: self contacts switch on and off at a distance
+/// and keep their sides, and by frame 30 the two CPU drapes differ by a centimetre.)
 #[test]
 fn gpu_and_cpu_backends_agree() {
     for iterations in [1, 3] {
@@ -79,7 +80,7 @@ fn backends_agree(iterations: u32) {
     });
     println!("adapter: {}", gpu.adapter);
     let (mut worst, mut rounding) = (0.0f32, 0.0f32);
-    for frame in 0..30 {
+    for frame in 0..10 {
         let a = one.install(|| cpu.step_frame());
         two.install(|| cpu2.step_frame());
         let b = gpu.step_frame();
@@ -92,7 +93,7 @@ fn backends_agree(iterations: u32) {
             "frame {frame}"
         );
         assert_eq!(a.frame, b.frame);
-        if frame % 10 == 9 {
+        if frame % 5 == 4 {
             println!(
                 "{iterations} iterations, frame {}: GPU - CPU {d:.2e} cm, CPU 2 threads - 1 thread {r:.2e} cm, moving {} vs {}",
                 frame + 1,

@@ -102,67 +102,10 @@ fn str_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<Op
     Ok((0..c.len()).map(|i| c.get(i).map(str::to_string)).collect())
 }
 
-impl Stage for DrapesStage {
-    fn name(&self) -> &'static str {
-        "drapes"
-    }
-    fn code_version(&self) -> &'static str {
-        "drapes-4"
-    }
-    fn inputs(&self) -> &'static [&'static str] {
-        &["meshes"]
-    }
-    fn params(&self) -> serde_json::Value {
-        serde_json::to_value(&self.params).expect("params serialise")
-    }
-    fn table(&self) -> TableSpec {
-        TableSpec {
-            file: "drapes.parquet",
-            columns: vec![
-                ColumnSpec::new("sample_id", T::Str, "", "the garment's id in meshes.parquet; its folder is drapes/<sample_id>/"),
-                ColumnSpec::new("status", T::Str, "", "`static` (reached equilibrium) or `not_static` (frame limit); failures are in the ledger"),
-                ColumnSpec::new("frames", T::I64, "", "frames simulated (1/60 s each)"),
-                ColumnSpec::new("substeps", T::I64, "", "substeps per frame"),
-                ColumnSpec::new("time_s", T::F64, "s", "wall time of the simulation (not of loading)"),
-                ColumnSpec::new("backend", T::Str, "", "`cpu`, or `gpu: <adapter> (<API>)`"),
-                ColumnSpec::new("threads", T::I64, "", "threads of the CPU (the CPU backend's solver, the GPU backend's contact search)"),
-                ColumnSpec::new("material", T::Str, "", "soft, mid_bending or minimal_bending (bending stiffness 1, 100, 500)"),
-                ColumnSpec::new("bend_ke", T::F64, "", "bending stiffness"),
-                ColumnSpec::new("stretch_residual_rms", T::F64, "", "final constraint residual: rms of (length - rest) / rest over all springs"),
-                ColumnSpec::new("stretch_residual_max", T::F64, "", "largest relative spring error"),
-                ColumnSpec::new("min_body_distance_cm", T::F64, "cm", "smallest signed distance of a garment vertex to the body surface (negative: inside)"),
-                ColumnSpec::new("vertices_inside_body", T::I64, "", "garment vertices inside the body"),
-                ColumnSpec::new("body_intersections", T::I64, "", "garment edges that cross the body surface (GarmentCodeData's QC: at most 35)"),
-                ColumnSpec::new("self_intersections", T::I64, "", "garment edges that cross a garment triangle not their own (GarmentCodeData's QC: at most 300)"),
-                ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
-                ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
-                ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
-            ],
-        }
-    }
-    fn files(&self) -> Vec<FileSpec> {
-        vec![
-            FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
-            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms, crossing_edges, point_triangle, edge_edge, dragged, self_search_ms" },
-        ]
-    }
-    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
-        Ok((ctx.upstream_samples)("meshes")
-            .into_iter()
-            .map(|id| {
-                let seed = sample_seed(ctx.seed, "drapes", &id);
-                SamplePlan {
-                    inputs: vec![SampleRef {
-                        stage: "meshes".into(),
-                        sample: id.clone(),
-                    }],
-                    params: json!({"seed": seed}),
-                    id,
-                }
-            })
-            .collect())
-    }
-    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+impl DrapesStage {
+    /// Loads what the drape of `sample` needs from its box mesh sample: the cloth, the body
+    /// colliders and part meshes, the attachments from the body's measurements, the material.
+    pub fn setup(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<DrapeSetup> {
         let input = sample.inputs.first().context("no box mesh")?;
         let obj_path = ctx.input_file(input, "box_mesh.obj");
         let obj_text =
@@ -302,7 +245,6 @@ impl Stage for DrapesStage {
             self_collision: self.params.self_collision,
             ..SimParams::default()
         };
-        let sim = sim_params.clone();
         let scene = ClothScene {
             positions: mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect(),
             faces: mesh.faces.clone(),
@@ -310,8 +252,114 @@ impl Stage for DrapesStage {
             attachments,
             ignore_arms,
         };
-        let solver = Solver::new(&scene, &body, no_arms.as_ref(), sim)
-            .with_body_parts(vertex_parts.clone(), &meshes);
+        Ok(DrapeSetup {
+            obj_text,
+            scene,
+            body,
+            no_arms,
+            meshes,
+            vertex_parts,
+            sim: sim_params,
+            material: material.clone(),
+            attachments: used,
+        })
+    }
+}
+
+/// A drape ready to run (see [`DrapesStage::setup`]).
+pub struct DrapeSetup {
+    /// The box mesh's OBJ text (the drape is written with its records).
+    pub obj_text: String,
+    pub scene: ClothScene,
+    pub body: BodyBvh,
+    pub no_arms: Option<BodyBvh>,
+    pub meshes: PartMeshes,
+    pub vertex_parts: Vec<u8>,
+    pub sim: SimParams,
+    pub material: String,
+    /// The attachment labels used.
+    pub attachments: Vec<&'static str>,
+}
+
+impl DrapeSetup {
+    /// A CPU solver at the drape's start.
+    pub fn solver(&self) -> Solver<'_> {
+        Solver::new(
+            &self.scene,
+            &self.body,
+            self.no_arms.as_ref(),
+            self.sim.clone(),
+        )
+        .with_body_parts(self.vertex_parts.clone(), &self.meshes)
+    }
+}
+
+impl Stage for DrapesStage {
+    fn name(&self) -> &'static str {
+        "drapes"
+    }
+    fn code_version(&self) -> &'static str {
+        "drapes-5"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["meshes"]
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("params serialise")
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "drapes.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", T::Str, "", "the garment's id in meshes.parquet; its folder is drapes/<sample_id>/"),
+                ColumnSpec::new("status", T::Str, "", "`static` (reached equilibrium) or `not_static` (frame limit); failures are in the ledger"),
+                ColumnSpec::new("frames", T::I64, "", "frames simulated (1/60 s each)"),
+                ColumnSpec::new("substeps", T::I64, "", "substeps per frame"),
+                ColumnSpec::new("time_s", T::F64, "s", "wall time of the simulation (not of loading)"),
+                ColumnSpec::new("backend", T::Str, "", "`cpu`, or `gpu: <adapter> (<API>)`"),
+                ColumnSpec::new("threads", T::I64, "", "threads of the CPU (the CPU backend's solver, the GPU backend's contact search)"),
+                ColumnSpec::new("material", T::Str, "", "soft, mid_bending or minimal_bending (bending stiffness 1, 100, 500)"),
+                ColumnSpec::new("bend_ke", T::F64, "", "bending stiffness"),
+                ColumnSpec::new("stretch_residual_rms", T::F64, "", "final constraint residual: rms of (length - rest) / rest over all springs"),
+                ColumnSpec::new("stretch_residual_max", T::F64, "", "largest relative spring error"),
+                ColumnSpec::new("min_body_distance_cm", T::F64, "cm", "smallest signed distance of a garment vertex to the body surface (negative: inside)"),
+                ColumnSpec::new("vertices_inside_body", T::I64, "", "garment vertices inside the body"),
+                ColumnSpec::new("body_intersections", T::I64, "", "garment edges that cross the body surface (GarmentCodeData's QC: at most 35)"),
+                ColumnSpec::new("self_intersections", T::I64, "", "garment edges that cross a garment triangle not their own (GarmentCodeData's QC: at most 300)"),
+                ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
+                ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
+                ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![
+            FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
+            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms, crossing_edges, point_triangle, edge_edge, dragged, self_search_ms" },
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        Ok((ctx.upstream_samples)("meshes")
+            .into_iter()
+            .map(|id| {
+                let seed = sample_seed(ctx.seed, "drapes", &id);
+                SamplePlan {
+                    inputs: vec![SampleRef {
+                        stage: "meshes".into(),
+                        sample: id.clone(),
+                    }],
+                    params: json!({"seed": seed}),
+                    id,
+                }
+            })
+            .collect())
+    }
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let setup = self.setup(sample, ctx)?;
+        let input = sample.inputs.first().context("no box mesh")?;
+        let (obj_text, material, used) = (&setup.obj_text, &setup.material, &setup.attachments);
+        let bend_ke = setup.sim.bend_ke;
+        let solver = setup.solver();
         let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
             "cpu" => run_cpu(solver, ctx),
             want => match GpuSolver::with_adapter_choice(solver, want == "gpu") {
@@ -330,11 +378,7 @@ impl Stage for DrapesStage {
                 Err(e) if want == "auto" => {
                     static SAID: std::sync::Once = std::sync::Once::new();
                     SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
-                    run_cpu(
-                        Solver::new(&scene, &body, no_arms.as_ref(), sim_params.clone())
-                            .with_body_parts(vertex_parts.clone(), &meshes),
-                        ctx,
-                    )
+                    run_cpu(setup.solver(), ctx)
                 }
                 Err(e) => bail!("stages.drapes.backend = \"gpu\": {e}"),
             },
