@@ -47,7 +47,9 @@ struct Params {
     thickness: f32,
     self_thickness: f32,
     self_offset: u32,
-    pad0: u32,
+    // 1: self contacts found before `apply` / `gather` and applied with the other corrections,
+    // under the speed limit (garments that start tangled); 0: found and applied after them
+    self_first: u32,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -440,7 +442,9 @@ fn apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
     let x = ld(X(), i);
-    st(X(), i, x + correction(i) + own_drag(i, x));
+    var c = vec3<f32>(0.0);
+    if (P.self_first == 1u) { c = self_move(i); }
+    st(X(), i, x + correction(i) + own_drag(i, x) + c);
 }
 
 // The last projection: the same, under the speed limit, and the velocities.
@@ -450,13 +454,16 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (i >= P.n) { return; }
     let xp = ld(XPREV(), i);
     let x = ld(X(), i);
-    var xn = x + correction(i) + own_drag(i, x);
+    var c = vec3<f32>(0.0);
+    if (P.self_first == 1u) { c = self_move(i); }
+    var xn = x + correction(i) + own_drag(i, x) + c;
     var vel = (xn - xp) / P.dt;
     let s = length(vel);
     if (P.max_velocity > 0.0 && s > P.max_velocity) {
         vel = vel * (P.max_velocity / s);
         xn = xp + vel * P.dt;
     }
+    if (P.self_first == 1u) { vel = inelastic(vel, c); }
     st(X(), i, xn);
     st(V(), i, vel);
 }
@@ -484,7 +491,9 @@ fn self_move(i: u32) -> vec3<f32> {
 fn self_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
-    st(X(), i, onto_contact_plane(i, ld(X(), i) + self_move(i)));
+    var c = self_move(i);
+    if (P.self_first == 1u) { c = vec3<f32>(0.0); }
+    st(X(), i, onto_contact_plane(i, ld(X(), i) + c));
 }
 
 // After `gather`: the same, and the velocities (inelastic contacts).
@@ -492,7 +501,8 @@ fn self_apply(@builtin(global_invocation_id) gid: vec3<u32>) {
 fn self_apply_last(@builtin(global_invocation_id) gid: vec3<u32>) {
     let i = gid.x;
     if (i >= P.n) { return; }
-    let c = self_move(i);
+    var c = self_move(i);
+    if (P.self_first == 1u) { c = vec3<f32>(0.0); }
     var xn = ld(X(), i) + c;
     var vel = inelastic(ld(V(), i) + c / P.dt, c);
     let xc = onto_contact_plane(i, xn);

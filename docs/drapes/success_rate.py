@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Success rate of the drapes of a garmentgen dataset, by garment type and body, from the runner's
 ledger journals (rows of finished samples) and `garmentgen show patterns`.
-Success (GarmentCodeData's QC): static equilibrium, body_intersections <= 35, self_intersections <= 300."""
+Success (GarmentCodeData's QC): static equilibrium, body_intersections <= 35, self_intersections <= 300.
+Environment: LINES=a:b reads only lines a..b of the drapes journal (one run of the stage among several;
+SKIP_LINES=a is LINES=a:), DESIGNS=n only the first n designs (to compare runs on the same designs)."""
 import json, subprocess, sys, collections, os
 
 root = sys.argv[1]            # dataset root
@@ -11,11 +13,17 @@ gg = sys.argv[3] if len(sys.argv) > 3 else "garmentgen"
 def journal(stage):
     done, failed = {}, {}
     path = os.path.join(root, ".garmentgen/ledger", f"{stage}.journal.jsonl")
-    skip = int(os.environ.get("SKIP_LINES", "0")) if stage == "drapes" else 0
+    lines = os.environ.get("LINES", os.environ.get("SKIP_LINES", "0") + ":") if stage == "drapes" else "0:"
+    first, last = lines.split(":")
+    first, last = int(first or 0), int(last) if last else None
+    designs = int(os.environ["DESIGNS"]) if "DESIGNS" in os.environ else None
     for n_line, line in enumerate(open(path)):
-        if n_line < skip:
+        if n_line < first or (last is not None and n_line >= last):
             continue
         e = json.loads(line)
+        sid = e.get("sample_id") or e.get("entry", {}).get("sample_id", "")
+        if designs is not None and sid.startswith("design_") and int(sid.split("_")[1]) >= designs:
+            continue
         if e.get("event") == "start":
             # a newer run of the sample (other code or parameters) replaces the older result
             for d in (done, failed):
@@ -74,6 +82,9 @@ for name, key in [("garment type", lambda r: r[3][0]), ("body", lambda r: r[2]),
         print(f"| {k if isinstance(k, str) else ' / '.join(k)} | {n} | {ok} | {100 * ok / n:.1f} % | {c['not static']} | {c['body > 35']} | {c['self > 300']} |")
     n = sum(a[0] for a in agg.values()); ok = sum(a[1] for a in agg.values())
     print(f"| all | {n} | {ok} | {100 * ok / max(n, 1):.1f} % | | | |")
+n_all = len(rows) + len(drape_failed)
+ok_all = sum(not r[5] for r in rows)
+print(f"\nwith the failed drapes (time limit, crash) counted as failures: {ok_all} of {n_all}, {100 * ok_all / max(n_all, 1):.1f} %")
 times = sorted(r[6] for r in rows)
 if times:
     print(f"\nwall time per drape (one thread each, 2 workers): median {times[len(times)//2]:.1f} s, mean {sum(times)/len(times):.1f} s, max {times[-1]:.0f} s")

@@ -47,8 +47,9 @@ struct Params {
     self_thickness: f32,
     /// Where the self-contact records start in `selfc` (after the n + 1 offsets).
     self_offset: u32,
-    /// to a multiple of 16 bytes
-    pad: u32,
+    /// 1: self contacts with the other corrections, before the speed limit (GarmentCodeData's
+    /// way, for garments that start tangled); 0: after them
+    self_first: u32,
 }
 
 /// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
@@ -358,7 +359,7 @@ impl<'a> GpuSolver<'a> {
             thickness: p.body_thickness,
             self_thickness: p.self_thickness,
             self_offset,
-            pad: 0,
+            self_first: h.tangled_start() as u32,
         };
         self.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -386,6 +387,7 @@ impl<'a> GpuSolver<'a> {
             pass.set_bind_group(0, &self.bind_group, &[]);
             let k = &self.pipelines;
             let iterations = p.iterations.max(1) as usize;
+            let first = h.tangled_start();
             for _ in 0..p.substeps {
                 let mut run = |kernel: &wgpu::ComputePipeline, count: usize| {
                     pass.set_pipeline(kernel);
@@ -397,9 +399,14 @@ impl<'a> GpuSolver<'a> {
                     let last = it + 1 == iterations;
                     run(&k.springs[more], h.springs.len());
                     run(&k.bends[more], h.bends.len());
-                    run(if last { &k.gather } else { &k.apply }, n);
                     // always: it also clears the corrections of a frame without self contacts
-                    run(&k.self_contacts, n);
+                    if first {
+                        run(&k.self_contacts, n);
+                    }
+                    run(if last { &k.gather } else { &k.apply }, n);
+                    if !first {
+                        run(&k.self_contacts, n);
+                    }
                     run(&k.self_apply[last as usize], n);
                 }
             }

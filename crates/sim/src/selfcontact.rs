@@ -152,6 +152,9 @@ pub struct SelfSettings {
     pub margin: f32,
     /// Length of a frame (s): the prediction horizon.
     pub frame_dt: f32,
+    /// Point–triangle contacts move the triangle's corners too (else only the point, as in
+    /// GarmentCodeData).
+    pub both_sides: bool,
 }
 
 /// One frame's self contacts: records sorted by the particle they move, with offsets.
@@ -836,7 +839,7 @@ pub fn find(
                 r.f = p.f;
             }
             let t = [r.a, r.b, r.c];
-            for k in 0..3 {
+            for k in (0..3).filter(|_| s.both_sides) {
                 let own = t[k];
                 if !tangled[own as usize] {
                     records.push(SelfRecord {
@@ -1046,6 +1049,7 @@ mod tests {
         thickness: 0.2,
         margin: 0.05,
         frame_dt: 1.0 / 60.0,
+        both_sides: true,
     };
 
     #[test]

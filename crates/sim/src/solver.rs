@@ -61,6 +61,12 @@ pub struct SimParams {
     /// The self-contact search also keeps pairs this much farther apart (cm), and its contacts
     /// serve the following frames until some particle may have closed half of it.
     pub self_slack: f32,
+    /// A garment whose box mesh starts with more garment edges through the garment than this
+    /// (long sleeves through the bodice's seam triangles, many layers stacked) drapes with
+    /// GarmentCodeData's self-collision: every crossing exempt from contacts, contacts moving
+    /// only the point and applied with the other corrections. Held contacts would keep such
+    /// tangles from coming apart; others keep them and their sides.
+    pub tangled_start_edges: usize,
 }
 
 impl Default for SimParams {
@@ -94,6 +100,7 @@ impl Default for SimParams {
             self_margin: 0.05,
             drag_margin: 0.2,
             self_slack: 0.15,
+            tangled_start_edges: 50,
         }
     }
 }
@@ -263,6 +270,9 @@ pub struct Solver<'a> {
     tangles: Option<Vec<bool>>,
     /// The particles whose body contact this frame is an edge's lift off a sharp feature.
     lifted: Vec<u32>,
+    /// Whether the garment started tangled (see `SimParams::tangled_start_edges`); None before
+    /// the first search.
+    self_tangled_start: Option<bool>,
     /// The particles' neighbours along springs: `neighbour_list[neighbour_offsets[i]..]`.
     neighbour_offsets: Vec<u32>,
     neighbour_list: Vec<u32>,
@@ -401,6 +411,7 @@ impl<'a> Solver<'a> {
             self_searched_at: None,
             tangles: None,
             lifted: Vec::new(),
+            self_tangled_start: None,
             neighbour_offsets,
             neighbour_list,
         }
@@ -429,10 +440,12 @@ impl<'a> Solver<'a> {
         // the last search's contacts serve as long as no pair it left out can have come into
         // reach: such a pair was at least thickness + margin + slack apart, and closes by at
         // most the sum of both particles' moves since plus their reach in the coming frame.
-        // With tangles the filter and the drags are redone every frame.
+        // With tangles exempt from contacts, or drags, the filter and the drags are redone
+        // every frame (a crossing that keeps its contacts needs no new search).
         if let Some(at) = &self.self_searched_at {
             let c = &self.self_contacts;
-            if c.crossing_edges == 0 && c.dragged == 0 {
+            let exempt = self.tangles.as_ref().is_some_and(|t| t.iter().any(|&t| t));
+            if !exempt && c.dragged == 0 {
                 // a motion common to all particles brings none closer: measured apart from the
                 // mean displacement and the mean velocity
                 let frame_dt = 1.0 / p.fps;
@@ -464,6 +477,7 @@ impl<'a> Solver<'a> {
             thickness: p.self_thickness,
             margin: p.self_margin + p.self_slack,
             frame_dt: 1.0 / p.fps,
+            both_sides: !self.tangled_start(),
         };
         // GarmentCodeData's filter exempts every vertex of an edge through the garment from
         // contacts, so that tangles can come apart. Here only the tangles the box mesh starts
@@ -471,7 +485,8 @@ impl<'a> Solver<'a> {
         // the last search is exempt too): a crossing that the drape makes itself keeps its
         // contacts, with the sides they had, and is pushed back (exempt, its vertices would
         // let the layers slide through each other)
-        let exempt = self.tangles.as_ref().map(|t| {
+        let legacy = self.tangled_start();
+        let exempt = self.tangles.as_ref().filter(|_| !legacy).map(|t| {
             let grow = |f: &[bool]| -> Vec<bool> {
                 (0..n)
                     .map(|i| f[i] || self.neighbours(i).iter().any(|&j| f[j as usize]))
@@ -485,9 +500,12 @@ impl<'a> Solver<'a> {
             &self.v,
             &self.parts,
             exempt.as_deref(),
-            Some(&self.self_contacts),
+            Some(&self.self_contacts).filter(|_| !legacy),
             settings,
         );
+        if self.self_tangled_start.is_none() {
+            self.self_tangled_start = Some(found.crossing_edges > p.tangled_start_edges);
+        }
         self.tangles = Some(match exempt {
             Some(e) => crossed.iter().zip(&e).map(|(&c, &e)| c && e).collect(),
             None => crossed,
@@ -793,6 +811,16 @@ impl<'a> Solver<'a> {
                 }
             }
         }
+        let legacy = self.tangled_start();
+        let legacy_moves = if legacy {
+            let moves = self.self_contact_moves();
+            for (&i, contact) in self.self_contacts.owners.iter().zip(&moves) {
+                add_to(&mut self.acc[0][i as usize], *contact);
+            }
+            moves
+        } else {
+            Vec::new()
+        };
         // every particle moves by the sum of its corrections
         let accs: Vec<&[P4]> = self.acc.iter().map(|a| &a[..]).collect();
         let max_v = p.max_velocity;
@@ -813,27 +841,11 @@ impl<'a> Solver<'a> {
             });
         }
         // self contacts, on the positions the other corrections reached: the springs' pull,
-        // large while seams close, would otherwise outweigh them under the speed limit
-        let sc = &self.self_contacts;
-        if !sc.owners.is_empty() {
-            let h = p.self_thickness;
-            let (xw, w) = (&self.xw, &self.w);
-            let moves: Vec<V3> = sc
-                .owners
-                .par_iter()
-                .with_min_len(256)
-                .map(|&i| {
-                    let r = &sc.records
-                        [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
-                    crate::selfcontact::particle_correction(
-                        r,
-                        |k| xyz(xw[k as usize]),
-                        |k| w[k as usize],
-                        h,
-                    )
-                })
-                .collect();
-            for (&i, contact) in sc.owners.iter().zip(&moves) {
+        // large while seams close, would otherwise outweigh them under the speed limit (a
+        // garment that started tangled had them with the other corrections, above)
+        if !legacy {
+            let moves = self.self_contact_moves();
+            for (&i, contact) in self.self_contacts.owners.iter().zip(&moves) {
                 add_to(&mut self.xw[i as usize], *contact);
                 if last {
                     let v = &mut self.v4[i as usize];
@@ -841,6 +853,12 @@ impl<'a> Solver<'a> {
                     let u = crate::selfcontact::inelastic(moved, *contact, dt);
                     *v = [u[0], u[1], u[2], 0.0];
                 }
+            }
+        } else if last {
+            for (&i, contact) in self.self_contacts.owners.iter().zip(&legacy_moves) {
+                let v = &mut self.v4[i as usize];
+                let u = crate::selfcontact::inelastic(xyz(*v), *contact, dt);
+                *v = [u[0], u[1], u[2], 0.0];
             }
         }
         // a particle that the summed corrections left closer to the body surface itself than
@@ -873,6 +891,32 @@ impl<'a> Solver<'a> {
             let st = self.step_frame();
             (st, self.x.iter().all(|p| p.iter().all(|c| c.is_finite())))
         })
+    }
+
+    /// Each self-contact owner's contact correction at the current positions.
+    fn self_contact_moves(&self) -> Vec<V3> {
+        let sc = &self.self_contacts;
+        let (xw, w, h) = (&self.xw, &self.w, self.params.self_thickness);
+        sc.owners
+            .par_iter()
+            .with_min_len(256)
+            .map(|&i| {
+                let r = &sc.records
+                    [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
+                crate::selfcontact::particle_correction(
+                    r,
+                    |k| xyz(xw[k as usize]),
+                    |k| w[k as usize],
+                    h,
+                )
+            })
+            .collect()
+    }
+
+    /// Whether the garment started with more crossing edges than
+    /// `SimParams::tangled_start_edges` (then it drapes with GarmentCodeData's self-collision).
+    pub fn tangled_start(&self) -> bool {
+        self.self_tangled_start == Some(true)
     }
 
     fn neighbours(&self, i: usize) -> &[u32] {

@@ -299,7 +299,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-5"
+        "drapes-6"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
