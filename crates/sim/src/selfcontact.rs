@@ -176,20 +176,6 @@ pub struct SelfContacts {
     pub candidate_pairs: usize,
 }
 
-impl SelfContacts {
-    /// The record of this search for the same contact: kind, particle and partners.
-    pub fn remembered(&self, kind: u32, own: u32, a: u32, b: u32, c: u32) -> Option<&SelfRecord> {
-        let own = own as usize;
-        if own + 1 >= self.offsets.len() {
-            return None;
-        }
-        let r = &self.records[self.offsets[own] as usize..self.offsets[own + 1] as usize];
-        r.binary_search_by_key(&(kind, a, b, c), |r| (r.kind, r.a, r.b, r.c))
-            .ok()
-            .map(|i| &r[i])
-    }
-}
-
 /// A bounding-volume tree over the garment's triangles: built once on the box mesh (each node a
 /// compact piece of the garment, with whether its triangles form one piece joined at their
 /// corners), refitted
@@ -602,7 +588,6 @@ pub fn find(
     v: &[V3],
     parts: &[u8],
     exempt: Option<&[bool]>,
-    previous: Option<&SelfContacts>,
     s: SelfSettings,
 ) -> (SelfContacts, Vec<bool>, Vec<bool>) {
     let n = x.len();
@@ -807,12 +792,6 @@ pub fn find(
                 continue;
             }
             edge_edge += 1;
-            // a contact the last search had keeps its sides: if the edges have passed each
-            // other since, it pushes them back
-            let l = match previous.and_then(|p| p.remembered(KIND_EDGE_EDGE, a, b, c, d)) {
-                Some(r) if dot(r.f, l) < 0.0 => scale(l, -1.0),
-                _ => l,
-            };
             let neg = scale(l, -1.0);
             for (own, other, p, q, dir) in [
                 (a, b, c, d, l),
@@ -831,13 +810,8 @@ pub fn find(
             }
         }
         // each point–triangle contact moves the point and the triangle's corners
-        for mut r in f.points.into_iter().filter(|r| !tangled[r.own as usize]) {
+        for r in f.points.into_iter().filter(|r| !tangled[r.own as usize]) {
             point_triangle += 1;
-            if let Some(p) =
-                previous.and_then(|p| p.remembered(KIND_POINT_TRIANGLE, r.own, r.a, r.b, r.c))
-            {
-                r.f = p.f;
-            }
             let t = [r.a, r.b, r.c];
             for k in (0..3).filter(|_| s.both_sides) {
                 let own = t[k];
@@ -1057,7 +1031,7 @@ mod tests {
         let (x, faces) = two_sheets(0.15);
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; x.len()];
-        let (c, dragged, _) = find(&topo, &x, &v, &[NO_PART; 8], None, None, S);
+        let (c, dragged, _) = find(&topo, &x, &v, &[NO_PART; 8], None, S);
         assert!(dragged.iter().all(|d| !d));
         assert_eq!(c.crossing_edges, 0);
         // the corners on the shared diagonal see both triangles of the other sheet, the other
@@ -1075,7 +1049,7 @@ mod tests {
         }
         // far apart: nothing
         let (x, ..) = two_sheets(1.0);
-        let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, None, S);
+        let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, S);
         assert_eq!(c.records.len(), 0);
     }
 
@@ -1094,14 +1068,14 @@ mod tests {
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; 6];
         let parts = [0, 0, 0, 1, 1, 1];
-        let (c, dragged, _) = find(&topo, &x, &v, &parts, None, None, S);
+        let (c, dragged, _) = find(&topo, &x, &v, &parts, None, S);
         assert_eq!(c.crossing_edges, 2, "3-4 and 3-5 pass through the sheet");
         assert_eq!(c.tangled, 3);
         assert_eq!(dragged, vec![false, false, false, true, true, true]);
         // tangled vertices get no new point–triangle contacts
         assert!(c.records.iter().all(|r| ![3, 4, 5].contains(&r.own)));
         // the same garment part: tangled, not dragged
-        let (c, dragged, _) = find(&topo, &x, &v, &[0; 6], None, None, S);
+        let (c, dragged, _) = find(&topo, &x, &v, &[0; 6], None, S);
         assert_eq!(c.crossing_edges, 2);
         assert!(dragged.iter().all(|d| !d));
     }
@@ -1120,7 +1094,7 @@ mod tests {
         // two faces far apart in the middle that carry the two edges
         let faces = vec![[0, 1, 4], [2, 3, 5]];
         let topo = SelfTopology::new(&x, &faces);
-        let (c, _, _) = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], None, None, S);
+        let (c, _, _) = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], None, S);
         assert!(c.edge_edge >= 1);
         let sum: V3 = (0..4u32)
             .map(|i| {

@@ -483,8 +483,8 @@ impl<'a> Solver<'a> {
         // contacts, so that tangles can come apart. Here only the tangles the box mesh starts
         // with are exempt, followed as they move (a crossing within two rings of one exempt at
         // the last search is exempt too): a crossing that the drape makes itself keeps its
-        // contacts, with the sides they had, and is pushed back (exempt, its vertices would
-        // let the layers slide through each other)
+        // contacts (exempt, its vertices would let the layers slide through each other, and
+        // the crossing spread along the fold)
         let legacy = self.tangled_start();
         let exempt = self.tangles.as_ref().filter(|_| !legacy).map(|t| {
             let grow = |f: &[bool]| -> Vec<bool> {
@@ -500,7 +500,6 @@ impl<'a> Solver<'a> {
             &self.v,
             &self.parts,
             exempt.as_deref(),
-            Some(&self.self_contacts).filter(|_| !legacy),
             settings,
         );
         if self.self_tangled_start.is_none() {

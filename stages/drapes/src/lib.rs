@@ -299,7 +299,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-6"
+        "drapes-7"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
