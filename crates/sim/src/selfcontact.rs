@@ -45,6 +45,7 @@ pub fn drag_pair(edge: u8, face: u8) -> bool {
 
 /// One correction of one particle, 32 bytes (the GPU reads the same layout):
 /// - `KIND_POINT_TRIANGLE`: `own` is kept off triangle (a, b, c) on the side `f[0]` (±1);
+///   `f[1]` = 1: GarmentCodeData's contact (only the point moves; for garments that start tangled);
 /// - `KIND_TRIANGLE_POINT`: the other end of such a contact: triangle (own, b, c) (a rotation
 ///   of the contact's triangle, so with its normal) is kept off point `a`; `f[0]` the side;
 /// - `KIND_EDGE_EDGE`: edge (own, a) is kept off edge (b, c); `f` the direction from the first
@@ -703,7 +704,7 @@ pub fn find(
                 a: fu[0],
                 b: fu[1],
                 c: fu[2],
-                f: [side, 0.0, 0.0],
+                f: [side, if s.both_sides { 0.0 } else { 1.0 }, 0.0],
             });
         }
     };
@@ -874,6 +875,30 @@ pub fn correction(
 ) -> Option<(V3, f32)> {
     let p = x(r.own);
     match r.kind {
+        KIND_POINT_TRIANGLE if r.f[1] > 0.5 => {
+            // GarmentCodeData's: only the point moves, by its share w_p / (w_p + w_a), along
+            // the normal on its side over the face, along the line to the closest point beside
+            let (a, b, c) = (x(r.a), x(r.b), x(r.c));
+            let n = cross(sub(b, a), sub(c, a));
+            let l2 = dot(n, n);
+            if l2 < 1e-12 {
+                return None;
+            }
+            let (pc, feature) = closest_on_triangle(p, a, b, c);
+            let d = sub(p, pc);
+            let dl = norm(d);
+            let n = if feature == Feature::Face || dl < 1e-6 {
+                scale(n, r.f[0] / l2.sqrt())
+            } else {
+                scale(d, 1.0 / dl)
+            };
+            let cval = dot(n, d) - thickness;
+            if cval >= 0.0 {
+                return None;
+            }
+            let (wp, wa) = (w(r.own), w(r.a));
+            Some((scale(n, -cval * wp / (wp + wa)), 1.0))
+        }
         KIND_POINT_TRIANGLE | KIND_TRIANGLE_POINT => {
             // the point and the triangle's corners in the contact's order
             let (q, a, b, c) = if r.kind == KIND_POINT_TRIANGLE {
@@ -1046,6 +1071,24 @@ mod tests {
                 (d[1] - want).abs() < 1e-6 && d[0].abs() < 1e-6,
                 "{i}: {d:?}"
             );
+        }
+        // GarmentCodeData's contacts (a garment that starts tangled): only the points' records,
+        // which move each point by its half share, the same here
+        let legacy = SelfSettings {
+            both_sides: false,
+            ..S
+        };
+        let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, legacy);
+        assert_eq!(c.records.len(), 12);
+        assert!(c
+            .records
+            .iter()
+            .all(|r| r.kind == KIND_POINT_TRIANGLE && r.f[1] == 1.0));
+        for i in 0..8u32 {
+            let r = &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
+            let d = particle_correction(r, |k| x[k as usize], |_| 1.0, 0.2);
+            let want = if i < 4 { -0.025 } else { 0.025 };
+            assert!((d[1] - want).abs() < 1e-6, "{i}: {d:?}");
         }
         // far apart: nothing
         let (x, ..) = two_sheets(1.0);

@@ -299,7 +299,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-7"
+        "drapes-8"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
