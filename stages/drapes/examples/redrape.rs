@@ -106,19 +106,10 @@ fn main() -> anyhow::Result<()> {
         body_ms / 1e3
     );
     if let Some(path) = obj {
-        let mut k = 0;
-        let mut out = String::new();
-        for line in setup.obj_text.lines() {
-            if line.starts_with("v ") {
-                let p = solver.x[k];
-                out.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
-                k += 1;
-            } else {
-                out.push_str(line);
-                out.push('\n');
-            }
-        }
-        std::fs::write(&path, out)?;
+        std::fs::write(
+            &path,
+            setup.drape_obj(&solver.x, &format!("redrape of {id}")),
+        )?;
     }
     Ok(())
 }

@@ -282,6 +282,25 @@ pub struct DrapeSetup {
 }
 
 impl DrapeSetup {
+    /// The drape as OBJ: the box mesh's OBJ with its `v` records replaced by `x` (cm), after a
+    /// comment line.
+    pub fn drape_obj(&self, x: &[[f32; 3]], comment: &str) -> String {
+        let mut out = String::with_capacity(self.obj_text.len());
+        out.push_str(&format!("# {comment}\n"));
+        let mut k = 0;
+        for line in self.obj_text.lines() {
+            if line.starts_with("v ") {
+                let p = x[k];
+                out.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
+                k += 1;
+            } else {
+                out.push_str(line);
+                out.push('\n');
+            }
+        }
+        out
+    }
+
     /// A CPU solver at the drape's start.
     pub fn solver(&self) -> Solver<'_> {
         Solver::new(
@@ -357,7 +376,7 @@ impl Stage for DrapesStage {
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
         let setup = self.setup(sample, ctx)?;
         let input = sample.inputs.first().context("no box mesh")?;
-        let (obj_text, material, used) = (&setup.obj_text, &setup.material, &setup.attachments);
+        let (material, used) = (&setup.material, &setup.attachments);
         let bend_ke = setup.sim.bend_ke;
         let solver = setup.solver();
         let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
@@ -395,22 +414,13 @@ impl Stage for DrapesStage {
         let (clearance, inside) = solver.body_clearance();
         let (body_crossings, self_crossings) = solver.intersection_counts();
         // the drape: the box mesh's OBJ with its v records replaced
-        let mut out = String::with_capacity(obj_text.len());
-        out.push_str(&format!(
-            "# garmentgen drape of {} ({material}, {} frames, {:?})\n",
-            input.sample, solver.frame, outcome
-        ));
-        let mut k = 0;
-        for line in obj_text.lines() {
-            if line.starts_with("v ") {
-                let p = solver.x[k];
-                out.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
-                k += 1;
-            } else {
-                out.push_str(line);
-                out.push('\n');
-            }
-        }
+        let out = setup.drape_obj(
+            &solver.x,
+            &format!(
+                "garmentgen drape of {} ({material}, {} frames, {:?})",
+                input.sample, solver.frame, outcome
+            ),
+        );
         let frame_cols = vec![
             ColumnSpec::new("frame", T::I64, "", "frame number"),
             ColumnSpec::new(
