@@ -347,22 +347,7 @@ fn self_correction(i: u32) -> vec3<f32> {
         let xa = ld(X(), ia);
         let xb = ld(X(), ib);
         let xc = ld(X(), ic);
-        if (kind == 0u && f.y > 0.5) {
-            // GarmentCodeData's contact (selfcontact::correction): only the point moves
-            let nr = cross(xb - xa, xc - xa);
-            let l2 = dot(nr, nr);
-            if (l2 < 1e-12) { continue; }
-            let cp = closest_on_triangle(xi, xa, xb, xc);
-            let dv = xi - cp.p;
-            let dl = length(dv);
-            var nn = nr * (f.x / sqrt(l2));
-            if (!cp.face && dl >= 1e-6) { nn = dv / dl; }
-            let cv = dot(nn, dv) - P.self_thickness;
-            if (cv < 0.0) {
-                sum = sum + nn * (-cv * W(i) / (W(i) + W(ia)));
-                count = count + 1.0;
-            }
-        } else if (kind == 0u || kind == 3u) {
+        if (kind == 0u || kind == 3u) {
             // the point and the triangle in the contact's order
             var pq = xi;
             var t0 = xa;
@@ -380,13 +365,18 @@ fn self_correction(i: u32) -> vec3<f32> {
             let cp = closest_on_triangle(pq, t0, xb, xc);
             let dv = pq - cp.p;
             let dl = length(dv);
+            // GarmentCodeData's contact (a garment that started tangled): only the point moves
+            let legacy = f.y > 0.5;
             // apart by more than a frame's reach: no contact (selfcontact::REACH)
-            if (dl > 4.0 * P.self_thickness) { continue; }
+            if (dl > 4.0 * P.self_thickness && !legacy) { continue; }
             let side = nr * (f.x / sqrt(l2));
             var nn = side;
-            if (!cp.face && dl >= 1e-6 && dot(dv, side) >= 0.0) { nn = dv / dl; }
+            if (!cp.face && dl >= 1e-6 && (legacy || dot(dv, side) >= 0.0)) { nn = dv / dl; }
             let cv = dot(nn, dv) - P.self_thickness;
-            if (cv < 0.0) {
+            if (cv < 0.0 && legacy) {
+                sum = sum + nn * (-cv * wq / (wq + w0));
+                count = count + 1.0;
+            } else if (cv < 0.0) {
                 let b = cp.bary;
                 let den = wq + b.x * b.x * w0 + b.y * b.y * W(ib) + b.z * b.z * W(ic);
                 if (den > 1e-9) {

@@ -875,30 +875,6 @@ pub fn correction(
 ) -> Option<(V3, f32)> {
     let p = x(r.own);
     match r.kind {
-        KIND_POINT_TRIANGLE if r.f[1] > 0.5 => {
-            // GarmentCodeData's: only the point moves, by its share w_p / (w_p + w_a), along
-            // the normal on its side over the face, along the line to the closest point beside
-            let (a, b, c) = (x(r.a), x(r.b), x(r.c));
-            let n = cross(sub(b, a), sub(c, a));
-            let l2 = dot(n, n);
-            if l2 < 1e-12 {
-                return None;
-            }
-            let (pc, feature) = closest_on_triangle(p, a, b, c);
-            let d = sub(p, pc);
-            let dl = norm(d);
-            let n = if feature == Feature::Face || dl < 1e-6 {
-                scale(n, r.f[0] / l2.sqrt())
-            } else {
-                scale(d, 1.0 / dl)
-            };
-            let cval = dot(n, d) - thickness;
-            if cval >= 0.0 {
-                return None;
-            }
-            let (wp, wa) = (w(r.own), w(r.a));
-            Some((scale(n, -cval * wp / (wp + wa)), 1.0))
-        }
         KIND_POINT_TRIANGLE | KIND_TRIANGLE_POINT => {
             // the point and the triangle's corners in the contact's order
             let (q, a, b, c) = if r.kind == KIND_POINT_TRIANGLE {
@@ -915,15 +891,16 @@ pub fn correction(
             // over the face: along its normal, on the side the contact started on; beside it
             let d = sub(q, pc);
             let dl = norm(d);
+            let legacy = r.f[1] > 0.5;
             // a pair that has come apart by more than a frame's reach is no contact (its sides
             // may have changed around the triangle's edge)
-            if dl > REACH * thickness {
+            if dl > REACH * thickness && !legacy {
                 return None;
             }
             // (closest to an edge or a corner): along the line from there, unless that line
             // points to the other side (then the point has passed the triangle's plane)
             let side = scale(n, r.f[0] / l2.sqrt());
-            let n = if feature == Feature::Face || dl < 1e-6 || dot(d, side) < 0.0 {
+            let n = if feature == Feature::Face || dl < 1e-6 || (dot(d, side) < 0.0 && !legacy) {
                 side
             } else {
                 scale(d, 1.0 / dl)
@@ -938,6 +915,10 @@ pub fn correction(
             } else {
                 (w(r.a), [w(r.own), w(r.b), w(r.c)])
             };
+            if legacy {
+                // GarmentCodeData's: only the point moves, by its share w_p / (w_p + w_a)
+                return Some((scale(n, -cval * wq / (wq + wt[0])), 1.0));
+            }
             let den = wq + (0..3).map(|k| bary[k] * bary[k] * wt[k]).sum::<f32>();
             if den <= 1e-9 {
                 return None;
