@@ -22,6 +22,10 @@ pub enum Reject {
     TooLong,
     /// A panel outline crosses itself on either body.
     SelfIntersecting,
+    /// GarmentCode's test passes, but the pattern is not one the box mesh can be made from
+    /// ([`garmentgen_pattern::check`]: outlines sampled finer, curves crossing themselves,
+    /// stitches of unequal sides): the meshes stage would fail on it.
+    InvalidPattern,
     /// The construction failed (GarmentCode raises; the design is resampled).
     BuildFailed,
 }
@@ -32,16 +36,18 @@ impl Reject {
             Reject::Combination(n) => n,
             Reject::TooLong => "too_long",
             Reject::SelfIntersecting => "self_intersecting",
+            Reject::InvalidPattern => "invalid_pattern",
             Reject::BuildFailed => "build_failed",
         }
     }
     /// Every reason, for tables with a column per reason.
-    pub const ALL: [&'static str; 6] = [
+    pub const ALL: [&'static str; 7] = [
         "empty_or_belt_only",
         "skirt2_ruffles_without_snug_belt",
         "flare_skirt_without_snug_belt",
         "too_long",
         "self_intersecting",
+        "invalid_pattern",
         "build_failed",
     ];
 }
@@ -107,6 +113,9 @@ fn fit(body: &BodyParams, d: &Design) -> FitResult {
     if !self_intersecting_panels(&spec).is_empty() {
         return Ok(Err((Reject::SelfIntersecting, None)));
     }
+    if let Err(e) = garmentgen_pattern::check::check(&spec) {
+        return Ok(Err((Reject::InvalidPattern, Some(e.to_string()))));
+    }
     Ok(Ok(Fitted { spec, length }))
 }
 
@@ -141,7 +150,7 @@ pub fn sample_valid(
                 },
             },
         };
-        if message.is_some() && reason == Reject::BuildFailed {
+        if message.is_some() {
             out.last_error = message;
         }
         *out.rejections.entry(reason.name()).or_default() += 1;

@@ -129,7 +129,7 @@ impl Stage for PatternsStage {
         "patterns"
     }
     fn code_version(&self) -> &'static str {
-        "patterns-2"
+        "patterns-3"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["measurements"]
@@ -303,7 +303,7 @@ impl Stage for PatternsStage {
                 result.rejections,
                 result
                     .last_error
-                    .map(|e| format!("; last build error: {e}"))
+                    .map(|e| format!("; last error: {e}"))
                     .unwrap_or_default()
             );
         };
