@@ -39,7 +39,8 @@ impl Default for BoxMeshParams {
 /// Why a pattern could not be meshed.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
-    #[error("{0}")]
+    /// transparent: the pattern error is the message, said once in an error chain
+    #[error(transparent)]
     Pattern(#[from] PatternError),
 }
 

@@ -279,6 +279,9 @@ fn bad_patterns_get_errors_naming_panel_and_edge() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("an edge takes one stitch"), "{e}");
+    // the message is said once when the error is a source in a chain ("file: message")
+    let err = box_mesh(&s, &BoxMeshParams::default()).unwrap_err();
+    assert!(std::error::Error::source(&err).is_none(), "{err}");
 }
 
 #[test]
