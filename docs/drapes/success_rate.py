@@ -39,6 +39,20 @@ def journal(stage):
     return done, failed
 
 drapes, drape_failed = journal("drapes")
+# box meshes that failed, from `garmentgen status` (the meshes ledger may be compacted to Parquet)
+mesh_failed, stage = {}, None
+status = subprocess.run([gg, "--config", config, "status"], capture_output=True, text=True).stdout
+for line in status.splitlines():
+    if not line.startswith(" "):
+        stage = line.split(":")[0]
+    elif stage == "meshes" and line.strip().startswith("failed "):
+        sid, _, reason = line.strip()[len("failed "):].partition(": ")
+        mesh_failed[sid] = {"reason": reason}
+reached = {sid.rsplit("_", 1)[0] for sid in list(drapes) + list(drape_failed)}
+if reached:
+    # a partial run: box meshes of designs that it did not reach do not count
+    last = max(int(d.split("_")[1]) for d in reached)
+    mesh_failed = {k: v for k, v in mesh_failed.items() if int(k.split("_")[1]) <= last}
 out = subprocess.run([gg, "--config", config, "show", "patterns", "--columns",
                       "sample_id,garment_type,upper,bottom"], capture_output=True, text=True).stdout
 types = {}
@@ -85,6 +99,8 @@ for name, key in [("garment type", lambda r: r[3][0]), ("body", lambda r: r[2]),
 n_all = len(rows) + len(drape_failed)
 ok_all = sum(not r[5] for r in rows)
 print(f"\nwith the failed drapes (time limit, crash) counted as failures: {ok_all} of {n_all}, {100 * ok_all / max(n_all, 1):.1f} %")
+n_pts = n_all + len(mesh_failed)
+print(f"with the box meshes that failed too (every data point the patterns stage made): {ok_all} of {n_pts}, {100 * ok_all / max(n_pts, 1):.1f} %")
 times = sorted(r[6] for r in rows)
 if times:
     print(f"\nwall time per drape (one thread each, 2 workers): median {times[len(times)//2]:.1f} s, mean {sum(times)/len(times):.1f} s, max {times[-1]:.0f} s")
@@ -95,3 +111,5 @@ for row in rows:
         print(f"{row[0]}\t{row[3][0]}\t{row[3][1]}/{row[3][2]}\t{r['material']}\t{r['frames']} frames\tbody {r['body_intersections']}\tself {r['self_intersections']}\t{', '.join(row[5])}")
 for sid, en in drape_failed.items():
     print(f"{sid}\tFAILED\t{en.get('reason')}")
+for sid, en in sorted(mesh_failed.items()):
+    print(f"{sid}\tBOX MESH FAILED\t{en.get('reason')}")
