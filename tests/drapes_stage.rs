@@ -79,6 +79,8 @@ fn drape_shirt(backend: &str) {
     assert!(i("vertices_inside_body") < 50, "a handful at most");
     // GarmentCodeData's intersection counts are recorded (40 frames in, the seams closing)
     assert!(i("body_intersections") >= 0 && i("self_intersections") >= 0);
+    // and the box mesh's own tangles, at the first self-contact search (not null: self-collision on)
+    assert!(i("start_self_intersections") >= 0);
     // the drape keeps the box mesh's UVs and faces; only positions change
     let boxm = std::fs::read_to_string(p.root.join("meshes/shirt/box_mesh.obj")).unwrap();
     let drape = std::fs::read_to_string(p.root.join("drapes/shirt/drape.obj")).unwrap();

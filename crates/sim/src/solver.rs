@@ -63,9 +63,10 @@ pub struct SimParams {
     pub self_slack: f32,
     /// A garment whose box mesh starts with more garment edges through the garment than this
     /// (long sleeves through the bodice's seam triangles, many layers stacked) drapes with
-    /// GarmentCodeData's self-collision: every crossing exempt from contacts, contacts moving
-    /// only the point and applied with the other corrections. Held contacts would keep such
-    /// tangles from coming apart; others keep them and their sides.
+    /// GarmentCodeData's self contacts: moving only the point, applied with the other
+    /// corrections (held contacts would keep such tangles from coming apart). As in every
+    /// garment, only the box mesh's own tangles are exempt from contacts, not the crossings
+    /// that the drape makes (GarmentCodeData exempts every crossing, and they spread).
     pub tangled_start_edges: usize,
 }
 
@@ -272,7 +273,8 @@ pub struct Solver<'a> {
     lifted: Vec<u32>,
     /// Whether the garment started tangled (see `SimParams::tangled_start_edges`); None before
     /// the first search.
-    self_tangled_start: Option<bool>,
+    /// Garment edges through the garment at the first search (the box mesh's tangles).
+    self_start_crossings: Option<usize>,
     /// The particles' neighbours along springs: `neighbour_list[neighbour_offsets[i]..]`.
     neighbour_offsets: Vec<u32>,
     neighbour_list: Vec<u32>,
@@ -411,7 +413,7 @@ impl<'a> Solver<'a> {
             self_searched_at: None,
             tangles: None,
             lifted: Vec::new(),
-            self_tangled_start: None,
+            self_start_crossings: None,
             neighbour_offsets,
             neighbour_list,
         }
@@ -485,8 +487,7 @@ impl<'a> Solver<'a> {
         // the last search is exempt too): a crossing that the drape makes itself keeps its
         // contacts (exempt, its vertices would let the layers slide through each other, and
         // the crossing spread along the fold)
-        let legacy = self.tangled_start();
-        let exempt = self.tangles.as_ref().filter(|_| !legacy).map(|t| {
+        let exempt = self.tangles.as_ref().map(|t| {
             let grow = |f: &[bool]| -> Vec<bool> {
                 (0..n)
                     .map(|i| f[i] || self.neighbours(i).iter().any(|&j| f[j as usize]))
@@ -502,8 +503,8 @@ impl<'a> Solver<'a> {
             exempt.as_deref(),
             settings,
         );
-        if self.self_tangled_start.is_none() {
-            self.self_tangled_start = Some(found.crossing_edges > p.tangled_start_edges);
+        if self.self_start_crossings.is_none() {
+            self.self_start_crossings = Some(found.crossing_edges);
         }
         self.tangles = Some(match exempt {
             Some(e) => crossed.iter().zip(&e).map(|(&c, &e)| c && e).collect(),
@@ -915,7 +916,14 @@ impl<'a> Solver<'a> {
     /// Whether the garment started with more crossing edges than
     /// `SimParams::tangled_start_edges` (then it drapes with GarmentCodeData's self-collision).
     pub fn tangled_start(&self) -> bool {
-        self.self_tangled_start == Some(true)
+        self.self_start_crossings
+            .is_some_and(|n| n > self.params.tangled_start_edges)
+    }
+
+    /// Garment edges through the garment at the first self-contact search (the box mesh's
+    /// own tangles); `None` before it or without self-collision.
+    pub fn start_self_crossings(&self) -> Option<usize> {
+        self.self_start_crossings
     }
 
     fn neighbours(&self, i: usize) -> &[u32] {

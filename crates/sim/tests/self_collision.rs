@@ -145,3 +145,63 @@ fn cloth_started_deep_inside_the_body_ends_outside() {
     assert_eq!(n_inside, 0);
     assert!(clear > 0.05, "{clear}");
 }
+
+/// A sheet folded through a flat one (a V whose arms cross it along x = `at` + 2.55 and
+/// `at` + 10.05 cm, between vertex columns): one tangle.
+fn tangle(n: u32, at: f32, offset: u32) -> (Vec<[f32; 3]>, Vec<[u32; 3]>) {
+    let (mut p, mut f) = sheet(n, 0.75, 0.0, offset);
+    let (mut q, g) = sheet(n, 0.75, 0.0, offset + n * n);
+    for v in &mut q {
+        v[1] = 0.4 * (v[0] - 6.3).abs() - 1.5;
+        v[2] += 0.3; // its edges cross the other sheet's triangles inside, not on their edges
+    }
+    p.extend(q);
+    f.extend(g);
+    for v in &mut p {
+        v[0] += at;
+    }
+    (p, f)
+}
+
+/// A garment that starts tangled (more than `tangled_start_edges` crossing edges) keeps only
+/// those tangles exempt from contacts: a crossing that appears later, away from them, is not
+/// exempt (GarmentCodeData exempts every crossing, and in gathered folds they spread).
+#[test]
+fn a_tangled_start_exempts_only_its_own_tangles() {
+    let n = 17;
+    let (mut p, mut f) = tangle(n, 0.0, 0);
+    // two flat sheets 1 cm apart, 100 cm away: no contacts, no crossings
+    let far = p.len();
+    let (q, g) = sheet(n, 0.75, 0.0, far as u32);
+    let (r, h) = sheet(n, 0.75, 1.0, far as u32 + n * n);
+    for (v, t) in [(q, g), (r, h)] {
+        p.extend(v.into_iter().map(|[x, y, z]| [x + 100.0, y, z]));
+        f.extend(t);
+    }
+    let s = scene(p, f);
+    let body = far_body();
+    let mut solver = Solver::new(&s, &body, None, weightless(true));
+    solver.step_frame();
+    assert!(
+        solver.tangled_start(),
+        "{:?}",
+        solver.start_self_crossings()
+    );
+    let at_start = solver.self_contacts().tangled;
+    assert!(at_start > 0);
+    // the far upper sheet is moved through the lower one, folded as in the tangle
+    let upper = far + (n * n) as usize;
+    for v in &mut solver.x[upper..] {
+        v[1] = 0.4 * (v[0] - 106.3).abs() - 1.5;
+        v[2] += 0.3;
+    }
+    solver.step_frame();
+    let c = solver.self_contacts();
+    assert!(c.crossing_edges > solver.start_self_crossings().unwrap() / 2);
+    assert!(
+        c.tangled <= at_start,
+        "{} exempt vertices, {at_start} at the start: the new crossing is exempt",
+        c.tangled
+    );
+    assert!(solver.all_finite());
+}

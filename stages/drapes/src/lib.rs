@@ -318,7 +318,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-8"
+        "drapes-9"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
@@ -345,6 +345,7 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("vertices_inside_body", T::I64, "", "garment vertices inside the body"),
                 ColumnSpec::new("body_intersections", T::I64, "", "garment edges that cross the body surface (GarmentCodeData's QC: at most 35)"),
                 ColumnSpec::new("self_intersections", T::I64, "", "garment edges that cross a garment triangle not their own (GarmentCodeData's QC: at most 300)"),
+                ColumnSpec::new("start_self_intersections", T::I64, "", "garment edges through the garment at the first self-contact search: the box mesh's own tangles (more than 50: GarmentCodeData's self contacts); null without self-collision"),
                 ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
                 ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
                 ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
@@ -526,6 +527,12 @@ impl Stage for DrapesStage {
         row.insert(
             "self_intersections".into(),
             Value::I64(self_crossings as i64),
+        );
+        row.insert(
+            "start_self_intersections".into(),
+            solver
+                .start_self_crossings()
+                .map_or(Value::Null, |n| Value::I64(n as i64)),
         );
         row.insert(
             "moving_fraction".into(),
