@@ -271,9 +271,8 @@ pub struct Solver<'a> {
     tangles: Option<Vec<bool>>,
     /// The particles whose body contact this frame is an edge's lift off a sharp feature.
     lifted: Vec<u32>,
-    /// Whether the garment started tangled (see `SimParams::tangled_start_edges`); None before
-    /// the first search.
-    /// Garment edges through the garment at the first search (the box mesh's tangles).
+    /// Garment edges through the garment at the first search (the box mesh's tangles; see
+    /// `SimParams::tangled_start_edges`); None before it.
     self_start_crossings: Option<usize>,
     /// The particles' neighbours along springs: `neighbour_list[neighbour_offsets[i]..]`.
     neighbour_offsets: Vec<u32>,
@@ -914,7 +913,7 @@ impl<'a> Solver<'a> {
     }
 
     /// Whether the garment started with more crossing edges than
-    /// `SimParams::tangled_start_edges` (then it drapes with GarmentCodeData's self-collision).
+    /// `SimParams::tangled_start_edges` (then it drapes with GarmentCodeData's self contacts).
     pub fn tangled_start(&self) -> bool {
         self.self_start_crossings
             .is_some_and(|n| n > self.params.tangled_start_edges)
