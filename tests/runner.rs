@@ -6,7 +6,8 @@ use garmentgen::registry::{build_pipeline, build_stages};
 use garmentgen::runner::ledger::{Ledger, Status};
 use garmentgen::runner::{Pipeline, RunOptions, StageSummary};
 use garmentgen_core::stage::{
-    FileSpec, OutputFile, PlanContext, SampleContext, SamplePlan, SampleRef, Stage, TableSpec,
+    FileSpec, InputRecord, OutputFile, PlanContext, SampleContext, SamplePlan, SampleRef, Stage,
+    TableSpec,
 };
 use garmentgen_core::table::{read_parquet, ColumnSpec, ColumnType, Row, Value};
 use std::path::{Path, PathBuf};
@@ -22,9 +23,10 @@ fn config(dir: &Path, size: usize, extra: &str) -> LoadedConfig {
     load_config(Some(&path)).unwrap()
 }
 
+/// Runs the test stage `counts` and what it needs (the bodies), not the whole pipeline.
 fn opts() -> RunOptions {
     RunOptions {
-        targets: vec![],
+        targets: vec!["counts".into()],
         dry_run: false,
         retry_failed: false,
         jobs: 2,
@@ -295,6 +297,147 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
             .height(),
         6
     );
+}
+
+/// A downstream stage that reads failed inputs, as a quality-control stage: one verdict per
+/// counts sample, finished or failed, from the upstream row or failure.
+struct Verdicts;
+
+impl Stage for Verdicts {
+    fn name(&self) -> &'static str {
+        "verdicts"
+    }
+    fn code_version(&self) -> &'static str {
+        "1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["counts"]
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::json!({})
+    }
+    fn reads_failed_inputs(&self) -> bool {
+        true
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "verdicts.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", ColumnType::Str, "", ""),
+                ColumnSpec::new("verdict", ColumnType::Str, "", ""),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        let mut ids = (ctx.upstream_samples)("counts");
+        ids.extend((ctx.upstream_failed)("counts").into_iter().map(|f| f.0));
+        Ok(ids
+            .into_iter()
+            .map(|id| SamplePlan {
+                inputs: vec![SampleRef {
+                    stage: "counts".into(),
+                    sample: id.clone(),
+                }],
+                id,
+                params: serde_json::json!({}),
+            })
+            .collect())
+    }
+    fn run_sample(
+        &self,
+        s: &SamplePlan,
+        ctx: &SampleContext,
+    ) -> anyhow::Result<garmentgen_core::stage::SampleOutput> {
+        let verdict = match ctx.input_record(&s.inputs[0]) {
+            Some(InputRecord::Ok(_)) => match ctx.input_value(&s.inputs[0], "count")? {
+                Value::I64(n) => format!("ok {n}"),
+                v => anyhow::bail!("count is {v:?}"),
+            },
+            Some(InputRecord::Failed(why)) => format!("failed: {why}"),
+            None => anyhow::bail!("no record"),
+        };
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(s.id.clone()));
+        row.insert("verdict".into(), Value::Str(verdict));
+        Ok(garmentgen_core::stage::SampleOutput { files: vec![], row })
+    }
+}
+
+#[test]
+fn a_stage_that_reads_failures_sees_them_and_follows_their_retry() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), 3, "");
+    let with = |c: CountVertices| {
+        let mut stages = build_stages(&cfg).unwrap();
+        stages.push(Arc::new(c));
+        stages.push(Arc::new(Verdicts));
+        Pipeline::new(cfg.base_dir.join("ds"), 3, 7, stages).unwrap()
+    };
+    let bad = CountVertices {
+        fail: vec!["00001".into()],
+        ..counts(0)
+    };
+    let p = with(bad);
+    let o = RunOptions {
+        targets: vec!["verdicts".into()],
+        ..opts()
+    };
+    let s = p.run(&o).unwrap();
+    assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (3, 1));
+    assert_eq!(get(&s, "verdicts").done, 4, "a verdict for the failure too");
+    let verdicts = |p: &Pipeline| -> Vec<(String, String)> {
+        let df = read_parquet(&p.root.join("verdicts/verdicts.parquet")).unwrap();
+        let id = df.column("sample_id").unwrap().str().unwrap().clone();
+        let v = df.column("verdict").unwrap().str().unwrap().clone();
+        let mut out: Vec<_> = (0..df.height())
+            .map(|i| {
+                (
+                    id.get(i).unwrap().to_string(),
+                    v.get(i).unwrap().to_string(),
+                )
+            })
+            .collect();
+        out.sort();
+        out
+    };
+    let v = verdicts(&p);
+    assert_eq!(v.len(), 4);
+    let failed = &v.iter().find(|(id, _)| id == "00001").unwrap().1;
+    assert_eq!(failed, "failed: asked to fail");
+    // the rows it read are the upstream table's
+    let counts_df = read_parquet(&p.root.join("counts/counts.parquet")).unwrap();
+    let ids = counts_df
+        .column("sample_id")
+        .unwrap()
+        .str()
+        .unwrap()
+        .clone();
+    let n = counts_df.column("count").unwrap().i64().unwrap().clone();
+    for i in 0..counts_df.height() {
+        let id = ids.get(i).unwrap();
+        let got = &v.iter().find(|(x, _)| x == id).unwrap().1;
+        assert_eq!(got, &format!("ok {}", n.get(i).unwrap()));
+    }
+    // nothing changed: nothing runs
+    let s = p.run(&o).unwrap();
+    assert_eq!(get(&s, "verdicts").done, 0);
+    // the failure retried and finished: exactly its verdict runs again
+    let p = with(counts(0));
+    let s = p
+        .run(&RunOptions {
+            retry_failed: true,
+            ..o.clone()
+        })
+        .unwrap();
+    assert_eq!(get(&s, "counts").done, 1);
+    assert_eq!(
+        (get(&s, "verdicts").done, get(&s, "verdicts").skipped),
+        (1, 3)
+    );
+    assert!(verdicts(&p).iter().all(|(_, v)| v.starts_with("ok ")));
 }
 
 fn bin() -> PathBuf {

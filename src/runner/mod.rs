@@ -11,7 +11,9 @@ mod progress;
 
 use anyhow::{bail, Context};
 use garmentgen_core::artifact::{hash_bytes, hash_file, write_atomic};
-use garmentgen_core::stage::{is_valid_sample_id, PlanContext, SamplePlan, Stage};
+use garmentgen_core::stage::{
+    is_valid_sample_id, InputRecord, InputRecords, PlanContext, SamplePlan, Stage,
+};
 use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe};
 use ledger::{Ledger, LedgerEntry, Status};
 use pool::{Event, Job, Outcome};
@@ -134,6 +136,25 @@ fn canonical_json(v: &serde_json::Value) -> String {
     serde_json::to_string(v).unwrap_or_default()
 }
 
+/// Upstream samples that failed with their planned fingerprint: id → (fingerprint, reason).
+type FailedSamples = BTreeMap<String, (String, String)>;
+
+/// The failures of a planned stage, as its ledger records them.
+fn failures_of(planned: &[PlannedSample], ledger: &Ledger) -> FailedSamples {
+    planned
+        .iter()
+        .filter_map(|s| {
+            let e = ledger.entries.get(&s.plan.id)?;
+            (e.status == Status::Failed && e.fingerprint == s.fingerprint).then(|| {
+                (
+                    s.plan.id.clone(),
+                    (s.fingerprint.clone(), e.reason.clone().unwrap_or_default()),
+                )
+            })
+        })
+        .collect()
+}
+
 struct PlannedSample {
     plan: SamplePlan,
     fingerprint: String,
@@ -223,12 +244,14 @@ impl Pipeline {
         self.root.join(stage)
     }
 
-    /// Plans one stage and decides per sample. `available` holds upstream samples' fingerprints.
+    /// Plans one stage and decides per sample. `available` holds upstream samples' fingerprints,
+    /// `failed` the fingerprints and reasons of upstream samples that failed.
     fn plan_stage(
         &self,
         stage: &dyn Stage,
         ledger: &Ledger,
         available: &HashMap<String, BTreeMap<String, String>>,
+        failed: &HashMap<String, FailedSamples>,
         retry_failed: bool,
     ) -> anyhow::Result<Vec<PlannedSample>> {
         let upstream = |name: &str| {
@@ -237,10 +260,21 @@ impl Pipeline {
                 .map(|m| m.keys().cloned().collect())
                 .unwrap_or_default()
         };
+        let upstream_failed = |name: &str| {
+            failed
+                .get(name)
+                .map(|m| {
+                    m.iter()
+                        .map(|(id, (_, reason))| (id.clone(), reason.clone()))
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
         let ctx = PlanContext {
             dataset_size: self.dataset_size,
             seed: self.seed,
             upstream_samples: &upstream,
+            upstream_failed: &upstream_failed,
         };
         let plans = stage
             .plan(&ctx)
@@ -259,9 +293,20 @@ impl Pipeline {
             let mut input_fps = Vec::with_capacity(plan.inputs.len());
             let mut waiting = false;
             for r in &plan.inputs {
-                match available.get(&r.stage).and_then(|m| m.get(&r.sample)) {
-                    Some(fp) => input_fps.push(fp.clone()),
-                    None => {
+                let ok = available.get(&r.stage).and_then(|m| m.get(&r.sample));
+                let failure = || {
+                    failed
+                        .get(&r.stage)
+                        .and_then(|m| m.get(&r.sample))
+                        .filter(|_| stage.reads_failed_inputs())
+                };
+                match (ok, failure()) {
+                    (Some(fp), _) => input_fps.push(fp.clone()),
+                    // a failure is an input too: retried upstream, it changes the fingerprint
+                    (None, Some((fp, reason))) => {
+                        input_fps.push(format!("failed:{fp}:{}", hash_bytes(reason.as_bytes())))
+                    }
+                    (None, None) => {
                         waiting = true;
                         input_fps.push(String::new());
                     }
@@ -330,13 +375,21 @@ impl Pipeline {
     pub fn run(&self, opts: &RunOptions) -> anyhow::Result<Vec<StageSummary>> {
         let order = self.order(&opts.targets)?;
         let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
+        let mut failed: HashMap<String, FailedSamples> = HashMap::new();
+        // the rows and failures of finished stages, for the stages that read them
+        let mut records = InputRecords::new();
         let mut summaries = Vec::new();
         for stage in order {
             let t0 = Instant::now();
             let name = stage.name();
             let mut ledger = Ledger::load(&self.root, name)?;
-            let planned =
-                self.plan_stage(stage.as_ref(), &ledger, &available, opts.retry_failed)?;
+            let planned = self.plan_stage(
+                stage.as_ref(),
+                &ledger,
+                &available,
+                &failed,
+                opts.retry_failed,
+            )?;
             let mut summary = StageSummary {
                 stage: name.into(),
                 planned: planned.len(),
@@ -352,6 +405,7 @@ impl Pipeline {
                 summary.skipped = planned.iter().filter(|s| !s.decision.runs()).count();
                 summary.done = planned.len() - summary.skipped;
                 available.insert(name.into(), avail);
+                failed.insert(name.into(), failures_of(&planned, &ledger));
                 summaries.push(summary);
                 continue;
             }
@@ -376,9 +430,15 @@ impl Pipeline {
             };
             let mut bar = progress::StageProgress::new(name, jobs.len(), summary.skipped);
             let mut compact_due = false;
+            let inputs: InputRecords = stage
+                .inputs()
+                .iter()
+                .filter_map(|i| Some((i.to_string(), records.get(*i)?.clone())))
+                .collect();
             let result = pool::execute(
                 stage.clone(),
                 self.root.clone(),
+                Arc::new(inputs),
                 jobs,
                 workers,
                 opts.sample_timeout,
@@ -460,6 +520,16 @@ impl Pipeline {
                 .collect();
             self.write_table(stage.as_ref(), &planned, &ledger)?;
             ledger.compact(&pending)?;
+            let stage_failed = failures_of(&planned, &ledger);
+            let mut stage_records: BTreeMap<String, InputRecord> = stage_failed
+                .iter()
+                .map(|(id, (_, reason))| (id.clone(), InputRecord::Failed(reason.clone())))
+                .collect();
+            for id in avail.keys() {
+                stage_records.insert(id.clone(), InputRecord::Ok(ledger.entries[id].row.clone()));
+            }
+            records.insert(name.into(), Arc::new(stage_records));
+            failed.insert(name.into(), stage_failed);
             available.insert(name.into(), avail);
             summary.wall = t0.elapsed();
             summaries.push(summary);
@@ -498,10 +568,12 @@ impl Pipeline {
     /// `status`: per stage, what is up to date and what would run, without running anything.
     pub fn status(&self) -> anyhow::Result<Vec<StageStatus>> {
         let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
+        let mut failed: HashMap<String, FailedSamples> = HashMap::new();
         let mut out = Vec::new();
         for stage in self.order(&[])? {
             let ledger = Ledger::load(&self.root, stage.name())?;
-            let planned = self.plan_stage(stage.as_ref(), &ledger, &available, false)?;
+            let planned = self.plan_stage(stage.as_ref(), &ledger, &available, &failed, false)?;
+            failed.insert(stage.name().into(), failures_of(&planned, &ledger));
             let mut by_decision: BTreeMap<Decision, Vec<String>> = BTreeMap::new();
             let mut failures = Vec::new();
             for s in &planned {

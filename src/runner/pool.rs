@@ -7,7 +7,7 @@
 
 use super::ledger::OutputRecord;
 use garmentgen_core::artifact::{hash_bytes, write_atomic};
-use garmentgen_core::stage::{SampleContext, SamplePlan, Stage};
+use garmentgen_core::stage::{InputRecords, SampleContext, SamplePlan, Stage};
 use garmentgen_core::table::Row;
 use std::cell::RefCell;
 use std::collections::VecDeque;
@@ -107,8 +107,9 @@ fn run_one(
     root: &std::path::Path,
     plan: &SamplePlan,
     cancel: &AtomicBool,
+    records: &InputRecords,
 ) -> Outcome {
-    let ctx = SampleContext::new(root, cancel);
+    let ctx = SampleContext::new(root, cancel).with_records(records);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         stage.run_sample(plan, &ctx)
     }));
@@ -153,9 +154,11 @@ fn run_one(
 }
 
 /// Runs `jobs` on `workers` threads; `on_event` sees every start and finish, in the calling thread.
+/// `records` are the upstream samples' rows and failures the samples may read.
 pub fn execute(
     stage: Arc<dyn Stage>,
     root: PathBuf,
+    records: Arc<InputRecords>,
     jobs: Vec<Job>,
     workers: usize,
     timeout: Duration,
@@ -181,13 +184,14 @@ pub fn execute(
         let id = next_worker.fetch_add(1, Ordering::Relaxed) as usize;
         slots.lock().expect("slots").push(None);
         retired.lock().expect("retired").push(false);
-        let (queue, tx, slots, retired, stage, root) = (
+        let (queue, tx, slots, retired, stage, root, records) = (
             queue.clone(),
             tx.clone(),
             slots.clone(),
             retired.clone(),
             stage.clone(),
             root.clone(),
+            records.clone(),
         );
         std::thread::Builder::new()
             .name(format!("gg-worker-{id}"))
@@ -222,7 +226,7 @@ pub fn execute(
                         fingerprint: job.fingerprint.clone(),
                     });
                     let t0 = Instant::now();
-                    let run = || run_one(stage.as_ref(), &root, &job.plan, &cancel);
+                    let run = || run_one(stage.as_ref(), &root, &job.plan, &cancel, &records);
                     let outcome = match &pool {
                         Some(pool) => pool.install(run),
                         None => run(),

@@ -5,9 +5,11 @@
 //! table row by calling domain code. The runner alone decides what is up to date, runs samples
 //! in parallel, writes files atomically, keeps the ledger and assembles the table.
 
-use crate::table::{ColumnSpec, Row};
+use crate::table::{ColumnSpec, Row, Value};
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// A reference to one sample of one stage.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -65,18 +67,73 @@ pub struct PlanContext<'a> {
     pub seed: u64,
     /// The samples of each upstream stage that are (or, in a dry run, will be) available.
     pub upstream_samples: &'a dyn Fn(&str) -> Vec<String>,
+    /// The samples of each upstream stage that failed with their current fingerprint, with the
+    /// reason. A stage whose [`Stage::reads_failed_inputs`] is true may list them as inputs.
+    pub upstream_failed: &'a dyn Fn(&str) -> Vec<(String, String)>,
 }
+
+/// What a running sample knows of one of its upstream samples: its row in the upstream stage
+/// table, or why it failed (only for stages that read failed inputs).
+#[derive(Clone, Debug, PartialEq)]
+pub enum InputRecord {
+    Ok(Row),
+    Failed(String),
+}
+
+/// The records of upstream samples: stage name → sample id → record.
+pub type InputRecords = HashMap<String, Arc<BTreeMap<String, InputRecord>>>;
 
 /// What a sample sees while running.
 pub struct SampleContext<'a> {
     /// The dataset root.
     pub root: &'a Path,
     cancel: &'a AtomicBool,
+    records: Option<&'a InputRecords>,
 }
 
 impl<'a> SampleContext<'a> {
+    /// A context without upstream records (tools that run one sample by hand).
     pub fn new(root: &'a Path, cancel: &'a AtomicBool) -> Self {
-        Self { root, cancel }
+        Self {
+            root,
+            cancel,
+            records: None,
+        }
+    }
+
+    /// The same context with the records of the upstream samples (the runner's).
+    pub fn with_records(mut self, records: &'a InputRecords) -> Self {
+        self.records = Some(records);
+        self
+    }
+
+    /// The record of an upstream sample: its table row, or why it failed.
+    pub fn input_record(&self, input: &SampleRef) -> Option<&'a InputRecord> {
+        self.records?.get(&input.stage)?.get(&input.sample)
+    }
+
+    /// The row of an upstream sample in its stage table.
+    pub fn input_row(&self, input: &SampleRef) -> anyhow::Result<&'a Row> {
+        match self.input_record(input) {
+            Some(InputRecord::Ok(row)) => Ok(row),
+            Some(InputRecord::Failed(reason)) => {
+                anyhow::bail!("{}/{} failed: {reason}", input.stage, input.sample)
+            }
+            None => anyhow::bail!(
+                "no record of {}/{} (the runner passes the rows of upstream samples)",
+                input.stage,
+                input.sample
+            ),
+        }
+    }
+
+    /// One value of an upstream sample's row (`Value::Null` when the column is absent).
+    pub fn input_value(&self, input: &SampleRef, column: &str) -> anyhow::Result<Value> {
+        Ok(self
+            .input_row(input)?
+            .get(column)
+            .cloned()
+            .unwrap_or(Value::Null))
     }
 
     /// The path of a file of an upstream sample.
@@ -114,6 +171,12 @@ pub trait Stage: Send + Sync {
     fn files(&self) -> Vec<FileSpec>;
     /// The samples to produce.
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>>;
+    /// Whether samples of this stage may read upstream samples that failed (a quality-control
+    /// stage records why): such inputs then count as available, their fingerprint includes the
+    /// failure, and [`SampleContext::input_record`] gives the reason.
+    fn reads_failed_inputs(&self) -> bool {
+        false
+    }
     /// Produces one sample.
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput>;
 }
