@@ -192,6 +192,12 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame, TableError> {
     Ok(ParquetReader::new(file).finish()?)
 }
 
+/// A string column of a DataFrame as owned values (None for null).
+pub fn str_column(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>, TableError> {
+    let c = df.column(name)?.str()?;
+    Ok((0..c.len()).map(|i| c.get(i).map(str::to_string)).collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

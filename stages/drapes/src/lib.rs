@@ -10,7 +10,8 @@ use garmentgen_core::stage::{
     SampleRef, Stage, TableSpec,
 };
 use garmentgen_core::table::{
-    dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
+    dataframe_to_parquet, read_parquet, rows_to_dataframe, str_column, ColumnSpec, ColumnType as T,
+    Row, Value,
 };
 use garmentgen_sim::gpu::GpuSolver;
 use garmentgen_sim::selfcontact::{BODY_PARTS, NO_PART};
@@ -93,13 +94,77 @@ impl DrapesStage {
     }
 }
 
-fn str_col(df: &polars::prelude::DataFrame, name: &str) -> anyhow::Result<Vec<Option<String>>> {
-    let c = df
-        .column(name)
-        .with_context(|| format!("column {name}"))?
-        .str()?
-        .clone();
-    Ok((0..c.len()).map(|i| c.get(i).map(str::to_string)).collect())
+/// The body a box mesh was made for, from its sample's body.json: the OBJ and, when there is
+/// one, the segmentation.
+pub fn body_files(
+    ctx: &SampleContext,
+    mesh: &SampleRef,
+) -> anyhow::Result<(PathBuf, Option<PathBuf>)> {
+    let path = ctx.input_file(mesh, "body.json");
+    let info: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).with_context(|| path.display().to_string())?)
+            .with_context(|| path.display().to_string())?;
+    let resolve = |key: &str| -> Option<PathBuf> {
+        let p = info[key].as_str()?;
+        Some(if info["in_dataset"].as_bool() == Some(true) {
+            ctx.root.join(p)
+        } else {
+            PathBuf::from(p)
+        })
+    };
+    let obj = resolve("obj").with_context(|| format!("{}: no `obj`", path.display()))?;
+    Ok((obj, resolve("segmentation")))
+}
+
+/// The edge labels a garment is attached by while it settles (GarmentCodeData's).
+pub const ATTACHMENT_LABELS: [&str; 4] = [
+    "lower_interface",
+    "left_collar",
+    "right_collar",
+    "strapless_top",
+];
+
+/// The half-space a labelled edge is held in until the attachments are released (cm, the body's
+/// frame): `point` on its plane, `normal` towards the allowed side, `kd` its damping.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttachmentPlane {
+    pub point: [f32; 3],
+    pub normal: [f32; 3],
+    pub kd: f32,
+}
+
+/// GarmentCodeData's attachment of `label` on a body with measurements `m` (cm) whose lowest
+/// point is at `floor_cm`: waistbands (`lower_interface`) above the waist line, strapless tops
+/// above the armscye depth, collars inside the neck width.
+pub fn attachment_plane(
+    label: &str,
+    m: &garmentgen_measure::BodyMeasurements,
+    floor_cm: f32,
+) -> AttachmentPlane {
+    let g = |k: &str| m.get(k).unwrap_or(0.0) as f32;
+    let top = floor_cm + g("height") - g("head_l");
+    match label {
+        "lower_interface" => AttachmentPlane {
+            point: [0.0, top - g("waist_line"), 0.0],
+            normal: [0.0, 1.0, 0.0],
+            kd: 10.0,
+        },
+        "right_collar" => AttachmentPlane {
+            point: [-(g("neck_w") - 2.0) / 2.0, 0.0, 0.0],
+            normal: [1.0, 0.0, 0.0],
+            kd: 0.0,
+        },
+        "left_collar" => AttachmentPlane {
+            point: [(g("neck_w") - 2.0) / 2.0, 0.0, 0.0],
+            normal: [-1.0, 0.0, 0.0],
+            kd: 0.0,
+        },
+        _ => AttachmentPlane {
+            point: [0.0, top - g("armscye_depth"), 0.0],
+            normal: [0.0, 1.0, 0.0],
+            kd: 0.0,
+        },
+    }
 }
 
 impl DrapesStage {
@@ -125,31 +190,17 @@ impl DrapesStage {
             })
             .collect();
         let verts = read_parquet(&ctx.input_file(input, "vertices.parquet"))?;
-        let labels = str_col(&verts, "labels")?;
-        let parts = str_col(&verts, "body_part")?;
-        let body_info: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(ctx.input_file(input, "body.json"))?)?;
-        let resolve = |key: &str| -> Option<PathBuf> {
-            let p = body_info[key].as_str()?;
-            Some(if body_info["in_dataset"].as_bool() == Some(true) {
-                ctx.root.join(p)
-            } else {
-                PathBuf::from(p)
-            })
-        };
-        let body_obj = resolve("obj").context("body.json without obj")?;
+        let labels = str_column(&verts, "labels")?;
+        let parts = str_column(&verts, "body_part")?;
+        let (body_obj, body_segmentation) = body_files(ctx, input)?;
         let body_mesh = read_obj_file(&body_obj)?;
         let m = garmentgen_measure::measure_body(&body_mesh)
             .with_context(|| format!("measuring the body {}", body_obj.display()))?;
-        let g = |k: &str| m.get(k).unwrap_or(0.0) as f32;
+        // the body's floor: heights in the measurements are from the lowest point
+        let floor_cm = body_mesh.bounds().0[1] as f32 * 100.0;
         let mut attachments = Vec::new();
         let mut used = Vec::new();
-        for label in [
-            "lower_interface",
-            "left_collar",
-            "right_collar",
-            "strapless_top",
-        ] {
+        for label in ATTACHMENT_LABELS {
             let ids: Vec<u32> = labels
                 .iter()
                 .enumerate()
@@ -162,27 +213,7 @@ impl DrapesStage {
             if ids.is_empty() {
                 continue;
             }
-            let (point, normal, kd) = match label {
-                "lower_interface" => (
-                    [0.0, g("height") - g("head_l") - g("waist_line"), 0.0],
-                    [0.0, 1.0, 0.0],
-                    10.0,
-                ),
-                "right_collar" => ([-(g("neck_w") - 2.0) / 2.0, 0.0, 0.0], [1.0, 0.0, 0.0], 0.0),
-                "left_collar" => ([(g("neck_w") - 2.0) / 2.0, 0.0, 0.0], [-1.0, 0.0, 0.0], 0.0),
-                _ => (
-                    [0.0, g("height") - g("head_l") - g("armscye_depth"), 0.0],
-                    [0.0, 1.0, 0.0],
-                    0.0,
-                ),
-            };
-            // the body's floor: heights in the measurements are from the lowest point
-            let floor = body_mesh.bounds().0[1] as f32 * 100.0;
-            let point = [
-                point[0],
-                point[1] + if normal[1] != 0.0 { floor } else { 0.0 },
-                point[2],
-            ];
+            let AttachmentPlane { point, normal, kd } = attachment_plane(label, &m, floor_cm);
             attachments.push(Attachment {
                 label: label.into(),
                 vertices: ids,
@@ -203,10 +234,7 @@ impl DrapesStage {
             .iter()
             .map(|p| p.map(|c| c as f32 * 100.0))
             .collect();
-        let seg_text = match resolve("segmentation")
-            .as_deref()
-            .map(std::fs::read_to_string)
-        {
+        let seg_text = match body_segmentation.as_deref().map(std::fs::read_to_string) {
             Some(Ok(t)) => Some(t),
             _ => None,
         };
