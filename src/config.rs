@@ -69,6 +69,8 @@ pub struct StagesConfig {
     pub meshes: garmentgen_stage_meshes::MeshesParams,
     #[serde(default)]
     pub drapes: garmentgen_stage_drapes::DrapesParams,
+    #[serde(default)]
+    pub qc: garmentgen_stage_qc::QcParams,
 }
 
 /// A loaded configuration and where it came from.

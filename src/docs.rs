@@ -28,8 +28,16 @@ pub fn columns_markdown(p: &Pipeline) -> String {
     for name in p.stage_names() {
         let st = p.stage(name).expect("known");
         let t = st.table();
-        s += &format!("### `{name}/` (stage `{name}`)\n\nPer sample, in `{name}/<sample_id>/`:\n\n| file | content |\n|---|---|\n");
-        for f in st.files() {
+        s += &format!("### `{name}/` (stage `{name}`)\n\n");
+        let files = st.files();
+        if files.is_empty() {
+            s += "No files per sample: the table is the stage's output.\n";
+        } else {
+            s += &format!(
+                "Per sample, in `{name}/<sample_id>/`:\n\n| file | content |\n|---|---|\n"
+            );
+        }
+        for f in files {
             s += &format!("| `{}` | {} |\n", f.name, f.doc);
         }
         s += &format!(

@@ -9,6 +9,7 @@ use garmentgen_stage_drapes::DrapesStage;
 use garmentgen_stage_measurements::MeasurementsStage;
 use garmentgen_stage_meshes::MeshesStage;
 use garmentgen_stage_patterns::PatternsStage;
+use garmentgen_stage_qc::QcStage;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -25,12 +26,14 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         .with_context(|| cfg.source.clone())?;
     let drapes =
         DrapesStage::new(cfg.config.stages.drapes.clone()).with_context(|| cfg.source.clone())?;
+    let qc = QcStage::new(cfg.config.stages.qc.clone()).with_context(|| cfg.source.clone())?;
     Ok(vec![
         Arc::new(bodies),
         Arc::new(measurements),
         Arc::new(patterns),
         Arc::new(meshes),
         Arc::new(drapes),
+        Arc::new(qc),
     ])
 }
 

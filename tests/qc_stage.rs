@@ -1,0 +1,152 @@
+//! The qc stage end to end: a verdict for every garment, the finished and the failed, with the
+//! values behind it; thresholds from pipeline.toml.
+
+use garmentgen::config::load_config;
+use garmentgen::registry::build_pipeline;
+use garmentgen::runner::RunOptions;
+use garmentgen_core::table::read_parquet;
+use std::path::Path;
+use std::time::Duration;
+
+#[test]
+fn every_garment_gets_a_verdict_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");
+    let specs = dir.path().join("specs");
+    std::fs::create_dir(&specs).unwrap();
+    std::fs::copy(
+        shared.join("patterns/dress_pencil_specification.json"),
+        specs.join("dress_specification.json"),
+    )
+    .unwrap();
+    // a pattern whose stitch names an edge that does not exist: no box mesh
+    let mut broken: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(shared.join("patterns/dress_pencil_specification.json")).unwrap(),
+    )
+    .unwrap();
+    broken["pattern"]["stitches"][0][0]["edge"] = serde_json::json!(99);
+    std::fs::write(
+        specs.join("broken_specification.json"),
+        serde_json::to_vec(&broken).unwrap(),
+    )
+    .unwrap();
+    let write_config = |qc: &str| {
+        let text = format!(
+            "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
+             [stages.drapes]\nmax_frames = 30\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n[stages.qc]\n{qc}\n",
+            shared.join("bodies/mean_all.obj").display(),
+            shared.join("bodies/ggg_body_segmentation.json").display()
+        );
+        std::fs::write(dir.path().join("pipeline.toml"), text).unwrap();
+        build_pipeline(
+            &load_config(Some(&dir.path().join("pipeline.toml"))).unwrap(),
+            None,
+        )
+        .unwrap()
+    };
+    let opts = RunOptions {
+        targets: vec!["qc".into()],
+        dry_run: false,
+        retry_failed: false,
+        jobs: 2,
+        sample_timeout: Duration::from_secs(300),
+        compact_every: 4,
+    };
+    let p = write_config("");
+    let s = p.run(&opts).unwrap();
+    let count = |stage: &str| {
+        let x = s.iter().find(|x| x.stage == stage).unwrap();
+        (x.done, x.failed)
+    };
+    assert_eq!(count("meshes"), (1, 1));
+    assert_eq!(count("drapes"), (1, 0));
+    assert_eq!(count("qc"), (2, 0), "a verdict for the failed box mesh too");
+
+    let read = || {
+        let df = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+        assert_eq!(df.height(), 2);
+        let ids = df.column("sample_id").unwrap().str().unwrap().clone();
+        let row = |id: &str| (0..df.height()).find(|&i| ids.get(i) == Some(id)).unwrap();
+        (df.clone(), row("dress"), row("broken"))
+    };
+    let (df, dress, broken) = read();
+    let st = |c: &str, i: usize| {
+        df.column(c)
+            .unwrap()
+            .str()
+            .unwrap()
+            .get(i)
+            .map(str::to_string)
+    };
+    let b = |c: &str, i: usize| df.column(c).unwrap().bool().unwrap().get(i).unwrap();
+    let f = |c: &str, i: usize| df.column(c).unwrap().f64().unwrap().get(i);
+    let int = |c: &str, i: usize| df.column(c).unwrap().i64().unwrap().get(i);
+    // the box mesh that could not be made: rejected, with the meshing error
+    assert!(!b("accepted", broken));
+    assert_eq!(st("reason", broken).as_deref(), Some("mesh_generation"));
+    assert!(
+        st("detail", broken).unwrap().contains("edge"),
+        "{:?}",
+        st("detail", broken)
+    );
+    assert_eq!(st("drape_status", broken), None);
+    // 30 frames: the dress is still falling, so not static; its values are the drape's
+    assert!(!b("accepted", dress));
+    assert_eq!(st("reason", dress).as_deref(), Some("static_equilibrium"));
+    assert_eq!(st("drape_status", dress).as_deref(), Some("not_static"));
+    assert_eq!(int("frames", dress), Some(30));
+    let drapes = read_parquet(&p.root.join("drapes/drapes.parquet")).unwrap();
+    for c in ["body_intersections", "self_intersections"] {
+        assert_eq!(
+            int(c, dress),
+            drapes.column(c).unwrap().i64().unwrap().get(0)
+        );
+    }
+    assert_eq!(int("non_finite_vertices", dress), Some(0));
+    // this dress's waist seam starts 25 cm below the waist level and is pulled up by its
+    // attachment: no slide
+    assert_eq!(st("slide_label", dress).as_deref(), Some("lower_interface"));
+    let slide = f("slide_cm", dress).unwrap();
+    assert!(slide < 1.0, "slide {slide} cm");
+
+    // thresholds come from pipeline.toml: without the static check the dress passes (when its
+    // intersections are under the limits), and only qc runs again
+    let p = write_config(
+        "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000",
+    );
+    let s = p.run(&opts).unwrap();
+    let done = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap().done;
+    assert_eq!((done("drapes"), done("qc")), (0, 2));
+    let (df, dress, _) = read();
+    assert!(df
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .get(dress)
+        .unwrap());
+    assert_eq!(df.column("reason").unwrap().str().unwrap().get(dress), None);
+    // and a slide limit below the measured slide rejects it for that
+    let p = write_config(&format!(
+        "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000\nmax_slide_cm = {}",
+        slide - 0.5
+    ));
+    p.run(&opts).unwrap();
+    let (df, dress, _) = read();
+    assert_eq!(
+        df.column("reason").unwrap().str().unwrap().get(dress),
+        Some("slid_down")
+    );
+
+    // an unknown key is an error that names it
+    std::fs::write(
+        dir.path().join("pipeline.toml"),
+        "[dataset]\nsize = 0\nseed = 3\n[stages.qc]\nmax_slid_cm = 3\n",
+    )
+    .unwrap();
+    let e = format!(
+        "{:#}",
+        load_config(Some(&dir.path().join("pipeline.toml"))).unwrap_err()
+    );
+    assert!(e.contains("max_slid_cm"), "{e}");
+}
