@@ -32,6 +32,10 @@ enum Command {
         /// Rerun samples that failed before (they are otherwise kept as failed).
         #[arg(long)]
         retry_failed: bool,
+        /// Run only the named stages; upstream stages are read as they stand (finished and
+        /// failed samples), none of their samples runs. Not while another run writes them.
+        #[arg(long, requires = "stages")]
+        only: bool,
         /// Worker threads (default: runner.jobs of the configuration; 0 = one per core).
         #[arg(long, short)]
         jobs: Option<usize>,
@@ -311,11 +315,13 @@ fn real_main() -> anyhow::Result<()> {
             stages,
             dry_run,
             retry_failed,
+            only,
             jobs,
         } => {
             let t0 = Instant::now();
             let opts = RunOptions {
                 targets: stages,
+                only,
                 dry_run,
                 retry_failed,
                 jobs: jobs.unwrap_or(cfg.config.runner.jobs),

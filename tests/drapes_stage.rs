@@ -40,6 +40,7 @@ fn drape_shirt(backend: &str) {
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
         targets: vec!["drapes".into()],
+        only: false,
         dry_run: false,
         retry_failed: false,
         jobs: 1,

@@ -12,6 +12,7 @@ use std::time::Duration;
 fn opts() -> RunOptions {
     RunOptions {
         targets: vec!["measurements".into()],
+        only: false,
         dry_run: false,
         retry_failed: false,
         jobs: 2,

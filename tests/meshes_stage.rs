@@ -38,6 +38,7 @@ fn sample_patterns_become_labelled_box_meshes() {
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
         targets: vec!["meshes".into()],
+        only: false,
         dry_run: false,
         retry_failed: false,
         jobs: 2,

@@ -17,6 +17,7 @@ fn run(dir: &std::path::Path, size: usize, target: &str) -> std::path::PathBuf {
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
         targets: vec![target.into()],
+        only: false,
         dry_run: false,
         retry_failed: false,
         jobs: 2,

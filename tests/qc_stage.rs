@@ -46,6 +46,7 @@ fn every_garment_gets_a_verdict_with_its_reason() {
     };
     let opts = RunOptions {
         targets: vec!["qc".into()],
+        only: false,
         dry_run: false,
         retry_failed: false,
         jobs: 2,

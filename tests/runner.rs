@@ -27,6 +27,7 @@ fn config(dir: &Path, size: usize, extra: &str) -> LoadedConfig {
 fn opts() -> RunOptions {
     RunOptions {
         targets: vec!["counts".into()],
+        only: false,
         dry_run: false,
         retry_failed: false,
         jobs: 2,
@@ -385,6 +386,14 @@ fn a_stage_that_reads_failures_sees_them_and_follows_their_retry() {
         targets: vec!["verdicts".into()],
         ..opts()
     };
+    // --only runs nothing upstream: with nothing finished there, nothing to judge
+    let only = RunOptions {
+        only: true,
+        ..o.clone()
+    };
+    let s = p.run(&only).unwrap();
+    assert_eq!((get(&s, "bodies").done, get(&s, "counts").done), (0, 0));
+    assert_eq!(get(&s, "verdicts").planned, 0);
     let s = p.run(&o).unwrap();
     assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (3, 1));
     assert_eq!(get(&s, "verdicts").done, 4, "a verdict for the failure too");
@@ -424,6 +433,12 @@ fn a_stage_that_reads_failures_sees_them_and_follows_their_retry() {
     // nothing changed: nothing runs
     let s = p.run(&o).unwrap();
     assert_eq!(get(&s, "verdicts").done, 0);
+    // --only on what stands upstream: the same verdicts, failures included
+    p.clean(&["verdicts".into()]).unwrap();
+    let s = p.run(&only).unwrap();
+    assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (0, 1));
+    assert_eq!(get(&s, "verdicts").done, 4);
+    assert_eq!(verdicts(&p), v);
     // the failure retried and finished: exactly its verdict runs again
     let p = with(counts(0));
     let s = p

@@ -64,6 +64,9 @@ impl Decision {
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub targets: Vec<String>,
+    /// Run only the targets: upstream stages are read as their ledgers stand (what finished,
+    /// what failed), nothing upstream runs.
+    pub only: bool,
     pub dry_run: bool,
     pub retry_failed: bool,
     pub jobs: usize,
@@ -153,6 +156,25 @@ fn failures_of(planned: &[PlannedSample], ledger: &Ledger) -> FailedSamples {
             })
         })
         .collect()
+}
+
+/// What downstream samples may read of a stage: the rows of its available samples and the
+/// reasons of its failures.
+fn stage_records(
+    available: &BTreeMap<String, String>,
+    failed: &FailedSamples,
+    ledger: &Ledger,
+) -> BTreeMap<String, InputRecord> {
+    let mut out: BTreeMap<String, InputRecord> = failed
+        .iter()
+        .map(|(id, (_, reason))| (id.clone(), InputRecord::Failed(reason.clone())))
+        .collect();
+    for id in available.keys() {
+        if let Some(e) = ledger.entries.get(id) {
+            out.insert(id.clone(), InputRecord::Ok(e.row.clone()));
+        }
+    }
+    out
 }
 
 struct PlannedSample {
@@ -409,6 +431,27 @@ impl Pipeline {
                 summaries.push(summary);
                 continue;
             }
+            if opts.only && !opts.targets.iter().any(|t| t == name) {
+                // read as it stands: finished and verified, or failed
+                let avail: BTreeMap<String, String> = planned
+                    .iter()
+                    .filter(|s| s.decision == Decision::UpToDate)
+                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+                    .collect();
+                let stage_failed = failures_of(&planned, &ledger);
+                records.insert(
+                    name.into(),
+                    Arc::new(stage_records(&avail, &stage_failed, &ledger)),
+                );
+                summary.skipped = avail.len();
+                summary.failed = stage_failed.len();
+                summary.waiting = planned.len() - avail.len() - stage_failed.len();
+                failed.insert(name.into(), stage_failed);
+                available.insert(name.into(), avail);
+                summary.wall = t0.elapsed();
+                summaries.push(summary);
+                continue;
+            }
             let mut jobs = Vec::new();
             for s in &planned {
                 match s.decision {
@@ -521,14 +564,10 @@ impl Pipeline {
             self.write_table(stage.as_ref(), &planned, &ledger)?;
             ledger.compact(&pending)?;
             let stage_failed = failures_of(&planned, &ledger);
-            let mut stage_records: BTreeMap<String, InputRecord> = stage_failed
-                .iter()
-                .map(|(id, (_, reason))| (id.clone(), InputRecord::Failed(reason.clone())))
-                .collect();
-            for id in avail.keys() {
-                stage_records.insert(id.clone(), InputRecord::Ok(ledger.entries[id].row.clone()));
-            }
-            records.insert(name.into(), Arc::new(stage_records));
+            records.insert(
+                name.into(),
+                Arc::new(stage_records(&avail, &stage_failed, &ledger)),
+            );
             failed.insert(name.into(), stage_failed);
             available.insert(name.into(), avail);
             summary.wall = t0.elapsed();
