@@ -8,3 +8,4 @@ pub mod config;
 pub mod docs;
 pub mod registry;
 pub mod runner;
+pub mod stats;

@@ -48,6 +48,9 @@ enum Command {
     DefaultConfig,
     /// Print the dataset's files and columns as Markdown.
     Docs,
+    /// Print statistics of the dataset: samples and failures per stage, garment types and
+    /// materials, drape times and frames, qc verdicts and reasons, body measurements.
+    Stats,
     /// Print a stage's table (all rows; columns as they fit).
     Show {
         stage: String,
@@ -378,6 +381,10 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Docs => print!("{}", garmentgen::docs::columns_markdown(&pipeline)),
+        Command::Stats => print!(
+            "{}",
+            garmentgen::stats::format_stats(&garmentgen::stats::dataset_stats(&pipeline)?)
+        ),
         Command::Show { stage, columns } => {
             let st = pipeline
                 .stages()

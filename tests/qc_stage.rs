@@ -110,6 +110,72 @@ fn every_garment_gets_a_verdict_with_its_reason() {
     let slide = f("slide_cm", dress).unwrap();
     assert!(slide < 1.0, "slide {slide} cm");
 
+    // the stats say the same as the files
+    let tables = garmentgen::stats::dataset_stats(&p).unwrap();
+    let table = |title: &str| {
+        tables
+            .iter()
+            .find(|t| t.title.starts_with(title))
+            .unwrap_or_else(|| panic!("no table {title}"))
+            .df
+            .clone()
+    };
+    let stages = table("samples per stage");
+    let stage_row = |name: &str| {
+        let names = stages.column("stage").unwrap().str().unwrap().clone();
+        let i = (0..stages.height())
+            .find(|&i| names.get(i) == Some(name))
+            .unwrap();
+        let n = |c: &str| stages.column(c).unwrap().u64().unwrap().get(i).unwrap();
+        (n("ok"), n("failed"))
+    };
+    assert_eq!(stage_row("meshes"), (1, 1));
+    assert_eq!(stage_row("drapes"), (1, 0));
+    assert_eq!(stage_row("qc"), (2, 0));
+    let accepted = table("qc: accepted");
+    assert_eq!(accepted.height(), 2, "the sources' garments and all");
+    let n = |c: &str| accepted.column(c).unwrap().u64().unwrap().get(1).unwrap();
+    let recount = df
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .sum()
+        .unwrap_or(0) as u64;
+    assert_eq!((n("garments"), n("accepted")), (2, recount));
+    let reasons = table("qc: rejections by reason");
+    let r = reasons.column("reason").unwrap().str().unwrap().clone();
+    let c = reasons.column("count").unwrap().u64().unwrap().clone();
+    let got: Vec<(String, u64)> = (0..reasons.height())
+        .map(|i| (r.get(i).unwrap().to_string(), c.get(i).unwrap()))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("mesh_generation".to_string(), 1),
+            ("static_equilibrium".to_string(), 1)
+        ]
+    );
+    let times = table("drape wall time");
+    let t = times
+        .column("time_s_mean")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .get(0)
+        .unwrap();
+    assert_eq!(
+        t,
+        drapes
+            .column("time_s")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .get(0)
+            .unwrap()
+    );
+    assert!(garmentgen::stats::format_stats(&tables).contains("static_equilibrium"));
+
     // thresholds come from pipeline.toml: without the static check the dress passes (when its
     // intersections are under the limits), and only qc runs again
     let p = write_config(

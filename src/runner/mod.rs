@@ -60,6 +60,9 @@ impl Decision {
     }
 }
 
+/// How often a running stage rewrites its table with the samples finished so far.
+const TABLE_EVERY: Duration = Duration::from_secs(60);
+
 /// Options of `run`.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
@@ -473,6 +476,7 @@ impl Pipeline {
             };
             let mut bar = progress::StageProgress::new(name, jobs.len(), summary.skipped);
             let mut compact_due = false;
+            let mut table_written = Instant::now();
             let inputs: InputRecords = stage
                 .inputs()
                 .iter()
@@ -529,6 +533,11 @@ impl Pipeline {
                             if compact_due {
                                 ledger.compact(&BTreeMap::new())?;
                                 compact_due = false;
+                            }
+                            // a long stage shows its table as it goes, not only at its end
+                            if table_written.elapsed() >= TABLE_EVERY {
+                                self.write_table(stage.as_ref(), &planned, &ledger)?;
+                                table_written = Instant::now();
                             }
                         }
                     }

@@ -1,0 +1,312 @@
+//! `garmentgen stats`: polars queries over the stage tables and ledgers of a dataset, as tables.
+//!
+//! Every table is computed from the files on disk (stage tables, ledgers), so it says what a
+//! reader of the dataset would find. A stage that has not run yet contributes nothing.
+//!
+//! The group aggregations are polars' eager ones, which polars marks deprecated in favour of its
+//! lazy engine: the lazy engine is a build of its own (polars-lazy, -plan, -expr, -stream) that
+//! nothing else here needs, for tables of at most a few hundred thousand rows.
+#![allow(deprecated)]
+
+use crate::runner::{Decision, Pipeline};
+use anyhow::Context;
+use garmentgen_core::table::{read_parquet, str_column};
+use polars::prelude::*;
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+/// One table of the report.
+pub struct StatsTable {
+    pub title: String,
+    pub df: DataFrame,
+}
+
+/// Measurements summarised by `stats` (cm, GarmentCode's keys).
+pub const SUMMARISED_MEASUREMENTS: [&str; 8] = [
+    "height",
+    "bust",
+    "underbust",
+    "waist",
+    "hips",
+    "arm_length",
+    "shoulder_w",
+    "leg_circ",
+];
+
+fn read_if_present(path: &Path) -> anyhow::Result<Option<DataFrame>> {
+    if !path.exists() {
+        return Ok(None);
+    }
+    Ok(Some(
+        read_parquet(path).with_context(|| path.display().to_string())?,
+    ))
+}
+
+/// The garment type of a garment id: its design's, for the designs of the patterns stage
+/// (`<design>_mean`, `<design>_random`), else `source` (GarmentCode patterns from a folder).
+fn garment_types(ids: &[Option<String>], designs: &HashMap<String, String>) -> Vec<String> {
+    ids.iter()
+        .map(|id| {
+            let id = id.as_deref().unwrap_or_default();
+            id.rsplit_once('_')
+                .and_then(|(design, _)| designs.get(design))
+                .cloned()
+                .unwrap_or_else(|| "source".into())
+        })
+        .collect()
+}
+
+/// A failure message with its particulars (numbers, paths, quoted names) taken out, so that
+/// failures of one kind count together.
+pub fn failure_kind(reason: &str) -> String {
+    let last = reason.rsplit(": ").next().unwrap_or(reason);
+    let mut out = String::new();
+    let mut in_quote = false;
+    for c in last.chars() {
+        match c {
+            '"' => {
+                in_quote = !in_quote;
+                if in_quote {
+                    out.push_str("\"…\"");
+                }
+            }
+            _ if in_quote => {}
+            '0'..='9' => {
+                if !out.ends_with('#') {
+                    out.push('#');
+                }
+            }
+            '.' if out.ends_with('#') => {}
+            _ => out.push(c),
+        }
+    }
+    out.trim().to_string()
+}
+
+/// Counts per group of `keys`, sorted, with the share of all rows.
+fn counts(df: &DataFrame, keys: &[&str]) -> PolarsResult<DataFrame> {
+    let n = df.height().max(1) as f64;
+    let mut ones = df.select(keys.iter().copied())?;
+    ones.with_column(Column::new("count".into(), vec![1u64; df.height()]))?;
+    let mut out = ones
+        .group_by(keys.iter().copied())?
+        .select(["count"])
+        .sum()?;
+    out.rename("count_sum", "count".into())?;
+    let share: Float64Chunked = out
+        .column("count")?
+        .cast(&DataType::Float64)?
+        .f64()?
+        .apply_values(|c| 100.0 * c / n);
+    out.with_column(
+        share
+            .into_series()
+            .with_name("percent".into())
+            .into_column(),
+    )?;
+    out.sort(keys.iter().copied(), SortMultipleOptions::default())
+}
+
+/// The report: a list of titled tables.
+pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
+    let mut out = Vec::new();
+    // per stage: what the ledgers say (as `status` does)
+    let status = p.status()?;
+    let mut stage_names = Vec::new();
+    let mut up_to_date = Vec::new();
+    let mut failed = Vec::new();
+    let mut pending = Vec::new();
+    let mut fail_stage = Vec::new();
+    let mut fail_kind = Vec::new();
+    for s in &status {
+        let n = |d: &Decision| s.by_decision.get(d).map_or(0, Vec::len) as u64;
+        let total: u64 = s.by_decision.values().map(|v| v.len() as u64).sum();
+        stage_names.push(s.stage.clone());
+        up_to_date.push(n(&Decision::UpToDate));
+        failed.push(n(&Decision::KeptFailure));
+        pending.push(total - n(&Decision::UpToDate) - n(&Decision::KeptFailure));
+        for (_, reason) in &s.failures {
+            fail_stage.push(s.stage.clone());
+            fail_kind.push(failure_kind(reason));
+        }
+    }
+    let ok_rate: Vec<f64> = up_to_date
+        .iter()
+        .zip(&failed)
+        .map(|(&o, &f)| {
+            if o + f == 0 {
+                f64::NAN
+            } else {
+                100.0 * o as f64 / (o + f) as f64
+            }
+        })
+        .collect();
+    out.push(StatsTable {
+        title: "samples per stage (ok among finished)".into(),
+        df: df!(
+            "stage" => stage_names,
+            "ok" => up_to_date,
+            "failed" => failed,
+            "pending" => pending,
+            "ok_percent" => ok_rate,
+        )?,
+    });
+    if !fail_stage.is_empty() {
+        let df = df!("stage" => fail_stage, "failure" => fail_kind)?;
+        out.push(StatsTable {
+            title: "failures per stage, by kind".into(),
+            df: counts(&df, &["stage", "failure"])?,
+        });
+    }
+
+    let root = &p.root;
+    let designs = read_if_present(&root.join("patterns/designs.parquet"))?;
+    let mut design_type = HashMap::new();
+    if let Some(d) = &designs {
+        let ids = str_column(d, "sample_id")?;
+        let types = str_column(d, "garment_type")?;
+        for (i, t) in ids.into_iter().zip(types) {
+            if let (Some(i), Some(t)) = (i, t) {
+                design_type.insert(i, t);
+            }
+        }
+        out.push(StatsTable {
+            title: "designs by garment type".into(),
+            df: counts(d, &["garment_type"])?,
+        });
+    }
+
+    if let Some(mut drapes) = read_if_present(&root.join("drapes/drapes.parquet"))? {
+        let types = garment_types(&str_column(&drapes, "sample_id")?, &design_type);
+        drapes.with_column(Column::new("garment_type".into(), types))?;
+        out.push(StatsTable {
+            title: "drapes by garment type and material".into(),
+            df: counts(&drapes, &["garment_type", "material"])?,
+        });
+        // stable groups: the three aggregations list the types in one order
+        let by = drapes.group_by_stable(["garment_type"])?;
+        let agg = by.select(["time_s", "frames"]);
+        let (mean, median) = (agg.mean()?, agg.median()?);
+        let p95 = agg.quantile(0.95, QuantileMethod::Linear)?;
+        let col = |df: &DataFrame, i: usize, name: &str| -> PolarsResult<Column> {
+            let mut c = df.columns()[i].clone();
+            c.rename(name.into());
+            c.cast(&DataType::Float64)
+        };
+        let df = DataFrame::new_infer_height(vec![
+            mean.column("garment_type")?.clone(),
+            col(&mean, 1, "time_s_mean")?,
+            col(&median, 1, "time_s_median")?,
+            col(&p95, 1, "time_s_p95")?,
+            col(&mean, 2, "frames_mean")?,
+            col(&median, 2, "frames_median")?,
+            col(&p95, 2, "frames_p95")?,
+        ])?
+        .sort(["garment_type"], SortMultipleOptions::default())?;
+        out.push(StatsTable {
+            title: "drape wall time (s) and frames by garment type".into(),
+            df,
+        });
+    }
+
+    if let Some(mut qc) = read_if_present(&root.join("qc/qc.parquet"))? {
+        let types = garment_types(&str_column(&qc, "sample_id")?, &design_type);
+        qc.with_column(Column::new("garment_type".into(), types))?;
+        let accepted = qc.column("accepted")?.bool()?.clone();
+        let types = str_column(&qc, "garment_type")?;
+        let mut per: BTreeMap<String, (u64, u64)> = BTreeMap::new();
+        for (i, t) in types.iter().enumerate() {
+            let a = accepted.get(i);
+            let e = per.entry(t.clone().unwrap_or_default()).or_default();
+            e.0 += 1;
+            e.1 += u64::from(a == Some(true));
+        }
+        let all = per.values().fold((0, 0), |s, v| (s.0 + v.0, s.1 + v.1));
+        per.insert("all".into(), all);
+        let (names, vals): (Vec<String>, Vec<(u64, u64)>) = per.into_iter().unzip();
+        out.push(StatsTable {
+            title: "qc: accepted garments by garment type".into(),
+            df: df!(
+                "garment_type" => names,
+                "garments" => vals.iter().map(|v| v.0).collect::<Vec<_>>(),
+                "accepted" => vals.iter().map(|v| v.1).collect::<Vec<_>>(),
+                "accepted_percent" => vals.iter().map(|v| 100.0 * v.1 as f64 / v.0.max(1) as f64).collect::<Vec<_>>(),
+            )?,
+        });
+        let accepted = qc.column("accepted")?.bool()?.clone();
+        let rejected = qc.filter(&!&accepted)?;
+        if rejected.height() > 0 {
+            out.push(StatsTable {
+                title: "qc: rejections by reason (the first failed check)".into(),
+                df: counts(&rejected, &["reason"])?,
+            });
+            out.push(StatsTable {
+                title: "qc: rejections by garment type and reason".into(),
+                df: counts(&rejected, &["garment_type", "reason"])?,
+            });
+        }
+    }
+
+    if let Some(m) = read_if_present(&root.join("measurements/measurements.parquet"))? {
+        let mut keys = Vec::new();
+        let mut cols: [Vec<f64>; 5] = Default::default();
+        for k in SUMMARISED_MEASUREMENTS {
+            let Ok(c) = m.column(k) else { continue };
+            let s = c.as_materialized_series();
+            keys.push(k);
+            cols[0].push(s.min::<f64>()?.unwrap_or(f64::NAN));
+            cols[1].push(s.mean().unwrap_or(f64::NAN));
+            cols[2].push(s.std(1).unwrap_or(f64::NAN));
+            cols[3].push(s.median().unwrap_or(f64::NAN));
+            cols[4].push(s.max::<f64>()?.unwrap_or(f64::NAN));
+        }
+        let [min, mean, std, median, max] = cols;
+        out.push(StatsTable {
+            title: format!("body measurements (cm) over {} bodies", m.height()),
+            df: df!(
+                "measurement" => keys,
+                "min" => min,
+                "mean" => mean,
+                "std" => std,
+                "median" => median,
+                "max" => max,
+            )?,
+        });
+    }
+    Ok(out)
+}
+
+/// The report as text: each table under its title.
+pub fn format_stats(tables: &[StatsTable]) -> String {
+    std::env::set_var("POLARS_FMT_MAX_ROWS", "200");
+    std::env::set_var("POLARS_FMT_MAX_COLS", "20");
+    std::env::set_var("POLARS_FMT_TABLE_HIDE_DATAFRAME_SHAPE_INFORMATION", "1");
+    std::env::set_var("POLARS_FMT_TABLE_HIDE_COLUMN_DATA_TYPES", "1");
+    std::env::set_var("POLARS_FMT_STR_LEN", "90");
+    let mut s = String::new();
+    for t in tables {
+        s += &format!("{}\n{}\n\n", t.title, t.df);
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::failure_kind;
+
+    #[test]
+    fn failure_kinds_drop_the_particulars() {
+        assert_eq!(
+            failure_kind("time limit passed (400.1 s > runner.sample_timeout_s = 400.0 s)"),
+            "time limit passed (# s > runner.sample_timeout_s = # s)"
+        );
+        assert_eq!(
+            failure_kind("patterns/design_00032/specification_random.json: panel \"right_ftorso\", edge 7: stitch 5 joins the start and the end of this edge into one point"),
+            "stitch # joins the start and the end of this edge into one point"
+        );
+        assert_eq!(
+            failure_kind("x.json: panel \"right_ftorso\": the outline crosses itself near sample 101 ([-10.05, 83.2])"),
+            "the outline crosses itself near sample # ([-#, #])"
+        );
+    }
+}
