@@ -50,7 +50,11 @@ enum Command {
     Docs,
     /// Print statistics of the dataset: samples and failures per stage, garment types and
     /// materials, drape times and frames, qc verdicts and reasons, body measurements.
-    Stats,
+    Stats {
+        /// Also write PNG bar charts and histograms into this folder.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
     /// Print a stage's table (all rows; columns as they fit).
     Show {
         stage: String,
@@ -381,10 +385,15 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Docs => print!("{}", garmentgen::docs::columns_markdown(&pipeline)),
-        Command::Stats => print!(
-            "{}",
-            garmentgen::stats::format_stats(&garmentgen::stats::dataset_stats(&pipeline)?)
-        ),
+        Command::Stats { plot } => {
+            let tables = garmentgen::stats::dataset_stats(&pipeline)?;
+            print!("{}", garmentgen::stats::format_stats(&tables));
+            if let Some(dir) = plot {
+                for f in garmentgen::stats::write_plots(&pipeline, &tables, &dir)? {
+                    println!("wrote {}", f.display());
+                }
+            }
+        }
         Command::Show { stage, columns } => {
             let st = pipeline
                 .stages()

@@ -10,7 +10,10 @@
 
 use crate::runner::{Decision, Pipeline};
 use anyhow::Context;
+use garmentgen_core::artifact::write_atomic;
 use garmentgen_core::table::{read_parquet, str_column};
+use garmentgen_render::chart::{bar_chart, histogram, Bar};
+use garmentgen_render::png_bytes;
 use polars::prelude::*;
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
@@ -288,6 +291,105 @@ pub fn format_stats(tables: &[StatsTable]) -> String {
         s += &format!("{}\n{}\n\n", t.title, t.df);
     }
     s
+}
+
+/// Bars from two columns of a table (labels, values).
+fn bars_of(df: &DataFrame, label: &str, value: &str) -> anyhow::Result<Vec<Bar>> {
+    let labels = str_column(df, label)?;
+    let values = df.column(value)?.cast(&DataType::Float64)?;
+    let values = values.f64()?;
+    Ok(labels
+        .into_iter()
+        .enumerate()
+        .map(|(i, l)| Bar {
+            label: l.unwrap_or_else(|| "null".into()),
+            value: values.get(i).unwrap_or(f64::NAN),
+        })
+        .collect())
+}
+
+fn float_column(df: &DataFrame, name: &str) -> anyhow::Result<Vec<f64>> {
+    let c = df.column(name)?.cast(&DataType::Float64)?;
+    let c = c.f64()?;
+    Ok((0..c.len()).map(|i| c.get(i).unwrap_or(f64::NAN)).collect())
+}
+
+/// `stats --plot DIR`: PNG bar charts of the report's counts and histograms of drape times,
+/// frames and body measurements. Returns the files written.
+pub fn write_plots(
+    p: &Pipeline,
+    tables: &[StatsTable],
+    dir: &Path,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    let mut written = Vec::new();
+    let mut save = |name: &str, (w, h, rgb): (usize, usize, Vec<u8>)| -> anyhow::Result<()> {
+        let path = dir.join(name);
+        let bytes = png_bytes(w, h, &rgb).map_err(anyhow::Error::msg)?;
+        write_atomic(&path, &bytes).with_context(|| path.display().to_string())?;
+        written.push(path);
+        Ok(())
+    };
+    let table = |prefix: &str| tables.iter().find(|t| t.title.starts_with(prefix));
+    let charts = [
+        (
+            "samples per stage",
+            "stage",
+            "ok_percent",
+            "stages_ok_percent.png",
+            "samples ok (% of finished) per stage",
+        ),
+        (
+            "designs by garment type",
+            "garment_type",
+            "count",
+            "designs_by_type.png",
+            "designs by garment type",
+        ),
+        (
+            "qc: accepted",
+            "garment_type",
+            "accepted_percent",
+            "qc_accepted_percent.png",
+            "qc: accepted (%) by garment type",
+        ),
+        (
+            "qc: rejections by reason",
+            "reason",
+            "count",
+            "qc_rejections.png",
+            "qc: rejections by reason",
+        ),
+    ];
+    for (prefix, label, value, file, title) in charts {
+        if let Some(t) = table(prefix) {
+            save(file, bar_chart(title, &bars_of(&t.df, label, value)?, 900))?;
+        }
+    }
+    if let Some(d) = read_if_present(&p.root.join("drapes/drapes.parquet"))? {
+        let t = float_column(&d, "time_s")?;
+        save(
+            "drape_time_s.png",
+            histogram("drape wall time", &t, 20, "s", 900, 360),
+        )?;
+        let f = float_column(&d, "frames")?;
+        save(
+            "drape_frames.png",
+            histogram("drape frames", &f, 20, "frames", 900, 360),
+        )?;
+    }
+    if let Some(m) = read_if_present(&p.root.join("measurements/measurements.parquet"))? {
+        for k in SUMMARISED_MEASUREMENTS {
+            if m.column(k).is_ok() {
+                let v = float_column(&m, k)?;
+                save(
+                    &format!("measurement_{k}.png"),
+                    histogram(k, &v, 20, "cm", 900, 360),
+                )?;
+            }
+        }
+    }
+    Ok(written)
 }
 
 #[cfg(test)]

@@ -175,6 +175,18 @@ fn every_garment_gets_a_verdict_with_its_reason() {
             .unwrap()
     );
     assert!(garmentgen::stats::format_stats(&tables).contains("static_equilibrium"));
+    let plots = dir.path().join("plots");
+    let files = garmentgen::stats::write_plots(&p, &tables, &plots).unwrap();
+    for name in [
+        "qc_rejections.png",
+        "qc_accepted_percent.png",
+        "drape_time_s.png",
+        "drape_frames.png",
+    ] {
+        let bytes = std::fs::read(plots.join(name)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{name}");
+        assert!(files.contains(&plots.join(name)));
+    }
 
     // thresholds come from pipeline.toml: without the static check the dress passes (when its
     // intersections are under the limits), and only qc runs again

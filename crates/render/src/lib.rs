@@ -1,5 +1,8 @@
 //! Orthographic software rendering (z-buffer, two-sided Lambert shading) of triangle meshes to
 //! an RGB image, for previews of drapes. Units are whatever the meshes share (cm for drapes).
+//! [`chart`]: bar charts and histograms with text, for dataset reports.
+
+pub mod chart;
 
 /// A mesh to draw, with its colour.
 pub struct Drawable<'a> {
