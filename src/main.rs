@@ -54,6 +54,9 @@ enum Command {
         /// Also write PNG bar charts and histograms into this folder.
         #[arg(long)]
         plot: Option<PathBuf>,
+        /// Also write one self-contained HTML page with the tables and charts.
+        #[arg(long)]
+        html: Option<PathBuf>,
     },
     /// Print a stage's table (all rows; columns as they fit).
     Show {
@@ -385,13 +388,19 @@ fn real_main() -> anyhow::Result<()> {
             }
         }
         Command::Docs => print!("{}", garmentgen::docs::columns_markdown(&pipeline)),
-        Command::Stats { plot } => {
+        Command::Stats { plot, html } => {
             let tables = garmentgen::stats::dataset_stats(&pipeline)?;
             print!("{}", garmentgen::stats::format_stats(&tables));
             if let Some(dir) = plot {
                 for f in garmentgen::stats::write_plots(&pipeline, &tables, &dir)? {
                     println!("wrote {}", f.display());
                 }
+            }
+            if let Some(file) = html {
+                let page = garmentgen::stats::html_report(&pipeline, &tables)?;
+                garmentgen_core::artifact::write_atomic(&file, page.as_bytes())
+                    .with_context(|| file.display().to_string())?;
+                println!("wrote {}", file.display());
             }
         }
         Command::Show { stage, columns } => {

@@ -314,20 +314,21 @@ fn float_column(df: &DataFrame, name: &str) -> anyhow::Result<Vec<f64>> {
     Ok((0..c.len()).map(|i| c.get(i).unwrap_or(f64::NAN)).collect())
 }
 
-/// `stats --plot DIR`: PNG bar charts of the report's counts and histograms of drape times,
-/// frames and body measurements. Returns the files written.
-pub fn write_plots(
-    p: &Pipeline,
-    tables: &[StatsTable],
-    dir: &Path,
-) -> anyhow::Result<Vec<std::path::PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
-    let mut written = Vec::new();
-    let mut save = |name: &str, (w, h, rgb): (usize, usize, Vec<u8>)| -> anyhow::Result<()> {
-        let path = dir.join(name);
-        let bytes = png_bytes(w, h, &rgb).map_err(anyhow::Error::msg)?;
-        write_atomic(&path, &bytes).with_context(|| path.display().to_string())?;
-        written.push(path);
+/// One chart of the report: its file name and PNG bytes.
+pub struct Plot {
+    pub file: String,
+    pub png: Vec<u8>,
+}
+
+/// The report's charts: bar charts of its counts and histograms of drape times, frames and
+/// body measurements.
+pub fn plots(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<Vec<Plot>> {
+    let mut out = Vec::new();
+    let mut add = |file: &str, (w, h, rgb): (usize, usize, Vec<u8>)| -> anyhow::Result<()> {
+        out.push(Plot {
+            file: file.to_string(),
+            png: png_bytes(w, h, &rgb).map_err(anyhow::Error::msg)?,
+        });
         Ok(())
     };
     let table = |prefix: &str| tables.iter().find(|t| t.title.starts_with(prefix));
@@ -363,17 +364,17 @@ pub fn write_plots(
     ];
     for (prefix, label, value, file, title) in charts {
         if let Some(t) = table(prefix) {
-            save(file, bar_chart(title, &bars_of(&t.df, label, value)?, 900))?;
+            add(file, bar_chart(title, &bars_of(&t.df, label, value)?, 900))?;
         }
     }
     if let Some(d) = read_if_present(&p.root.join("drapes/drapes.parquet"))? {
         let t = float_column(&d, "time_s")?;
-        save(
+        add(
             "drape_time_s.png",
             histogram("drape wall time", &t, 20, "s", 900, 360),
         )?;
         let f = float_column(&d, "frames")?;
-        save(
+        add(
             "drape_frames.png",
             histogram("drape frames", &f, 20, "frames", 900, 360),
         )?;
@@ -382,14 +383,95 @@ pub fn write_plots(
         for k in SUMMARISED_MEASUREMENTS {
             if m.column(k).is_ok() {
                 let v = float_column(&m, k)?;
-                save(
+                add(
                     &format!("measurement_{k}.png"),
                     histogram(k, &v, 20, "cm", 900, 360),
                 )?;
             }
         }
     }
+    Ok(out)
+}
+
+/// `stats --plot DIR`: writes the report's charts as PNG files. Returns the files written.
+pub fn write_plots(
+    p: &Pipeline,
+    tables: &[StatsTable],
+    dir: &Path,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    std::fs::create_dir_all(dir).with_context(|| dir.display().to_string())?;
+    let mut written = Vec::new();
+    for plot in plots(p, tables)? {
+        let path = dir.join(&plot.file);
+        write_atomic(&path, &plot.png).with_context(|| path.display().to_string())?;
+        written.push(path);
+    }
     Ok(written)
+}
+
+fn escape_html(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+fn html_table(df: &DataFrame) -> String {
+    let mut s = String::from("<table><tr>");
+    for name in df.get_column_names() {
+        s += &format!("<th>{}</th>", escape_html(name));
+    }
+    s += "</tr>";
+    for i in 0..df.height() {
+        s += "<tr>";
+        for c in df.columns() {
+            let v = match c.get(i) {
+                Ok(AnyValue::Null) | Err(_) => String::new(),
+                Ok(AnyValue::String(t)) => t.to_string(),
+                Ok(AnyValue::Float64(x)) => format!("{x:.2}"),
+                Ok(v) => v.to_string(),
+            };
+            s += &format!("<td>{}</td>", escape_html(&v));
+        }
+        s += "</tr>";
+    }
+    s + "</table>"
+}
+
+/// `stats --html FILE`: one self-contained page (the tables, and the charts embedded as PNG data
+/// URIs). When the page has loaded, its body carries `data-images-loaded`: how many of its images
+/// the browser decoded (a headless browser reads it in the tests).
+pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String> {
+    use base64::Engine;
+    let mut s = String::from(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>garmentgen dataset report</title><style>\n\
+         body{font-family:sans-serif;margin:2em;color:#222}table{border-collapse:collapse;margin:0.5em 0 1.5em}\n\
+         td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}th{background:#eee}\n\
+         td:first-child{text-align:left}img{max-width:100%;margin:0.5em 0}</style></head><body>\n",
+    );
+    s += &format!(
+        "<h1>garmentgen dataset report</h1><p>dataset: <code>{}</code></p>\n",
+        escape_html(&p.root.display().to_string())
+    );
+    for t in tables {
+        s += &format!(
+            "<h2>{}</h2>\n{}\n",
+            escape_html(&t.title),
+            html_table(&t.df)
+        );
+    }
+    s += "<h2>charts</h2>\n";
+    for plot in plots(p, tables)? {
+        let data = base64::engine::general_purpose::STANDARD.encode(&plot.png);
+        s += &format!(
+            "<div><img alt=\"{}\" src=\"data:image/png;base64,{data}\"></div>\n",
+            escape_html(&plot.file)
+        );
+    }
+    s += "<script>window.addEventListener('load',()=>{const i=[...document.images];\
+          document.body.setAttribute('data-images-loaded',i.filter(x=>x.complete&&x.naturalWidth>0).length);\
+          document.body.setAttribute('data-images',i.length);});</script>\n</body></html>\n";
+    Ok(s)
 }
 
 #[cfg(test)]

@@ -187,6 +187,13 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         assert_eq!(&bytes[1..4], b"PNG", "{name}");
         assert!(files.contains(&plots.join(name)));
     }
+    // the report page: self-contained, and every image decodes in a browser
+    let page = garmentgen::stats::html_report(&p, &tables).unwrap();
+    assert!(!page.contains("src=\"http") && !page.contains("src=\"file"));
+    let html = dir.path().join("report.html");
+    std::fs::write(&html, &page).unwrap();
+    let loaded = headless_images_loaded(&html);
+    assert_eq!(loaded, (files.len(), files.len()), "(decoded, images)");
 
     // thresholds come from pipeline.toml: without the static check the dress passes (when its
     // intersections are under the limits), and only qc runs again
@@ -228,4 +235,43 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         load_config(Some(&dir.path().join("pipeline.toml"))).unwrap_err()
     );
     assert!(e.contains("max_slid_cm"), "{e}");
+}
+
+/// Loads a page in headless Chromium and reads what its script recorded: how many images
+/// decoded, of how many.
+fn headless_images_loaded(page: &Path) -> (usize, usize) {
+    let browser = ["chromium", "chromium-browser", "google-chrome"]
+        .into_iter()
+        .find(|b| {
+            std::process::Command::new(b)
+                .arg("--version")
+                .output()
+                .is_ok_and(|o| o.status.success())
+        })
+        .expect("headless Chromium is needed (Debian: apt install chromium; .ci/run installs it)");
+    let out = std::process::Command::new(browser)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=5000",
+            "--dump-dom",
+        ])
+        .arg(format!("file://{}", page.display()))
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let attr = |name: &str| -> usize {
+        let key = format!("{name}=\"");
+        let at = dom
+            .find(&key)
+            .unwrap_or_else(|| panic!("no {name} in the page: {dom}"));
+        dom[at + key.len()..]
+            .split('"')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    (attr("data-images-loaded"), attr("data-images"))
 }
