@@ -92,6 +92,30 @@ pub fn short_number(v: f64) -> String {
     }
 }
 
+/// Where [`bar_chart`] starts its bars (pixels from the left) and how long it draws each.
+pub fn bar_layout(bars: &[Bar], width: usize) -> (i64, Vec<i64>) {
+    let label_chars = bars
+        .iter()
+        .map(|b| b.label.chars().count())
+        .max()
+        .unwrap_or(0);
+    let x0 = (label_chars * CHAR_W + 16).min(width / 2) as i64;
+    // room after the bar for its value
+    let span = (width as i64 - x0 - 7 * CHAR_W as i64).max(1) as f64;
+    let max = bars.iter().map(|b| b.value).fold(0.0f64, f64::max);
+    let lengths = bars
+        .iter()
+        .map(|b| {
+            if max > 0.0 && b.value > 0.0 {
+                (b.value / max * span).round() as i64
+            } else {
+                0
+            }
+        })
+        .collect();
+    (x0, lengths)
+}
+
 /// A horizontal bar chart: a title, one row per bar with its label on the left and its value
 /// after the bar. Returns (width, height, RGB).
 pub fn bar_chart(title: &str, bars: &[Bar], width: usize) -> (usize, usize, Vec<u8>) {
@@ -100,52 +124,14 @@ pub fn bar_chart(title: &str, bars: &[Bar], width: usize) -> (usize, usize, Vec<
     let height = top + bars.len().max(1) * row_h + 10;
     let mut c = Canvas::new(width, height);
     c.text(8, 6, title, INK);
-    let label_w = bars
-        .iter()
-        .map(|b| b.label.chars().count())
-        .max()
-        .unwrap_or(0)
-        * CHAR_W
-        + 16;
-    let value_w = 7 * CHAR_W;
-    let x0 = label_w.min(width / 2) as i64;
-    let span = (width as i64 - x0 - value_w as i64).max(1) as f64;
-    let max = bars.iter().map(|b| b.value).fold(0.0f64, f64::max);
-    for (i, b) in bars.iter().enumerate() {
+    let (x0, lengths) = bar_layout(bars, width);
+    for (i, (b, len)) in bars.iter().zip(lengths).enumerate() {
         let y = (top + i * row_h) as i64;
         c.text(8, y + 5, &b.label, INK);
-        let len = if max > 0.0 && b.value > 0.0 {
-            (b.value / max * span).round() as i64
-        } else {
-            0
-        };
         c.rect(x0, y + 2, x0 + len, y + row_h as i64 - 2, BAR);
         c.text(x0 + len + 6, y + 5, &short_number(b.value), INK);
     }
     (width, height, c.rgb)
-}
-
-/// The bar lengths (pixels) that [`bar_chart`] draws, for checks.
-pub fn bar_lengths(bars: &[Bar], width: usize) -> Vec<i64> {
-    let label_w = bars
-        .iter()
-        .map(|b| b.label.chars().count())
-        .max()
-        .unwrap_or(0)
-        * CHAR_W
-        + 16;
-    let x0 = label_w.min(width / 2) as i64;
-    let span = (width as i64 - x0 - 7 * CHAR_W as i64).max(1) as f64;
-    let max = bars.iter().map(|b| b.value).fold(0.0f64, f64::max);
-    bars.iter()
-        .map(|b| {
-            if max > 0.0 && b.value > 0.0 {
-                (b.value / max * span).round() as i64
-            } else {
-                0
-            }
-        })
-        .collect()
 }
 
 /// Counts of `values` in `bins` equal bins over [min, max] (non-finite values left out).
@@ -244,7 +230,7 @@ mod tests {
         ];
         let (w, h, img) = bar_chart("t", &bars, 400);
         assert_eq!(img.len(), w * h * 3);
-        let len = bar_lengths(&bars, 400);
+        let (_, len) = bar_layout(&bars, 400);
         assert_eq!(len[2], 0);
         assert!((len[0] - 2 * len[1]).abs() <= 1, "{len:?}");
         // the pixels say the same
