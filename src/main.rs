@@ -339,6 +339,7 @@ fn real_main() -> anyhow::Result<()> {
                     cfg.config.runner.sample_timeout_s.max(0.001),
                 ),
                 compact_every: cfg.config.runner.ledger_compact_every,
+                table_every: Duration::from_secs(60),
             };
             if !dry_run {
                 std::fs::create_dir_all(&pipeline.root)

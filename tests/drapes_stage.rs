@@ -46,6 +46,7 @@ fn drape_shirt(backend: &str) {
         jobs: 1,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
+        table_every: Duration::from_secs(60),
     };
     let s = p.run(&opts).unwrap();
     assert_eq!(s.iter().find(|x| x.stage == "drapes").unwrap().done, 1);

@@ -18,6 +18,7 @@ fn opts() -> RunOptions {
         jobs: 2,
         sample_timeout: Duration::from_secs(120),
         compact_every: 4,
+        table_every: Duration::from_secs(60),
     }
 }
 

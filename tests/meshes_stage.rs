@@ -44,6 +44,7 @@ fn sample_patterns_become_labelled_box_meshes() {
         jobs: 2,
         sample_timeout: Duration::from_secs(120),
         compact_every: 4,
+        table_every: Duration::from_secs(60),
     };
     let s = p.run(&opts).unwrap();
     let m = s.iter().find(|x| x.stage == "meshes").unwrap();

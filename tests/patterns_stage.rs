@@ -23,6 +23,7 @@ fn run(dir: &std::path::Path, size: usize, target: &str) -> std::path::PathBuf {
         jobs: 2,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
+        table_every: Duration::from_secs(60),
     };
     let s = p.run(&opts).unwrap();
     assert_eq!(s.iter().find(|x| x.stage == "patterns").unwrap().done, size);

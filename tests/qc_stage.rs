@@ -52,6 +52,7 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         jobs: 2,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
+        table_every: Duration::from_secs(60),
     };
     let p = write_config("");
     let s = p.run(&opts).unwrap();

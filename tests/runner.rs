@@ -33,6 +33,7 @@ fn opts() -> RunOptions {
         jobs: 2,
         sample_timeout: Duration::from_secs(60),
         compact_every: 4,
+        table_every: Duration::from_secs(60),
     }
 }
 
@@ -453,6 +454,97 @@ fn a_stage_that_reads_failures_sees_them_and_follows_their_retry() {
         (1, 3)
     );
     assert!(verdicts(&p).iter().all(|(_, v)| v.starts_with("ok ")));
+}
+
+/// A stage whose samples record how many rows its own table had when they started: the runner
+/// rewrites the table as samples finish.
+struct SeesOwnTable;
+
+impl Stage for SeesOwnTable {
+    fn name(&self) -> &'static str {
+        "seen"
+    }
+    fn code_version(&self) -> &'static str {
+        "1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["bodies"]
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::json!({})
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "seen.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", ColumnType::Str, "", ""),
+                ColumnSpec::new("rows_seen", ColumnType::I64, "", ""),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        Ok((ctx.upstream_samples)("bodies")
+            .into_iter()
+            .map(|id| SamplePlan {
+                inputs: vec![],
+                id,
+                params: serde_json::json!({}),
+            })
+            .collect())
+    }
+    fn run_sample(
+        &self,
+        s: &SamplePlan,
+        ctx: &SampleContext,
+    ) -> anyhow::Result<garmentgen_core::stage::SampleOutput> {
+        // the worker takes this sample as soon as it hands in the one before, while the runner
+        // records that one: give the runner the time to write its table
+        std::thread::sleep(Duration::from_millis(200));
+        let table = ctx.root.join("seen/seen.parquet");
+        let seen = if table.exists() {
+            read_parquet(&table)?.height() as i64
+        } else {
+            0
+        };
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(s.id.clone()));
+        row.insert("rows_seen".into(), Value::I64(seen));
+        Ok(garmentgen_core::stage::SampleOutput { files: vec![], row })
+    }
+}
+
+#[test]
+fn a_running_stage_rewrites_its_table_as_samples_finish() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), 3, "");
+    let with = || {
+        let mut stages = build_stages(&cfg).unwrap();
+        stages.push(Arc::new(SeesOwnTable));
+        Pipeline::new(cfg.base_dir.join("ds"), 3, 7, stages).unwrap()
+    };
+    let run = |table_every: Duration| {
+        let p = with();
+        p.clean(&["seen".into()]).unwrap();
+        p.run(&RunOptions {
+            targets: vec!["seen".into()],
+            jobs: 1,
+            table_every,
+            ..opts()
+        })
+        .unwrap();
+        let df = read_parquet(&p.root.join("seen/seen.parquet")).unwrap();
+        let c = df.column("rows_seen").unwrap().i64().unwrap().clone();
+        let mut seen: Vec<i64> = (0..c.len()).map(|i| c.get(i).unwrap()).collect();
+        seen.sort();
+        seen
+    };
+    // rewritten after every sample: each one sees those before it
+    assert_eq!(run(Duration::ZERO), [0, 1, 2, 3]);
+    // not within the interval: only at the end of the stage
+    assert_eq!(run(Duration::from_secs(3600)), [0, 0, 0, 0]);
 }
 
 fn bin() -> PathBuf {

@@ -60,9 +60,6 @@ impl Decision {
     }
 }
 
-/// How often a running stage rewrites its table with the samples finished so far.
-const TABLE_EVERY: Duration = Duration::from_secs(60);
-
 /// Options of `run`.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
@@ -75,6 +72,9 @@ pub struct RunOptions {
     pub jobs: usize,
     pub sample_timeout: Duration,
     pub compact_every: usize,
+    /// A running stage rewrites its table with the samples finished so far this often (the CLI:
+    /// every minute), so that a long stage, or one interrupted, shows what it has done.
+    pub table_every: Duration,
 }
 
 /// Counts per stage for the summary.
@@ -535,7 +535,7 @@ impl Pipeline {
                                 compact_due = false;
                             }
                             // a long stage shows its table as it goes, not only at its end
-                            if table_written.elapsed() >= TABLE_EVERY {
+                            if table_written.elapsed() >= opts.table_every {
                                 self.write_table(stage.as_ref(), &planned, &ledger)?;
                                 table_written = Instant::now();
                             }
