@@ -292,14 +292,12 @@ impl Stage for QcStage {
                     Some(InputRecord::Ok(drow)) => {
                         let (m, label) = self.measure(ctx, mesh, drape, drow)?;
                         reasons = judge(&m, &self.params.thresholds());
-                        for k in ["drape_status", "frames", "drape_time_s"] {
-                            let from = if k == "drape_status" {
-                                "status"
-                            } else if k == "drape_time_s" {
-                                "time_s"
-                            } else {
-                                k
-                            };
+                        // (qc column, drapes column)
+                        for (k, from) in [
+                            ("drape_status", "status"),
+                            ("frames", "frames"),
+                            ("drape_time_s", "time_s"),
+                        ] {
                             row.insert(k.into(), drow.get(from).cloned().unwrap_or(Value::Null));
                         }
                         row.insert(
