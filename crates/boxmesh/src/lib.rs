@@ -3,6 +3,7 @@
 //! around the body, and the two sides of every stitch are joined vertex to vertex into one mesh.
 //! Units: centimetres. Nothing here touches files.
 
+pub mod layers;
 pub mod parts;
 mod triangulate;
 
@@ -24,6 +25,9 @@ pub struct BoxMeshParams {
     /// Refine the interior (false: the outline's constrained Delaunay triangulation alone, the
     /// floor any mesher pays; for benchmarks).
     pub refine: bool,
+    /// Panels that GarmentCode places overlapping in one plane start this far apart (cm),
+    /// the lower one outside ([`layers`]); 0 keeps GarmentCode's placement.
+    pub layer_gap_cm: f64,
 }
 
 impl Default for BoxMeshParams {
@@ -32,6 +36,7 @@ impl Default for BoxMeshParams {
             resolution_cm: 1.0,
             min_angle_deg: 25.0,
             refine: true,
+            layer_gap_cm: 2.0,
         }
     }
 }
@@ -88,6 +93,8 @@ pub struct BoxMesh {
     /// vertex l is texture vertex `uv_offsets[p] + l`.
     pub triangulations: Vec<PanelTriangulation>,
     pub uv_offsets: Vec<u32>,
+    /// Panels moved out of the plane of a panel they overlapped ([`layers`]).
+    pub layered: Vec<layers::Overlap>,
 }
 
 struct Builder {
@@ -254,6 +261,13 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
         }
     }
     let nv = next as usize;
+    // panels GarmentCode overlaps in one plane start one layer apart
+    let (layer_offset, layered) = if params.layer_gap_cm > 0.0 {
+        let placed: Vec<_> = order.iter().map(|n| &spec.pattern.panels[n]).collect();
+        layers::layer_offsets(&placed, &b.tri, params.layer_gap_cm)
+    } else {
+        (vec![[0.0; 3]; order.len()], Vec::new())
+    };
     let mut positions = vec![[0.0; 3]; nv];
     let mut weight = vec![0.0f64; nv];
     let mut vertex_panel = vec![u32::MAX; nv];
@@ -263,7 +277,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
             let g = global[(offsets[p] + l as u32) as usize] as usize;
             let x = place(panel, *q);
             for k in 0..3 {
-                positions[g][k] += x[k];
+                positions[g][k] += x[k] + layer_offset[p][k];
             }
             weight[g] += 1.0;
             if vertex_panel[g] == u32::MAX {
@@ -418,6 +432,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
         stitch_lengths,
         triangulations: b.tri,
         uv_offsets: offsets,
+        layered,
     })
 }
 

@@ -30,6 +30,9 @@ pub struct MeshesParams {
     pub min_angle_deg: f64,
     /// Resolution of pattern.png.
     pub png_px_per_cm: f64,
+    /// Panels that GarmentCode places overlapping in one plane (tiers, flounces) start this
+    /// far apart, the lower one outside (cm; 0: GarmentCode's placement).
+    pub layer_gap_cm: f64,
     /// Folders of specification JSON files to mesh.
     pub sources: Vec<SpecSource>,
 }
@@ -40,6 +43,7 @@ impl Default for MeshesParams {
             resolution_cm: 1.0,
             min_angle_deg: 25.0,
             png_px_per_cm: 3.0,
+            layer_gap_cm: 2.0,
             sources: Vec::new(),
         }
     }
@@ -88,6 +92,12 @@ impl MeshesStage {
         }
         if !(5.0..=33.0).contains(&params.min_angle_deg) {
             bail!("stages.meshes.min_angle_deg: {} is outside 5-33 degrees (Delaunay refinement cannot promise more)", params.min_angle_deg);
+        }
+        if !(0.0..=10.0).contains(&params.layer_gap_cm) {
+            bail!(
+                "stages.meshes.layer_gap_cm: {} cm is outside 0-10",
+                params.layer_gap_cm
+            );
         }
         let mut files = Vec::new();
         let mut bodies = Vec::new();
@@ -240,7 +250,7 @@ impl Stage for MeshesStage {
         "meshes"
     }
     fn code_version(&self) -> &'static str {
-        "meshes-2"
+        "meshes-3"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["bodies", "patterns"]
@@ -250,6 +260,7 @@ impl Stage for MeshesStage {
             "resolution_cm": self.params.resolution_cm,
             "min_angle_deg": self.params.min_angle_deg,
             "png_px_per_cm": self.params.png_px_per_cm,
+            "layer_gap_cm": self.params.layer_gap_cm,
         })
     }
     fn table(&self) -> TableSpec {
@@ -269,6 +280,7 @@ impl Stage for MeshesStage {
                 ColumnSpec::new("panel_names", T::Str, "", "panels in panel order (the order of vertices, faces and UV islands), comma-separated"),
                 ColumnSpec::new("panel_areas_cm2", T::F64List, "cm²", "area of every panel enclosed by its exact edge curves, in panel order"),
                 ColumnSpec::new("panel_mesh_areas_cm2", T::F64List, "cm²", "area of every panel's triangles in the flat pattern"),
+                ColumnSpec::new("layered_panels", T::Str, "", "panels moved out of the plane of a panel they overlapped, as upper>lower (layer_gap_cm), comma-separated"),
                 ColumnSpec::new("min_angle_deg", T::F64, "deg", "smallest triangle angle (small only at sharp corners of the outline)"),
                 ColumnSpec::new("lower_interface_vertices", T::I64, "", "vertices labelled lower_interface (attached at the waist in simulation)"),
                 ColumnSpec::new("left_collar_vertices", T::I64, "", "vertices labelled left_collar"),
@@ -334,6 +346,7 @@ impl Stage for MeshesStage {
             resolution_cm: self.params.resolution_cm,
             min_angle_deg: self.params.min_angle_deg,
             refine: true,
+            layer_gap_cm: self.params.layer_gap_cm,
         };
         // the specification and the body it was fitted to: a design of the patterns stage, or
         // a file of a source folder
@@ -499,6 +512,16 @@ impl Stage for MeshesStage {
         row.insert(
             "panel_mesh_areas_cm2".into(),
             Value::F64List(mesh.panels.iter().map(|p| p.mesh_area).collect()),
+        );
+        row.insert(
+            "layered_panels".into(),
+            Value::Str(
+                mesh.layered
+                    .iter()
+                    .map(|o| format!("{}>{}", names[o.upper], names[o.lower]))
+                    .collect::<Vec<_>>()
+                    .join(","),
+            ),
         );
         row.insert(
             "min_angle_deg".into(),
