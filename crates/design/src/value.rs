@@ -13,6 +13,24 @@ pub enum Value {
     Str(String),
 }
 
+/// A JSON scalar as a parameter value (GarmentCodeData's design values, the golden files); arrays
+/// and objects are no value.
+impl TryFrom<&serde_json::Value> for Value {
+    type Error = String;
+    fn try_from(v: &serde_json::Value) -> Result<Self, String> {
+        Ok(match v {
+            serde_json::Value::Null => Value::Null,
+            serde_json::Value::Bool(b) => Value::Bool(*b),
+            serde_json::Value::Number(n) => match n.as_i64() {
+                Some(i) => Value::Int(i),
+                None => Value::Float(n.as_f64().ok_or(format!("{n} is no number"))?),
+            },
+            serde_json::Value::String(s) => Value::Str(s.clone()),
+            other => return Err(format!("{other} is no parameter value")),
+        })
+    }
+}
+
 impl Value {
     /// The number, for integers and floats.
     pub fn as_f64(&self) -> Option<f64> {

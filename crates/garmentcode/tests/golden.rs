@@ -18,14 +18,7 @@ fn design(values: &serde_json::Map<String, serde_json::Value>) -> Design {
         values
             .iter()
             .map(|(k, v)| {
-                let v = match v {
-                    serde_json::Value::Null => Value::Null,
-                    serde_json::Value::Bool(b) => Value::Bool(*b),
-                    serde_json::Value::Number(n) if n.is_i64() => Value::Int(n.as_i64().unwrap()),
-                    serde_json::Value::Number(n) => Value::Float(n.as_f64().unwrap()),
-                    serde_json::Value::String(s) => Value::Str(s.clone()),
-                    other => panic!("{k}: {other}"),
-                };
+                let v = Value::try_from(v).unwrap_or_else(|e| panic!("{k}: {e}"));
                 (k.clone(), v)
             })
             .collect(),
