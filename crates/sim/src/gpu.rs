@@ -439,6 +439,7 @@ impl<'a> GpuSolver<'a> {
             point_triangle: sc.point_triangle,
             edge_edge: sc.edge_edge,
             dragged: sc.dragged,
+            untangling: sc.untangling,
             ..crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
         }
     }

@@ -156,6 +156,10 @@ pub struct SelfSettings {
     /// Point–triangle contacts move the triangle's corners too (else only the point, as in
     /// GarmentCodeData).
     pub both_sides: bool,
+    /// Regions of the garment that crossing edges cut off from the rest are pushed back
+    /// through the triangles those edges cross ([`cut_off_regions`]); at most this share of the
+    /// garment's vertices in one region (0: no untangling, as GarmentCodeData).
+    pub untangle_share: f32,
 }
 
 /// One frame's self contacts: records sorted by the particle they move, with offsets.
@@ -173,6 +177,8 @@ pub struct SelfContacts {
     pub point_triangle: usize,
     pub edge_edge: usize,
     pub dragged: usize,
+    /// Vertices of regions cut off by crossing edges, pushed back through the garment.
+    pub untangling: usize,
     /// Triangle pairs the tree left to test.
     pub candidate_pairs: usize,
 }
@@ -639,7 +645,8 @@ pub fn find(
 
     #[derive(Default)]
     struct Finds {
-        crossing: Vec<u32>,
+        /// Edges through triangles: (edge, triangle).
+        crossing: Vec<(u32, u32)>,
         dragged: Vec<u32>,
         pairs: Vec<(u32, u32, V3)>,
         points: Vec<SelfRecord>,
@@ -672,7 +679,7 @@ pub fn find(
                 continue;
             }
             if segment_hits_triangle(xa, xb, pa, pb, pc) {
-                acc.crossing.push(e);
+                acc.crossing.push((e, u as u32));
                 if drag_pair(part_of(&[a, b]), part_of(&fu)) {
                     acc.dragged.extend([a, b]);
                 }
@@ -771,7 +778,7 @@ pub fn find(
     let mut crossing = vec![false; topo.edges.len()];
     let may_exempt = |i: u32| exempt.is_none_or(|e| e[i as usize]);
     for f in &finds {
-        for &e in &f.crossing {
+        for &(e, _) in &f.crossing {
             crossing[e as usize] = true;
             let [a, b] = topo.edges[e as usize];
             for i in [a, b] {
@@ -785,7 +792,7 @@ pub fn find(
     }
     let mut records = Vec::new();
     let (mut edge_edge, mut point_triangle) = (0, 0);
-    for f in finds {
+    for f in &finds {
         for &(e, g, l) in &f.pairs {
             let [a, b] = topo.edges[e as usize];
             let [c, d] = topo.edges[g as usize];
@@ -811,7 +818,12 @@ pub fn find(
             }
         }
         // each point–triangle contact moves the point and the triangle's corners
-        for r in f.points.into_iter().filter(|r| !tangled[r.own as usize]) {
+        for r in f
+            .points
+            .iter()
+            .copied()
+            .filter(|r| !tangled[r.own as usize])
+        {
             point_triangle += 1;
             let t = [r.a, r.b, r.c];
             for k in (0..3).filter(|_| s.both_sides) {
@@ -830,7 +842,46 @@ pub fn find(
             records.push(r);
         }
     }
+    let mut untangling = 0;
+    if s.untangle_share > 0.0 && crossing.iter().any(|&c| c) {
+        let limit = (s.untangle_share * n as f32) as u32;
+        let cut = cut_off_regions(n, &topo.edges, &crossing, limit);
+        let mut pushed = vec![false; n];
+        for f in &finds {
+            for &(e, u) in &f.crossing {
+                let [a, b] = topo.edges[e as usize];
+                // the end in the cut-off region goes back to the other end's side
+                let (v, w) = match (cut[a as usize], cut[b as usize]) {
+                    (true, false) => (a, b),
+                    (false, true) => (b, a),
+                    _ => continue,
+                };
+                let fu = faces[u as usize];
+                let [pa, pb, pc] = fu.map(|k| x[k as usize]);
+                let nrm = cross(sub(pb, pa), sub(pc, pa));
+                if dot(nrm, nrm) < 1e-12 {
+                    continue;
+                }
+                let side = if dot(nrm, sub(x[w as usize], pa)) < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                records.push(SelfRecord {
+                    kind: KIND_POINT_TRIANGLE,
+                    own: v,
+                    a: fu[0],
+                    b: fu[1],
+                    c: fu[2],
+                    f: [side, 0.0, 0.0],
+                });
+                untangling += !pushed[v as usize] as usize;
+                pushed[v as usize] = true;
+            }
+        }
+    }
     let contacts = SelfContacts {
+        untangling,
         crossing_edges: crossing.iter().filter(|&&c| c).count(),
         tangled: tangled.iter().filter(|&&t| t).count(),
         point_triangle,
@@ -839,6 +890,39 @@ pub fn find(
         ..SelfContacts::default()
     };
     (sorted(contacts, records, n), dragged, crossed)
+}
+
+/// The vertices of the regions that crossing edges cut off from the rest of the garment
+/// (Baraff, Witkin and Kass's global intersection analysis, "Untangling cloth", 2003): where a
+/// piece of the garment has passed through another, the edges crossing the other piece ring the
+/// piece that went through, and without them it is a component of its own. Each component of
+/// the garment's edges less the crossing ones that has at most `limit` vertices and is not the
+/// largest is cut off (the smaller side of an intersection is the side that went through).
+pub fn cut_off_regions(n: usize, edges: &[[u32; 2]], crossing: &[bool], limit: u32) -> Vec<bool> {
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    for (e, &[a, b]) in edges.iter().enumerate() {
+        if !crossing[e] {
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            if ra != rb {
+                parent[ra.max(rb) as usize] = ra.min(rb);
+            }
+        }
+    }
+    let roots: Vec<u32> = (0..n as u32).map(|i| root(&mut parent, i)).collect();
+    let mut size = vec![0u32; n];
+    roots.iter().for_each(|&r| size[r as usize] += 1);
+    let largest = (0..n).max_by_key(|&r| size[r]).unwrap_or(0) as u32;
+    roots
+        .iter()
+        .map(|&r| r != largest && size[r as usize] <= limit)
+        .collect()
 }
 
 /// Sorts the records by the particle they move and sets the offsets and owners.
@@ -1013,6 +1097,29 @@ pub fn inelastic(v: V3, contact: V3, dt: f32) -> V3 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn regions_ringed_by_crossing_edges_are_cut_off() {
+        // a path 0-1-...-19 and a triangle 20-21-22 hanging from vertex 15 by edge 15-20
+        let mut edges: Vec<[u32; 2]> = (0..19).map(|i| [i, i + 1]).collect();
+        edges.extend([[20, 21], [21, 22], [22, 20], [15, 20]]);
+        let mut crossing = vec![false; edges.len()];
+        let cut = |crossing: &[bool], limit| super::cut_off_regions(23, &edges, crossing, limit);
+        // nothing crosses: one piece, nothing cut off
+        assert!(cut(&crossing, 5).iter().all(|&c| !c));
+        // the hanging edge crosses: the triangle is cut off, unless larger than the limit
+        crossing[22] = true;
+        let expect: Vec<bool> = (0..23).map(|v| v >= 20).collect();
+        assert_eq!(cut(&crossing, 5), expect);
+        assert!(cut(&crossing, 2).iter().all(|&c| !c));
+        // edges 8-9 and 11-12 cross: 9, 10, 11 are cut off from both ends; the short end
+        // 0..=8 is over the limit, the long one (with the triangle) is the largest piece
+        crossing[22] = false;
+        crossing[8] = true;
+        crossing[11] = true;
+        let expect: Vec<bool> = (0..23).map(|v| (9..=11).contains(&v)).collect();
+        assert_eq!(cut(&crossing, 3), expect);
+    }
+
     use super::*;
 
     /// Two parallel square sheets 0.15 cm apart, each of two triangles.
@@ -1030,6 +1137,7 @@ mod tests {
         margin: 0.05,
         frame_dt: 1.0 / 60.0,
         both_sides: true,
+        untangle_share: 0.0,
     };
 
     #[test]
@@ -1057,6 +1165,7 @@ mod tests {
         // which move each point by its half share, the same here
         let legacy = SelfSettings {
             both_sides: false,
+            untangle_share: 0.0,
             ..S
         };
         let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, legacy);

@@ -56,6 +56,10 @@ pub struct SimParams {
     pub self_thickness: f32,
     /// Self contacts are made for pairs that may come within thickness + this in a frame.
     pub self_margin: f32,
+    /// Regions of the garment that crossing edges cut off from the rest (a fold pushed through
+    /// a layer) are pushed back through it, up to this share of the vertices per region
+    /// (0: none, as GarmentCodeData).
+    pub untangle_share: f32,
     /// A tangled particle is dragged onto its own body part when farther from it than this (cm).
     pub drag_margin: f32,
     /// The self-contact search also keeps pairs this much farther apart (cm), and its contacts
@@ -97,6 +101,7 @@ impl Default for SimParams {
             static_fraction: 0.015,
             max_frames: 2400,
             self_collision: true,
+            untangle_share: 0.05,
             self_thickness: 0.2,
             self_margin: 0.05,
             drag_margin: 0.2,
@@ -209,11 +214,13 @@ pub struct FrameStats {
     /// Wall time of the frame's contact search (s).
     pub contact_search_s: f32,
     /// Self-collision: garment edges through garment triangles, point–triangle and edge–edge
-    /// contacts, particles dragged towards their body part; and the search's wall time (s).
+    /// contacts, particles dragged towards their body part, particles of cut-off regions pushed
+    /// back; and the search's wall time (s).
     pub crossing_edges: usize,
     pub point_triangle: usize,
     pub edge_edge: usize,
     pub dragged: usize,
+    pub untangling: usize,
     pub self_search_s: f32,
 }
 
@@ -479,6 +486,7 @@ impl<'a> Solver<'a> {
             margin: p.self_margin + p.self_slack,
             frame_dt: 1.0 / p.fps,
             both_sides: !self.tangled_start(),
+            untangle_share: p.untangle_share,
         };
         // GarmentCodeData's filter exempts every vertex of an edge through the garment from
         // contacts, so that tangles can come apart. Here only the tangles the box mesh starts
@@ -677,6 +685,7 @@ impl<'a> Solver<'a> {
             point_triangle: self.self_contacts.point_triangle,
             edge_edge: self.self_contacts.edge_edge,
             dragged: self.self_contacts.dragged,
+            untangling: self.self_contacts.untangling,
             ..frame_stats(
                 self.frame,
                 &self.x,

@@ -205,3 +205,88 @@ fn a_tangled_start_exempts_only_its_own_tangles() {
     );
     assert!(solver.all_finite());
 }
+
+/// A flat sheet, and 1 cm above it a second one with a patch of its middle pushed through the
+/// first (0.6 cm below it), as a fold pushed through a layer: the patch's rest shape is its
+/// pushed shape, so only the untangling can bring it back.
+fn poke() -> (ClothScene, usize) {
+    let n = 17;
+    let (mut p, mut f) = sheet(n, 0.75, 0.0, 0);
+    let (mut q, g) = sheet(n, 0.75, 1.0, n * n);
+    for v in &mut q {
+        // off the lower sheet's grid, so that edges cross its triangles inside
+        v[0] += 0.3;
+        v[2] += 0.2;
+        if ((v[0] - 6.3).powi(2) + (v[2] - 6.2).powi(2)).sqrt() < 1.6 {
+            v[1] = -0.6;
+        }
+    }
+    p.extend(q);
+    f.extend(g);
+    (scene(p, f), (n * n) as usize)
+}
+
+/// The patch is cut off from its sheet by the edges that cross the lower one, and is pushed back
+/// through it: no crossing is left and the patch ends above the lower sheet. Without the
+/// untangling it stays through.
+#[test]
+fn a_patch_pushed_through_a_layer_comes_back() {
+    let (s, split) = poke();
+    let body = far_body();
+    let run = |untangle_share: f32| {
+        let mut solver = Solver::new(
+            &s,
+            &body,
+            None,
+            SimParams {
+                untangle_share,
+                ..weightless(true)
+            },
+        );
+        for frame in 0..60 {
+            solver.step_frame();
+            assert!(solver.all_finite(), "frame {frame}");
+        }
+        let (_, crossing) = solver.intersection_counts();
+        let lowest_of_upper = solver.x[split..]
+            .iter()
+            .map(|p| p[1])
+            .fold(f32::MAX, f32::min);
+        let highest_of_lower = solver.x[..split]
+            .iter()
+            .map(|p| p[1])
+            .fold(f32::MIN, f32::max);
+        (crossing, lowest_of_upper - highest_of_lower)
+    };
+    let start = Solver::new(&s, &body, None, weightless(true))
+        .intersection_counts()
+        .1;
+    assert!(start >= 8, "{start} crossing edges at the start");
+    let (crossing, gap) = run(SimParams::default().untangle_share);
+    assert_eq!(crossing, 0, "{crossing} crossing edges left of {start}");
+    assert!(
+        gap > 0.0,
+        "the patch is still {gap} cm below the lower sheet"
+    );
+    let (crossing, _) = run(0.0);
+    assert!(
+        crossing > 0,
+        "without untangling the patch came back by itself"
+    );
+}
+
+/// The GPU backend applies the untangling as it applies the contacts (the records are the
+/// same): the patch comes back there too.
+#[test]
+fn a_patch_pushed_through_a_layer_comes_back_on_the_gpu() {
+    let (s, _) = poke();
+    let body = far_body();
+    let mut gpu = GpuSolver::new(Solver::new(&s, &body, None, weightless(true))).unwrap_or_else(|e| {
+        panic!("{e}: install a Vulkan driver (Debian: mesa-vulkan-drivers) to test the GPU backend")
+    });
+    for _ in 0..60 {
+        gpu.step_frame();
+    }
+    assert!(gpu.host.all_finite());
+    assert_eq!(gpu.host.intersection_counts().1, 0);
+}
