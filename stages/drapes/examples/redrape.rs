@@ -59,6 +59,7 @@ fn main() -> anyhow::Result<()> {
             "self_margin" => p.self_margin = value()?,
             "self_slack" => p.self_slack = value()?,
             "drag_margin" => p.drag_margin = value()?,
+            "untangle_share" => p.untangle_share = value()?,
             "max_velocity" => p.max_velocity = value()?,
             "body_thickness" => p.body_thickness = value()?,
             "bend_ke" => p.bend_ke = value()?,
@@ -86,12 +87,13 @@ fn main() -> anyhow::Result<()> {
         let f = s.frame;
         if f % every == 0 || f == 1 {
             println!(
-                "  frame {f:5}  moving {:.3}  pt {:6} ee {:6} crossing {:5} dragged {:4}  {:.1} s",
+                "  frame {f:5}  moving {:.3}  pt {:6} ee {:6} crossing {:5} dragged {:4} untangling {:4}  {:.1} s",
                 s.moving_fraction,
                 s.point_triangle,
                 s.edge_edge,
                 s.crossing_edges,
                 s.dragged,
+                s.untangling,
                 t.elapsed().as_secs_f64()
             );
         }

@@ -47,6 +47,10 @@ pub struct DrapesParams {
     /// Garment–garment collisions (point–triangle, edge–edge), the intersection filter and the
     /// drag of tangled panels towards their body part.
     pub self_collision: bool,
+    /// A region of the garment that crossing edges cut off from the rest (a fold pushed
+    /// through a layer) is pushed back through it, when it holds at most this share of the
+    /// garment's vertices (0: no untangling, as GarmentCodeData).
+    pub untangle_share: f32,
 }
 
 impl Default for DrapesParams {
@@ -61,6 +65,7 @@ impl Default for DrapesParams {
             static_fraction: 0.015,
             materials: MATERIALS.iter().map(|m| m.0.to_string()).collect(),
             self_collision: true,
+            untangle_share: SimParams::default().untangle_share,
         }
     }
 }
@@ -89,6 +94,12 @@ impl DrapesStage {
         }
         if params.substeps == 0 || params.max_frames == 0 {
             bail!("stages.drapes: substeps and max_frames must be positive");
+        }
+        if !(0.0..=0.5).contains(&params.untangle_share) {
+            bail!(
+                "stages.drapes.untangle_share: {} is outside 0-0.5",
+                params.untangle_share
+            );
         }
         Ok(Self { params })
     }
@@ -271,6 +282,7 @@ impl DrapesStage {
             static_threshold: self.params.static_threshold_cm,
             static_fraction: self.params.static_fraction,
             self_collision: self.params.self_collision,
+            untangle_share: self.params.untangle_share,
             ..SimParams::default()
         };
         let scene = ClothScene {
@@ -346,7 +358,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-9"
+        "drapes-10"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
@@ -383,7 +395,7 @@ impl Stage for DrapesStage {
     fn files(&self) -> Vec<FileSpec> {
         vec![
             FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
-            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms, crossing_edges, point_triangle, edge_edge, dragged, self_search_ms" },
+            FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms, crossing_edges, point_triangle, edge_edge, dragged, untangling, self_search_ms" },
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
@@ -491,6 +503,12 @@ impl Stage for DrapesStage {
                 "tangled vertices pulled towards their own body part",
             ),
             ColumnSpec::new(
+                "untangling",
+                T::I64,
+                "",
+                "vertices of regions that crossing edges cut off from the rest of the garment, pushed back through the triangles those edges cross",
+            ),
+            ColumnSpec::new(
                 "self_search_ms",
                 T::F64,
                 "ms",
@@ -516,6 +534,7 @@ impl Stage for DrapesStage {
                 r.insert("point_triangle".into(), Value::I64(h.point_triangle as i64));
                 r.insert("edge_edge".into(), Value::I64(h.edge_edge as i64));
                 r.insert("dragged".into(), Value::I64(h.dragged as i64));
+                r.insert("untangling".into(), Value::I64(h.untangling as i64));
                 r.insert(
                     "self_search_ms".into(),
                     Value::F64(h.self_search_s as f64 * 1e3),
