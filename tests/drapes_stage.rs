@@ -39,14 +39,10 @@ fn drape_shirt(backend: &str) {
     let cfg = load_config(Some(&dir.path().join("pipeline.toml"))).unwrap();
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
-        targets: vec!["drapes".into()],
-        only: false,
-        dry_run: false,
-        retry_failed: false,
         jobs: 1,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
-        table_every: Duration::from_secs(60),
+        ..RunOptions::for_targets(&["drapes"])
     };
     let s = p.run(&opts).unwrap();
     assert_eq!(s.iter().find(|x| x.stage == "drapes").unwrap().done, 1);

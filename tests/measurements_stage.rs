@@ -11,14 +11,10 @@ use std::time::Duration;
 
 fn opts() -> RunOptions {
     RunOptions {
-        targets: vec!["measurements".into()],
-        only: false,
-        dry_run: false,
-        retry_failed: false,
         jobs: 2,
         sample_timeout: Duration::from_secs(120),
         compact_every: 4,
-        table_every: Duration::from_secs(60),
+        ..RunOptions::for_targets(&["measurements"])
     }
 }
 

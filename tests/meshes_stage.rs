@@ -37,14 +37,10 @@ fn sample_patterns_become_labelled_box_meshes() {
     let cfg = load_config(Some(&dir.path().join("pipeline.toml"))).unwrap();
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
-        targets: vec!["meshes".into()],
-        only: false,
-        dry_run: false,
-        retry_failed: false,
         jobs: 2,
         sample_timeout: Duration::from_secs(120),
         compact_every: 4,
-        table_every: Duration::from_secs(60),
+        ..RunOptions::for_targets(&["meshes"])
     };
     let s = p.run(&opts).unwrap();
     let m = s.iter().find(|x| x.stage == "meshes").unwrap();

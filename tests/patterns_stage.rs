@@ -16,14 +16,10 @@ fn run(dir: &std::path::Path, size: usize, target: &str) -> std::path::PathBuf {
     let cfg = load_config(Some(&dir.join("pipeline.toml"))).unwrap();
     let p = build_pipeline(&cfg, None).unwrap();
     let opts = RunOptions {
-        targets: vec![target.into()],
-        only: false,
-        dry_run: false,
-        retry_failed: false,
         jobs: 2,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
-        table_every: Duration::from_secs(60),
+        ..RunOptions::for_targets(&[target])
     };
     let s = p.run(&opts).unwrap();
     assert_eq!(s.iter().find(|x| x.stage == "patterns").unwrap().done, size);

@@ -45,14 +45,10 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         .unwrap()
     };
     let opts = RunOptions {
-        targets: vec!["qc".into()],
-        only: false,
-        dry_run: false,
-        retry_failed: false,
         jobs: 2,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
-        table_every: Duration::from_secs(60),
+        ..RunOptions::for_targets(&["qc"])
     };
     let p = write_config("");
     let s = p.run(&opts).unwrap();

@@ -26,14 +26,10 @@ fn config(dir: &Path, size: usize, extra: &str) -> LoadedConfig {
 /// Runs the test stage `counts` and what it needs (the bodies), not the whole pipeline.
 fn opts() -> RunOptions {
     RunOptions {
-        targets: vec!["counts".into()],
-        only: false,
-        dry_run: false,
-        retry_failed: false,
         jobs: 2,
         sample_timeout: Duration::from_secs(60),
         compact_every: 4,
-        table_every: Duration::from_secs(60),
+        ..RunOptions::for_targets(&["counts"])
     }
 }
 

@@ -77,6 +77,24 @@ pub struct RunOptions {
     pub table_every: Duration,
 }
 
+impl RunOptions {
+    /// Bring `targets` up to date, as `run` with no flags: one worker per core, the runner
+    /// configuration's default time limit (600 s) and ledger compaction, the table rewritten
+    /// every minute.
+    pub fn for_targets(targets: &[&str]) -> Self {
+        Self {
+            targets: targets.iter().map(|t| t.to_string()).collect(),
+            only: false,
+            dry_run: false,
+            retry_failed: false,
+            jobs: 0,
+            sample_timeout: Duration::from_secs(600),
+            compact_every: 500,
+            table_every: Duration::from_secs(60),
+        }
+    }
+}
+
 /// Counts per stage for the summary.
 #[derive(Clone, Debug, Default)]
 pub struct StageSummary {
