@@ -110,15 +110,14 @@ fn inside(poly: &[P2], p: P2) -> bool {
     odd
 }
 
-/// Area (cm²) of sheet `q` moved by `dq` lying over panel `p` moved by `dp` (by `q`'s
-/// triangle centroids in `p`'s outline).
-fn overlap_area(p: &Panel, tp: &PanelTriangulation, dp: V3, q: &Sheet, dq: V3) -> f64 {
+/// Area (cm²) of sheet `q` lying over panel `p` (by `q`'s triangle centroids in `p`'s outline).
+fn overlap_area(p: &Panel, tp: &PanelTriangulation, q: &Sheet) -> f64 {
     let r = rotation_matrix(p.rotation);
     let outline = &tp.points[..tp.boundary];
     q.centroids
         .iter()
         .filter(|(c, _)| {
-            let d = [0, 1, 2].map(|k| c[k] + dq[k] - p.translation[k] - dp[k]);
+            let d = [0, 1, 2].map(|k| c[k] - p.translation[k]);
             // into p's own frame: Rᵀ·d
             let local = [
                 r[0][0] * d[0] + r[1][0] * d[1] + r[2][0] * d[2],
@@ -132,13 +131,8 @@ fn overlap_area(p: &Panel, tp: &PanelTriangulation, dp: V3, q: &Sheet, dq: V3) -
 
 type V3 = [f64; 3];
 
-/// The pairs of panels that overlap in one plane, each panel moved by `offsets`.
-fn overlaps(
-    panels: &[&Panel],
-    tri: &[PanelTriangulation],
-    sheets: &[Sheet],
-    offsets: &[V3],
-) -> Vec<Overlap> {
+/// The pairs of panels that overlap in one plane.
+fn overlaps(panels: &[&Panel], tri: &[PanelTriangulation], sheets: &[Sheet]) -> Vec<Overlap> {
     let parallel = PARALLEL_DEG.to_radians().cos();
     let mut found = Vec::new();
     for i in 0..sheets.len() {
@@ -149,27 +143,19 @@ fn overlaps(
             if panels[i].label != panels[j].label || dot(a.normal, b.normal) < parallel {
                 continue;
             }
-            let (oa, ob) = (offsets[i], offsets[j]);
-            let apart = [0, 1, 2].map(|k| b.origin[k] + ob[k] - a.origin[k] - oa[k]);
+            let apart = [0, 1, 2].map(|k| b.origin[k] - a.origin[k]);
             if dot(a.normal, apart).abs() > COPLANAR_CM {
                 continue;
             }
             let slack = COPLANAR_CM;
-            if (0..3).any(|k| {
-                a.lo[k] + oa[k] > b.hi[k] + ob[k] + slack
-                    || b.lo[k] + ob[k] > a.hi[k] + oa[k] + slack
-            }) {
+            if (0..3).any(|k| a.lo[k] > b.hi[k] + slack || b.lo[k] > a.hi[k] + slack) {
                 continue;
             }
-            let area = overlap_area(panels[i], &tri[i], oa, b, ob);
+            let area = overlap_area(panels[i], &tri[i], b);
             if area <= MIN_OVERLAP * a.area.min(b.area) {
                 continue;
             }
-            let (upper, lower) = if b.height + ob[1] <= a.height + oa[1] {
-                (i, j)
-            } else {
-                (j, i)
-            };
+            let (upper, lower) = if b.height <= a.height { (i, j) } else { (j, i) };
             found.push(Overlap {
                 upper,
                 lower,
@@ -188,8 +174,7 @@ pub fn layer_offsets(
     gap_cm: f64,
 ) -> (Vec<V3>, Vec<Overlap>) {
     let sheets: Vec<Sheet> = panels.iter().zip(tri).map(|(p, t)| sheet(p, t)).collect();
-    let mut offsets = vec![[0.0; 3]; sheets.len()];
-    let found = overlaps(panels, tri, &sheets, &offsets);
+    let found = overlaps(panels, tri, &sheets);
     // layers, top down: a panel goes one gap outside the outermost panel it hangs under
     let mut order: Vec<usize> = (0..sheets.len()).collect();
     order.sort_by(|&x, &y| sheets[y].height.total_cmp(&sheets[x].height));
@@ -199,10 +184,11 @@ pub fn layer_offsets(
             depth[q] = depth[q].max(depth[o.upper] + 1);
         }
     }
-    for (p, &d) in depth.iter().enumerate() {
-        let n = sheets[p].normal;
-        (0..3).for_each(|k| offsets[p][k] = n[k] * gap_cm * d as f64);
-    }
+    let offsets = sheets
+        .iter()
+        .zip(&depth)
+        .map(|(s, &d)| s.normal.map(|n| n * gap_cm * d as f64))
+        .collect();
     (offsets, found)
 }
 
