@@ -71,6 +71,8 @@ pub struct StagesConfig {
     pub drapes: garmentgen_stage_drapes::DrapesParams,
     #[serde(default)]
     pub qc: garmentgen_stage_qc::QcParams,
+    #[serde(default)]
+    pub renders: garmentgen_stage_renders::RendersParams,
 }
 
 /// A loaded configuration and where it came from.

@@ -10,6 +10,7 @@ use garmentgen_stage_measurements::MeasurementsStage;
 use garmentgen_stage_meshes::MeshesStage;
 use garmentgen_stage_patterns::PatternsStage;
 use garmentgen_stage_qc::QcStage;
+use garmentgen_stage_renders::RendersStage;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -27,6 +28,8 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     let drapes =
         DrapesStage::new(cfg.config.stages.drapes.clone()).with_context(|| cfg.source.clone())?;
     let qc = QcStage::new(cfg.config.stages.qc.clone()).with_context(|| cfg.source.clone())?;
+    let renders =
+        RendersStage::new(cfg.config.stages.renders.clone()).with_context(|| cfg.source.clone())?;
     Ok(vec![
         Arc::new(bodies),
         Arc::new(measurements),
@@ -34,6 +37,7 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         Arc::new(meshes),
         Arc::new(drapes),
         Arc::new(qc),
+        Arc::new(renders),
     ])
 }
 

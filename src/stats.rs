@@ -250,6 +250,53 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
         }
     }
 
+    if let Some(r) = read_if_present(&root.join("renders/renders.parquet"))? {
+        let rendered = r.column("rendered")?.bool()?.clone();
+        let r = r.filter(&rendered)?;
+        if r.height() > 0 {
+            let accepted = r.column("accepted")?.bool()?.clone();
+            let col = |df: &DataFrame, c: &str| -> anyhow::Result<(f64, f64, f64)> {
+                let s = df.column(c)?.as_materialized_series().clone();
+                Ok((
+                    s.mean().unwrap_or(f64::NAN),
+                    s.median().unwrap_or(f64::NAN),
+                    s.max::<f64>()?.unwrap_or(f64::NAN),
+                ))
+            };
+            let mut names = Vec::new();
+            let mut cols: [Vec<f64>; 4] = Default::default();
+            let mut n = Vec::new();
+            for (name, part) in [
+                ("accepted", r.filter(&accepted)?),
+                ("rejected", r.filter(&!&accepted)?),
+            ] {
+                if part.height() == 0 {
+                    continue;
+                }
+                let t = col(&part, "render_time_s")?;
+                let g = col(&part, "garment_share_front")?;
+                names.push(name);
+                n.push(part.height() as u64);
+                cols[0].push(t.0);
+                cols[1].push(t.2);
+                cols[2].push(100.0 * g.0);
+                cols[3].push(100.0 * g.1);
+            }
+            let [t_mean, t_max, g_mean, g_median] = cols;
+            out.push(StatsTable {
+                title: "renders: drapes rendered, time and garment share of the front image".into(),
+                df: df!(
+                    "qc" => names,
+                    "rendered" => n,
+                    "time_mean_s" => t_mean,
+                    "time_max_s" => t_max,
+                    "garment_percent_mean" => g_mean,
+                    "garment_percent_median" => g_median,
+                )?,
+            });
+        }
+    }
+
     if let Some(m) = read_if_present(&root.join("measurements/measurements.parquet"))? {
         let mut keys = Vec::new();
         let mut cols: [Vec<f64>; 5] = Default::default();
@@ -438,6 +485,41 @@ fn html_table(df: &DataFrame) -> String {
     s + "</table>"
 }
 
+/// Render thumbnails in the report.
+pub const THUMBNAILS: usize = 48;
+
+/// Thumbnails (PNG, at most 200 px) of the front renders of the first `max` accepted data
+/// points in renders.parquet, with their sample ids; none before the renders stage ran.
+pub fn thumbnails(p: &Pipeline, max: usize) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
+    let Some(df) = read_if_present(&p.root.join("renders/renders.parquet"))? else {
+        return Ok(vec![]);
+    };
+    let ids = str_column(&df, "sample_id")?;
+    let images = str_column(&df, "images")?;
+    let accepted = df.column("accepted")?.bool()?.clone();
+    let mut out = Vec::new();
+    for (i, id) in ids.iter().enumerate() {
+        if out.len() >= max {
+            break;
+        }
+        let (Some(id), Some(images)) = (id, &images[i]) else {
+            continue;
+        };
+        if accepted.get(i) != Some(true) {
+            continue;
+        }
+        let Some(front) = images.split(',').find(|f| f.ends_with("render_front.png")) else {
+            continue;
+        };
+        let path = p.root.join(front);
+        let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
+        let img = garmentgen_render::gpu::Image::from_png(&bytes)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        out.push((id.clone(), img.thumbnail(200).to_png()));
+    }
+    Ok(out)
+}
+
 /// `stats --html FILE`: one self-contained page (the tables, and the charts embedded as PNG data
 /// URIs). When the page has loaded, its body carries `data-images-loaded`: how many of its images
 /// the browser decoded (a headless browser reads it in the tests).
@@ -467,6 +549,21 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
             "<div><img alt=\"{}\" src=\"data:image/png;base64,{data}\"></div>\n",
             escape_html(&plot.file)
         );
+    }
+    let thumbs = thumbnails(p, THUMBNAILS)?;
+    if !thumbs.is_empty() {
+        s += &format!(
+            "<h2>renders</h2>\n<p>front views of the first {} accepted data points</p>\n<div style=\"display:flex;flex-wrap:wrap\">\n",
+            thumbs.len()
+        );
+        for (id, png) in thumbs {
+            let data = base64::engine::general_purpose::STANDARD.encode(&png);
+            s += &format!(
+                "<figure style=\"margin:4px;text-align:center\"><img alt=\"{id}\" src=\"data:image/png;base64,{data}\"><figcaption style=\"font-size:small\">{id}</figcaption></figure>\n",
+                id = escape_html(&id)
+            );
+        }
+        s += "</div>\n";
     }
     s += "<script>window.addEventListener('load',()=>{const i=[...document.images];\
           document.body.setAttribute('data-images-loaded',i.filter(x=>x.complete&&x.naturalWidth>0).length);\

@@ -1,8 +1,11 @@
 //! Orthographic software rendering (z-buffer, two-sided Lambert shading) of triangle meshes to
 //! an RGB image, for previews of drapes. Units are whatever the meshes share (cm for drapes).
-//! [`chart`]: bar charts and histograms with text, for dataset reports.
+//! [`chart`]: bar charts and histograms with text, for dataset reports. [`gpu`]: perspective
+//! rendering through wgpu with GarmentCode's [`camera`], for the renders stage.
 
+pub mod camera;
 pub mod chart;
+pub mod gpu;
 
 /// A mesh to draw, with its colour.
 pub struct Drawable<'a> {

@@ -1,0 +1,393 @@
+//! The renders stage: front and back images (RGBA PNG, transparent background) of each drape on
+//! its body, through wgpu offscreen rendering (crates/render) with GarmentCode's camera. The
+//! garment is coloured by panel, the body a neutral grey. Accepted data points are rendered;
+//! rejected ones too unless `render_rejected = false`, for inspection (the dataset index leaves
+//! them out either way).
+
+use anyhow::{bail, Context};
+use garmentgen_core::obj::read_obj_file;
+use garmentgen_core::stage::{
+    FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
+    TableSpec,
+};
+use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
+use garmentgen_render::camera::{Camera, Side};
+use garmentgen_render::gpu::{garmentcode_lights, Colours, Mesh, Renderer};
+use garmentgen_stage_drapes::body_files;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::collections::HashMap;
+use std::sync::OnceLock;
+use std::time::Instant;
+
+/// `[stages.renders]` in pipeline.toml. Defaults are GarmentCode's (pythonrender.py).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RendersParams {
+    /// Image width and height (pixels).
+    pub width: u32,
+    pub height: u32,
+    /// Vertical field of view (degrees).
+    pub yfov_deg: f32,
+    /// The front camera before its turn (m, the body's frame: feet at y = 0, facing +z).
+    pub front_camera_location: [f32; 3],
+    /// The camera is turned about the world origin: down by `camera_tilt_deg` (about x), then
+    /// by `camera_turn_deg` about y; the back view turns a further 180°.
+    pub camera_tilt_deg: f32,
+    pub camera_turn_deg: f32,
+    /// Which views: "front", "back".
+    pub sides: Vec<String>,
+    /// Intensity of each of GarmentCode's five point lights, and the ambient term.
+    pub light_intensity: f32,
+    pub ambient: f32,
+    /// The body's colour (linear RGB, 0..1).
+    pub body_colour: [f32; 3],
+    /// Render drapes that qc rejected as well (for inspection).
+    pub render_rejected: bool,
+}
+
+impl Default for RendersParams {
+    fn default() -> Self {
+        Self {
+            width: 800,
+            height: 800,
+            yfov_deg: 30.0,
+            front_camera_location: [0.0, 0.97, 4.15],
+            camera_tilt_deg: 15.0,
+            camera_turn_deg: 20.0,
+            sides: vec!["front".into(), "back".into()],
+            light_intensity: 0.3,
+            ambient: 0.2,
+            body_colour: [0.62, 0.62, 0.62],
+            render_rejected: true,
+        }
+    }
+}
+
+/// Panel colours: soft, distinct, in panel order (linear RGB).
+pub const PANEL_PALETTE: [[f32; 3]; 12] = [
+    [0.30, 0.47, 0.78],
+    [0.90, 0.55, 0.25],
+    [0.35, 0.68, 0.40],
+    [0.82, 0.35, 0.38],
+    [0.58, 0.45, 0.75],
+    [0.60, 0.45, 0.35],
+    [0.88, 0.55, 0.75],
+    [0.55, 0.75, 0.85],
+    [0.80, 0.78, 0.35],
+    [0.40, 0.75, 0.70],
+    [0.95, 0.75, 0.55],
+    [0.70, 0.85, 0.50],
+];
+
+pub struct RendersStage {
+    params: RendersParams,
+    sides: Vec<Side>,
+    renderer: OnceLock<Result<Renderer, String>>,
+}
+
+impl RendersStage {
+    pub fn new(params: RendersParams) -> anyhow::Result<Self> {
+        let max = 16384;
+        if params.width == 0 || params.height == 0 || params.width > max || params.height > max {
+            bail!(
+                "stages.renders: width and height must be 1..={max} pixels, not {}×{}",
+                params.width,
+                params.height
+            );
+        }
+        if !(params.yfov_deg > 1.0 && params.yfov_deg < 170.0) {
+            bail!(
+                "stages.renders.yfov_deg: {} is not a field of view (1..170 degrees)",
+                params.yfov_deg
+            );
+        }
+        let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+        if !finite(&params.front_camera_location)
+            || !finite(&[params.camera_tilt_deg, params.camera_turn_deg])
+        {
+            bail!("stages.renders: camera location and angles must be finite numbers");
+        }
+        if !(params.light_intensity >= 0.0 && params.ambient >= 0.0) {
+            bail!("stages.renders: light_intensity and ambient must be ≥ 0");
+        }
+        if !params.body_colour.iter().all(|c| (0.0..=1.0).contains(c)) {
+            bail!("stages.renders.body_colour: components in 0..1");
+        }
+        let mut sides = Vec::new();
+        for s in &params.sides {
+            let side = match s.as_str() {
+                "front" => Side::Front,
+                "back" => Side::Back,
+                other => bail!("stages.renders.sides: {other:?} is not a side (front, back)"),
+            };
+            if sides.contains(&side) {
+                bail!("stages.renders.sides: {s:?} twice");
+            }
+            sides.push(side);
+        }
+        if sides.is_empty() {
+            bail!("stages.renders.sides: name at least one of front, back");
+        }
+        Ok(Self {
+            params,
+            sides,
+            renderer: OnceLock::new(),
+        })
+    }
+
+    fn renderer(&self) -> anyhow::Result<&Renderer> {
+        self.renderer
+            .get_or_init(|| Renderer::new().map_err(|e| e.to_string()))
+            .as_ref()
+            .map_err(|e| anyhow::anyhow!("renders: {e}"))
+    }
+
+    /// The camera of one side.
+    pub fn camera(&self, side: Side) -> Camera {
+        let p = &self.params;
+        Camera::garmentcode(
+            p.front_camera_location,
+            p.camera_tilt_deg,
+            p.camera_turn_deg,
+            p.yfov_deg,
+            side,
+        )
+    }
+}
+
+/// The image file of one side.
+pub fn image_file(side: Side) -> String {
+    format!("render_{}.png", side.name())
+}
+
+/// One colour per face from its panel, panels numbered in order of first appearance.
+pub fn panel_colours(face_panels: &[Option<String>]) -> Vec<[f32; 3]> {
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    face_panels
+        .iter()
+        .map(|p| {
+            let p = p.as_deref().unwrap_or("");
+            let n = index.len();
+            let k = *index.entry(p).or_insert(n);
+            PANEL_PALETTE[k % PANEL_PALETTE.len()]
+        })
+        .collect()
+}
+
+fn f32s(m: &garmentgen_core::mesh::TriMesh, scale: f64) -> Vec<[f32; 3]> {
+    m.positions
+        .iter()
+        .map(|p| p.map(|x| (x * scale) as f32))
+        .collect()
+}
+
+impl Stage for RendersStage {
+    fn name(&self) -> &'static str {
+        "renders"
+    }
+    fn code_version(&self) -> &'static str {
+        "renders-1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["meshes", "drapes", "qc"]
+    }
+    fn params(&self) -> serde_json::Value {
+        serde_json::to_value(&self.params).expect("renders params serialise")
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "renders.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", T::Str, "", "the garment's id in meshes, drapes and qc"),
+                ColumnSpec::new("accepted", T::Bool, "", "qc's verdict"),
+                ColumnSpec::new("rendered", T::Bool, "", "whether images were made (false: rejected and render_rejected is off)"),
+                ColumnSpec::new("images", T::Str, "", "the image files, comma-separated, relative to the dataset root"),
+                ColumnSpec::new("width", T::I64, "px", "image width"),
+                ColumnSpec::new("height", T::I64, "px", "image height"),
+                ColumnSpec::new("garment_share_front", T::F64, "", "share of the front image's pixels that show the garment (0 when it is out of view); null without a front view"),
+                ColumnSpec::new("render_time_s", T::F64, "s", "wall time of the renders, reading excluded"),
+                ColumnSpec::new("adapter", T::Str, "", "the wgpu adapter (name, backend, type)"),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        vec![
+            FileSpec {
+                name: "render_front.png",
+                doc: "the drape on its body from GarmentCode's front camera (RGBA, transparent background, garment coloured by panel)",
+            },
+            FileSpec {
+                name: "render_back.png",
+                doc: "the same from behind",
+            },
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        let draped: std::collections::BTreeSet<String> =
+            (ctx.upstream_samples)("drapes").into_iter().collect();
+        let r = |stage: &str, id: &str| SampleRef {
+            stage: stage.into(),
+            sample: id.to_string(),
+        };
+        Ok((ctx.upstream_samples)("qc")
+            .into_iter()
+            .filter(|id| draped.contains(id))
+            .map(|id| SamplePlan {
+                inputs: vec![r("meshes", &id), r("drapes", &id), r("qc", &id)],
+                id,
+                params: json!({}),
+            })
+            .collect())
+    }
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let [mesh, drape, qc] = &sample.inputs[..] else {
+            bail!(
+                "renders/{}: expected meshes, drapes and qc inputs",
+                sample.id
+            );
+        };
+        let accepted = match ctx.input_value(qc, "accepted")? {
+            Value::Bool(b) => b,
+            other => bail!("qc/{}: accepted is {other:?}", qc.sample),
+        };
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
+        row.insert("accepted".into(), Value::Bool(accepted));
+        let p = &self.params;
+        row.insert("width".into(), Value::I64(p.width as i64));
+        row.insert("height".into(), Value::I64(p.height as i64));
+        if !accepted && !p.render_rejected {
+            row.insert("rendered".into(), Value::Bool(false));
+            return Ok(SampleOutput { files: vec![], row });
+        }
+        let garment = read_obj_file(&ctx.input_file(drape, "drape.obj"))?;
+        let panels = str_column(
+            &read_parquet(&ctx.input_file(mesh, "faces.parquet"))?,
+            "panel",
+        )?;
+        if panels.len() != garment.faces.len() {
+            bail!(
+                "meshes/{}: faces.parquet has {} rows, drape.obj {} faces",
+                mesh.sample,
+                panels.len(),
+                garment.faces.len()
+            );
+        }
+        let (body_obj, _) = body_files(ctx, mesh)?;
+        let body =
+            read_obj_file(&body_obj).with_context(|| format!("the body of {}", mesh.sample))?;
+        // drapes are in cm, bodies in m
+        let garment_m = f32s(&garment, 0.01);
+        let body_m = f32s(&body, 1.0);
+        let colours = panel_colours(&panels);
+        let renderer = self.renderer()?;
+        let lights = garmentcode_lights(p.light_intensity);
+        let t0 = Instant::now();
+        let mut files = Vec::new();
+        let mut names = Vec::new();
+        let mut share_front = Value::Null;
+        for &side in &self.sides {
+            ctx.check_cancelled()?;
+            let camera = self.camera(side);
+            let img = renderer.render(
+                &[
+                    Mesh {
+                        positions: &body_m,
+                        faces: &body.faces,
+                        colours: Colours::Uniform(p.body_colour),
+                    },
+                    Mesh {
+                        positions: &garment_m,
+                        faces: &garment.faces,
+                        colours: Colours::PerFace(&colours),
+                    },
+                ],
+                &camera,
+                &lights,
+                p.ambient,
+                p.width,
+                p.height,
+            )?;
+            if side == Side::Front {
+                // the garment alone, to count the pixels it covers
+                let alone = renderer.render(
+                    &[Mesh {
+                        positions: &garment_m,
+                        faces: &garment.faces,
+                        colours: Colours::Uniform([1.0; 3]),
+                    }],
+                    &camera,
+                    &[],
+                    1.0,
+                    p.width,
+                    p.height,
+                )?;
+                share_front =
+                    Value::F64(alone.covered() as f64 / (p.width as f64 * p.height as f64));
+            }
+            let name = image_file(side);
+            names.push(format!("renders/{}/{name}", sample.id));
+            files.push(OutputFile {
+                name,
+                bytes: img.to_png(),
+            });
+        }
+        row.insert(
+            "render_time_s".into(),
+            Value::F64(t0.elapsed().as_secs_f64()),
+        );
+        row.insert("rendered".into(), Value::Bool(true));
+        row.insert("images".into(), Value::Str(names.join(",")));
+        row.insert("garment_share_front".into(), share_front);
+        row.insert("adapter".into(), Value::Str(renderer.adapter().into()));
+        Ok(SampleOutput { files, row })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_are_checked() {
+        assert!(RendersStage::new(RendersParams::default()).is_ok());
+        for bad in [
+            RendersParams {
+                width: 0,
+                ..Default::default()
+            },
+            RendersParams {
+                yfov_deg: f32::NAN,
+                ..Default::default()
+            },
+            RendersParams {
+                sides: vec!["left".into()],
+                ..Default::default()
+            },
+            RendersParams {
+                sides: vec![],
+                ..Default::default()
+            },
+            RendersParams {
+                body_colour: [2.0, 0.0, 0.0],
+                ..Default::default()
+            },
+        ] {
+            assert!(RendersStage::new(bad).is_err());
+        }
+    }
+
+    #[test]
+    fn panels_keep_their_colour_and_differ_from_their_neighbours() {
+        let faces: Vec<Option<String>> = ["front", "front", "back", "front", "sleeve"]
+            .iter()
+            .map(|s| Some(s.to_string()))
+            .collect();
+        let c = panel_colours(&faces);
+        assert_eq!(c[0], c[1]);
+        assert_eq!(c[0], c[3]);
+        assert_ne!(c[0], c[2]);
+        assert_ne!(c[2], c[4]);
+    }
+}

@@ -1,0 +1,134 @@
+//! A small pipeline end to end, bodies to renders (two sampled designs, each on the mean body
+//! and on its random body), on whatever wgpu adapter there is (lavapipe in CI): every drape
+//! gets its images, the images show the garment in front of the body, and `stats` counts what
+//! the files say.
+
+use garmentgen::config::load_config;
+use garmentgen::registry::build_pipeline;
+use garmentgen::runner::RunOptions;
+use garmentgen_core::obj::read_obj_file;
+use garmentgen_core::table::{read_parquet, str_column};
+use garmentgen_render::camera::{Camera, Side};
+use garmentgen_render::gpu::Image;
+use garmentgen_stage_renders::PANEL_PALETTE;
+use polars::prelude::ChunkAgg;
+use std::time::Duration;
+
+#[test]
+fn a_small_dataset_is_rendered_front_and_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    // GARMENTGEN_KEEP=DIR keeps the dataset there, to look at
+    let dir = std::env::var_os("GARMENTGEN_KEEP")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| tmp.path().to_path_buf());
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("pipeline.toml"),
+        "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
+         [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
+         [stages.renders]\nwidth = 240\nheight = 240\n",
+    )
+    .unwrap();
+    let p = build_pipeline(
+        &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
+        None,
+    )
+    .unwrap();
+    let opts = RunOptions {
+        jobs: 2,
+        sample_timeout: Duration::from_secs(600),
+        ..RunOptions::for_targets(&["renders"])
+    };
+    let s = p.run(&opts).unwrap();
+    let get = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap();
+    let drapes = get("drapes").done;
+    assert!(drapes >= 2, "{drapes} drapes");
+    // every drape has a verdict and images (rejected ones too, by default)
+    assert_eq!(get("qc").done, get("meshes").done + get("meshes").failed);
+    assert_eq!((get("renders").done, get("renders").failed), (drapes, 0));
+
+    let df = read_parquet(&p.root.join("renders/renders.parquet")).unwrap();
+    assert_eq!(df.height(), drapes);
+    let ids = str_column(&df, "sample_id").unwrap();
+    let images = str_column(&df, "images").unwrap();
+    let share = df
+        .column("garment_share_front")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .clone();
+    for (i, id) in ids.iter().enumerate() {
+        let id = id.as_deref().unwrap();
+        let files: Vec<&str> = images[i].as_deref().unwrap().split(',').collect();
+        assert_eq!(files.len(), 2, "{id}: {files:?}");
+        let s = share.get(i).unwrap();
+        assert!(
+            s > 0.005 && s < 0.6,
+            "{id}: garment covers {s} of the front image"
+        );
+        for f in &files {
+            let img = Image::from_png(&std::fs::read(p.root.join(f)).unwrap()).unwrap();
+            assert_eq!((img.width, img.height), (240, 240));
+            // non-empty, not full: a figure on a transparent background
+            let covered = img.covered() as f64 / (240.0 * 240.0);
+            assert!(covered > 0.03 && covered < 0.6, "{f}: {covered}");
+        }
+        // the garment is in front of the body: where the garment's vertices nearest to the
+        // front camera land, the image mostly shows panel colours, not the grey body (a hand
+        // may cover a cuff)
+        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let cam = Camera::garmentcode([0.0, 0.97, 4.15], 15.0, 20.0, 30.0, Side::Front);
+        let front = Image::from_png(&std::fs::read(p.root.join(files[0])).unwrap()).unwrap();
+        let mut near: Vec<[f32; 3]> = drape
+            .positions
+            .iter()
+            .map(|v| v.map(|x| x as f32 / 100.0))
+            .collect();
+        let dist = |v: &[f32; 3]| (0..3).map(|k| (v[k] - cam.eye[k]).powi(2)).sum::<f32>();
+        near.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+        near.truncate(near.len() / 20);
+        let coloured = near
+            .iter()
+            .filter(|v| {
+                let q = cam.project(**v, 240, 240).unwrap();
+                let px = front.pixel(q[0].clamp(0.0, 239.0) as u32, q[1].clamp(0.0, 239.0) as u32);
+                let spread = px[..3].iter().max().unwrap() - px[..3].iter().min().unwrap();
+                px[3] > 200 && spread > 12
+            })
+            .count();
+        assert!(
+            coloured * 2 > near.len(),
+            "{id}: {coloured} of the {} garment vertices nearest the camera show a panel colour",
+            near.len()
+        );
+    }
+    assert!(PANEL_PALETTE.len() >= 8);
+
+    // stats counts what the files say
+    let tables = garmentgen::stats::dataset_stats(&p).unwrap();
+    let t = tables
+        .iter()
+        .find(|t| t.title.starts_with("renders:"))
+        .expect("a renders table");
+    let rendered: u64 =
+        t.df.column("rendered")
+            .unwrap()
+            .u64()
+            .unwrap()
+            .sum()
+            .unwrap();
+    assert_eq!(rendered as usize, drapes);
+    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+    let accepted = qc
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .sum()
+        .unwrap() as usize;
+    let page = garmentgen::stats::html_report(&p, &tables).unwrap();
+    assert_eq!(
+        page.matches("<figure").count(),
+        accepted.min(garmentgen::stats::THUMBNAILS)
+    );
+}
