@@ -34,7 +34,8 @@ pub fn columns_markdown(p: &Pipeline) -> String {
             s += "No files per sample: the table is the stage's output.\n";
         } else {
             s += &format!(
-                "Per sample, in `{name}/<sample_id>/`:\n\n| file | content |\n|---|---|\n"
+                "Per sample, in `{name}/{}/`:\n\n| file | content |\n|---|---|\n",
+                st.sample_folder_pattern()
             );
         }
         for f in files {

@@ -15,10 +15,10 @@ use garmentgen_core::stage::{
     is_valid_sample_id, InputRecord, InputRecords, PlanContext, SamplePlan, Stage,
 };
 use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe};
-use ledger::{Ledger, LedgerEntry, Status};
+use ledger::{Ledger, LedgerEntry, OutputRecord, Status};
 use pool::{Event, Job, Outcome};
 use std::collections::{BTreeMap, HashMap};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant, SystemTime};
 
@@ -196,6 +196,29 @@ fn stage_records(
         }
     }
     out
+}
+
+/// Deletes the files of `before` that are not in `now`, and the folders that leaves empty
+/// (never the stage folder itself). A file that cannot be removed stays; it is not an error.
+fn remove_stale_outputs(root: &Path, before: &[OutputRecord], now: &[OutputRecord]) {
+    for o in before {
+        if now.iter().any(|n| n.path == o.path) {
+            continue;
+        }
+        let path = root.join(&o.path);
+        if std::fs::remove_file(&path).is_err() {
+            continue;
+        }
+        // empty folders between the file and its stage folder
+        let depth = Path::new(&o.path).components().count();
+        let mut dir = path.parent();
+        for _ in 2..depth {
+            match dir {
+                Some(d) if std::fs::remove_dir(d).is_ok() => dir = d.parent(),
+                _ => break,
+            }
+        }
+    }
 }
 
 struct PlannedSample {
@@ -536,6 +559,14 @@ impl Pipeline {
                                     (Status::Failed, Some(reason), Vec::new(), Default::default())
                                 }
                             };
+                            // outputs of the sample's last run that this successful run did
+                            // not write again are stale: a data point that left an index loses
+                            // its files (a failed run keeps the old ones to look at)
+                            if let (Status::Ok, Some(before)) =
+                                (status, ledger.entries.get(&sample_id))
+                            {
+                                remove_stale_outputs(&self.root, &before.outputs, &outputs);
+                            }
                             let entry = LedgerEntry {
                                 sample_id,
                                 status,
@@ -619,6 +650,7 @@ impl Pipeline {
                     .get(&s.plan.id)
                     .filter(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint)
             })
+            .filter(|e| !e.row.is_empty())
             .map(|e| e.row.clone())
             .collect();
         let mut df = rows_to_dataframe(&spec.columns, &rows)

@@ -122,7 +122,12 @@ fn run_one(
             }
             let mut outputs = Vec::with_capacity(out.files.len());
             for f in &out.files {
-                let rel = format!("{}/{}/{}", stage.name(), plan.id, f.name);
+                let rel = format!(
+                    "{}/{}/{}",
+                    stage.name(),
+                    stage.sample_folder(&plan.id),
+                    f.name
+                );
                 if let Err(e) = write_atomic(&root.join(&rel), &f.bytes) {
                     return Outcome::Failed {
                         reason: format!("cannot write {rel}: {e}"),

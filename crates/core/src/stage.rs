@@ -37,7 +37,8 @@ pub struct OutputFile {
     pub bytes: Vec<u8>,
 }
 
-/// What a sample returns: its files and its row in the stage table.
+/// What a sample returns: its files and its row in the stage table. An empty row puts no row in
+/// the table (a stage that filters, such as an index of accepted data points).
 #[derive(Clone, Debug, Default)]
 pub struct SampleOutput {
     pub files: Vec<OutputFile>,
@@ -176,6 +177,17 @@ pub trait Stage: Send + Sync {
     /// failure, and [`SampleContext::input_record`] gives the reason.
     fn reads_failed_inputs(&self) -> bool {
         false
+    }
+    /// The folder of a sample's files under the stage folder (one or more path components,
+    /// `/`-separated). The default, the sample id, is what [`SampleContext::input_file`]
+    /// resolves; a stage that lays its files out otherwise (an export in another dataset's
+    /// layout) is read by no stage downstream.
+    fn sample_folder(&self, sample_id: &str) -> String {
+        sample_id.to_string()
+    }
+    /// [`Stage::sample_folder`] in words, for the documentation.
+    fn sample_folder_pattern(&self) -> &'static str {
+        "<sample_id>"
     }
     /// Produces one sample.
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput>;

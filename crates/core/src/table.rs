@@ -192,7 +192,13 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame, TableError> {
     Ok(ParquetReader::new(file).finish()?)
 }
 
-/// A string column of a DataFrame as owned values (None for null).
+/// A boolean column of a DataFrame (None for null).
+pub fn bool_column(df: &DataFrame, name: &str) -> Result<Vec<Option<bool>>, TableError> {
+    let c = df.column(name)?.bool()?;
+    Ok((0..c.len()).map(|i| c.get(i)).collect())
+}
+
+/// A string column as owned strings (null as None).
 pub fn str_column(df: &DataFrame, name: &str) -> Result<Vec<Option<String>>, TableError> {
     let c = df.column(name)?.str()?;
     Ok((0..c.len()).map(|i| c.get(i).map(str::to_string)).collect())
