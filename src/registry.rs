@@ -6,6 +6,7 @@ use anyhow::Context;
 use garmentgen_core::stage::Stage;
 use garmentgen_stage_bodies::BodiesStage;
 use garmentgen_stage_drapes::DrapesStage;
+use garmentgen_stage_garmentcodedata::GarmentCodeDataStage;
 use garmentgen_stage_measurements::MeasurementsStage;
 use garmentgen_stage_meshes::MeshesStage;
 use garmentgen_stage_patterns::PatternsStage;
@@ -38,6 +39,7 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         Arc::new(drapes),
         Arc::new(qc),
         Arc::new(renders),
+        Arc::new(GarmentCodeDataStage::new()),
     ])
 }
 

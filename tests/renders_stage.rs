@@ -22,22 +22,31 @@ fn a_small_dataset_is_rendered_front_and_back() {
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| tmp.path().to_path_buf());
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("pipeline.toml"),
-        "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
-         [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
-         [stages.renders]\nwidth = 240\nheight = 240\n",
-    )
-    .unwrap();
-    let p = build_pipeline(
-        &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
-        None,
-    )
-    .unwrap();
+    // 25 frames do not settle a drape: qc here accepts what is not static, and the
+    // intersections of an unsettled drape
+    let pipeline = |qc: &str| {
+        std::fs::write(
+            dir.join("pipeline.toml"),
+            format!(
+                "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
+                 [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
+                 [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n"
+            ),
+        )
+        .unwrap();
+        build_pipeline(
+            &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
+            None,
+        )
+        .unwrap()
+    };
+    let p = pipeline(
+        "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000\nmax_slide_cm = inf",
+    );
     let opts = RunOptions {
         jobs: 2,
         sample_timeout: Duration::from_secs(600),
-        ..RunOptions::for_targets(&["renders"])
+        ..RunOptions::for_targets(&["garmentcodedata"])
     };
     let s = p.run(&opts).unwrap();
     let get = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap();
@@ -131,4 +140,70 @@ fn a_small_dataset_is_rendered_front_and_back() {
         page.matches("<figure").count(),
         accepted.min(garmentgen::stats::THUMBNAILS)
     );
+
+    // the dataset index: every accepted data point in GarmentCodeData's layout
+    assert_eq!(accepted, drapes, "the permissive qc accepts every drape");
+    let index = read_parquet(&p.root.join("garmentcodedata/index.parquet")).unwrap();
+    assert_eq!(index.height(), accepted);
+    let folders = str_column(&index, "folder").unwrap();
+    let names = str_column(&index, "name").unwrap();
+    for (folder, name) in folders.iter().zip(&names) {
+        let (folder, name) = (folder.as_deref().unwrap(), name.as_deref().unwrap());
+        assert!(
+            folder.starts_with("garmentcodedata/default_body/")
+                || folder.starts_with("garmentcodedata/random_body/"),
+            "{folder}"
+        );
+        let f = |suffix: &str| p.root.join(folder).join(format!("{name}_{suffix}"));
+        for suffix in [
+            "specification.json",
+            "pattern.png",
+            "boxmesh.obj",
+            "sim.obj",
+            "render_front.png",
+            "render_back.png",
+            "design_params.yaml",
+            "body_measurements.yaml",
+            "vertex_labels.yaml",
+        ] {
+            assert!(f(suffix).is_file(), "{folder}: no {name}_{suffix}");
+        }
+        // one segmentation line per vertex of the draped mesh
+        let sim = read_obj_file(&f("sim.obj")).unwrap();
+        let seg = std::fs::read_to_string(f("sim_segmentation.txt")).unwrap();
+        assert_eq!(seg.lines().count(), sim.positions.len(), "{folder}");
+        assert!(seg.lines().any(|l| l == "stitch") && seg.lines().any(|l| l != "stitch"));
+        let spec: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(f("specification.json")).unwrap()).unwrap();
+        assert!(spec["pattern"]["panels"]
+            .as_object()
+            .is_some_and(|p| !p.is_empty()));
+        let body = std::fs::read_to_string(f("body_measurements.yaml")).unwrap();
+        assert!(body.contains("body:") && body.contains("waist"));
+        assert_eq!(
+            body.contains("body_sample:"),
+            folder.contains("random_body"),
+            "{folder}"
+        );
+    }
+    // a stricter qc rejects the unsettled drapes: they leave the index and its folders
+    let p = pipeline("require_static = true");
+    p.run(&opts).unwrap();
+    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+    let accepted = qc
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .sum()
+        .unwrap() as usize;
+    let index = read_parquet(&p.root.join("garmentcodedata/index.parquet")).unwrap();
+    assert_eq!(index.height(), accepted);
+    for folder in folders.iter().flatten() {
+        let kept = str_column(&index, "folder")
+            .unwrap()
+            .iter()
+            .any(|x| x.as_deref() == Some(folder.as_str()));
+        assert_eq!(p.root.join(folder).exists(), kept, "{folder}");
+    }
 }

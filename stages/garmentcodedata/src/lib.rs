@@ -1,0 +1,291 @@
+//! The garmentcodedata stage: every accepted data point (qc) copied into GarmentCodeData's folder
+//! layout, `garmentcodedata/<default_body|random_body>/<name>/<name>_<file>`, so that code
+//! written for GarmentCodeData reads ours; its table, `garmentcodedata/index.parquet`, is the
+//! dataset index: one row per accepted data point, rejected ones left out (they stay in the
+//! stage folders upstream).
+//!
+//! A garment of the patterns stage, `<design>_mean` or `<design>_random`, goes to `default_body/`
+//! or `random_body/` under its design's name, as GarmentCodeData files one design under both
+//! bodies; a garment from a specification folder goes to `custom_body/<garment>/`.
+
+use anyhow::{bail, Context};
+use garmentgen_core::stage::{
+    FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
+    TableSpec,
+};
+use garmentgen_core::table::{
+    bool_column, read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value,
+};
+use serde_json::json;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Where a garment goes: (body folder, element name, design id when it is a sampled design).
+pub fn placement(garment: &str) -> (&'static str, &str, Option<&str>) {
+    if let Some(design) = garment.strip_suffix("_mean") {
+        ("default_body", design, Some(design))
+    } else if let Some(design) = garment.strip_suffix("_random") {
+        ("random_body", design, Some(design))
+    } else {
+        ("custom_body", garment, None)
+    }
+}
+
+/// GarmentCodeData's `<name>_sim_segmentation.txt`: one line per vertex, its panel, or
+/// `stitch` for a vertex on a seam (GarmentCodeData writes its stitch ids there, `stitch_<k>`,
+/// which readers map to the class `stitch`).
+pub fn segmentation_txt(panels: &[Option<String>], on_seam: &[Option<bool>]) -> String {
+    let mut s = String::with_capacity(12 * panels.len());
+    for (p, seam) in panels.iter().zip(on_seam) {
+        if *seam == Some(true) {
+            s += "stitch";
+        } else {
+            s += p.as_deref().unwrap_or("none");
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// GarmentCodeData's `<name>_vertex_labels.yaml`: each label and its vertex ids (0-based).
+pub fn vertex_labels_yaml(labels: &[Option<String>]) -> String {
+    let mut by: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+    for (i, l) in labels.iter().enumerate() {
+        for label in l
+            .iter()
+            .flat_map(|l| l.split(','))
+            .filter(|l| !l.is_empty())
+        {
+            by.entry(label).or_default().push(i);
+        }
+    }
+    let mut s = String::new();
+    for (label, ids) in by {
+        let list: Vec<String> = ids.iter().map(usize::to_string).collect();
+        s += &format!("{label}: [{}]\n", list.join(", "));
+    }
+    if s.is_empty() {
+        s = "{}\n".into();
+    }
+    s
+}
+
+#[derive(Default)]
+pub struct GarmentCodeDataStage;
+
+impl GarmentCodeDataStage {
+    pub fn new() -> Self {
+        Self
+    }
+}
+
+fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| path.display().to_string())
+}
+
+impl Stage for GarmentCodeDataStage {
+    fn name(&self) -> &'static str {
+        "garmentcodedata"
+    }
+    fn code_version(&self) -> &'static str {
+        "garmentcodedata-1"
+    }
+    fn inputs(&self) -> &'static [&'static str] {
+        &["patterns", "meshes", "drapes", "qc", "renders"]
+    }
+    fn params(&self) -> serde_json::Value {
+        json!({})
+    }
+    fn sample_folder(&self, sample_id: &str) -> String {
+        let (body, name, _) = placement(sample_id);
+        format!("{body}/{name}")
+    }
+    fn sample_folder_pattern(&self) -> &'static str {
+        "<default_body|random_body|custom_body>/<name>"
+    }
+    fn table(&self) -> TableSpec {
+        TableSpec {
+            file: "index.parquet",
+            columns: vec![
+                ColumnSpec::new("sample_id", T::Str, "", "the garment's id in meshes, drapes, qc and renders"),
+                ColumnSpec::new("body", T::Str, "", "default_body (the mean body), random_body (the design's random body) or custom_body (a garment from a specification folder)"),
+                ColumnSpec::new("name", T::Str, "", "the element name: the design id (the same under both bodies), or the garment id"),
+                ColumnSpec::new("folder", T::Str, "", "the data point's folder, relative to the dataset root"),
+                ColumnSpec::new("garment_type", T::Str, "", "the design's garment type (patterns); null for a garment from a specification folder"),
+                ColumnSpec::new("body_sample", T::Str, "", "the body: mean, or the sampled body's id (bodies/)"),
+                ColumnSpec::new("files", T::I64, "", "files in the folder"),
+            ],
+        }
+    }
+    fn files(&self) -> Vec<FileSpec> {
+        let f = |name, doc| FileSpec { name, doc };
+        vec![
+            f("<name>_specification.json", "the sewing pattern (GarmentCode's format), as fitted to the body (meshes/)"),
+            f("<name>_pattern.svg", "the flat pattern drawing"),
+            f("<name>_pattern.png", "the flat pattern as an image"),
+            f("<name>_boxmesh.obj", "the box mesh before draping: cm, with UVs"),
+            f("<name>_sim.obj", "the draped garment: the box mesh's faces and UVs, final positions (cm); OBJ, vertex order as the segmentation (GarmentCodeData ships PLY, whose export splits vertices at UV seams)"),
+            f("<name>_sim_segmentation.txt", "one line per vertex: its panel, or `stitch` on a seam"),
+            f("<name>_vertex_labels.yaml", "each edge label (lower_interface, left_collar, …) and its vertex ids, 0-based"),
+            f("<name>_render_front.png", "the front render (renders/)"),
+            f("<name>_render_back.png", "the back render"),
+            f("<name>_design_params.yaml", "the design's parameters (`design:`), for sampled designs"),
+            f("<name>_body_measurements.yaml", "the body's measurements (`body:`, cm), with `body_sample:` for a random body"),
+        ]
+    }
+    fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        let designs: BTreeSet<String> = (ctx.upstream_samples)("patterns").into_iter().collect();
+        let r = |stage: &str, id: &str| SampleRef {
+            stage: stage.into(),
+            sample: id.to_string(),
+        };
+        Ok((ctx.upstream_samples)("renders")
+            .into_iter()
+            .map(|id| {
+                let mut inputs = vec![
+                    r("meshes", &id),
+                    r("drapes", &id),
+                    r("qc", &id),
+                    r("renders", &id),
+                ];
+                if let (_, _, Some(design)) = placement(&id) {
+                    if designs.contains(design) {
+                        inputs.push(r("patterns", design));
+                    }
+                }
+                SamplePlan {
+                    inputs,
+                    id,
+                    params: json!({}),
+                }
+            })
+            .collect())
+    }
+    fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
+        let [mesh, drape, qc, render, rest @ ..] = &sample.inputs[..] else {
+            bail!("garmentcodedata/{}: missing inputs", sample.id);
+        };
+        let accepted = matches!(ctx.input_value(qc, "accepted")?, Value::Bool(true));
+        let rendered = matches!(ctx.input_value(render, "rendered")?, Value::Bool(true));
+        if !accepted {
+            // not in the index: no files, no row
+            return Ok(SampleOutput::default());
+        }
+        if !rendered {
+            bail!("renders/{}: accepted but not rendered", sample.id);
+        }
+        let (body_kind, name, _) = placement(&sample.id);
+        let mut files = Vec::new();
+        let mut put = |suffix: &str, bytes: Vec<u8>| {
+            files.push(OutputFile {
+                name: format!("{name}_{suffix}"),
+                bytes,
+            })
+        };
+        put(
+            "specification.json",
+            read(&ctx.input_file(mesh, "specification.json"))?,
+        );
+        for ext in ["svg", "png"] {
+            let f = format!("pattern.{ext}");
+            let path = ctx.input_file(mesh, &f);
+            if path.exists() {
+                put(&f, read(&path)?);
+            }
+        }
+        put("boxmesh.obj", read(&ctx.input_file(mesh, "box_mesh.obj"))?);
+        put("sim.obj", read(&ctx.input_file(drape, "drape.obj"))?);
+        let vertices = read_parquet(&ctx.input_file(mesh, "vertices.parquet"))?;
+        let panels = str_column(&vertices, "panel")?;
+        put(
+            "sim_segmentation.txt",
+            segmentation_txt(&panels, &bool_column(&vertices, "on_seam")?).into_bytes(),
+        );
+        put(
+            "vertex_labels.yaml",
+            vertex_labels_yaml(&str_column(&vertices, "labels")?).into_bytes(),
+        );
+        for side in ["front", "back"] {
+            let path = ctx.input_file(render, &format!("render_{side}.png"));
+            if path.exists() {
+                put(&format!("render_{side}.png"), read(&path)?);
+            }
+        }
+        let mut garment_type = Value::Null;
+        if let Some(design) = rest.first() {
+            put(
+                "design_params.yaml",
+                read(&ctx.input_file(design, "design_params.yaml"))?,
+            );
+            garment_type = ctx.input_value(design, "garment_type")?;
+        }
+        // the body: bodies/<id> in the dataset, measured in measurements/<id>
+        let body = match ctx.input_value(mesh, "body")? {
+            Value::Str(b) => b,
+            other => bail!("meshes/{}: body is {other:?}", mesh.sample),
+        };
+        let body_sample = body.strip_prefix("bodies/").map(str::to_string);
+        if let Some(b) = &body_sample {
+            let path = ctx
+                .root
+                .join("measurements")
+                .join(b)
+                .join("measurements.yaml");
+            let mut text = String::from_utf8(read(&path)?)
+                .with_context(|| format!("{}: not UTF-8", path.display()))?;
+            if b != "mean" {
+                text = format!("body_sample: {b}\n{text}");
+            }
+            put("body_measurements.yaml", text.into_bytes());
+        }
+        let mut row = Row::new();
+        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
+        row.insert("body".into(), Value::Str(body_kind.into()));
+        row.insert("name".into(), Value::Str(name.into()));
+        row.insert(
+            "folder".into(),
+            Value::Str(format!("garmentcodedata/{body_kind}/{name}")),
+        );
+        row.insert("garment_type".into(), garment_type);
+        row.insert(
+            "body_sample".into(),
+            body_sample.map_or(Value::Null, Value::Str),
+        );
+        row.insert("files".into(), Value::I64(files.len() as i64));
+        Ok(SampleOutput { files, row })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn garments_go_under_their_body_by_design_name() {
+        assert_eq!(
+            placement("design_00012_mean"),
+            ("default_body", "design_00012", Some("design_00012"))
+        );
+        assert_eq!(
+            placement("design_00012_random"),
+            ("random_body", "design_00012", Some("design_00012"))
+        );
+        assert_eq!(placement("dress"), ("custom_body", "dress", None));
+    }
+
+    #[test]
+    fn segmentation_and_labels_in_garmentcodedatas_formats() {
+        let p = |s: &str| Some(s.to_string());
+        let seg = segmentation_txt(
+            &[p("front"), p("front"), p("back")],
+            &[Some(false), Some(true), Some(false)],
+        );
+        assert_eq!(seg, "front\nstitch\nback\n");
+        let yaml = vertex_labels_yaml(&[
+            p("lower_interface"),
+            None,
+            p("lower_interface,strapless_top"),
+        ]);
+        assert_eq!(yaml, "lower_interface: [0, 2]\nstrapless_top: [2]\n");
+        assert_eq!(vertex_labels_yaml(&[None]), "{}\n");
+    }
+}
