@@ -14,6 +14,17 @@ use garmentgen_stage_renders::PANEL_PALETTE;
 use polars::prelude::ChunkAgg;
 use std::time::Duration;
 
+/// Data points qc accepted, from qc.parquet.
+fn accepted_count(root: &std::path::Path) -> usize {
+    let qc = read_parquet(&root.join("qc/qc.parquet")).unwrap();
+    qc.column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .sum()
+        .unwrap() as usize
+}
+
 #[test]
 fn a_small_dataset_is_rendered_front_and_back() {
     let tmp = tempfile::tempdir().unwrap();
@@ -127,14 +138,7 @@ fn a_small_dataset_is_rendered_front_and_back() {
             .sum()
             .unwrap();
     assert_eq!(rendered as usize, drapes);
-    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
-    let accepted = qc
-        .column("accepted")
-        .unwrap()
-        .bool()
-        .unwrap()
-        .sum()
-        .unwrap() as usize;
+    let accepted = accepted_count(&p.root);
     let page = garmentgen::stats::html_report(&p, &tables).unwrap();
     assert_eq!(
         page.matches("<figure").count(),
@@ -189,14 +193,7 @@ fn a_small_dataset_is_rendered_front_and_back() {
     // a stricter qc rejects the unsettled drapes: they leave the index and its folders
     let p = pipeline("require_static = true");
     p.run(&opts).unwrap();
-    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
-    let accepted = qc
-        .column("accepted")
-        .unwrap()
-        .bool()
-        .unwrap()
-        .sum()
-        .unwrap() as usize;
+    let accepted = accepted_count(&p.root);
     let index = read_parquet(&p.root.join("garmentcodedata/index.parquet")).unwrap();
     assert_eq!(index.height(), accepted);
     for folder in folders.iter().flatten() {

@@ -42,6 +42,21 @@ fn camera(side: Side) -> Camera {
 
 const GREY: [f32; 3] = [0.7, 0.7, 0.7];
 
+/// The body in grey.
+fn grey<'a>(positions: &'a [[f32; 3]], faces: &'a [[u32; 3]]) -> Mesh<'a> {
+    Mesh {
+        positions,
+        faces,
+        colours: Colours::Uniform(GREY),
+    }
+}
+
+/// A render with GarmentCode's lights (each 0.3) and ambient 0.2.
+fn draw(r: &Renderer, meshes: &[Mesh], cam: &Camera, w: u32, h: u32) -> Image {
+    r.render(meshes, cam, &garmentcode_lights(0.3), 0.2, w, h)
+        .unwrap()
+}
+
 /// Pixels whose centre a projected triangle covers (no depth), for comparing silhouettes.
 fn silhouette(pos: &[[f32; 3]], faces: &[[u32; 3]], cam: &Camera, w: u32, h: u32) -> Vec<bool> {
     let mut cover = vec![false; (w * h) as usize];
@@ -88,20 +103,7 @@ fn the_bodys_silhouette_matches_its_projected_triangles_front_and_back() {
     let (w, h) = (200, 200);
     for side in [Side::Front, Side::Back] {
         let cam = camera(side);
-        let img = r
-            .render(
-                &[Mesh {
-                    positions: &pos,
-                    faces: &faces,
-                    colours: Colours::Uniform(GREY),
-                }],
-                &cam,
-                &garmentcode_lights(0.3),
-                0.2,
-                w,
-                h,
-            )
-            .unwrap();
+        let img = draw(&r, &[grey(&pos, &faces)], &cam, w, h);
         assert_eq!(img.rgba.len(), (4 * w * h) as usize);
         let expected = silhouette(&pos, &faces, &cam, w, h);
         let (mut both, mut either) = (0usize, 0usize);
@@ -139,27 +141,20 @@ fn a_garment_around_the_body_hides_it_and_is_shaded_in_its_colour() {
     let red = vec![[0.9, 0.1, 0.1]; tfaces.len()];
     let cam = camera(Side::Front);
     let (w, h) = (200, 200);
-    let img = r
-        .render(
-            &[
-                Mesh {
-                    positions: &pos,
-                    faces: &faces,
-                    colours: Colours::Uniform(GREY),
-                },
-                Mesh {
-                    positions: &tube,
-                    faces: &tfaces,
-                    colours: Colours::PerFace(&red),
-                },
-            ],
-            &cam,
-            &garmentcode_lights(0.3),
-            0.2,
-            w,
-            h,
-        )
-        .unwrap();
+    let img = draw(
+        &r,
+        &[
+            grey(&pos, &faces),
+            Mesh {
+                positions: &tube,
+                faces: &tfaces,
+                colours: Colours::PerFace(&red),
+            },
+        ],
+        &cam,
+        w,
+        h,
+    );
     // the body's centre at hip height is behind the tube: red there
     let c = cam.project([0.0, 0.92, 0.0], w, h).unwrap();
     let p = img.pixel(c[0] as u32, c[1] as u32);
@@ -181,20 +176,7 @@ fn a_garment_around_the_body_hides_it_and_is_shaded_in_its_colour() {
 fn the_shaded_body_matches_its_reference_image() {
     let r = renderer();
     let (pos, faces) = body();
-    let img = r
-        .render(
-            &[Mesh {
-                positions: &pos,
-                faces: &faces,
-                colours: Colours::Uniform(GREY),
-            }],
-            &camera(Side::Front),
-            &garmentcode_lights(0.3),
-            0.2,
-            160,
-            160,
-        )
-        .unwrap();
+    let img = draw(&r, &[grey(&pos, &faces)], &camera(Side::Front), 160, 160);
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/mean_all_front.png");
     if std::env::var_os("GARMENTGEN_BLESS").is_some() {
         std::fs::write(&path, img.to_png()).unwrap();

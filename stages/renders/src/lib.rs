@@ -17,7 +17,8 @@ use garmentgen_stage_drapes::body_files;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::HashMap;
-use std::sync::OnceLock;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 /// `[stages.renders]` in pipeline.toml. Defaults are GarmentCode's (pythonrender.py).
@@ -84,7 +85,18 @@ pub struct RendersStage {
     params: RendersParams,
     sides: Vec<Side>,
     renderer: OnceLock<Result<Renderer, String>>,
+    /// Recently read bodies (m) by file: half the garments are on the mean body.
+    bodies: Mutex<HashMap<PathBuf, Arc<Body>>>,
 }
+
+/// A body mesh ready to draw (m).
+struct Body {
+    positions: Vec<[f32; 3]>,
+    faces: Vec<[u32; 3]>,
+}
+
+/// Bodies kept in memory at most (a full cache would hold every random body).
+const BODY_CACHE: usize = 8;
 
 impl RendersStage {
     pub fn new(params: RendersParams) -> anyhow::Result<Self> {
@@ -133,6 +145,7 @@ impl RendersStage {
             params,
             sides,
             renderer: OnceLock::new(),
+            bodies: Mutex::new(HashMap::new()),
         })
     }
 
@@ -141,6 +154,26 @@ impl RendersStage {
             .get_or_init(|| Renderer::new().map_err(|e| e.to_string()))
             .as_ref()
             .map_err(|e| anyhow::anyhow!("renders: {e}"))
+    }
+
+    /// The body of a garment, from the cache or its file.
+    fn body(&self, ctx: &SampleContext, mesh: &SampleRef) -> anyhow::Result<Arc<Body>> {
+        let (path, _) = body_files(ctx, mesh)?;
+        if let Some(b) = self.bodies.lock().ok().and_then(|c| c.get(&path).cloned()) {
+            return Ok(b);
+        }
+        let m = read_obj_file(&path).with_context(|| format!("the body of {}", mesh.sample))?;
+        let body = Arc::new(Body {
+            positions: f32s(&m, 1.0),
+            faces: m.faces,
+        });
+        if let Ok(mut c) = self.bodies.lock() {
+            if c.len() >= BODY_CACHE {
+                c.clear();
+            }
+            c.insert(path, body.clone());
+        }
+        Ok(body)
     }
 
     /// The camera of one side.
@@ -274,12 +307,9 @@ impl Stage for RendersStage {
                 garment.faces.len()
             );
         }
-        let (body_obj, _) = body_files(ctx, mesh)?;
-        let body =
-            read_obj_file(&body_obj).with_context(|| format!("the body of {}", mesh.sample))?;
+        let body = self.body(ctx, mesh)?;
         // drapes are in cm, bodies in m
         let garment_m = f32s(&garment, 0.01);
-        let body_m = f32s(&body, 1.0);
         let colours = panel_colours(&panels);
         let renderer = self.renderer()?;
         let lights = garmentcode_lights(p.light_intensity);
@@ -293,7 +323,7 @@ impl Stage for RendersStage {
             let img = renderer.render(
                 &[
                     Mesh {
-                        positions: &body_m,
+                        positions: &body.positions,
                         faces: &body.faces,
                         colours: Colours::Uniform(p.body_colour),
                     },
