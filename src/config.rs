@@ -73,6 +73,8 @@ pub struct StagesConfig {
     pub qc: garmentgen_stage_qc::QcParams,
     #[serde(default)]
     pub renders: garmentgen_stage_renders::RendersParams,
+    #[serde(default)]
+    pub garmentcodedata: garmentgen_stage_garmentcodedata::GarmentCodeDataParams,
 }
 
 /// A loaded configuration and where it came from.

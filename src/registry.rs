@@ -31,6 +31,8 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     let qc = QcStage::new(cfg.config.stages.qc.clone()).with_context(|| cfg.source.clone())?;
     let renders =
         RendersStage::new(cfg.config.stages.renders.clone()).with_context(|| cfg.source.clone())?;
+    let gcd = GarmentCodeDataStage::new(cfg.config.stages.garmentcodedata.clone())
+        .with_context(|| cfg.source.clone())?;
     Ok(vec![
         Arc::new(bodies),
         Arc::new(measurements),
@@ -39,7 +41,7 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         Arc::new(drapes),
         Arc::new(qc),
         Arc::new(renders),
-        Arc::new(GarmentCodeDataStage::new()),
+        Arc::new(gcd),
     ])
 }
 

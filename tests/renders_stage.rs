@@ -10,7 +10,7 @@ use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::table::{read_parquet, str_column};
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::Image;
-use garmentgen_stage_renders::PANEL_PALETTE;
+use garmentgen_render::PANEL_PALETTE;
 use polars::prelude::ChunkAgg;
 use std::time::Duration;
 
@@ -166,12 +166,31 @@ fn a_small_dataset_is_rendered_front_and_back() {
             "sim.obj",
             "render_front.png",
             "render_back.png",
+            "texture.png",
             "design_params.yaml",
             "body_measurements.yaml",
             "vertex_labels.yaml",
         ] {
             assert!(f(suffix).is_file(), "{folder}: no {name}_{suffix}");
         }
+        // the UV texture: islands in colour with black borders on a transparent background
+        let tex = Image::from_png(&std::fs::read(f("texture.png")).unwrap()).unwrap();
+        let share = tex.covered() as f64 / (tex.width as f64 * tex.height as f64);
+        assert!(
+            tex.width >= 100 && share > 0.05 && share < 0.95,
+            "{folder}: texture {}px, {share}",
+            tex.width
+        );
+        assert!(
+            tex.rgba.chunks(4).any(|p| p == [0, 0, 0, 255]),
+            "{folder}: no island border"
+        );
+        assert!(
+            tex.rgba
+                .chunks(4)
+                .any(|p| p[3] == garmentgen_render::texture::FILL_ALPHA),
+            "{folder}: no fill"
+        );
         // one segmentation line per vertex of the draped mesh
         let sim = read_obj_file(&f("sim.obj")).unwrap();
         let seg = std::fs::read_to_string(f("sim_segmentation.txt")).unwrap();

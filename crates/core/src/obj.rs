@@ -104,6 +104,71 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
     Ok(TriMesh::new(positions, faces))
 }
 
+/// The texture coordinates of an OBJ: its `vt` records (u, v) and, per face, the `vt` index of
+/// each corner (0-based).
+pub struct ObjUvs {
+    pub uvs: Vec<[f64; 2]>,
+    pub face_uvs: Vec<[u32; 3]>,
+}
+
+/// Reads the [`ObjUvs`] of OBJ text. Faces without texture indices are an error: the caller
+/// asked for UVs.
+pub fn parse_obj_uvs(text: &str, path: &Path) -> Result<ObjUvs, ObjError> {
+    let err = |line: usize, message: String| ObjError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let (mut uvs, mut face_uvs) = (Vec::new(), Vec::new());
+    for (ln, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        let mut it = line.split_ascii_whitespace();
+        match it.next() {
+            Some("vt") => {
+                let mut t = [0.0f64; 2];
+                for slot in &mut t {
+                    let tok = it.next().ok_or_else(|| {
+                        err(
+                            ln + 1,
+                            "texture vertex with fewer than 2 coordinates".into(),
+                        )
+                    })?;
+                    *slot = tok
+                        .parse()
+                        .ok()
+                        .filter(|x: &f64| x.is_finite())
+                        .ok_or_else(|| err(ln + 1, format!("bad texture coordinate {tok:?}")))?;
+                }
+                uvs.push(t);
+            }
+            Some("f") => {
+                let mut f = [0u32; 3];
+                for (k, tok) in it.enumerate() {
+                    let t = tok
+                        .split('/')
+                        .nth(1)
+                        .and_then(|t| t.parse::<i64>().ok())
+                        .ok_or_else(|| {
+                            err(ln + 1, format!("face corner {tok:?} has no texture index"))
+                        })?;
+                    let n = uvs.len() as i64;
+                    let resolved = if t > 0 { t - 1 } else { n + t };
+                    if k >= 3 || t == 0 || resolved < 0 || resolved >= n {
+                        return Err(err(
+                            ln + 1,
+                            format!("texture index {t} out of range (1..={n}) or not a triangle"),
+                        ));
+                    }
+                    f[k] = resolved as u32;
+                }
+                face_uvs.push(f);
+            }
+            _ => {}
+        }
+    }
+    Ok(ObjUvs { uvs, face_uvs })
+}
+
 /// Writes a mesh as OBJ text, with `header` lines as comments. Coordinates keep 7 significant
 /// digits after the point for metre-scale data (0.1 µm).
 pub fn write_obj(mesh: &TriMesh, header: &[String]) -> String {
@@ -157,6 +222,21 @@ pub fn write_obj_with_uvs(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn texture_coordinates_are_read_per_corner() {
+        let text = write_obj_with_uvs(
+            &[[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            &[[0.0, 0.0], [0.5, 0.0], [0.0, 0.5], [0.25, 0.25]],
+            &[[0, 1, 2]],
+            &[[3, 1, 2]],
+            &[],
+        );
+        let t = parse_obj_uvs(&text, Path::new("t.obj")).unwrap();
+        assert_eq!(t.uvs.len(), 4);
+        assert_eq!(t.face_uvs, vec![[3, 1, 2]]);
+        assert!(parse_obj_uvs("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", Path::new("t.obj")).is_err());
+    }
 
     #[test]
     fn round_trip_and_index_forms() {

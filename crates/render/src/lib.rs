@@ -1,11 +1,45 @@
 //! Orthographic software rendering (z-buffer, two-sided Lambert shading) of triangle meshes to
 //! an RGB image, for previews of drapes. Units are whatever the meshes share (cm for drapes).
 //! [`chart`]: bar charts and histograms with text, for dataset reports. [`gpu`]: perspective
-//! rendering through wgpu with GarmentCode's [`camera`], for the renders stage.
+//! rendering through wgpu with GarmentCode's [`camera`], for the renders stage. [`texture`]: UV
+//! texture images of the panels.
 
 pub mod camera;
 pub mod chart;
 pub mod gpu;
+pub mod texture;
+
+use std::collections::HashMap;
+
+/// Panel colours: soft, distinct, in panel order (linear RGB).
+pub const PANEL_PALETTE: [[f32; 3]; 12] = [
+    [0.30, 0.47, 0.78],
+    [0.90, 0.55, 0.25],
+    [0.35, 0.68, 0.40],
+    [0.82, 0.35, 0.38],
+    [0.58, 0.45, 0.75],
+    [0.60, 0.45, 0.35],
+    [0.88, 0.55, 0.75],
+    [0.55, 0.75, 0.85],
+    [0.80, 0.78, 0.35],
+    [0.40, 0.75, 0.70],
+    [0.95, 0.75, 0.55],
+    [0.70, 0.85, 0.50],
+];
+
+/// One colour per face from its panel, panels numbered in order of first appearance.
+pub fn panel_colours(face_panels: &[Option<String>]) -> Vec<[f32; 3]> {
+    let mut index: HashMap<&str, usize> = HashMap::new();
+    face_panels
+        .iter()
+        .map(|p| {
+            let p = p.as_deref().unwrap_or("");
+            let n = index.len();
+            let k = *index.entry(p).or_insert(n);
+            PANEL_PALETTE[k % PANEL_PALETTE.len()]
+        })
+        .collect()
+}
 
 /// A mesh to draw, with its colour.
 pub struct Drawable<'a> {
@@ -260,4 +294,22 @@ pub fn log_scatter(points: &[PlotPoint], width: usize, height: usize) -> Vec<u8>
         }
     }
     img
+}
+
+#[cfg(test)]
+mod palette_tests {
+    use super::*;
+
+    #[test]
+    fn panels_keep_their_colour_and_differ_from_their_neighbours() {
+        let faces: Vec<Option<String>> = ["front", "front", "back", "front", "sleeve"]
+            .iter()
+            .map(|s| Some(s.to_string()))
+            .collect();
+        let c = panel_colours(&faces);
+        assert_eq!(c[0], c[1]);
+        assert_eq!(c[0], c[3]);
+        assert_ne!(c[0], c[2]);
+        assert_ne!(c[2], c[4]);
+    }
 }

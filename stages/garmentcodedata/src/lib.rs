@@ -9,6 +9,7 @@
 //! bodies; a garment from a specification folder goes to `custom_body/<garment>/`.
 
 use anyhow::{bail, Context};
+use garmentgen_core::obj::{parse_obj, parse_obj_uvs};
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
@@ -16,6 +17,9 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{
     bool_column, read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value,
 };
+use garmentgen_render::panel_colours;
+use garmentgen_render::texture::uv_texture;
+use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -69,13 +73,84 @@ pub fn vertex_labels_yaml(labels: &[Option<String>]) -> String {
     s
 }
 
-#[derive(Default)]
-pub struct GarmentCodeDataStage;
+/// `[stages.garmentcodedata]` in pipeline.toml.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GarmentCodeDataParams {
+    /// Resolution of `<name>_texture.png` (pixels per cm of pattern; GarmentCodeData: 15, at
+    /// dpi 1500); the image is square, its side at most 8192 px.
+    pub texture_px_per_cm: f64,
+}
+
+impl Default for GarmentCodeDataParams {
+    fn default() -> Self {
+        Self {
+            texture_px_per_cm: 5.0,
+        }
+    }
+}
+
+/// The largest texture side (px).
+pub const MAX_TEXTURE_PX: u32 = 8192;
+
+pub struct GarmentCodeDataStage {
+    params: GarmentCodeDataParams,
+}
 
 impl GarmentCodeDataStage {
-    pub fn new() -> Self {
-        Self
+    pub fn new(params: GarmentCodeDataParams) -> anyhow::Result<Self> {
+        if !(params.texture_px_per_cm > 0.0 && params.texture_px_per_cm <= 100.0) {
+            bail!(
+                "stages.garmentcodedata.texture_px_per_cm: {} is not in (0, 100]",
+                params.texture_px_per_cm
+            );
+        }
+        Ok(Self { params })
     }
+}
+
+/// The UV texture of a box mesh (OBJ text, cm, with `vt`), each panel's island in its colour:
+/// the image side covers the UV square at `px_per_cm` of pattern, the scale found from the
+/// areas of the flat box mesh and of its UV faces.
+pub fn box_mesh_texture(
+    obj: &str,
+    face_panels: &[Option<String>],
+    px_per_cm: f64,
+    path: &std::path::Path,
+) -> anyhow::Result<Vec<u8>> {
+    let mesh = parse_obj(obj, path)?;
+    let garmentgen_core::obj::ObjUvs { uvs, face_uvs } = parse_obj_uvs(obj, path)?;
+    if face_uvs.len() != mesh.faces.len() || face_panels.len() != mesh.faces.len() {
+        bail!(
+            "{}: {} faces, {} with UVs, {} panel labels",
+            path.display(),
+            mesh.faces.len(),
+            face_uvs.len(),
+            face_panels.len()
+        );
+    }
+    let (mut area, mut uv_area) = (0.0, 0.0);
+    for (f, t) in mesh.faces.iter().zip(&face_uvs) {
+        let [a, b, c] = f.map(|i| mesh.positions[i as usize]);
+        let (u, v) = (
+            [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+            [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+        );
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        area += 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let [p, q, r] = t.map(|i| uvs[i as usize]);
+        uv_area += 0.5 * ((q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])).abs();
+    }
+    if !(uv_area > 0.0 && area > 0.0) {
+        bail!("{}: the UV faces have no area", path.display());
+    }
+    let cm_per_uv = (area / uv_area).sqrt();
+    let size = ((cm_per_uv * px_per_cm).ceil() as u32).clamp(16, MAX_TEXTURE_PX);
+    Ok(uv_texture(&uvs, &face_uvs, &panel_colours(face_panels), size).to_png())
 }
 
 fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
@@ -93,7 +168,7 @@ impl Stage for GarmentCodeDataStage {
         &["patterns", "meshes", "drapes", "qc", "renders"]
     }
     fn params(&self) -> serde_json::Value {
-        json!({})
+        serde_json::to_value(&self.params).expect("garmentcodedata params serialise")
     }
     fn sample_folder(&self, sample_id: &str) -> String {
         let (body, name, _) = placement(sample_id);
@@ -123,6 +198,7 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_pattern.svg", "the flat pattern drawing"),
             f("<name>_pattern.png", "the flat pattern as an image"),
             f("<name>_boxmesh.obj", "the box mesh before draping: cm, with UVs"),
+            f("<name>_texture.png", "the UV texture: each panel's island in its colour (the renders' colours) at 65 % opacity, island borders black, transparent background (GarmentCodeData's texture_utils), texture_px_per_cm of pattern"),
             f("<name>_sim.obj", "the draped garment: the box mesh's faces and UVs, final positions (cm); OBJ, vertex order as the segmentation (GarmentCodeData ships PLY, whose export splits vertices at UV seams)"),
             f("<name>_sim_segmentation.txt", "one line per vertex: its panel, or `stitch` on a seam"),
             f("<name>_vertex_labels.yaml", "each edge label (lower_interface, left_collar, …) and its vertex ids, 0-based"),
@@ -192,7 +268,23 @@ impl Stage for GarmentCodeDataStage {
                 put(&f, read(&path)?);
             }
         }
-        put("boxmesh.obj", read(&ctx.input_file(mesh, "box_mesh.obj"))?);
+        let box_path = ctx.input_file(mesh, "box_mesh.obj");
+        let box_mesh = read(&box_path)?;
+        let face_panels = str_column(
+            &read_parquet(&ctx.input_file(mesh, "faces.parquet"))?,
+            "panel",
+        )?;
+        put(
+            "texture.png",
+            box_mesh_texture(
+                std::str::from_utf8(&box_mesh)
+                    .with_context(|| format!("{}: not UTF-8", box_path.display()))?,
+                &face_panels,
+                self.params.texture_px_per_cm,
+                &box_path,
+            )?,
+        );
+        put("boxmesh.obj", box_mesh);
         put("sim.obj", read(&ctx.input_file(drape, "drape.obj"))?);
         let vertices = read_parquet(&ctx.input_file(mesh, "vertices.parquet"))?;
         let panels = str_column(&vertices, "panel")?;

@@ -13,6 +13,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::{garmentcode_lights, Colours, Mesh, Renderer};
+use garmentgen_render::panel_colours;
 use garmentgen_stage_drapes::body_files;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -64,22 +65,6 @@ impl Default for RendersParams {
         }
     }
 }
-
-/// Panel colours: soft, distinct, in panel order (linear RGB).
-pub const PANEL_PALETTE: [[f32; 3]; 12] = [
-    [0.30, 0.47, 0.78],
-    [0.90, 0.55, 0.25],
-    [0.35, 0.68, 0.40],
-    [0.82, 0.35, 0.38],
-    [0.58, 0.45, 0.75],
-    [0.60, 0.45, 0.35],
-    [0.88, 0.55, 0.75],
-    [0.55, 0.75, 0.85],
-    [0.80, 0.78, 0.35],
-    [0.40, 0.75, 0.70],
-    [0.95, 0.75, 0.55],
-    [0.70, 0.85, 0.50],
-];
 
 pub struct RendersStage {
     params: RendersParams,
@@ -192,20 +177,6 @@ impl RendersStage {
 /// The image file of one side.
 pub fn image_file(side: Side) -> String {
     format!("render_{}.png", side.name())
-}
-
-/// One colour per face from its panel, panels numbered in order of first appearance.
-pub fn panel_colours(face_panels: &[Option<String>]) -> Vec<[f32; 3]> {
-    let mut index: HashMap<&str, usize> = HashMap::new();
-    face_panels
-        .iter()
-        .map(|p| {
-            let p = p.as_deref().unwrap_or("");
-            let n = index.len();
-            let k = *index.entry(p).or_insert(n);
-            PANEL_PALETTE[k % PANEL_PALETTE.len()]
-        })
-        .collect()
 }
 
 fn f32s(m: &garmentgen_core::mesh::TriMesh, scale: f64) -> Vec<[f32; 3]> {
@@ -406,18 +377,5 @@ mod tests {
         ] {
             assert!(RendersStage::new(bad).is_err());
         }
-    }
-
-    #[test]
-    fn panels_keep_their_colour_and_differ_from_their_neighbours() {
-        let faces: Vec<Option<String>> = ["front", "front", "back", "front", "sleeve"]
-            .iter()
-            .map(|s| Some(s.to_string()))
-            .collect();
-        let c = panel_colours(&faces);
-        assert_eq!(c[0], c[1]);
-        assert_eq!(c[0], c[3]);
-        assert_ne!(c[0], c[2]);
-        assert_ne!(c[2], c[4]);
     }
 }
