@@ -14,6 +14,8 @@ use garmentgen_render::PANEL_PALETTE;
 use polars::prelude::ChunkAgg;
 use std::time::Duration;
 
+mod common;
+
 /// Data points qc accepted, from qc.parquet.
 fn accepted_count(root: &std::path::Path) -> usize {
     let qc = read_parquet(&root.join("qc/qc.parquet")).unwrap();
@@ -143,6 +145,15 @@ fn a_small_dataset_is_rendered_front_and_back() {
     assert_eq!(
         page.matches("<figure").count(),
         accepted.min(garmentgen::stats::THUMBNAILS)
+    );
+    // the thumbnails decode in a browser, with the charts
+    let html = dir.join("report.html");
+    std::fs::write(&html, &page).unwrap();
+    let (decoded, images) = common::headless_images_loaded(&html);
+    assert_eq!(decoded, images);
+    assert!(
+        images >= accepted.min(garmentgen::stats::THUMBNAILS) + 2,
+        "{images} images"
     );
 
     // the dataset index: every accepted data point in GarmentCodeData's layout
