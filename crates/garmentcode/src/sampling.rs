@@ -24,7 +24,8 @@ pub enum Reject {
     SelfIntersecting,
     /// GarmentCode's test passes, but the pattern is not one the box mesh can be made from
     /// ([`garmentgen_pattern::check`]: outlines sampled finer, curves crossing themselves,
-    /// stitches of unequal sides): the meshes stage would fail on it.
+    /// stitches of unequal sides; or the caller's check, such as the box mesh's own outline
+    /// sampling and seam joining): the meshes stage would fail on it.
     InvalidPattern,
     /// The construction failed (GarmentCode raises; the design is resampled).
     BuildFailed,
@@ -81,7 +82,11 @@ pub struct SampleResult {
 /// One build: Ok(fitted), Ok(Err(reason, message)) for a rejected design, Err for bad input.
 type FitResult = Result<Result<Fitted, (Reject, Option<String>)>, String>;
 
-fn fit(body: &BodyParams, d: &Design) -> FitResult {
+/// A check of a fitted pattern beyond GarmentCode's (the caller's, e.g. that the box mesh can be
+/// made from it); an error message rejects the design as [`Reject::InvalidPattern`].
+pub type PatternCheck<'a> = &'a (dyn Fn(&Specification) -> Result<(), String> + Sync);
+
+fn fit(body: &BodyParams, d: &Design, extra: PatternCheck) -> FitResult {
     let (mut g, length) = match meta_garment(body, d) {
         Ok(x) => x,
         Err(e @ (BuildError::Design(_) | BuildError::Body(_))) => return Err(e.to_string()),
@@ -116,6 +121,9 @@ fn fit(body: &BodyParams, d: &Design) -> FitResult {
     if let Err(e) = garmentgen_pattern::check::check(&spec) {
         return Ok(Err((Reject::InvalidPattern, Some(e.to_string()))));
     }
+    if let Err(e) = extra(&spec) {
+        return Ok(Err((Reject::InvalidPattern, Some(e))));
+    }
     Ok(Ok(Fitted { spec, length }))
 }
 
@@ -129,15 +137,28 @@ pub fn sample_valid(
     rng: &mut impl Rng,
     max_attempts: usize,
 ) -> Result<SampleResult, String> {
+    sample_valid_checked(space, neutral, other, rng, max_attempts, &|_| Ok(()))
+}
+
+/// [`sample_valid`] with a further check of both fitted patterns (`extra`), such as the
+/// patterns stage's test that the box mesh can be made from them.
+pub fn sample_valid_checked(
+    space: &DesignSpace,
+    neutral: &BodyParams,
+    other: &BodyParams,
+    rng: &mut impl Rng,
+    max_attempts: usize,
+    extra: PatternCheck,
+) -> Result<SampleResult, String> {
     let mut out = SampleResult::default();
     for _ in 0..max_attempts {
         out.attempts += 1;
         let d = sample(space, rng);
         let (reason, message) = match check_combination(&d).map_err(|e| e.to_string())? {
             Err(r) => (Reject::Combination(r.name()), None),
-            Ok(()) => match fit(neutral, &d)? {
+            Ok(()) => match fit(neutral, &d, extra)? {
                 Err(r) => r,
-                Ok(a) => match fit(other, &d)? {
+                Ok(a) => match fit(other, &d, extra)? {
                     Err(r) => r,
                     Ok(b) => {
                         out.accepted = Some(Accepted {

@@ -41,3 +41,41 @@ fn accepted_designs_can_be_meshed() {
     println!("{designs} designs, {invalid} draws rejected by the pattern check");
     assert!(invalid > 0, "no draw failed the pattern check alone");
 }
+
+/// The caller's check of both fitted patterns (the patterns stage's: the box mesh can be made)
+/// rejects designs as `invalid_pattern` and they are drawn again.
+#[test]
+fn a_further_pattern_check_rejects_and_redraws() {
+    use garmentgen_garmentcode::sampling::sample_valid_checked;
+    let space = DesignSpace::from_yaml(
+        include_str!("../../../data/design_space/default.yaml"),
+        "default.yaml",
+    )
+    .unwrap();
+    let (neutral, other) = (body("mean_all.yaml"), body("mean_male.yaml"));
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let few_panels = |spec: &garmentgen_pattern::Specification| {
+        let n = spec.pattern.panels.len();
+        if n > 6 {
+            Err(format!("{n} panels"))
+        } else {
+            Ok(())
+        }
+    };
+    let (mut rejected, mut accepted) = (0, 0);
+    for _ in 0..12 {
+        let r = sample_valid_checked(&space, &neutral, &other, &mut rng, 100, &few_panels).unwrap();
+        rejected += r.rejections.get("invalid_pattern").copied().unwrap_or(0);
+        if let Some(a) = r.accepted {
+            accepted += 1;
+            assert!(a.neutral.spec.pattern.panels.len() <= 6);
+            assert!(a.other.spec.pattern.panels.len() <= 6);
+        } else {
+            assert!(r.last_error.unwrap().ends_with(" panels"));
+        }
+    }
+    assert!(
+        accepted > 0 && rejected > 0,
+        "{accepted} accepted, {rejected} rejected"
+    );
+}

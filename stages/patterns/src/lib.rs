@@ -4,13 +4,14 @@
 //! one random body of the dataset: the garment programs rerun with each body's measurements.
 
 use anyhow::{bail, Context};
+use garmentgen_boxmesh::{box_mesh, BoxMeshParams};
 use garmentgen_core::stage::{
     sample_seed, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan,
     SampleRef, Stage, TableSpec,
 };
 use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_design::{BodyParams, DesignSpace, Kind, Value as DValue};
-use garmentgen_garmentcode::sampling::{garment_type, sample_valid, Fitted, Reject};
+use garmentgen_garmentcode::sampling::{garment_type, sample_valid_checked, Fitted, Reject};
 use garmentgen_pattern::geometry::{outline, signed_area};
 use garmentgen_pattern::Specification;
 use rand::{Rng, SeedableRng};
@@ -33,6 +34,11 @@ pub struct PatternsParams {
     pub max_attempts: usize,
     /// Resolution of the pattern drawings.
     pub png_px_per_cm: f64,
+    /// Both fitted patterns of a design must be ones the box mesh can be made from at this
+    /// edge length (cm; outlines sampled and seams joined as the meshes stage does, without
+    /// refining the triangles), else the design is drawn again; 0 turns the check off. Keep it
+    /// equal to `stages.meshes.resolution_cm`.
+    pub mesh_check_resolution_cm: f64,
 }
 
 impl Default for PatternsParams {
@@ -41,6 +47,7 @@ impl Default for PatternsParams {
             design_space: "embedded".into(),
             max_attempts: 100,
             png_px_per_cm: 3.0,
+            mesh_check_resolution_cm: 1.0,
         }
     }
 }
@@ -60,6 +67,10 @@ impl PatternsStage {
     pub fn new(params: PatternsParams, base: &Path) -> anyhow::Result<Self> {
         if params.max_attempts == 0 {
             bail!("stages.patterns.max_attempts: must be at least 1");
+        }
+        let r = params.mesh_check_resolution_cm;
+        if !(r == 0.0 || (0.1..=20.0).contains(&r)) {
+            bail!("stages.patterns.mesh_check_resolution_cm: {r} is neither 0 (off) nor within 0.1-20 cm");
         }
         let (text, name) = if params.design_space == "embedded" {
             (
@@ -129,7 +140,7 @@ impl Stage for PatternsStage {
         "patterns"
     }
     fn code_version(&self) -> &'static str {
-        "patterns-3"
+        "patterns-4"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["measurements"]
@@ -139,6 +150,7 @@ impl Stage for PatternsStage {
             "design_space": garmentgen_core::artifact::hash_bytes(self.space_text.as_bytes()),
             "max_attempts": self.params.max_attempts,
             "png_px_per_cm": self.params.png_px_per_cm,
+            "mesh_check_resolution_cm": self.params.mesh_check_resolution_cm,
         })
     }
     fn table(&self) -> TableSpec {
@@ -288,12 +300,27 @@ impl Stage for PatternsStage {
             body(ctx, &random)?
         };
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let result = sample_valid(
+        let resolution = self.params.mesh_check_resolution_cm;
+        let meshable = |spec: &Specification| -> Result<(), String> {
+            if resolution == 0.0 {
+                return Ok(());
+            }
+            let params = BoxMeshParams {
+                resolution_cm: resolution,
+                refine: false,
+                ..BoxMeshParams::default()
+            };
+            box_mesh(spec, &params)
+                .map(|_| ())
+                .map_err(|e| format!("box mesh: {e}"))
+        };
+        let result = sample_valid_checked(
             &self.space,
             &neutral,
             &other,
             &mut rng,
             self.params.max_attempts,
+            &meshable,
         )
         .map_err(|e| anyhow::anyhow!("{e}"))?;
         let Some(acc) = result.accepted else {
