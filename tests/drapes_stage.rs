@@ -8,18 +8,27 @@ use garmentgen_core::table::read_parquet;
 use std::path::Path;
 use std::time::Duration;
 
+/// 40 frames are too few to settle: the drape fails GarmentCodeData's checks and is draped
+/// again under the lower speed limit; neither passes, so the first is kept and the second is on
+/// record.
 #[test]
 fn a_shirt_is_draped_and_recorded() {
-    drape_shirt("auto");
+    drape_shirt("auto", true);
 }
 
 /// The same through the GPU backend (on a machine without a GPU: Mesa's lavapipe).
 #[test]
 fn a_shirt_is_draped_on_the_gpu_backend() {
-    drape_shirt("gpu");
+    drape_shirt("gpu", true);
 }
 
-fn drape_shirt(backend: &str) {
+/// With `retry_max_velocity_cm_s = 0` a failed drape is kept as it is.
+#[test]
+fn no_second_attempt_when_the_retry_is_off() {
+    drape_shirt("cpu", false);
+}
+
+fn drape_shirt(backend: &str, retry: bool) {
     let dir = tempfile::tempdir().unwrap();
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");
     let specs = dir.path().join("specs");
@@ -31,9 +40,14 @@ fn drape_shirt(backend: &str) {
     .unwrap();
     let text = format!(
         "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
-         [stages.drapes]\nmax_frames = 40\nmaterials = [\"mid_bending\"]\nbackend = \"{backend}\"\n",
+         [stages.drapes]\nmax_frames = 40\nmaterials = [\"mid_bending\"]\nbackend = \"{backend}\"\n{}",
         shared.join("bodies/mean_all.obj").display(),
-        shared.join("bodies/ggg_body_segmentation.json").display()
+        shared.join("bodies/ggg_body_segmentation.json").display(),
+        if retry {
+            ""
+        } else {
+            "retry_max_velocity_cm_s = 0\n"
+        }
     );
     std::fs::write(dir.path().join("pipeline.toml"), text).unwrap();
     let cfg = load_config(Some(&dir.path().join("pipeline.toml"))).unwrap();
@@ -66,6 +80,18 @@ fn drape_shirt(backend: &str) {
         "40 frames are too few to settle"
     );
     assert_eq!(st("material"), "mid_bending");
+    // the kept drape is the first, under GarmentCodeData's speed limit
+    assert_eq!(f("max_velocity_cm_s"), 25.0);
+    let first = df.column("first_attempt").unwrap().str().unwrap().get(0);
+    if retry {
+        assert_eq!(i("attempts"), 2);
+        let first = first.expect("the first attempt is on record");
+        assert!(first.starts_with("not_static, 40 frames, body "), "{first}");
+        assert!(first.contains("speed limit 25 cm/s"), "{first}");
+    } else {
+        assert_eq!(i("attempts"), 1);
+        assert_eq!(first, None);
+    }
     let used = st("backend");
     assert!(used == "cpu" || used.starts_with("gpu: "), "{used}");
     if backend == "gpu" {

@@ -20,7 +20,7 @@ use garmentgen_sim::{
 };
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 /// `[stages.drapes]` in pipeline.toml.
@@ -51,6 +51,19 @@ pub struct DrapesParams {
     /// through a layer) is pushed back through it, when it holds at most this share of the
     /// garment's vertices (0: no untangling, as GarmentCodeData).
     pub untangle_share: f32,
+    /// Speed limit of every particle (cm/s; GarmentCodeData: 25), the main stabiliser while
+    /// seams close and the garment falls onto the body.
+    pub max_velocity_cm_s: f32,
+    /// A drape that fails GarmentCodeData's checks (not static at the frame limit, or more
+    /// garment edges through the body or through the garment than the two limits below) is
+    /// draped once more from the start under this lower speed limit (cm/s; 0: no second
+    /// attempt). The second attempt is kept when it passes, else the first; drapes.parquet
+    /// says which (`attempts`, `first_attempt`). GarmentCodeData re-simulates its failed
+    /// drapes once too, with the same settings.
+    pub retry_max_velocity_cm_s: f32,
+    /// The limits of the retry test; keep them equal to the qc stage's.
+    pub retry_max_body_intersections: u64,
+    pub retry_max_self_intersections: u64,
 }
 
 impl Default for DrapesParams {
@@ -66,6 +79,10 @@ impl Default for DrapesParams {
             materials: MATERIALS.iter().map(|m| m.0.to_string()).collect(),
             self_collision: true,
             untangle_share: SimParams::default().untangle_share,
+            max_velocity_cm_s: SimParams::default().max_velocity,
+            retry_max_velocity_cm_s: 15.0,
+            retry_max_body_intersections: 35,
+            retry_max_self_intersections: 300,
         }
     }
 }
@@ -94,6 +111,18 @@ impl DrapesStage {
         }
         if params.substeps == 0 || params.max_frames == 0 {
             bail!("stages.drapes: substeps and max_frames must be positive");
+        }
+        if !(params.max_velocity_cm_s > 0.0 && params.max_velocity_cm_s <= 1000.0) {
+            bail!(
+                "stages.drapes.max_velocity_cm_s: {} is outside 0-1000 cm/s (0 excluded)",
+                params.max_velocity_cm_s
+            );
+        }
+        if !(0.0..=1000.0).contains(&params.retry_max_velocity_cm_s) {
+            bail!(
+                "stages.drapes.retry_max_velocity_cm_s: {} is outside 0-1000 cm/s (0: no second attempt)",
+                params.retry_max_velocity_cm_s
+            );
         }
         if !(0.0..=0.5).contains(&params.untangle_share) {
             bail!(
@@ -283,6 +312,7 @@ impl DrapesStage {
             static_fraction: self.params.static_fraction,
             self_collision: self.params.self_collision,
             untangle_share: self.params.untangle_share,
+            max_velocity: self.params.max_velocity_cm_s,
             ..SimParams::default()
         };
         let scene = ClothScene {
@@ -358,7 +388,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-10"
+        "drapes-11"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
@@ -374,7 +404,7 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("status", T::Str, "", "`static` (reached equilibrium) or `not_static` (frame limit); failures are in the ledger"),
                 ColumnSpec::new("frames", T::I64, "", "frames simulated (1/60 s each)"),
                 ColumnSpec::new("substeps", T::I64, "", "substeps per frame"),
-                ColumnSpec::new("time_s", T::F64, "s", "wall time of the simulation (not of loading)"),
+                ColumnSpec::new("time_s", T::F64, "s", "wall time of the simulation (not of loading); both attempts of a retried drape"),
                 ColumnSpec::new("backend", T::Str, "", "`cpu`, or `gpu: <adapter> (<API>)`"),
                 ColumnSpec::new("threads", T::I64, "", "threads of the CPU (the CPU backend's solver, the GPU backend's contact search)"),
                 ColumnSpec::new("material", T::Str, "", "soft, mid_bending or minimal_bending (bending stiffness 1, 100, 500)"),
@@ -389,6 +419,9 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
                 ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
                 ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
+                ColumnSpec::new("max_velocity_cm_s", T::F64, "cm/s", "the speed limit the kept drape ran under"),
+                ColumnSpec::new("attempts", T::I64, "", "1, or 2 when the first drape failed GarmentCodeData's checks and was draped again under retry_max_velocity_cm_s"),
+                ColumnSpec::new("first_attempt", T::Str, "", "the first drape of a retried garment: status, frames, body and self intersections, speed limit, time; null with one attempt"),
             ],
         }
     }
@@ -415,51 +448,32 @@ impl Stage for DrapesStage {
             .collect())
     }
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput> {
-        let setup = self.setup(sample, ctx)?;
+        let mut setup = self.setup(sample, ctx)?;
         let input = sample.inputs.first().context("no box mesh")?;
+        let first = self.attempt(&setup, ctx)?;
+        let retry = self.params.retry_max_velocity_cm_s;
+        let (kept, first_attempt) = if retry > 0.0 && !self.passes(&first) {
+            setup.sim.max_velocity = retry;
+            let second = self.attempt(&setup, ctx)?;
+            let summary = first.summary();
+            if self.passes(&second) {
+                (second.with_time_of(&first), Some(summary))
+            } else {
+                (first.with_time_of(&second), Some(summary))
+            }
+        } else {
+            (first, None)
+        };
+        let a = &kept;
         let (material, used) = (&setup.material, &setup.attachments);
         let bend_ke = setup.sim.bend_ke;
-        let solver = setup.solver();
-        let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
-            "cpu" => run_cpu(solver, ctx),
-            want => match GpuSolver::with_adapter_choice(solver, want == "gpu") {
-                Ok(mut gpu) => {
-                    let t = Instant::now();
-                    let (outcome, history) = gpu.run(|_| ctx.is_cancelled());
-                    let backend = format!("gpu: {}", gpu.adapter);
-                    (
-                        gpu.host,
-                        outcome,
-                        history,
-                        t.elapsed().as_secs_f64(),
-                        backend,
-                    )
-                }
-                Err(e) if want == "auto" => {
-                    static SAID: std::sync::Once = std::sync::Once::new();
-                    SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
-                    run_cpu(setup.solver(), ctx)
-                }
-                Err(e) => bail!("stages.drapes.backend = \"gpu\": {e}"),
-            },
-        };
-        let solver = &solver;
-        ctx.check_cancelled()?;
-        if !solver.all_finite() {
-            bail!(
-                "the simulation diverged (a position or velocity is not finite) at frame {}",
-                solver.frame
-            );
-        }
-        let (rms, max) = solver.stretch_residual();
-        let (clearance, inside) = solver.body_clearance();
-        let (body_crossings, self_crossings) = solver.intersection_counts();
+        let history = &a.history;
         // the drape: the box mesh's OBJ with its v records replaced
         let out = setup.drape_obj(
-            &solver.x,
+            &a.x,
             &format!(
-                "garmentgen drape of {} ({material}, {} frames, {:?})",
-                input.sample, solver.frame, outcome
+                "garmentgen drape of {} ({material}, {} frames, {:?}, speed limit {} cm/s)",
+                input.sample, a.frames, a.outcome, a.max_velocity
             ),
         );
         let frame_cols = vec![
@@ -548,7 +562,7 @@ impl Stage for DrapesStage {
         row.insert(
             "status".into(),
             Value::Str(
-                if outcome == Outcome::Static {
+                if a.outcome == Outcome::Static {
                     "static"
                 } else {
                     "not_static"
@@ -556,29 +570,37 @@ impl Stage for DrapesStage {
                 .into(),
             ),
         );
-        row.insert("frames".into(), Value::I64(solver.frame as i64));
+        row.insert("frames".into(), Value::I64(a.frames as i64));
         row.insert("substeps".into(), Value::I64(self.params.substeps as i64));
-        row.insert("time_s".into(), Value::F64(time_s));
-        row.insert("backend".into(), Value::Str(backend));
+        row.insert("time_s".into(), Value::F64(a.time_s));
+        row.insert("backend".into(), Value::Str(a.backend.clone()));
         row.insert("threads".into(), Value::I64(rayon_threads() as i64));
         row.insert("material".into(), Value::Str(material.clone()));
         row.insert("bend_ke".into(), Value::F64(bend_ke as f64));
-        row.insert("stretch_residual_rms".into(), Value::F64(rms as f64));
-        row.insert("stretch_residual_max".into(), Value::F64(max as f64));
-        row.insert("min_body_distance_cm".into(), Value::F64(clearance as f64));
-        row.insert("vertices_inside_body".into(), Value::I64(inside as i64));
+        row.insert(
+            "stretch_residual_rms".into(),
+            Value::F64(a.stretch_residual.0 as f64),
+        );
+        row.insert(
+            "stretch_residual_max".into(),
+            Value::F64(a.stretch_residual.1 as f64),
+        );
+        row.insert(
+            "min_body_distance_cm".into(),
+            Value::F64(a.clearance as f64),
+        );
+        row.insert("vertices_inside_body".into(), Value::I64(a.inside as i64));
         row.insert(
             "body_intersections".into(),
-            Value::I64(body_crossings as i64),
+            Value::I64(a.body_crossings as i64),
         );
         row.insert(
             "self_intersections".into(),
-            Value::I64(self_crossings as i64),
+            Value::I64(a.self_crossings as i64),
         );
         row.insert(
             "start_self_intersections".into(),
-            solver
-                .start_self_crossings()
+            a.start_self_crossings
                 .map_or(Value::Null, |n| Value::I64(n as i64)),
         );
         row.insert(
@@ -597,7 +619,18 @@ impl Stage for DrapesStage {
             "drape_path".into(),
             Value::Str(format!("drapes/{}/drape.obj", sample.id)),
         );
-        let _ = Path::new("");
+        row.insert(
+            "max_velocity_cm_s".into(),
+            Value::F64(a.max_velocity as f64),
+        );
+        row.insert(
+            "attempts".into(),
+            Value::I64(1 + first_attempt.is_some() as i64),
+        );
+        row.insert(
+            "first_attempt".into(),
+            first_attempt.map_or(Value::Null, Value::Str),
+        );
         Ok(SampleOutput {
             files: vec![
                 OutputFile {
@@ -610,6 +643,110 @@ impl Stage for DrapesStage {
                 },
             ],
             row,
+        })
+    }
+}
+
+/// One drape from the start, with what the table reports of it.
+struct Attempt {
+    x: Vec<[f32; 3]>,
+    outcome: Outcome,
+    history: Vec<garmentgen_sim::FrameStats>,
+    frames: u32,
+    /// Wall time of the simulations (both attempts, for a kept drape that had two).
+    time_s: f64,
+    backend: String,
+    max_velocity: f32,
+    stretch_residual: (f32, f32),
+    clearance: f32,
+    inside: usize,
+    body_crossings: usize,
+    self_crossings: usize,
+    start_self_crossings: Option<usize>,
+}
+
+impl Attempt {
+    /// This attempt, reporting the simulation time of `other` too.
+    fn with_time_of(mut self, other: &Attempt) -> Self {
+        self.time_s += other.time_s;
+        self
+    }
+    /// One line for `first_attempt`.
+    fn summary(&self) -> String {
+        format!(
+            "{}, {} frames, body {}, self {}, speed limit {} cm/s, {:.1} s",
+            if self.outcome == Outcome::Static {
+                "static"
+            } else {
+                "not_static"
+            },
+            self.frames,
+            self.body_crossings,
+            self.self_crossings,
+            self.max_velocity,
+            self.time_s
+        )
+    }
+}
+
+impl DrapesStage {
+    /// Whether a drape passes the retry test (GarmentCodeData's checks).
+    fn passes(&self, a: &Attempt) -> bool {
+        a.outcome == Outcome::Static
+            && a.body_crossings as u64 <= self.params.retry_max_body_intersections
+            && a.self_crossings as u64 <= self.params.retry_max_self_intersections
+    }
+
+    /// Drapes `setup` once, on the configured backend.
+    fn attempt(&self, setup: &DrapeSetup, ctx: &SampleContext) -> anyhow::Result<Attempt> {
+        let solver = setup.solver();
+        let (solver, outcome, history, time_s, backend) = match self.params.backend.as_str() {
+            "cpu" => run_cpu(solver, ctx),
+            want => match GpuSolver::with_adapter_choice(solver, want == "gpu") {
+                Ok(mut gpu) => {
+                    let t = Instant::now();
+                    let (outcome, history) = gpu.run(|_| ctx.is_cancelled());
+                    let backend = format!("gpu: {}", gpu.adapter);
+                    (
+                        gpu.host,
+                        outcome,
+                        history,
+                        t.elapsed().as_secs_f64(),
+                        backend,
+                    )
+                }
+                Err(e) if want == "auto" => {
+                    static SAID: std::sync::Once = std::sync::Once::new();
+                    SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
+                    run_cpu(setup.solver(), ctx)
+                }
+                Err(e) => bail!("stages.drapes.backend = \"gpu\": {e}"),
+            },
+        };
+        ctx.check_cancelled()?;
+        if !solver.all_finite() {
+            bail!(
+                "the simulation diverged (a position or velocity is not finite) at frame {} (speed limit {} cm/s)",
+                solver.frame,
+                setup.sim.max_velocity
+            );
+        }
+        let (clearance, inside) = solver.body_clearance();
+        let (body_crossings, self_crossings) = solver.intersection_counts();
+        Ok(Attempt {
+            outcome,
+            history,
+            frames: solver.frame,
+            time_s,
+            backend,
+            max_velocity: setup.sim.max_velocity,
+            stretch_residual: solver.stretch_residual(),
+            clearance,
+            inside,
+            body_crossings,
+            self_crossings,
+            start_self_crossings: solver.start_self_crossings(),
+            x: solver.x.clone(),
         })
     }
 }
