@@ -391,6 +391,22 @@ fn a_stage_that_reads_failures_sees_them_and_follows_their_retry() {
     let s = p.run(&only).unwrap();
     assert_eq!((get(&s, "bodies").done, get(&s, "counts").done), (0, 0));
     assert_eq!(get(&s, "verdicts").planned, 0);
+    // and a dry run with --only says the same: nothing upstream would run, nothing to judge
+    let dry = RunOptions {
+        dry_run: true,
+        ..only.clone()
+    };
+    let s = p.run(&dry).unwrap();
+    assert_eq!((get(&s, "bodies").done, get(&s, "counts").done), (0, 0));
+    assert_eq!(get(&s, "verdicts").planned, 0);
+    // a stage named twice is run once
+    let twice = RunOptions {
+        targets: vec!["verdicts".into(), "counts".into(), "verdicts".into()],
+        dry_run: true,
+        ..o.clone()
+    };
+    let s = p.run(&twice).unwrap();
+    assert_eq!(s.iter().filter(|x| x.stage == "verdicts").count(), 1);
     let s = p.run(&o).unwrap();
     assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (3, 1));
     assert_eq!(get(&s, "verdicts").done, 4, "a verdict for the failure too");

@@ -276,6 +276,13 @@ impl Pipeline {
         } else {
             targets.iter().map(String::as_str).collect()
         };
+        // a stage named twice is wanted once
+        let mut seen = Vec::new();
+        wanted.retain(|s| {
+            let first = !seen.contains(s);
+            seen.push(*s);
+            first
+        });
         let mut i = 0;
         while i < wanted.len() {
             let s = self.stage(wanted[i]).expect("known");
@@ -461,20 +468,6 @@ impl Pipeline {
                 planned: planned.len(),
                 ..Default::default()
             };
-            if opts.dry_run {
-                print_decisions(name, &planned);
-                let avail: BTreeMap<String, String> = planned
-                    .iter()
-                    .filter(|s| !matches!(s.decision, Decision::KeptFailure | Decision::Waiting))
-                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
-                    .collect();
-                summary.skipped = planned.iter().filter(|s| !s.decision.runs()).count();
-                summary.done = planned.len() - summary.skipped;
-                available.insert(name.into(), avail);
-                failed.insert(name.into(), failures_of(&planned, &ledger));
-                summaries.push(summary);
-                continue;
-            }
             if opts.only && !opts.targets.iter().any(|t| t == name) {
                 // read as it stands: finished and verified, or failed
                 let avail: BTreeMap<String, String> = planned
@@ -490,9 +483,29 @@ impl Pipeline {
                 summary.skipped = avail.len();
                 summary.failed = stage_failed.len();
                 summary.waiting = planned.len() - avail.len() - stage_failed.len();
+                if opts.dry_run {
+                    println!(
+                        "{name}: read as it stands (--only): {} finished, {} failed, {} not available",
+                        summary.skipped, summary.failed, summary.waiting
+                    );
+                }
                 failed.insert(name.into(), stage_failed);
                 available.insert(name.into(), avail);
                 summary.wall = t0.elapsed();
+                summaries.push(summary);
+                continue;
+            }
+            if opts.dry_run {
+                print_decisions(name, &planned);
+                let avail: BTreeMap<String, String> = planned
+                    .iter()
+                    .filter(|s| !matches!(s.decision, Decision::KeptFailure | Decision::Waiting))
+                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+                    .collect();
+                summary.skipped = planned.iter().filter(|s| !s.decision.runs()).count();
+                summary.done = planned.len() - summary.skipped;
+                available.insert(name.into(), avail);
+                failed.insert(name.into(), failures_of(&planned, &ledger));
                 summaries.push(summary);
                 continue;
             }
