@@ -108,8 +108,11 @@ fn run_one(
     plan: &SamplePlan,
     cancel: &AtomicBool,
     records: &InputRecords,
+    deadline: Instant,
 ) -> Outcome {
-    let ctx = SampleContext::new(root, cancel).with_records(records);
+    let ctx = SampleContext::new(root, cancel)
+        .with_records(records)
+        .with_deadline(deadline);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         stage.run_sample(plan, &ctx)
     }));
@@ -231,7 +234,17 @@ pub fn execute(
                         fingerprint: job.fingerprint.clone(),
                     });
                     let t0 = Instant::now();
-                    let run = || run_one(stage.as_ref(), &root, &job.plan, &cancel, &records);
+                    let deadline = t0 + timeout;
+                    let run = || {
+                        run_one(
+                            stage.as_ref(),
+                            &root,
+                            &job.plan,
+                            &cancel,
+                            &records,
+                            deadline,
+                        )
+                    };
                     let outcome = match &pool {
                         Some(pool) => pool.install(run),
                         None => run(),

@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 /// A reference to one sample of one stage.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -90,6 +91,8 @@ pub struct SampleContext<'a> {
     pub root: &'a Path,
     cancel: &'a AtomicBool,
     records: Option<&'a InputRecords>,
+    /// When the runner's time limit for this sample passes.
+    deadline: Option<Instant>,
 }
 
 impl<'a> SampleContext<'a> {
@@ -99,7 +102,20 @@ impl<'a> SampleContext<'a> {
             root,
             cancel,
             records: None,
+            deadline: None,
         }
+    }
+
+    /// The same context with the time by which the sample must finish (the runner's limit).
+    pub fn with_deadline(mut self, deadline: Instant) -> Self {
+        self.deadline = Some(deadline);
+        self
+    }
+
+    /// Time left before the runner's limit cancels the sample; `None` without a limit.
+    pub fn time_left(&self) -> Option<Duration> {
+        self.deadline
+            .map(|d| d.saturating_duration_since(Instant::now()))
     }
 
     /// The same context with the records of the upstream samples (the runner's).
@@ -215,4 +231,23 @@ pub fn is_valid_sample_id(id: &str) -> bool {
         && id
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_left_counts_down_to_zero_and_is_none_without_a_limit() {
+        let cancel = AtomicBool::new(false);
+        let root = Path::new("/nonexistent");
+        assert_eq!(SampleContext::new(root, &cancel).time_left(), None);
+        let soon = SampleContext::new(root, &cancel)
+            .with_deadline(Instant::now() + Duration::from_secs(100));
+        let left = soon.time_left().unwrap();
+        assert!(left <= Duration::from_secs(100) && left > Duration::from_secs(90));
+        let past = SampleContext::new(root, &cancel).with_deadline(Instant::now());
+        std::thread::sleep(Duration::from_millis(5));
+        assert_eq!(past.time_left(), Some(Duration::ZERO));
+    }
 }

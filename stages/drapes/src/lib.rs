@@ -57,8 +57,9 @@ pub struct DrapesParams {
     /// A drape that fails GarmentCodeData's checks (not static at the frame limit, or more
     /// garment edges through the body or through the garment than the two limits below) is
     /// draped once more from the start under this lower speed limit (cm/s; 0: no second
-    /// attempt). The second attempt is kept when it passes, else the first; drapes.parquet
-    /// says which (`attempts`, `first_attempt`). GarmentCodeData re-simulates its failed
+    /// attempt), when the time left under `runner.sample_timeout_s` is at least what the first
+    /// took. The second attempt is kept when it passes, else the first; drapes.parquet says
+    /// which (`attempts`, `first_attempt`). GarmentCodeData re-simulates its failed
     /// drapes once too, with the same settings.
     pub retry_max_velocity_cm_s: f32,
     /// The limits of the retry test; keep them equal to the qc stage's.
@@ -452,7 +453,12 @@ impl Stage for DrapesStage {
         let input = sample.inputs.first().context("no box mesh")?;
         let first = self.attempt(&setup, ctx)?;
         let retry = self.params.retry_max_velocity_cm_s;
-        let (kept, first_attempt) = if retry > 0.0 && !self.passes(&first) {
+        // a second attempt takes about as long as the first: one that could not finish before
+        // the runner's time limit would lose the first drape too
+        let time_for_retry = ctx
+            .time_left()
+            .is_none_or(|left| left.as_secs_f64() >= first.time_s);
+        let (kept, first_attempt) = if retry > 0.0 && !self.passes(&first) && time_for_retry {
             setup.sim.max_velocity = retry;
             let second = self.attempt(&setup, ctx)?;
             let summary = first.summary();
