@@ -39,9 +39,21 @@ enum Command {
         /// Worker threads (default: runner.jobs of the configuration; 0 = one per core).
         #[arg(long, short)]
         jobs: Option<usize>,
+        /// Run shard K of N (K from 1 to N): a fixed share of every stage's samples, chosen by
+        /// sample id; shards write their own ledger parts and table partitions, so they can run
+        /// at once on different machines over one dataset folder. `slurm` takes K and N from a
+        /// Slurm job array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT). A run without
+        /// --shard afterwards brings the shards' work together into the stage tables.
+        #[arg(long)]
+        shard: Option<String>,
     },
-    /// Show, per stage, what is up to date, what would run and what failed.
-    Status,
+    /// Show, per stage, what is up to date, what would run and what failed; with shards (ledger
+    /// parts in the dataset, or --shards N), the same per shard.
+    Status {
+        /// Count per shard of this many (default: the shards that have written ledger parts).
+        #[arg(long)]
+        shards: Option<u32>,
+    },
     /// Remove the outputs and ledgers of the named stages (all when none is named).
     Clean { stages: Vec<String> },
     /// Print the embedded default pipeline.toml.
@@ -327,9 +339,12 @@ fn real_main() -> anyhow::Result<()> {
             retry_failed,
             only,
             jobs,
+            shard,
         } => {
             let t0 = Instant::now();
+            let shard = shard.as_deref().map(parse_shard).transpose()?;
             let opts = RunOptions {
+                shard,
                 targets: stages,
                 only,
                 dry_run,
@@ -341,6 +356,9 @@ fn real_main() -> anyhow::Result<()> {
                 compact_every: cfg.config.runner.ledger_compact_every,
                 table_every: Duration::from_secs(60),
             };
+            if let Some(s) = shard {
+                eprintln!("shard {s}: this run's samples are those of shard {s}");
+            }
             if !dry_run {
                 std::fs::create_dir_all(&pipeline.root)
                     .with_context(|| format!("creating {}", pipeline.root.display()))?;
@@ -351,13 +369,22 @@ fn real_main() -> anyhow::Result<()> {
                 println!("dataset: {}", pipeline.root.display());
             }
         }
-        Command::Status => {
+        Command::Status { shards } => {
             println!(
                 "dataset: {} (config {})",
                 pipeline.root.display(),
                 cfg.source
             );
-            for st in pipeline.status()? {
+            let shards = shards.or_else(|| {
+                pipeline
+                    .stage_names()
+                    .iter()
+                    .flat_map(|s| garmentgen::runner::ledger::Ledger::parts(&pipeline.root, s))
+                    .map(|s| s.count)
+                    .max()
+            });
+            let statuses = pipeline.status()?;
+            for st in &statuses {
                 let (stage, by, failures) = (&st.stage, &st.by_decision, &st.failures);
                 let total: usize = by.values().map(Vec::len).sum();
                 let ok = by.get(&Decision::UpToDate).map_or(0, Vec::len);
@@ -380,6 +407,21 @@ fn real_main() -> anyhow::Result<()> {
                 }
                 for (id, reason) in failures.iter().take(10) {
                     println!("  failed {id}: {reason}");
+                }
+            }
+            if let Some(n) = shards.filter(|&n| n > 0) {
+                println!("per shard of {n} (done / failed / pending):");
+                print!("{:<16}", "stage");
+                for k in 1..=n {
+                    print!(" {:>14}", format!("{k}/{n}"));
+                }
+                println!();
+                for st in &statuses {
+                    print!("{:<16}", st.stage);
+                    for [d, f, p] in st.by_shard(n) {
+                        print!(" {:>14}", format!("{d} / {f} / {p}"));
+                    }
+                    println!();
                 }
             }
         }
@@ -504,4 +546,28 @@ fn preview(
     )?;
     println!("{}", out.display());
     Ok(())
+}
+
+/// `--shard K/N`, or `--shard slurm` for the task of a Slurm job array.
+fn parse_shard(text: &str) -> anyhow::Result<garmentgen::runner::shard::Shard> {
+    use garmentgen::runner::shard::Shard;
+    if text != "slurm" {
+        return Shard::parse(text);
+    }
+    let var = |k: &str| {
+        std::env::var(k).with_context(|| {
+            format!("--shard slurm: {k} is not set (not inside a Slurm job array task?)")
+        })
+    };
+    let (id, count, min) = (
+        var("SLURM_ARRAY_TASK_ID")?,
+        var("SLURM_ARRAY_TASK_COUNT")?,
+        std::env::var("SLURM_ARRAY_TASK_MIN").unwrap_or_else(|_| "1".into()),
+    );
+    // arrays written by `garmentgen slurm` run 1-N; a 0-based array is shifted by its minimum
+    let (id, min): (u32, u32) = (
+        id.parse().context("SLURM_ARRAY_TASK_ID")?,
+        min.parse().context("SLURM_ARRAY_TASK_MIN")?,
+    );
+    Shard::parse(&format!("{}/{count}", id - min + 1))
 }

@@ -12,7 +12,9 @@ use garmentgen_core::table::{
     dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::shard::Shard;
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
@@ -119,12 +121,21 @@ pub struct Ledger {
     parquet_path: PathBuf,
     journal_path: PathBuf,
     journal: Option<File>,
-    /// Finished samples (ok or failed).
+    /// Finished samples (ok or failed), from the stage's ledger and all its shard parts (the
+    /// latest finish of a sample wins).
     pub entries: BTreeMap<String, LedgerEntry>,
     /// Samples whose last event is a start without an end: interrupted.
     pub interrupted: BTreeMap<String, String>,
     since_compaction: usize,
+    /// The shard whose part this ledger writes; `None`: the stage's own ledger, which takes
+    /// in every part when it is compacted.
+    part: Option<Shard>,
+    /// The samples of the files this ledger writes (a part writes only its own).
+    own: BTreeSet<String>,
 }
+
+/// One ledger file pair's contents.
+type FileEntries = (BTreeMap<String, LedgerEntry>, BTreeMap<String, String>);
 
 impl Ledger {
     pub fn dir(root: &Path) -> PathBuf {
@@ -139,81 +150,87 @@ impl Ledger {
         )
     }
 
-    /// Loads the ledger of `stage` (empty if none).
+    /// The ledger files of one shard's part of `stage`.
+    pub fn part_paths(root: &Path, stage: &str, shard: Shard) -> (PathBuf, PathBuf) {
+        let d = Self::dir(root);
+        let part = shard.part_name();
+        (
+            d.join(format!("{stage}.{part}.parquet")),
+            d.join(format!("{stage}.{part}.journal.jsonl")),
+        )
+    }
+
+    /// The shards with a ledger part of `stage`.
+    pub fn parts(root: &Path, stage: &str) -> Vec<Shard> {
+        let mut out: Vec<Shard> = std::fs::read_dir(Self::dir(root))
+            .into_iter()
+            .flatten()
+            .flatten()
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().to_string();
+                let rest = name.strip_prefix(&format!("{stage}."))?;
+                let part = rest
+                    .strip_suffix(".journal.jsonl")
+                    .or_else(|| rest.strip_suffix(".parquet"))?;
+                Shard::from_part_name(part)
+            })
+            .collect();
+        out.sort_by_key(|s| (s.count, s.index));
+        out.dedup();
+        out
+    }
+
+    /// Loads the ledger of `stage` (empty if none), with every shard part.
     pub fn load(root: &Path, stage: &str) -> anyhow::Result<Self> {
-        let (parquet_path, journal_path) = Self::paths(root, stage);
-        let mut entries = BTreeMap::new();
-        let mut interrupted = BTreeMap::new();
-        if parquet_path.exists() {
-            let df = read_parquet(&parquet_path)
-                .with_context(|| format!("ledger {}", parquet_path.display()))?;
-            let s = |name: &str| {
-                df.column(name)
-                    .and_then(|c| c.str().cloned())
-                    .with_context(|| format!("ledger column {name}"))
-            };
-            let f = |name: &str| {
-                df.column(name)
-                    .and_then(|c| c.f64().cloned())
-                    .with_context(|| format!("ledger column {name}"))
-            };
-            let (ids, status, reason, fp, outputs, rows) = (
-                s("sample_id")?,
-                s("status")?,
-                s("reason")?,
-                s("fingerprint")?,
-                s("outputs")?,
-                s("row")?,
-            );
-            let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
-            let attempts = df.column("attempts").and_then(|c| c.i64().cloned())?;
-            for i in 0..df.height() {
-                let id = ids.get(i).unwrap_or_default().to_string();
-                let st = match status.get(i) {
-                    Some("ok") => Status::Ok,
-                    Some("failed") => Status::Failed,
-                    _ => Status::Pending,
-                };
-                if st == Status::Pending {
-                    if reason.get(i) == Some("interrupted") {
-                        interrupted.insert(id, fp.get(i).unwrap_or_default().to_string());
-                    }
-                    continue;
-                }
-                let entry = LedgerEntry {
-                    sample_id: id.clone(),
-                    status: st,
-                    reason: reason.get(i).map(str::to_string),
-                    fingerprint: fp.get(i).unwrap_or_default().to_string(),
-                    duration_s: dur.get(i).unwrap_or(0.0),
-                    attempts: attempts.get(i).unwrap_or(1) as u32,
-                    finished_unix: fin.get(i).unwrap_or(0.0),
-                    outputs: serde_json::from_str(outputs.get(i).unwrap_or("[]"))
-                        .unwrap_or_default(),
-                    row: serde_json::from_str(rows.get(i).unwrap_or("{}")).unwrap_or_default(),
-                };
-                entries.insert(id, entry);
-            }
+        Self::load_as(root, stage, None)
+    }
+
+    /// Loads the ledger of `stage` with every shard part, to be written as `part`'s share
+    /// (`None`: the stage's own ledger).
+    pub fn load_as(root: &Path, stage: &str, part: Option<Shard>) -> anyhow::Result<Self> {
+        let (parquet_path, journal_path) = match part {
+            None => Self::paths(root, stage),
+            Some(s) => Self::part_paths(root, stage, s),
+        };
+        let mut files = vec![Self::paths(root, stage)];
+        files.extend(
+            Self::parts(root, stage)
+                .into_iter()
+                .map(|s| Self::part_paths(root, stage, s)),
+        );
+        if !files.contains(&(parquet_path.clone(), journal_path.clone())) {
+            files.push((parquet_path.clone(), journal_path.clone()));
         }
-        if journal_path.exists() {
-            let file = File::open(&journal_path)?;
-            for line in BufReader::new(file).lines() {
-                let Ok(line) = line else { break };
-                // a torn or garbled line (crash mid-write) ends the usable journal
-                let Ok(ev) = serde_json::from_str::<JournalEvent>(&line) else {
-                    break;
-                };
-                match ev {
-                    JournalEvent::Start {
-                        sample_id,
-                        fingerprint,
-                    } => {
-                        interrupted.insert(sample_id, fingerprint);
-                    }
-                    JournalEvent::Done { entry } => {
-                        interrupted.remove(&entry.sample_id);
-                        entries.insert(entry.sample_id.clone(), entry);
-                    }
+        let mut entries: BTreeMap<String, LedgerEntry> = BTreeMap::new();
+        let mut from: BTreeMap<String, usize> = BTreeMap::new();
+        let mut markers: Vec<BTreeMap<String, String>> = Vec::new();
+        let mut own = BTreeSet::new();
+        for (k, (p, j)) in files.iter().enumerate() {
+            let (e, i) = load_files(p, j)?;
+            let mine = *p == parquet_path;
+            for (id, entry) in e {
+                if mine {
+                    own.insert(id.clone());
+                }
+                let newer = entries
+                    .get(&id)
+                    .is_none_or(|old| entry.finished_unix >= old.finished_unix);
+                if newer {
+                    from.insert(id.clone(), k);
+                    entries.insert(id, entry);
+                }
+            }
+            if mine {
+                own.extend(i.keys().cloned());
+            }
+            markers.push(i);
+        }
+        // a start without an end stands unless another file holds a later finish of the sample
+        let mut interrupted = BTreeMap::new();
+        for (k, m) in markers.into_iter().enumerate() {
+            for (id, fp) in m {
+                if from.get(&id).is_none_or(|&f| f == k) {
+                    interrupted.insert(id, fp);
                 }
             }
         }
@@ -225,6 +242,8 @@ impl Ledger {
             entries,
             interrupted,
             since_compaction: 0,
+            part,
+            own,
         })
     }
 
@@ -249,6 +268,7 @@ impl Ledger {
     }
 
     pub fn record_start(&mut self, sample_id: &str, fingerprint: &str) -> anyhow::Result<()> {
+        self.own.insert(sample_id.to_string());
         self.interrupted
             .insert(sample_id.to_string(), fingerprint.to_string());
         self.append(&JournalEvent::Start {
@@ -264,6 +284,7 @@ impl Ledger {
         compact_every: usize,
     ) -> anyhow::Result<bool> {
         self.interrupted.remove(&entry.sample_id);
+        self.own.insert(entry.sample_id.clone());
         self.append(&JournalEvent::Done {
             entry: entry.clone(),
         })?;
@@ -282,7 +303,9 @@ impl Ledger {
     }
 
     /// Writes the Parquet ledger (finished entries, plus `pending` rows for the planned samples
-    /// given, with their reason) and empties the journal.
+    /// given, with their reason) and empties the journal. A shard's part holds its own samples
+    /// only; the stage's own ledger holds every sample and takes the place of the parts, which
+    /// are removed.
     pub fn compact(&mut self, pending: &BTreeMap<String, (String, String)>) -> anyhow::Result<()> {
         let mut rows = Vec::with_capacity(self.entries.len() + pending.len());
         let mut ids: Vec<&String> = self
@@ -290,6 +313,10 @@ impl Ledger {
             .keys()
             .chain(pending.keys())
             .chain(self.interrupted.keys())
+            .filter(|id| {
+                self.part
+                    .is_none_or(|part| part.owns(id) || self.own.contains(*id))
+            })
             .collect();
         ids.sort();
         ids.dedup();
@@ -334,19 +361,124 @@ impl Ledger {
         self.journal = None;
         write_atomic(&self.journal_path, b"")?;
         self.since_compaction = 0;
+        if self.part.is_none() {
+            let root = self
+                .parquet_path
+                .parent()
+                .and_then(Path::parent)
+                .and_then(Path::parent)
+                .expect("<root>/.garmentgen/ledger");
+            for shard in Self::parts(root, &self.stage) {
+                let (p, j) = Self::part_paths(root, &self.stage, shard);
+                for f in [p, j] {
+                    if f.exists() {
+                        std::fs::remove_file(f)?;
+                    }
+                }
+            }
+        }
         Ok(())
     }
 
-    /// Removes both ledger files of a stage.
+    /// Whether this ledger writes a shard's part.
+    pub fn part(&self) -> Option<Shard> {
+        self.part
+    }
+
+    /// Removes the ledger files of a stage, its shard parts included.
     pub fn remove(root: &Path, stage: &str) -> std::io::Result<()> {
         let (p, j) = Self::paths(root, stage);
-        for f in [p, j] {
+        let mut files = vec![p, j];
+        for shard in Self::parts(root, stage) {
+            let (p, j) = Self::part_paths(root, stage, shard);
+            files.extend([p, j]);
+        }
+        for f in files {
             if f.exists() {
                 std::fs::remove_file(f)?;
             }
         }
         Ok(())
     }
+}
+
+/// The entries and interrupted starts of one ledger file pair (either may be missing).
+fn load_files(parquet_path: &Path, journal_path: &Path) -> anyhow::Result<FileEntries> {
+    let mut entries = BTreeMap::new();
+    let mut interrupted = BTreeMap::new();
+    if parquet_path.exists() {
+        let df = read_parquet(parquet_path)
+            .with_context(|| format!("ledger {}", parquet_path.display()))?;
+        let s = |name: &str| {
+            df.column(name)
+                .and_then(|c| c.str().cloned())
+                .with_context(|| format!("ledger column {name}"))
+        };
+        let f = |name: &str| {
+            df.column(name)
+                .and_then(|c| c.f64().cloned())
+                .with_context(|| format!("ledger column {name}"))
+        };
+        let (ids, status, reason, fp, outputs, rows) = (
+            s("sample_id")?,
+            s("status")?,
+            s("reason")?,
+            s("fingerprint")?,
+            s("outputs")?,
+            s("row")?,
+        );
+        let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
+        let attempts = df.column("attempts").and_then(|c| c.i64().cloned())?;
+        for i in 0..df.height() {
+            let id = ids.get(i).unwrap_or_default().to_string();
+            let st = match status.get(i) {
+                Some("ok") => Status::Ok,
+                Some("failed") => Status::Failed,
+                _ => Status::Pending,
+            };
+            if st == Status::Pending {
+                if reason.get(i) == Some("interrupted") {
+                    interrupted.insert(id, fp.get(i).unwrap_or_default().to_string());
+                }
+                continue;
+            }
+            let entry = LedgerEntry {
+                sample_id: id.clone(),
+                status: st,
+                reason: reason.get(i).map(str::to_string),
+                fingerprint: fp.get(i).unwrap_or_default().to_string(),
+                duration_s: dur.get(i).unwrap_or(0.0),
+                attempts: attempts.get(i).unwrap_or(1) as u32,
+                finished_unix: fin.get(i).unwrap_or(0.0),
+                outputs: serde_json::from_str(outputs.get(i).unwrap_or("[]")).unwrap_or_default(),
+                row: serde_json::from_str(rows.get(i).unwrap_or("{}")).unwrap_or_default(),
+            };
+            entries.insert(id, entry);
+        }
+    }
+    if journal_path.exists() {
+        let file = File::open(journal_path)?;
+        for line in BufReader::new(file).lines() {
+            let Ok(line) = line else { break };
+            // a torn or garbled line (crash mid-write) ends the usable journal
+            let Ok(ev) = serde_json::from_str::<JournalEvent>(&line) else {
+                break;
+            };
+            match ev {
+                JournalEvent::Start {
+                    sample_id,
+                    fingerprint,
+                } => {
+                    interrupted.insert(sample_id, fingerprint);
+                }
+                JournalEvent::Done { entry } => {
+                    interrupted.remove(&entry.sample_id);
+                    entries.insert(entry.sample_id.clone(), entry);
+                }
+            }
+        }
+    }
+    Ok((entries, interrupted))
 }
 
 /// Cuts a journal after its last complete line.

@@ -8,6 +8,7 @@
 pub mod ledger;
 pub mod pool;
 mod progress;
+pub mod shard;
 
 use anyhow::{bail, Context};
 use garmentgen_core::artifact::{hash_bytes, hash_file, write_atomic};
@@ -30,6 +31,8 @@ pub enum Decision {
     KeptFailure,
     /// An upstream sample it needs is not available.
     Waiting,
+    /// Another shard's sample (`run --shard`): left to it.
+    OtherShard,
     New,
     Interrupted,
     Changed,
@@ -42,7 +45,7 @@ impl Decision {
     pub fn runs(&self) -> bool {
         !matches!(
             self,
-            Decision::UpToDate | Decision::KeptFailure | Decision::Waiting
+            Decision::UpToDate | Decision::KeptFailure | Decision::Waiting | Decision::OtherShard
         )
     }
     pub fn describe(&self) -> &'static str {
@@ -50,6 +53,7 @@ impl Decision {
             Decision::UpToDate => "up to date",
             Decision::KeptFailure => "failed before (run with --retry-failed to retry)",
             Decision::Waiting => "waiting on upstream samples",
+            Decision::OtherShard => "another shard's sample",
             Decision::New => "new (never run)",
             Decision::Interrupted => "interrupted (started, never finished)",
             Decision::Changed => "out of date (parameters, code or inputs changed)",
@@ -75,6 +79,9 @@ pub struct RunOptions {
     /// A running stage rewrites its table with the samples finished so far this often (the CLI:
     /// every minute), so that a long stage, or one interrupted, shows what it has done.
     pub table_every: Duration,
+    /// Run only this shard's samples (`--shard K/N`); its ledger part and table partition are
+    /// its own, so shards never write the same file.
+    pub shard: Option<shard::Shard>,
 }
 
 impl RunOptions {
@@ -91,6 +98,7 @@ impl RunOptions {
             sample_timeout: Duration::from_secs(600),
             compact_every: 500,
             table_every: Duration::from_secs(60),
+            shard: None,
         }
     }
 }
@@ -104,6 +112,8 @@ pub struct StageSummary {
     pub skipped: usize,
     pub failed: usize,
     pub waiting: usize,
+    /// Samples left to other shards (`run --shard`).
+    pub other_shards: usize,
     pub wall: Duration,
 }
 
@@ -115,6 +125,25 @@ pub struct StageStatus {
     pub by_decision: BTreeMap<Decision, Vec<String>>,
     /// Kept failures: sample id and reason.
     pub failures: Vec<(String, String)>,
+}
+
+impl StageStatus {
+    /// Per shard of `count` (index 0 = shard 1): samples done, failed, and pending (to run,
+    /// waiting on upstream samples, or left to another shard).
+    pub fn by_shard(&self, count: u32) -> Vec<[usize; 3]> {
+        let mut out = vec![[0usize; 3]; count.max(1) as usize];
+        for (d, ids) in &self.by_decision {
+            let col = match d {
+                Decision::UpToDate => 0,
+                Decision::KeptFailure => 1,
+                _ => 2,
+            };
+            for id in ids {
+                out[shard::owner(id, count) as usize - 1][col] += 1;
+            }
+        }
+        out
+    }
 }
 
 /// A set of stages over one dataset root.
@@ -455,14 +484,21 @@ impl Pipeline {
         for stage in order {
             let t0 = Instant::now();
             let name = stage.name();
-            let mut ledger = Ledger::load(&self.root, name)?;
-            let planned = self.plan_stage(
+            let mut ledger = Ledger::load_as(&self.root, name, opts.shard)?;
+            let mut planned = self.plan_stage(
                 stage.as_ref(),
                 &ledger,
                 &available,
                 &failed,
                 opts.retry_failed,
             )?;
+            if let Some(shard) = opts.shard {
+                for s in planned.iter_mut() {
+                    if s.decision.runs() && !shard.owns(&s.plan.id) {
+                        s.decision = Decision::OtherShard;
+                    }
+                }
+            }
             let mut summary = StageSummary {
                 stage: name.into(),
                 planned: planned.len(),
@@ -499,11 +535,21 @@ impl Pipeline {
                 print_decisions(name, &planned);
                 let avail: BTreeMap<String, String> = planned
                     .iter()
-                    .filter(|s| !matches!(s.decision, Decision::KeptFailure | Decision::Waiting))
+                    .filter(|s| {
+                        !matches!(
+                            s.decision,
+                            Decision::KeptFailure | Decision::Waiting | Decision::OtherShard
+                        )
+                    })
                     .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
                     .collect();
-                summary.skipped = planned.iter().filter(|s| !s.decision.runs()).count();
-                summary.done = planned.len() - summary.skipped;
+                summary.other_shards = planned
+                    .iter()
+                    .filter(|s| s.decision == Decision::OtherShard)
+                    .count();
+                summary.skipped =
+                    planned.iter().filter(|s| !s.decision.runs()).count() - summary.other_shards;
+                summary.done = planned.len() - summary.skipped - summary.other_shards;
                 available.insert(name.into(), avail);
                 failed.insert(name.into(), failures_of(&planned, &ledger));
                 summaries.push(summary);
@@ -515,6 +561,7 @@ impl Pipeline {
                     Decision::UpToDate => summary.skipped += 1,
                     Decision::KeptFailure => summary.failed += 1,
                     Decision::Waiting => summary.waiting += 1,
+                    Decision::OtherShard => summary.other_shards += 1,
                     _ => jobs.push(Job {
                         plan: s.plan.clone(),
                         fingerprint: s.fingerprint.clone(),
@@ -648,6 +695,9 @@ impl Pipeline {
     }
 
     /// Writes the stage table from the rows of its ok samples, in plan order, when it changed.
+    /// A shard writes its own samples' rows to its partition, `<stage>/shards/<table>.<part>
+    /// .parquet`; read the partitions together (`shards/<table>.shard-*.parquet`) as one
+    /// table. An unsharded run writes the whole table and removes the partitions.
     fn write_table(
         &self,
         stage: &dyn Stage,
@@ -655,8 +705,10 @@ impl Pipeline {
         ledger: &Ledger,
     ) -> anyhow::Result<()> {
         let spec = stage.table();
+        let part = ledger.part();
         let rows: Vec<_> = planned
             .iter()
+            .filter(|s| part.is_none_or(|p| p.owns(&s.plan.id)))
             .filter_map(|s| {
                 ledger
                     .entries
@@ -669,9 +721,26 @@ impl Pipeline {
         let mut df = rows_to_dataframe(&spec.columns, &rows)
             .with_context(|| format!("stage {} table", stage.name()))?;
         let bytes = dataframe_to_parquet(&mut df)?;
-        let path = self.stage_dir(stage.name()).join(spec.file);
+        let dir = self.stage_dir(stage.name());
+        let stem = spec.file.strip_suffix(".parquet").unwrap_or(spec.file);
+        let path = match part {
+            None => dir.join(spec.file),
+            Some(p) => dir
+                .join("shards")
+                .join(format!("{stem}.{}.parquet", p.part_name())),
+        };
         if hash_file(&path).ok().as_deref() != Some(hash_bytes(&bytes).as_str()) {
             write_atomic(&path, &bytes)?;
+        }
+        if part.is_none() {
+            let prefix = format!("{stem}.shard-");
+            let shards = dir.join("shards");
+            for e in std::fs::read_dir(&shards).into_iter().flatten().flatten() {
+                if e.file_name().to_string_lossy().starts_with(&prefix) {
+                    std::fs::remove_file(e.path())?;
+                }
+            }
+            let _ = std::fs::remove_dir(&shards); // only when empty
         }
         Ok(())
     }
@@ -776,19 +845,32 @@ fn print_decisions(stage: &str, planned: &[PlannedSample]) {
 
 /// The end-of-run table.
 pub fn format_summary(summaries: &[StageSummary], total: Duration) -> String {
+    let sharded = summaries.iter().any(|x| x.other_shards > 0);
     let mut s = format!(
-        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>10}\n",
-        "stage", "planned", "done", "skipped", "failed", "waiting", "wall"
+        "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {}{:>10}\n",
+        "stage",
+        "planned",
+        "done",
+        "skipped",
+        "failed",
+        "waiting",
+        if sharded { "  others " } else { "" },
+        "wall"
     );
     for x in summaries {
         s += &format!(
-            "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {:>9.2}s\n",
+            "{:<14} {:>8} {:>8} {:>8} {:>8} {:>8} {}{:>9.2}s\n",
             x.stage,
             x.planned,
             x.done,
             x.skipped,
             x.failed,
             x.waiting,
+            if sharded {
+                format!("{:>8} ", x.other_shards)
+            } else {
+                String::new()
+            },
             x.wall.as_secs_f64()
         );
     }
