@@ -16,6 +16,9 @@ pub struct PipelineConfig {
     pub runner: RunnerConfig,
     #[serde(default)]
     pub stages: StagesConfig,
+    /// Slurm job arrays (`garmentgen slurm`).
+    #[serde(default)]
+    pub cluster: crate::slurm::ClusterConfig,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

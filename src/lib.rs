@@ -8,4 +8,5 @@ pub mod config;
 pub mod docs;
 pub mod registry;
 pub mod runner;
+pub mod slurm;
 pub mod stats;

@@ -54,6 +54,20 @@ enum Command {
         #[arg(long)]
         shards: Option<u32>,
     },
+    /// Write the Slurm job chain into <dataset>/slurm/ (one job array per stage up to --until,
+    /// a task per shard, each array after the one before; then a merge job) and, with
+    /// --submit, submit it. Resources per stage: [cluster] in pipeline.toml.
+    Slurm {
+        /// The last stage to run (default: all).
+        #[arg(long)]
+        until: Option<String>,
+        /// Array tasks (shards) per stage (default: cluster.shards).
+        #[arg(long)]
+        shards: Option<u32>,
+        /// Submit the chain with sbatch (job ids in <dataset>/slurm/jobs.tsv).
+        #[arg(long)]
+        submit: bool,
+    },
     /// Remove the outputs and ledgers of the named stages (all when none is named).
     Clean { stages: Vec<String> },
     /// Print the embedded default pipeline.toml.
@@ -423,6 +437,60 @@ fn real_main() -> anyhow::Result<()> {
                     }
                     println!();
                 }
+            }
+        }
+        Command::Slurm {
+            until,
+            shards,
+            submit,
+        } => {
+            let mut cluster = cfg.config.cluster.clone();
+            if let Some(n) = shards {
+                cluster.shards = n;
+            }
+            cluster.check(&pipeline.stage_names())?;
+            let targets: Vec<String> = until.into_iter().collect();
+            let order = pipeline.order(&targets)?;
+            let stages: Vec<&str> = order.iter().map(|s| s.name()).collect();
+            std::fs::create_dir_all(&pipeline.root)
+                .with_context(|| format!("creating {}", pipeline.root.display()))?;
+            let root = std::fs::canonicalize(&pipeline.root)?;
+            let config = if cfg.source.starts_with('<') {
+                // the embedded default: the tasks read a copy
+                let p = root.join("slurm").join("pipeline.toml");
+                garmentgen_core::artifact::write_atomic(
+                    &p,
+                    garmentgen::config::DEFAULT_PIPELINE_TOML.as_bytes(),
+                )?;
+                p
+            } else {
+                std::fs::canonicalize(&cfg.source)
+                    .with_context(|| format!("config {}", cfg.source))?
+            };
+            let garmentgen = if cluster.garmentgen.is_empty() {
+                std::env::current_exe()?
+            } else {
+                PathBuf::from(&cluster.garmentgen)
+            };
+            let inv = garmentgen::slurm::Invocation {
+                garmentgen,
+                config,
+                root: root.clone(),
+            };
+            let jobs = garmentgen::slurm::jobs(&cluster, &stages, &inv);
+            let scripts = garmentgen::slurm::write_scripts(&root, &jobs)?;
+            for p in &scripts {
+                println!("wrote {}", p.display());
+            }
+            if submit {
+                for (name, id) in garmentgen::slurm::submit(&root, &jobs, &scripts)? {
+                    println!("submitted {name}: job {id}");
+                }
+            } else {
+                println!(
+                    "submit with {} (or garmentgen slurm --submit)",
+                    root.join("slurm/submit.sh").display()
+                );
             }
         }
         Command::Clean { stages } => {

@@ -183,7 +183,12 @@ pub fn execute(
     // a worker whose sample timed out is retired: it must not take another job
     let retired: Arc<Mutex<Vec<bool>>> = Arc::new(Mutex::new(Vec::new()));
     let next_worker = AtomicU64::new(0);
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    // inside a Slurm task, the CPUs it was given (the node may have more)
+    let cores = std::env::var("SLURM_CPUS_PER_TASK")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let threads_per_sample = (cores / workers.max(1)).max(1);
 
     let spawn = |slots: &Arc<Mutex<Vec<Option<Running>>>>,
