@@ -521,7 +521,8 @@ fn real_main() -> anyhow::Result<()> {
                 .find(|s| s.name() == stage)
                 .with_context(|| format!("no stage {stage:?}"))?;
             let path = pipeline.root.join(st.name()).join(st.table().file);
-            let df = garmentgen_core::table::read_parquet(&path)?;
+            let df = garmentgen_core::table::read_stage_table(&path)?
+                .with_context(|| format!("{}: no table yet", path.display()))?;
             let df = if columns.is_empty() {
                 df
             } else {

@@ -11,7 +11,7 @@
 use crate::runner::{Decision, Pipeline};
 use anyhow::Context;
 use garmentgen_core::artifact::write_atomic;
-use garmentgen_core::table::{read_parquet, str_column};
+use garmentgen_core::table::str_column;
 use garmentgen_render::chart::{bar_chart, histogram, Bar};
 use garmentgen_render::png_bytes;
 use polars::prelude::*;
@@ -36,13 +36,9 @@ pub const SUMMARISED_MEASUREMENTS: [&str; 8] = [
     "leg_circ",
 ];
 
+/// A stage table with the partitions of sharded runs, if there is any of it.
 fn read_if_present(path: &Path) -> anyhow::Result<Option<DataFrame>> {
-    if !path.exists() {
-        return Ok(None);
-    }
-    Ok(Some(
-        read_parquet(path).with_context(|| path.display().to_string())?,
-    ))
+    garmentgen_core::table::read_stage_table(path).with_context(|| path.display().to_string())
 }
 
 /// The garment type of a garment id: its design's, for the designs of the patterns stage

@@ -8,7 +8,7 @@ use garmentgen::registry::build_pipeline;
 use garmentgen::runner::ledger::{Ledger, Status};
 use garmentgen::runner::shard::Shard;
 use garmentgen::runner::{Pipeline, RunOptions};
-use garmentgen_core::table::read_parquet;
+use garmentgen_core::table::{read_parquet, read_stage_table};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Duration;
@@ -112,6 +112,18 @@ fn four_shards_make_the_dataset_one_machine_makes() {
         .map(|p| read_parquet(p).unwrap().height())
         .sum();
     assert_eq!(rows, 8, "{parts:?}");
+    // and read together they are the table one machine writes, in another row order
+    let ids = |df: &polars::prelude::DataFrame| {
+        let mut v = garmentgen_core::table::str_column(df, "sample_id").unwrap();
+        v.sort();
+        v
+    };
+    let together = read_stage_table(&sharded.root.join("meshes/meshes.parquet"))
+        .unwrap()
+        .unwrap();
+    let whole = read_parquet(&single.root.join("meshes/meshes.parquet")).unwrap();
+    assert_eq!(ids(&together), ids(&whole));
+    assert_eq!(together.get_column_names(), whole.get_column_names());
 
     // a run without --shard: nothing to do, and the shards' parts become the stage's own
     let s = sharded.run(&opts(&["meshes"])).unwrap();

@@ -192,6 +192,65 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame, TableError> {
     Ok(ParquetReader::new(file).finish()?)
 }
 
+/// A stage table as one dataset: `<dir>/<name>.parquet` together with the partitions that
+/// sharded runs write beside it (`<dir>/shards/<name>.shard-K-of-N.parquet`), a partition's row
+/// standing for the same sample's row in the whole table. `None` when there is neither.
+pub fn read_stage_table(path: &Path) -> Result<Option<DataFrame>, TableError> {
+    let (Some(dir), Some(stem)) = (
+        path.parent(),
+        path.file_name()
+            .and_then(|f| f.to_str())
+            .and_then(|f| f.strip_suffix(".parquet")),
+    ) else {
+        return path.exists().then(|| read_parquet(path)).transpose();
+    };
+    let prefix = format!("{stem}.shard-");
+    let mut parts: Vec<std::path::PathBuf> = std::fs::read_dir(dir.join("shards"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .and_then(|f| f.to_str())
+                .is_some_and(|f| f.starts_with(&prefix) && f.ends_with(".parquet"))
+        })
+        .collect();
+    parts.sort();
+    let mut out: Option<DataFrame> = None;
+    for p in &parts {
+        let df = read_parquet(p)?;
+        match out.as_mut() {
+            None => out = Some(df),
+            Some(o) => {
+                o.vstack_mut(&df)?;
+            }
+        }
+    }
+    if path.exists() {
+        let whole = read_parquet(path)?;
+        out = Some(match out {
+            None => whole,
+            Some(mut parts_df) => {
+                let ids = |df: &DataFrame| -> Result<Vec<Option<String>>, TableError> {
+                    str_column(df, "sample_id")
+                };
+                let newer: std::collections::HashSet<String> =
+                    ids(&parts_df)?.into_iter().flatten().collect();
+                let keep: BooleanChunked = ids(&whole)?
+                    .iter()
+                    .map(|id| Some(id.as_ref().is_none_or(|i| !newer.contains(i))))
+                    .collect();
+                let mut rest = whole.filter(&keep)?;
+                rest.vstack_mut(&parts_df)?;
+                std::mem::swap(&mut rest, &mut parts_df);
+                parts_df
+            }
+        });
+    }
+    Ok(out)
+}
+
 /// A boolean column of a DataFrame (None for null).
 pub fn bool_column(df: &DataFrame, name: &str) -> Result<Vec<Option<bool>>, TableError> {
     let c = df.column(name)?.bool()?;
