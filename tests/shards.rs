@@ -3,6 +3,8 @@
 //! file; a run without --shard afterwards runs nothing and folds the shards' ledger parts and
 //! table partitions into the stage ledgers and tables.
 
+mod common;
+use common::dataset_files;
 use garmentgen::config::load_config;
 use garmentgen::registry::build_pipeline;
 use garmentgen::runner::ledger::{Ledger, Status};
@@ -30,27 +32,6 @@ fn opts(targets: &[&str]) -> RunOptions {
 }
 
 const STAGES: [&str; 4] = ["bodies", "measurements", "patterns", "meshes"];
-
-/// Every file under the dataset root but the ledgers (which hold timings): path -> bytes.
-fn files(root: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
-            if rel.starts_with(".garmentgen") {
-                continue;
-            }
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
-}
 
 #[test]
 fn four_shards_make_the_dataset_one_machine_makes() {
@@ -134,7 +115,10 @@ fn four_shards_make_the_dataset_one_machine_makes() {
         assert!(Ledger::parts(&sharded.root, stage).is_empty(), "{stage}");
     }
     assert!(!sharded.root.join("meshes/shards").exists());
-    let (a, b) = (files(&single.root), files(&sharded.root));
+    let (a, b) = (
+        dataset_files(&single.root, &[".garmentgen"]),
+        dataset_files(&sharded.root, &[".garmentgen"]),
+    );
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
         b.keys().collect::<Vec<_>>(),

@@ -8,8 +8,9 @@
 //! Runs where GARMENTGEN_SLURM_TEST=1 (.ci/run installs slurm-wlm and munge and sets it); it
 //! needs root, as slurmd does.
 
+mod common;
+use common::dataset_files;
 use garmentgen_core::table::read_parquet;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -137,27 +138,6 @@ impl Drop for LocalSlurm {
 /// Columns that hold timings, which differ between runs.
 fn timing(name: &str) -> bool {
     name.ends_with("time_s") || name.ends_with("_ms") || name == "duration_s"
-}
-
-/// Every file of a dataset but the ledgers and the Slurm folder: path -> bytes.
-fn files(root: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![root.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
-            if rel.starts_with(".garmentgen") || rel.starts_with("slurm") {
-                continue;
-            }
-            if p.is_dir() {
-                stack.push(p);
-            } else {
-                out.insert(rel, std::fs::read(&p).unwrap());
-            }
-        }
-    }
-    out
 }
 
 fn same_table(a: &Path, b: &Path) -> Result<(), String> {
@@ -342,7 +322,10 @@ fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
     }
 
     // the dataset one machine makes: the same files, the same bytes, the same tables
-    let (a, b) = (files(&single), files(&sharded));
+    let (a, b) = (
+        dataset_files(&single, &[".garmentgen", "slurm"]),
+        dataset_files(&sharded, &[".garmentgen", "slurm"]),
+    );
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
         b.keys().collect::<Vec<_>>(),

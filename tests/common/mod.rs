@@ -4,6 +4,7 @@ use std::path::Path;
 
 /// Loads a page in headless Chromium and reads what its script recorded: how many images
 /// decoded, of how many.
+#[allow(dead_code)] // not every test file that includes this module uses it
 pub fn headless_images_loaded(page: &Path) -> (usize, usize) {
     let browser = ["chromium", "chromium-browser", "google-chrome"]
         .into_iter()
@@ -39,4 +40,27 @@ pub fn headless_images_loaded(page: &Path) -> (usize, usize) {
             .unwrap()
     };
     (attr("data-images-loaded"), attr("data-images"))
+}
+
+/// Every file under a dataset root but those under the given top-level folders (the ledgers,
+/// with their timings; the Slurm scripts and logs): relative path -> bytes.
+#[allow(dead_code)] // not every test file that includes this module uses it
+pub fn dataset_files(root: &Path, skip: &[&str]) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().to_string();
+            if skip.iter().any(|s| rel.starts_with(s)) {
+                continue;
+            }
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
 }
