@@ -75,7 +75,7 @@ impl LocalSlurm {
         std::fs::write(
             &conf,
             format!(
-                "ClusterName=ggtest\nSlurmctldHost={host}\nSlurmUser=root\nSlurmdUser=root\n\
+                "ClusterName=ggtest\nSlurmctldHost={host}(127.0.0.1)\nSlurmUser=root\nSlurmdUser=root\n\
                  AuthType=auth/munge\nStateSaveLocation={d}/state\nSlurmdSpoolDir={d}/spool\n\
                  SlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\n\
                  SlurmctldLogFile={d}/log/slurmctld.log\nSlurmdLogFile={d}/log/slurmd.log\n\
@@ -84,7 +84,7 @@ impl LocalSlurm {
                  MpiDefault=none\nSwitchType=switch/none\nJobCompType=jobcomp/none\n\
                  AccountingStorageType=accounting_storage/none\nJobAcctGatherType=jobacct_gather/none\n\
                  ReturnToService=2\nJobRequeue=1\nMinJobAge=3600\nSchedulerType=sched/backfill\n\
-                 NodeName={host} CPUs={cpus} RealMemory=4000 State=UNKNOWN\n\
+                 NodeName={host} NodeAddr=127.0.0.1 NodeHostname={host} CPUs={cpus} RealMemory=4000 State=UNKNOWN\n\
                  PartitionName=ggtest Nodes=ALL Default=YES MaxTime=INFINITE State=UP\n",
                 port + 1
             ),
