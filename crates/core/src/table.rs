@@ -231,20 +231,18 @@ pub fn read_stage_table(path: &Path) -> Result<Option<DataFrame>, TableError> {
         let whole = read_parquet(path)?;
         out = Some(match out {
             None => whole,
-            Some(mut parts_df) => {
-                let ids = |df: &DataFrame| -> Result<Vec<Option<String>>, TableError> {
-                    str_column(df, "sample_id")
-                };
-                let newer: std::collections::HashSet<String> =
-                    ids(&parts_df)?.into_iter().flatten().collect();
-                let keep: BooleanChunked = ids(&whole)?
+            Some(parts_df) => {
+                let newer: std::collections::HashSet<String> = str_column(&parts_df, "sample_id")?
+                    .into_iter()
+                    .flatten()
+                    .collect();
+                let keep: BooleanChunked = str_column(&whole, "sample_id")?
                     .iter()
                     .map(|id| Some(id.as_ref().is_none_or(|i| !newer.contains(i))))
                     .collect();
                 let mut rest = whole.filter(&keep)?;
                 rest.vstack_mut(&parts_df)?;
-                std::mem::swap(&mut rest, &mut parts_df);
-                parts_df
+                rest
             }
         });
     }

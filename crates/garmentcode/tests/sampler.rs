@@ -15,13 +15,17 @@ fn body(name: &str) -> BodyParams {
     BodyParams::from_yaml(&text, &p.display().to_string()).unwrap()
 }
 
-#[test]
-fn accepted_designs_can_be_meshed() {
-    let space = DesignSpace::from_yaml(
+fn default_space() -> DesignSpace {
+    DesignSpace::from_yaml(
         include_str!("../../../data/design_space/default.yaml"),
         "default.yaml",
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn accepted_designs_can_be_meshed() {
+    let space = default_space();
     let (neutral, other) = (body("mean_all.yaml"), body("mean_male.yaml"));
     let mut rng = rand::rngs::StdRng::seed_from_u64(3);
     let (mut accepted, mut invalid) = (0, 0);
@@ -47,11 +51,7 @@ fn accepted_designs_can_be_meshed() {
 #[test]
 fn a_further_pattern_check_rejects_and_redraws() {
     use garmentgen_garmentcode::sampling::sample_valid_checked;
-    let space = DesignSpace::from_yaml(
-        include_str!("../../../data/design_space/default.yaml"),
-        "default.yaml",
-    )
-    .unwrap();
+    let space = default_space();
     let (neutral, other) = (body("mean_all.yaml"), body("mean_male.yaml"));
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let few_panels = |spec: &garmentgen_pattern::Specification| {
