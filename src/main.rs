@@ -157,6 +157,46 @@ enum BenchTarget {
         #[arg(long, default_value = "bench-results")]
         out: PathBuf,
     },
+    /// Real garments: the fixed set of data/bench/garments box-meshed and draped with the
+    /// pipeline's settings (the configuration's [stages.meshes], [stages.drapes], [stages.qc]),
+    /// each garment in a process of its own on --threads threads, --jobs processes at once;
+    /// per garment vertices, frames, wall and CPU time, the shares of the searches and the
+    /// solver, GarmentCodeData's checks and the qc verdict. Writes garments.parquet and
+    /// summary.md under --out. With --baseline BIN each garment is draped by that build too, in
+    /// the same batch (the builds' order alternating), and the summary gives the ratios and the
+    /// mean vertex distance between the two drapes.
+    Garments {
+        #[arg(long, default_value = "data/bench/garments")]
+        set: PathBuf,
+        /// Only these garments (names in the set).
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<String>,
+        /// Threads per drape.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+        /// Drapes at once (worker processes).
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        /// A drape running longer counts as a timeout (s; default runner.sample_timeout_s).
+        #[arg(long)]
+        time_limit_s: Option<f64>,
+        /// Drape backend: cpu or gpu (the configuration's auto is not used: say which).
+        #[arg(long, default_value = "cpu")]
+        backend: String,
+        /// Another build of garmentgen to drape the same set with, side by side.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
+        /// Labels of this build and of the baseline in the table.
+        #[arg(long, default_value = "current")]
+        label: String,
+        #[arg(long, default_value = "baseline")]
+        baseline_label: String,
+        #[arg(long, default_value = "bench-results/garments")]
+        out: PathBuf,
+        /// Internal: drape the one garment of --only into --out (the batch's worker process).
+        #[arg(long, hide = true)]
+        worker: bool,
+    },
     /// Time per garment of box meshing at the default resolution, with the outline-only
     /// triangulation of the same garment as the baseline; best of --repeats runs.
     Meshes {
@@ -345,6 +385,12 @@ fn real_main() -> anyhow::Result<()> {
         _ => {}
     }
     let cfg = load_config(cli.config.as_deref())?;
+    if let Command::Bench {
+        what: BenchTarget::Garments { .. },
+    } = &cli.command
+    {
+        return bench_garments(&cli, &cfg);
+    }
     let pipeline = build_pipeline(&cfg, cli.out.clone())?;
     match cli.command {
         Command::Run {
@@ -639,4 +685,130 @@ fn parse_shard(text: &str) -> anyhow::Result<garmentgen::runner::shard::Shard> {
         min.parse().context("SLURM_ARRAY_TASK_MIN")?,
     );
     Shard::parse(&format!("{}/{count}", id - min + 1))
+}
+
+/// `garmentgen bench garments`: the worker drapes one garment; the parent runs the batch.
+fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::Result<()> {
+    use garmentgen::bench_garments as bg;
+    let Command::Bench {
+        what:
+            BenchTarget::Garments {
+                set,
+                only,
+                threads,
+                jobs,
+                time_limit_s,
+                backend,
+                baseline,
+                label,
+                baseline_label,
+                out,
+                worker,
+            },
+    } = &cli.command
+    else {
+        unreachable!("called for bench garments")
+    };
+    let c = &cfg.config;
+    let time_limit_s = time_limit_s.unwrap_or(c.runner.sample_timeout_s);
+    if *worker {
+        let [name] = only.as_slice() else {
+            anyhow::bail!("--worker drapes exactly one garment (--only NAME)");
+        };
+        let model =
+            garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL)?;
+        let m = &c.stages.meshes;
+        let q = &c.stages.qc;
+        let opts = bg::DrapeOptions {
+            threads: *threads,
+            time_limit_s,
+            drapes: garmentgen_drape::DrapeSettings {
+                backend: backend.clone(),
+                ..c.stages.drapes.clone()
+            },
+            meshes: garmentgen_boxmesh::BoxMeshParams {
+                resolution_cm: m.resolution_cm,
+                min_angle_deg: m.min_angle_deg,
+                refine: true,
+                layer_gap_cm: m.layer_gap_cm,
+            },
+            qc: garmentgen_quality::Thresholds {
+                require_static: q.require_static,
+                max_body_intersections: q.max_body_intersections,
+                max_self_intersections: q.max_self_intersections,
+                max_slide_cm: q.max_slide_cm,
+            },
+        };
+        opts.drapes.validate()?;
+        return bg::worker(&model, set, name, &opts, out);
+    }
+    let all = bg::garment_names(set)?;
+    let names = if only.is_empty() {
+        all
+    } else {
+        for n in only {
+            if !all.contains(n) {
+                anyhow::bail!("--only: no garment {n:?} in {}", set.display());
+            }
+        }
+        only.clone()
+    };
+    let mut builds = vec![bg::Build {
+        label: label.clone(),
+        binary: std::env::current_exe()?,
+    }];
+    if let Some(b) = baseline {
+        builds.push(bg::Build {
+            label: baseline_label.clone(),
+            binary: b.clone(),
+        });
+    }
+    if builds.len() > 1 && builds[0].label == builds[1].label {
+        anyhow::bail!("--label and --baseline-label must differ");
+    }
+    let mut global_args = Vec::new();
+    if let Some(p) = &cli.config {
+        global_args.extend(["--config".to_string(), p.display().to_string()]);
+    }
+    let worker_args = Vec::from([
+        "--threads".to_string(),
+        threads.to_string(),
+        "--time-limit-s".to_string(),
+        time_limit_s.to_string(),
+        "--backend".to_string(),
+        backend.clone(),
+    ]);
+    let opts = bg::BatchOptions {
+        global_args,
+        set: set.clone(),
+        names,
+        builds,
+        jobs: *jobs,
+        out: out.clone(),
+        worker_args,
+    };
+    let t = Instant::now();
+    let runs = bg::run_batch(&opts)?;
+    let header = format!(
+        "# Drapes of real garments\n\n`garmentgen bench garments{}` on {} garments of {}: {} thread(s) per drape, {} drapes at once, backend {}, time limit {} s, configuration {}; {:.0} s in all. CPU times in seconds; a timeout counts with the time it ran.",
+        opts.builds.get(1).map_or(String::new(), |b| format!(" --baseline {}", b.binary.display())),
+        opts.names.len(),
+        set.display(),
+        threads,
+        jobs,
+        backend,
+        time_limit_s,
+        cfg.source,
+        t.elapsed().as_secs_f64()
+    );
+    let (parquet, summary) = bg::report(&opts, &runs, &header)?;
+    garmentgen_core::artifact::write_atomic(&out.join("garments.parquet"), &parquet)?;
+    garmentgen_core::artifact::write_atomic(&out.join("summary.md"), summary.as_bytes())?;
+    print!("{summary}");
+    eprintln!(
+        "wrote {} and {}",
+        out.join("garments.parquet").display(),
+        out.join("summary.md").display()
+    );
+    Ok(())
 }

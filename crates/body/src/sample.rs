@@ -105,6 +105,17 @@ fn bounds_y(v: &[[f64; 3]]) -> (f64, f64) {
         })
 }
 
+/// The body of `coefficients` with its arms turned `arm_offset_deg` from the model's default
+/// angle, floor-aligned: the mesh a sampled body with these values has (bit for bit), without
+/// the sampler's checks.
+pub fn posed_body(model: &BodyModel, coefficients: &[f64], arm_offset_deg: f64) -> TriMesh {
+    let shape = model.shape(coefficients);
+    let target = model.default_arm_angle_deg() + arm_offset_deg;
+    let (mut vertices, _) = model.pose_arms(&shape, target);
+    align_to_floor(&mut vertices);
+    model.mesh(vertices)
+}
+
 /// Draws one body from `seed`. The same seed and model give bit-identical output.
 pub fn sample_body(
     model: &BodyModel,

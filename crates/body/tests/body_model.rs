@@ -3,7 +3,7 @@
 use garmentgen_body::import::import_body;
 use garmentgen_body::model::arm_angle_from_points;
 use garmentgen_body::sample::{
-    arm_intersections, mean_body, sample_body, SamplerConfig, ShapeDistribution,
+    arm_intersections, mean_body, posed_body, sample_body, SamplerConfig, ShapeDistribution,
 };
 use garmentgen_body::{BodyError, BodyModel, BodyPart, Side};
 use garmentgen_core::obj::{parse_obj, read_obj_file, write_obj};
@@ -140,6 +140,25 @@ fn same_seed_gives_bit_identical_bodies() {
     assert_eq!(write_obj(&a.mesh, &[]), write_obj(&b.mesh, &[]));
     let other = sample_body(m, &c, 43).unwrap();
     assert_ne!(bits(&a.mesh.positions), bits(&other.mesh.positions));
+}
+
+/// A sampled body rebuilt from its recorded coefficients and arm offset (as the garment
+/// benchmark stores its bodies) is the same mesh, bit for bit.
+#[test]
+fn a_body_rebuilds_from_its_coefficients_and_arm_offset() {
+    let m = model();
+    for seed in [3u64, 17, 40] {
+        let b = sample_body(
+            m,
+            &cfg(ShapeDistribution::Empirical { bandwidth: 0.3 }),
+            seed,
+        )
+        .unwrap();
+        assert!(b.arm_offset_deg != 0.0);
+        let again = posed_body(m, &b.coefficients, b.arm_offset_deg);
+        assert_eq!(again.faces, b.mesh.faces);
+        assert_eq!(again.positions, b.mesh.positions, "seed {seed}");
+    }
 }
 
 #[test]

@@ -12,6 +12,33 @@ pub struct LabelledBody {
     pub parts: Vec<u8>,
 }
 
+impl LabelledBody {
+    /// A body mesh in metres with its segmentation in GarmentCode's layout (`{part: [vertex,
+    /// ...]}`, parts named as in BODY_PARTS; others such as face_internal are ignored, their
+    /// vertices count as the first part).
+    pub fn from_segmentation<'a>(
+        positions_m: &[[f64; 3]],
+        segmentation: impl IntoIterator<Item = (&'a str, &'a [usize])>,
+    ) -> Self {
+        let positions: Vec<[f64; 3]> = positions_m
+            .iter()
+            .map(|p| [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0])
+            .collect();
+        let mut parts = vec![0u8; positions.len()];
+        for (label, ids) in segmentation {
+            let Some(k) = BODY_PARTS.iter().position(|p| *p == label) else {
+                continue;
+            };
+            for &i in ids {
+                if let Some(slot) = parts.get_mut(i) {
+                    *slot = k as u8;
+                }
+            }
+        }
+        Self { positions, parts }
+    }
+}
+
 /// Nearest-neighbour grid over the body's vertices.
 struct Grid {
     cell: f64,

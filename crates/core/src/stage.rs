@@ -233,6 +233,30 @@ pub fn is_valid_sample_id(id: &str) -> bool {
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
 }
 
+/// The body a box mesh of the meshes stage was made for, from the sample's `body.json`: its OBJ
+/// (metres) and, when there is one, its segmentation (GarmentCode's layout). Paths marked
+/// `in_dataset` are relative to the dataset root.
+pub fn box_mesh_body_files(
+    ctx: &SampleContext,
+    mesh: &SampleRef,
+) -> anyhow::Result<(PathBuf, Option<PathBuf>)> {
+    use anyhow::Context;
+    let path = ctx.input_file(mesh, "body.json");
+    let info: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).with_context(|| path.display().to_string())?)
+            .with_context(|| path.display().to_string())?;
+    let resolve = |key: &str| -> Option<PathBuf> {
+        let p = info[key].as_str()?;
+        Some(if info["in_dataset"].as_bool() == Some(true) {
+            ctx.root.join(p)
+        } else {
+            PathBuf::from(p)
+        })
+    };
+    let obj = resolve("obj").with_context(|| format!("{}: no `obj`", path.display()))?;
+    Ok((obj, resolve("segmentation")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

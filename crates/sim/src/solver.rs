@@ -222,6 +222,8 @@ pub struct FrameStats {
     pub dragged: usize,
     pub untangling: usize,
     pub self_search_s: f32,
+    /// Wall time of the whole frame, searches included (s; set by the frame loop).
+    pub frame_s: f32,
 }
 
 /// The state of a drape.
@@ -1032,7 +1034,9 @@ pub(crate) fn drive(
     let mut history = Vec::new();
     let mut frame = start_frame;
     while frame < params.max_frames {
-        let (st, finite) = step();
+        let t = std::time::Instant::now();
+        let (mut st, finite) = step();
+        st.frame_s = t.elapsed().as_secs_f32();
         frame = st.frame;
         history.push(st);
         if !finite {

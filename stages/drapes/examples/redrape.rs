@@ -45,7 +45,8 @@ fn main() -> anyhow::Result<()> {
     };
     let cancel = AtomicBool::new(false);
     let ctx = SampleContext::new(&root, &cancel);
-    let mut setup = stage.setup(&plan, &ctx)?;
+    let mut loaded = stage.load(&plan, &ctx)?;
+    let setup = &mut loaded.setup;
     for kv in &overrides {
         let (k, v) = kv.split_once('=').context("parameters as name=value")?;
         let p = &mut setup.sim;
@@ -75,9 +76,10 @@ fn main() -> anyhow::Result<()> {
         setup.material,
         setup.attachments
     );
+    let setup = &loaded.setup;
     let mut solver = setup.solver();
     if trace > 0 {
-        return trace_crossings(&mut solver, &setup, trace);
+        return trace_crossings(&mut solver, setup, trace);
     }
     let t = Instant::now();
     let (mut self_ms, mut body_ms) = (0.0, 0.0);
@@ -110,7 +112,7 @@ fn main() -> anyhow::Result<()> {
     if let Some(path) = obj {
         std::fs::write(
             &path,
-            setup.drape_obj(&solver.x, &format!("redrape of {id}")),
+            loaded.drape_obj(&solver.x, &format!("redrape of {id}")),
         )?;
     }
     Ok(())

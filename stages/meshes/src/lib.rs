@@ -172,28 +172,18 @@ impl MeshesStage {
 
 fn load_body(obj: &Path, seg: Option<&Path>) -> anyhow::Result<LabelledBody> {
     let mesh = read_obj_file(obj)?;
-    let positions: Vec<[f64; 3]> = mesh
-        .positions
-        .iter()
-        .map(|p| [p[0] * 100.0, p[1] * 100.0, p[2] * 100.0])
-        .collect();
-    let mut parts = vec![0u8; positions.len()];
-    if let Some(seg) = seg {
-        let text = std::fs::read_to_string(seg).with_context(|| seg.display().to_string())?;
-        let map: BTreeMap<String, Vec<usize>> = serde_json::from_str(&text)
-            .with_context(|| format!("{}: expected {{part: [vertex, ...]}}", seg.display()))?;
-        for (label, ids) in map {
-            let Some(k) = BODY_PARTS.iter().position(|p| *p == label) else {
-                continue;
-            };
-            for i in ids {
-                if let Some(slot) = parts.get_mut(i) {
-                    *slot = k as u8;
-                }
-            }
+    let map: BTreeMap<String, Vec<usize>> = match seg {
+        Some(seg) => {
+            let text = std::fs::read_to_string(seg).with_context(|| seg.display().to_string())?;
+            serde_json::from_str(&text)
+                .with_context(|| format!("{}: expected {{part: [vertex, ...]}}", seg.display()))?
         }
-    }
-    Ok(LabelledBody { positions, parts })
+        None => BTreeMap::new(),
+    };
+    Ok(LabelledBody::from_segmentation(
+        &mesh.positions,
+        map.iter().map(|(k, v)| (k.as_str(), v.as_slice())),
+    ))
 }
 
 /// Attachment labels counted in the table.

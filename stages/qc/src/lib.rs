@@ -6,14 +6,15 @@
 
 use anyhow::{bail, Context};
 use garmentgen_core::obj::read_obj_file;
+use garmentgen_core::stage::box_mesh_body_files;
 use garmentgen_core::stage::{
     FileSpec, InputRecord, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
 };
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
+use garmentgen_drape::{held_slide, labelled, HOLDING_LABELS};
 use garmentgen_measure::BodyMeasurements;
-use garmentgen_quality::{judge, slide_below, DrapeMeasures, Reason, Thresholds};
-use garmentgen_stage_drapes::{attachment_plane, body_files};
+use garmentgen_quality::{judge, DrapeMeasures, Reason, Thresholds};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::HashMap;
@@ -58,9 +59,6 @@ impl QcParams {
     }
 }
 
-/// The attachments that hold an edge up, whose slide is checked.
-const HOLDING_LABELS: [&str; 2] = ["lower_interface", "strapless_top"];
-
 pub struct QcStage {
     params: QcParams,
     /// Measurements per body file: many garments share a body (all on the mean body).
@@ -84,7 +82,7 @@ impl QcStage {
         ctx: &SampleContext,
         mesh: &SampleRef,
     ) -> anyhow::Result<Arc<(BodyMeasurements, f32)>> {
-        let (obj, _) = body_files(ctx, mesh)?;
+        let (obj, _) = box_mesh_body_files(ctx, mesh)?;
         if let Some(m) = self.measured.lock().ok().and_then(|c| c.get(&obj).cloned()) {
             return Ok(m);
         }
@@ -134,33 +132,16 @@ impl QcStage {
                 labels.len()
             );
         }
-        let mut slide: Option<(f64, &'static str)> = None;
-        for label in HOLDING_LABELS {
-            let held: Vec<usize> = labels
-                .iter()
-                .enumerate()
-                .filter(|(_, l)| {
-                    l.as_deref()
-                        .is_some_and(|l| l.split(',').any(|x| x == label))
-                })
-                .map(|(i, _)| i)
-                .collect();
-            if held.is_empty() {
-                continue;
-            }
+        // the body is measured only for a garment with a held edge
+        let held = HOLDING_LABELS
+            .iter()
+            .any(|l| !labelled(&labels, l).is_empty());
+        let slide = if held {
             let body = self.body(ctx, mesh)?;
-            let level = attachment_plane(label, &body.0, body.1).point[1] as f64;
-            let slid = slide_below(
-                level,
-                held.iter().map(|&i| start[i]),
-                held.iter().map(|&i| heights[i]),
-            );
-            if let Some(s) = slid {
-                if slide.is_none_or(|(best, _)| s.is_nan() || s > best) {
-                    slide = Some((s, label));
-                }
-            }
-        }
+            held_slide(&labels, &start, &heights, &body.0, body.1)
+        } else {
+            None
+        };
         Ok((
             DrapeMeasures {
                 is_static,

@@ -6,6 +6,7 @@
 
 use anyhow::{bail, Context};
 use garmentgen_core::obj::read_obj_file;
+use garmentgen_core::stage::box_mesh_body_files;
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
@@ -14,7 +15,6 @@ use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::{garmentcode_lights, Colours, Mesh, Renderer};
 use garmentgen_render::panel_colours;
-use garmentgen_stage_drapes::body_files;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::HashMap;
@@ -143,7 +143,7 @@ impl RendersStage {
 
     /// The body of a garment, from the cache or its file.
     fn body(&self, ctx: &SampleContext, mesh: &SampleRef) -> anyhow::Result<Arc<Body>> {
-        let (path, _) = body_files(ctx, mesh)?;
+        let (path, _) = box_mesh_body_files(ctx, mesh)?;
         if let Some(b) = self.bodies.lock().ok().and_then(|c| c.get(&path).cloned()) {
             return Ok(b);
         }

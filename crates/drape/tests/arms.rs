@@ -29,8 +29,7 @@ fn a_skirt_started_through_the_arms_falls_free() {
         .iter()
         .map(|p| p.map(|c| c as f32 * 100.0))
         .collect();
-    let (body, no_arms) =
-        garmentgen_stage_drapes::colliders(cm, &m.faces, Some(&seg), true).unwrap();
+    let (body, no_arms) = garmentgen_drape::colliders(cm, &m.faces, Some(&seg), true).unwrap();
     let no_arms = no_arms.unwrap();
     let panel = panel_through_the_arm();
     // the arm passes through it

@@ -1,0 +1,138 @@
+//! How garments are draped: the settings of `[stages.drapes]` (GarmentCodeData's defaults).
+
+use garmentgen_sim::{SimParams, MATERIALS};
+use serde::{Deserialize, Serialize};
+
+use crate::DrapeError;
+
+/// `[stages.drapes]` in pipeline.toml.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct DrapeSettings {
+    /// "cpu" (rayon, all cores), "gpu" (wgpu: Vulkan, Metal, DX12, software adapters included;
+    /// an error without one) or "auto" (a hardware GPU when there is one, else the CPU, said
+    /// once per drape).
+    pub backend: String,
+    /// Frame limit (1/60 s each).
+    pub max_frames: u32,
+    /// Frames before gravity switches on.
+    pub zero_gravity_frames: u32,
+    /// Frame at which attachments are released.
+    pub attachment_frames: u32,
+    pub substeps: u32,
+    /// Static when fewer than `static_fraction` of the vertices move more than
+    /// `static_threshold_cm` in a frame.
+    pub static_threshold_cm: f32,
+    pub static_fraction: f32,
+    /// Materials drawn in equal thirds: names from soft, mid_bending, minimal_bending.
+    pub materials: Vec<String>,
+    /// Garment–garment collisions (point–triangle, edge–edge), the intersection filter and the
+    /// drag of tangled panels towards their body part.
+    pub self_collision: bool,
+    /// A region of the garment that crossing edges cut off from the rest (a fold pushed
+    /// through a layer) is pushed back through it, when it holds at most this share of the
+    /// garment's vertices (0: no untangling, as GarmentCodeData).
+    pub untangle_share: f32,
+    /// Speed limit of every particle (cm/s; GarmentCodeData: 25), the main stabiliser while
+    /// seams close and the garment falls onto the body.
+    pub max_velocity_cm_s: f32,
+    /// A drape that fails GarmentCodeData's checks (not static at the frame limit, or more
+    /// garment edges through the body or through the garment than the two limits below) is
+    /// draped once more from the start under this lower speed limit (cm/s; 0: no second
+    /// attempt), when the time left under the sample's time limit is at least what the first
+    /// took. The second attempt is kept when it passes, else the first. GarmentCodeData
+    /// re-simulates its failed drapes once too, with the same settings.
+    pub retry_max_velocity_cm_s: f32,
+    /// The limits of the retry test; keep them equal to the qc stage's.
+    pub retry_max_body_intersections: u64,
+    pub retry_max_self_intersections: u64,
+}
+
+impl Default for DrapeSettings {
+    fn default() -> Self {
+        Self {
+            backend: "auto".into(),
+            max_frames: 2400,
+            zero_gravity_frames: 10,
+            attachment_frames: 400,
+            substeps: 10,
+            static_threshold_cm: 0.04,
+            static_fraction: 0.015,
+            materials: MATERIALS.iter().map(|m| m.0.to_string()).collect(),
+            self_collision: true,
+            untangle_share: SimParams::default().untangle_share,
+            max_velocity_cm_s: SimParams::default().max_velocity,
+            retry_max_velocity_cm_s: 15.0,
+            retry_max_body_intersections: 35,
+            retry_max_self_intersections: 300,
+        }
+    }
+}
+
+impl DrapeSettings {
+    /// Checks every field; the message names the key under `[stages.drapes]`.
+    pub fn validate(&self) -> Result<(), DrapeError> {
+        let bad = |m: String| Err(DrapeError::Settings(m));
+        if !["cpu", "gpu", "auto"].contains(&self.backend.as_str()) {
+            return bad(format!(
+                "stages.drapes.backend: {:?} is not one of \"cpu\", \"gpu\", \"auto\"",
+                self.backend
+            ));
+        }
+        if self.materials.is_empty() {
+            return bad(
+                "stages.drapes.materials: give at least one of soft, mid_bending, minimal_bending"
+                    .into(),
+            );
+        }
+        for m in &self.materials {
+            if !MATERIALS.iter().any(|x| x.0 == m) {
+                return bad(format!("stages.drapes.materials: unknown material {m:?} (soft, mid_bending, minimal_bending)"));
+            }
+        }
+        if self.substeps == 0 || self.max_frames == 0 {
+            return bad("stages.drapes: substeps and max_frames must be positive".into());
+        }
+        if !(self.max_velocity_cm_s > 0.0 && self.max_velocity_cm_s <= 1000.0) {
+            return bad(format!(
+                "stages.drapes.max_velocity_cm_s: {} is outside 0-1000 cm/s (0 excluded)",
+                self.max_velocity_cm_s
+            ));
+        }
+        if !(0.0..=1000.0).contains(&self.retry_max_velocity_cm_s) {
+            return bad(format!(
+                "stages.drapes.retry_max_velocity_cm_s: {} is outside 0-1000 cm/s (0: no second attempt)",
+                self.retry_max_velocity_cm_s
+            ));
+        }
+        if !(0.0..=0.5).contains(&self.untangle_share) {
+            return bad(format!(
+                "stages.drapes.untangle_share: {} is outside 0-0.5",
+                self.untangle_share
+            ));
+        }
+        Ok(())
+    }
+
+    /// The material a garment drapes in: drawn by its seed, in equal shares of `materials`.
+    pub fn material_of(&self, seed: u64) -> &str {
+        &self.materials[(seed % self.materials.len().max(1) as u64) as usize]
+    }
+
+    /// The solver's parameters for a garment of bending stiffness `bend_ke`.
+    pub fn sim_params(&self, bend_ke: f32) -> SimParams {
+        SimParams {
+            bend_ke,
+            substeps: self.substeps,
+            max_frames: self.max_frames,
+            zero_gravity_frames: self.zero_gravity_frames,
+            attachment_frames: self.attachment_frames,
+            static_threshold: self.static_threshold_cm,
+            static_fraction: self.static_fraction,
+            self_collision: self.self_collision,
+            untangle_share: self.untangle_share,
+            max_velocity: self.max_velocity_cm_s,
+            ..SimParams::default()
+        }
+    }
+}

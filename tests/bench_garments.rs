@@ -1,0 +1,157 @@
+//! The real-garment benchmark's set and its batch: every garment of data/bench/garments rebuilds
+//! into the box mesh the set recorded; a short batch of two builds (here the same binary twice)
+//! gives identical drapes, and its table and summary say what each build measured.
+
+use garmentgen::bench_garments::{garment_names, run_garment, DrapeOptions};
+use garmentgen_drape::DrapeSettings;
+use std::path::{Path, PathBuf};
+
+fn set() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench/garments")
+}
+
+fn model() -> garmentgen_body::BodyModel {
+    garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL).unwrap()
+}
+
+/// The set covers the five garment types, at least 30 garments, each with a body the model can
+/// rebuild and a pattern that box-meshes into the recorded vertex and face counts (the mesher
+/// has not drifted from the set).
+#[test]
+fn every_set_garment_rebuilds_its_box_mesh() {
+    let names = garment_names(&set()).unwrap();
+    assert!(names.len() >= 30, "{} garments", names.len());
+    let mut types = std::collections::BTreeSet::new();
+    for name in &names {
+        let text = std::fs::read_to_string(set().join(format!("{name}.json"))).unwrap();
+        let g: serde_json::Value = serde_json::from_str(&text).unwrap();
+        types.insert(g["garment_type"].as_str().unwrap().to_string());
+        let spec =
+            garmentgen_pattern::Specification::from_json(&g["specification"].to_string()).unwrap();
+        let mesh =
+            garmentgen_boxmesh::box_mesh(&spec, &garmentgen_boxmesh::BoxMeshParams::default())
+                .unwrap();
+        assert_eq!(
+            (mesh.positions.len() as u64, mesh.faces.len() as u64),
+            (
+                g["box_mesh"]["vertices"].as_u64().unwrap(),
+                g["box_mesh"]["faces"].as_u64().unwrap()
+            ),
+            "{name}"
+        );
+    }
+    let want: std::collections::BTreeSet<String> =
+        ["dress", "jumpsuit", "pants", "skirt", "upper_garment"]
+            .map(String::from)
+            .into();
+    assert_eq!(types, want);
+}
+
+fn short(frames: u32) -> DrapeOptions {
+    DrapeOptions {
+        threads: 1,
+        time_limit_s: 600.0,
+        drapes: DrapeSettings {
+            backend: "cpu".into(),
+            max_frames: frames,
+            ..DrapeSettings::default()
+        },
+        meshes: garmentgen_boxmesh::BoxMeshParams::default(),
+        qc: garmentgen_quality::Thresholds::default(),
+    }
+}
+
+/// A drape cut off by its frame limit is recorded as not static (and so failing both
+/// GarmentCodeData's checks and the qc), with its frames, and time shares that add up to its
+/// wall time; its positions are finite and moved.
+#[test]
+fn a_short_drape_is_measured() {
+    let (run, x) = run_garment(&model(), &set(), "design_00252_random", &short(15)).unwrap();
+    assert_eq!(run.outcome, "not_static");
+    assert_eq!(run.frames, Some(15));
+    assert!(run.box_mesh_as_recorded);
+    assert!(!run.passes_garmentcodedata);
+    assert_eq!(run.qc, "static_equilibrium");
+    assert_eq!(x.len(), run.vertices);
+    assert!(x.iter().flatten().all(|c| c.is_finite()));
+    let parts = run.body_search_s + run.self_search_s + run.solver_s + run.rest_s;
+    assert!(
+        (parts - run.wall_s).abs() < 0.05 * run.wall_s + 1e-3,
+        "{parts} against {}",
+        run.wall_s
+    );
+    if let Some(cpu) = run.cpu_s {
+        assert!(
+            cpu > 0.0 && cpu < 4.0 * run.wall_s + 0.1,
+            "cpu {cpu}, wall {}",
+            run.wall_s
+        );
+    }
+}
+
+/// A time limit shorter than the drape stops it as a timeout, the qc's simulation_timeout.
+#[test]
+fn a_drape_past_its_time_limit_is_a_timeout() {
+    let opts = DrapeOptions {
+        time_limit_s: 0.01,
+        ..short(2000)
+    };
+    let (run, x) = run_garment(&model(), &set(), "design_00252_random", &opts).unwrap();
+    assert_eq!(run.outcome, "timeout");
+    assert_eq!(run.qc, "simulation_timeout");
+    assert!(x.is_empty());
+}
+
+/// The batch through the binary: the same build as current and as baseline drapes each garment
+/// twice, identically (distance 0, the same frames), and writes the table and the summary with
+/// the ratio line.
+#[test]
+fn a_batch_of_two_builds_compares_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("pipeline.toml");
+    let text = garmentgen::config::DEFAULT_PIPELINE_TOML
+        .replace("max_frames = 2400 ", "max_frames = 12   ");
+    assert!(text.contains("max_frames = 12 "));
+    std::fs::write(&config, text).unwrap();
+    let out = dir.path().join("out");
+    let bin = env!("CARGO_BIN_EXE_garmentgen");
+    let status = std::process::Command::new(bin)
+        .arg("--config")
+        .arg(&config)
+        .args([
+            "bench",
+            "garments",
+            "--only",
+            "design_00252_random,design_00299_random",
+        ])
+        .arg("--set")
+        .arg(set())
+        .arg("--baseline")
+        .arg(bin)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("current against baseline: median"),
+        "{summary}"
+    );
+    let df = garmentgen_core::table::read_parquet(&out.join("garments.parquet")).unwrap();
+    assert_eq!(df.height(), 4);
+    let frames = df.column("frames").unwrap().i64().unwrap();
+    assert!((0..4).all(|i| frames.get(i) == Some(12)));
+    let d = df
+        .column("distance_to_first_build_cm")
+        .unwrap()
+        .f64()
+        .unwrap();
+    assert!((0..4).all(|i| d.get(i) == Some(0.0)), "{d:?}");
+    let outcome = df.column("outcome").unwrap().str().unwrap();
+    assert!((0..4).all(|i| outcome.get(i) == Some("not_static")));
+}
