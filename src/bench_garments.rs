@@ -12,14 +12,13 @@ use anyhow::{bail, Context};
 use garmentgen_body::part::garmentcode_segmentation_json;
 use garmentgen_body::sample::{mean_body, posed_body};
 use garmentgen_body::BodyModel;
-use garmentgen_boxmesh::parts::{vertex_body_parts, LabelledBody, BODY_PARTS};
 use garmentgen_boxmesh::{box_mesh, BoxMeshParams};
 use garmentgen_core::obj::{parse_obj, write_obj};
 use garmentgen_core::table::{
     dataframe_to_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use garmentgen_drape::{
-    drape, held_slide, prepare, BoxMeshCloth, DrapeBody, DrapeControl, DrapeError, DrapeSettings,
+    drape, held_slide, prepare, DrapeBody, DrapeControl, DrapeError, DrapeSettings,
 };
 use garmentgen_quality::{judge, DrapeMeasures, Thresholds};
 use serde::{Deserialize, Serialize};
@@ -108,6 +107,12 @@ pub struct GarmentRun {
     pub outcome: String,
     pub error: Option<String>,
     pub frames: Option<u32>,
+    /// Frames of the coarse drape among them.
+    #[serde(default)]
+    pub coarse_frames: Option<u32>,
+    /// The frame the attachments were released at, when the garment was static under them.
+    #[serde(default)]
+    pub released_at: Option<u32>,
     pub attempts: Option<u32>,
     /// Wall and CPU time of the drape (all attempts), s.
     pub wall_s: f64,
@@ -143,14 +148,24 @@ fn process_cpu_s() -> Option<f64> {
     Some(total as f64 * 1e-9)
 }
 
-struct Deadline(Instant);
+/// The benchmark's control: a deadline, and every frame kept (so that a drape cut off by the
+/// deadline still says where its time went).
+struct Deadline {
+    at: Instant,
+    frames: std::sync::Mutex<Vec<(u32, garmentgen_sim::FrameStats)>>,
+}
 
 impl DrapeControl for Deadline {
     fn is_cancelled(&self) -> bool {
-        Instant::now() >= self.0
+        Instant::now() >= self.at
     }
     fn time_left(&self) -> Option<Duration> {
-        Some(self.0.saturating_duration_since(Instant::now()))
+        Some(self.at.saturating_duration_since(Instant::now()))
+    }
+    fn frame(&self, attempt: u32, stats: &garmentgen_sim::FrameStats) {
+        if let Ok(mut f) = self.frames.lock() {
+            f.push((attempt, *stats));
+        }
     }
 }
 
@@ -188,14 +203,91 @@ fn set_body(
     Ok((mesh, seg))
 }
 
-/// Box-meshes and drapes one garment of the set (the worker's job); the final positions come
-/// with the result (empty when the drape did not finish).
-pub fn run_garment(
+/// What a worker keeps of a drape besides its [`GarmentRun`]: the final positions (empty when
+/// the drape did not finish) and its frames as CSV (attempt, frame and the solver's per-frame
+/// numbers), for looking into where the time went.
+pub struct GarmentDrape {
+    pub x: Vec<[f32; 3]>,
+    pub frames_csv: String,
+}
+
+fn frames_csv(frames: &[(u32, garmentgen_sim::FrameStats)]) -> String {
+    let mut s = String::from("attempt,frame,moving_fraction,contacts,searched,contact_search_ms,self_search_ms,self_searched,frame_ms,crossing_edges,point_triangle,edge_edge,dragged,untangling\n");
+    {
+        for (a, f) in frames {
+            s.push_str(&format!(
+                "{a},{},{},{},{},{:.3},{:.3},{},{:.3},{},{},{},{},{}\n",
+                f.frame,
+                f.moving_fraction,
+                f.contacts,
+                f.searched,
+                f.contact_search_s * 1e3,
+                f.self_search_s * 1e3,
+                f.self_searched,
+                f.frame_s * 1e3,
+                f.crossing_edges,
+                f.point_triangle,
+                f.edge_edge,
+                f.dragged,
+                f.untangling
+            ));
+        }
+    }
+    s
+}
+
+/// Solver settings changed for an experiment: GARMENTGEN_SIM_OVERRIDES="name=value,..." with
+/// SimParams' field names (substeps, iterations, self_slack, search_around_hot, ...).
+fn apply_overrides(p: &mut garmentgen_sim::SimParams) -> anyhow::Result<()> {
+    let Ok(text) = std::env::var("GARMENTGEN_SIM_OVERRIDES") else {
+        return Ok(());
+    };
+    for kv in text.split(',').filter(|s| !s.is_empty()) {
+        let (k, v) = kv
+            .split_once('=')
+            .with_context(|| format!("GARMENTGEN_SIM_OVERRIDES: {kv:?} is not name=value"))?;
+        let f = || -> anyhow::Result<f32> { Ok(v.parse()?) };
+        match k {
+            "substeps" => p.substeps = v.parse()?,
+            "iterations" => p.iterations = v.parse()?,
+            "max_frames" => p.max_frames = v.parse()?,
+            "self_slack" => p.self_slack = f()?,
+            "self_margin" => p.self_margin = f()?,
+            "self_thickness" => p.self_thickness = f()?,
+            "max_velocity" => p.max_velocity = f()?,
+            "search_around_hot" => p.search_around_hot = v.parse()?,
+            "lift_near_sharp_only" => p.lift_near_sharp_only = v.parse()?,
+            "scatter_self_contacts" => p.scatter_self_contacts = v.parse()?,
+            "release_when_static" => p.release_when_static = v.parse()?,
+            _ => bail!("GARMENTGEN_SIM_OVERRIDES: unknown solver setting {k}"),
+        }
+    }
+    Ok(())
+}
+
+/// A garment of the set ready to drape: its box mesh, body and drape setup, and what the
+/// verdicts need of them.
+pub struct PreparedGarment {
+    pub garment: SetGarment,
+    pub setup: garmentgen_drape::DrapeSetup,
+    pub vertices: usize,
+    pub faces: usize,
+    pub body_mesh: garmentgen_core::TriMesh,
+    pub measurements: garmentgen_measure::BodyMeasurements,
+    /// The box mesh's vertex heights and labels, for the slide check.
+    pub start_heights: Vec<f64>,
+    pub vertex_labels: Vec<Option<String>>,
+    /// Box meshing, measuring the body and building the colliders, s.
+    pub setup_s: f64,
+}
+
+/// Box-meshes one garment of the set and sets up its drape as the drapes stage would.
+pub fn prepare_garment(
     model: &BodyModel,
     set: &Path,
     name: &str,
     opts: &DrapeOptions,
-) -> anyhow::Result<(GarmentRun, Vec<[f32; 3]>)> {
+) -> anyhow::Result<PreparedGarment> {
     let g = read_garment(set, name)?;
     let t_setup = Instant::now();
     let (body_mesh, seg_text) = set_body(model, &g.body)?;
@@ -204,59 +296,76 @@ pub fn run_garment(
     let spec = garmentgen_pattern::Specification::from_json(&g.specification.to_string())
         .with_context(|| format!("{name}: the specification"))?;
     let mesh = box_mesh(&spec, &opts.meshes).with_context(|| format!("{name}: box mesh"))?;
-    let seg: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(&seg_text)?;
-    let labelled = LabelledBody::from_segmentation(
-        &body_mesh.positions,
-        seg.iter().map(|(k, v)| (k.as_str(), v.as_slice())),
-    );
-    let parts = vertex_body_parts(&mesh, Some(&labelled));
-    let mut labels: Vec<Vec<&str>> = vec![Vec::new(); mesh.positions.len()];
-    for (label, ids) in &mesh.labels {
-        for &v in ids {
-            labels[v as usize].push(label);
-        }
-    }
-    let cloth = BoxMeshCloth {
-        positions: mesh
-            .positions
-            .iter()
-            .map(|p| p.map(|c| through_text(c, 5) as f32))
-            .collect(),
-        faces: mesh.faces.clone(),
-        rest_lengths: mesh
-            .rest_lengths
-            .iter()
-            .map(|&(a, b, l)| (a, b, l as f32))
-            .collect(),
-        labels: labels
-            .iter()
-            .map(|l| (!l.is_empty()).then(|| l.join(",")))
-            .collect(),
-        body_parts: parts
-            .iter()
-            .map(|&p| Some(BODY_PARTS[p as usize].to_string()))
-            .collect(),
-    };
-    let start_heights: Vec<f64> = cloth.positions.iter().map(|p| p[1] as f64).collect();
-    let vertex_labels = cloth.labels.clone();
     let body = DrapeBody {
         mesh: &body_mesh,
         segmentation: Some(&seg_text),
         measurements: &measurements,
     };
-    let mut setup = prepare(&opts.drapes, cloth, &body, &g.material)?;
-    let setup_s = t_setup.elapsed().as_secs_f64();
+    // labelled as the meshes stage labels; positions as its OBJ holds them (5 decimals)
+    let mut cloth = garmentgen_drape::cloth_of(&mesh, &garmentgen_drape::labelled_body(&body)?);
+    cloth.positions = mesh
+        .positions
+        .iter()
+        .map(|p| p.map(|c| through_text(c, 5) as f32))
+        .collect();
+    let start_heights: Vec<f64> = cloth.positions.iter().map(|p| p[1] as f64).collect();
+    let vertex_labels = cloth.labels.clone();
+    let coarse = if opts.drapes.coarse_first() {
+        Some(garmentgen_drape::coarse_cloth(
+            &spec,
+            &opts.meshes,
+            mesh.positions.len(),
+            opts.drapes.coarse_resolution_factor,
+            &body,
+        )?)
+    } else {
+        None
+    };
+    let mut setup = prepare(&opts.drapes, cloth, &body, &g.material, coarse)?;
+    apply_overrides(&mut setup.sim)?;
+    Ok(PreparedGarment {
+        vertices: mesh.positions.len(),
+        faces: mesh.faces.len(),
+        setup,
+        garment: g,
+        body_mesh,
+        measurements,
+        start_heights,
+        vertex_labels,
+        setup_s: t_setup.elapsed().as_secs_f64(),
+    })
+}
+
+/// Box-meshes and drapes one garment of the set (the worker's job).
+pub fn run_garment(
+    model: &BodyModel,
+    set: &Path,
+    name: &str,
+    opts: &DrapeOptions,
+) -> anyhow::Result<(GarmentRun, GarmentDrape)> {
+    let PreparedGarment {
+        garment: g,
+        mut setup,
+        vertices,
+        faces,
+        body_mesh,
+        measurements,
+        start_heights,
+        vertex_labels,
+        setup_s,
+    } = prepare_garment(model, set, name, opts)?;
     let mut run = GarmentRun {
         name: g.name.clone(),
         garment_type: g.garment_type.clone(),
         material: g.material.clone(),
-        vertices: mesh.positions.len(),
-        faces: mesh.faces.len(),
-        box_mesh_as_recorded: mesh.positions.len() == g.box_mesh.vertices
-            && mesh.faces.len() == g.box_mesh.faces,
+        vertices,
+        faces,
+        box_mesh_as_recorded: vertices == g.box_mesh.vertices && faces == g.box_mesh.faces,
         outcome: String::new(),
         error: None,
         frames: None,
+        coarse_frames: None,
+        released_at: None,
         attempts: None,
         wall_s: 0.0,
         cpu_s: None,
@@ -274,11 +383,24 @@ pub fn run_garment(
         slide_cm: None,
         threads: rayon::current_num_threads(),
     };
-    let control = Deadline(Instant::now() + Duration::from_secs_f64(opts.time_limit_s));
+    let control = Deadline {
+        at: Instant::now() + Duration::from_secs_f64(opts.time_limit_s),
+        frames: Default::default(),
+    };
     let (t, cpu0) = (Instant::now(), process_cpu_s());
     let result = drape(&opts.drapes, &mut setup, &control);
     run.wall_s = t.elapsed().as_secs_f64();
     run.cpu_s = cpu0.zip(process_cpu_s()).map(|(a, b)| b - a);
+    let frames = control.frames.into_inner().unwrap_or_default();
+    let mut in_frames = 0.0;
+    for (_, f) in &frames {
+        run.body_search_s += f.contact_search_s as f64;
+        run.self_search_s += f.self_search_s as f64;
+        in_frames += f.frame_s as f64;
+    }
+    run.solver_s = (in_frames - run.body_search_s - run.self_search_s).max(0.0);
+    run.rest_s = (run.wall_s - in_frames).max(0.0);
+    let frames_csv = frames_csv(&frames);
     let drape = match result {
         Ok(d) => d,
         Err(e) => {
@@ -291,18 +413,15 @@ pub fn run_garment(
             run.qc = reason.into();
             run.qc_reasons = vec![reason.into()];
             run.error = Some(e.to_string());
-            return Ok((run, Vec::new()));
+            run.frames = frames.last().map(|(_, f)| f.frame);
+            let none = GarmentDrape {
+                x: Vec::new(),
+                frames_csv,
+            };
+            return Ok((run, none));
         }
     };
     let kept = &drape.kept;
-    let frames = kept.history.iter().chain(&drape.other_history);
-    for f in frames.clone() {
-        run.body_search_s += f.contact_search_s as f64;
-        run.self_search_s += f.self_search_s as f64;
-    }
-    let in_frames: f64 = frames.map(|f| f.frame_s as f64).sum();
-    run.solver_s = (in_frames - run.body_search_s - run.self_search_s).max(0.0);
-    run.rest_s = (run.wall_s - in_frames).max(0.0);
     run.outcome = if kept.outcome == garmentgen_sim::Outcome::Static {
         "static"
     } else {
@@ -310,6 +429,8 @@ pub fn run_garment(
     }
     .into();
     run.frames = Some(kept.frames);
+    run.released_at = kept.released_at;
+    run.coarse_frames = kept.coarse_frames;
     run.attempts = Some(drape.attempts());
     run.body_intersections = Some(kept.body_crossings as u64);
     run.self_intersections = Some(kept.self_crossings as u64);
@@ -341,11 +462,18 @@ pub fn run_garment(
         .first()
         .map_or("accepted".to_string(), |r| r.key().to_string());
     run.qc_reasons = reasons.iter().map(|r| r.key().to_string()).collect();
-    Ok((run, kept.x.clone()))
+    Ok((
+        run,
+        GarmentDrape {
+            x: kept.x.clone(),
+            frames_csv,
+        },
+    ))
 }
 
 /// The worker: drapes `name` on `opts.threads` threads and writes `<out>/<name>.json` (the
-/// [`GarmentRun`]) and `<out>/<name>.f32` (the final positions, little-endian f32 x y z).
+/// [`GarmentRun`]), `<out>/<name>.f32` (the final positions, little-endian f32 x y z) and
+/// `<out>/<name>.frames.csv`.
 pub fn worker(
     model: &BodyModel,
     set: &Path,
@@ -356,9 +484,18 @@ pub fn worker(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.max(1))
         .build()?;
-    let (run, x) = pool.install(|| run_garment(model, set, name, opts))?;
+    let (run, drape) = pool.install(|| run_garment(model, set, name, opts))?;
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let bytes: Vec<u8> = x.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+    garmentgen_core::artifact::write_atomic(
+        &out.join(format!("{name}.frames.csv")),
+        drape.frames_csv.as_bytes(),
+    )?;
+    let bytes: Vec<u8> = drape
+        .x
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
     garmentgen_core::artifact::write_atomic(&out.join(format!("{name}.f32")), &bytes)?;
     garmentgen_core::artifact::write_atomic(
         &out.join(format!("{name}.json")),
@@ -413,7 +550,10 @@ pub fn run_batch(opts: &BatchOptions) -> anyhow::Result<Vec<Vec<Option<GarmentRu
             let name = &opts.names[g];
             let log = std::fs::File::create(dir.join(format!("{name}.log")))?;
             let _ = std::fs::remove_file(dir.join(format!("{name}.json")));
+            // without a configuration named, each build reads its own embedded default (run
+            // where there is no pipeline.toml)
             let child = std::process::Command::new(&build.binary)
+                .current_dir(&dir)
                 .args(&opts.global_args)
                 .args(["bench", "garments", "--worker"])
                 .args(&opts.worker_args)

@@ -766,10 +766,16 @@ fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::
     if builds.len() > 1 && builds[0].label == builds[1].label {
         anyhow::bail!("--label and --baseline-label must differ");
     }
+    // the workers run in their output folders: every path they get is absolute
+    let absolute = |p: &std::path::Path| -> anyhow::Result<PathBuf> {
+        std::fs::canonicalize(p).with_context(|| p.display().to_string())
+    };
     let mut global_args = Vec::new();
     if let Some(p) = &cli.config {
-        global_args.extend(["--config".to_string(), p.display().to_string()]);
+        global_args.extend(["--config".to_string(), absolute(p)?.display().to_string()]);
     }
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    let (set, out) = (&absolute(set)?, &absolute(out)?);
     let worker_args = Vec::from([
         "--threads".to_string(),
         threads.to_string(),
@@ -798,7 +804,10 @@ fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::
         jobs,
         backend,
         time_limit_s,
-        cfg.source,
+        match &cli.config {
+            Some(p) => p.display().to_string(),
+            None => "each build's embedded default".to_string(),
+        },
         t.elapsed().as_secs_f64()
     );
     let (parquet, summary) = bg::report(&opts, &runs, &header)?;

@@ -66,7 +66,12 @@ fn short(frames: u32) -> DrapeOptions {
 /// wall time; its positions are finite and moved.
 #[test]
 fn a_short_drape_is_measured() {
-    let (run, x) = run_garment(&model(), &set(), "design_00252_random", &short(15)).unwrap();
+    let (run, drape) = run_garment(&model(), &set(), "design_00252_random", &short(15)).unwrap();
+    let x = drape.x;
+    // not static: draped again under the retry's speed limit; a header and a line per frame
+    // of both attempts
+    assert_eq!(run.attempts, Some(2));
+    assert_eq!(drape.frames_csv.lines().count(), 1 + 2 * 15);
     assert_eq!(run.outcome, "not_static");
     assert_eq!(run.frames, Some(15));
     assert!(run.box_mesh_as_recorded);
@@ -96,10 +101,10 @@ fn a_drape_past_its_time_limit_is_a_timeout() {
         time_limit_s: 0.01,
         ..short(2000)
     };
-    let (run, x) = run_garment(&model(), &set(), "design_00252_random", &opts).unwrap();
+    let (run, drape) = run_garment(&model(), &set(), "design_00252_random", &opts).unwrap();
     assert_eq!(run.outcome, "timeout");
     assert_eq!(run.qc, "simulation_timeout");
-    assert!(x.is_empty());
+    assert!(drape.x.is_empty());
 }
 
 /// The batch through the binary: the same build as current and as baseline drapes each garment

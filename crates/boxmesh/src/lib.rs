@@ -3,6 +3,7 @@
 //! around the body, and the two sides of every stitch are joined vertex to vertex into one mesh.
 //! Units: centimetres. Nothing here touches files.
 
+pub mod embed;
 pub mod layers;
 pub mod parts;
 mod triangulate;

@@ -6,17 +6,19 @@
 //! same on its fixed set of garments.
 //! Units: centimetres for the cloth, metres for body meshes (as their files).
 
+mod coarse;
 mod held;
 mod run;
 mod settings;
 mod setup;
 
+pub use coarse::{cloth_of, coarse_cloth, labelled_body};
 pub use held::{held_slide, HOLDING_LABELS};
 pub use run::{attempt, drape, passes, Attempt, Drape, DrapeControl, Unlimited};
 pub use settings::DrapeSettings;
 pub use setup::{
     attachment_plane, colliders, labelled, part_meshes, prepare, AttachmentPlane, BoxMeshCloth,
-    DrapeBody, DrapeSetup, ATTACHMENT_LABELS,
+    CoarseCloth, DrapeBody, DrapeSetup, ATTACHMENT_LABELS,
 };
 
 /// Why a drape could not be made.

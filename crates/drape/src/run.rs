@@ -13,6 +13,8 @@ use crate::{DrapeError, DrapeSettings, DrapeSetup};
 pub trait DrapeControl: Sync {
     fn is_cancelled(&self) -> bool;
     fn time_left(&self) -> Option<Duration>;
+    /// Sees every frame as it ends (attempt 1 or 2), also of a drape that is then cancelled.
+    fn frame(&self, _attempt: u32, _stats: &FrameStats) {}
 }
 
 /// No limit, never cancelled.
@@ -33,6 +35,8 @@ pub struct Attempt {
     pub outcome: Outcome,
     pub history: Vec<FrameStats>,
     pub frames: u32,
+    /// Frames of the coarse drape among them (None without one).
+    pub coarse_frames: Option<u32>,
     /// Wall time of the simulations (both attempts, for a kept drape that had two).
     pub time_s: f64,
     pub backend: String,
@@ -43,6 +47,9 @@ pub struct Attempt {
     pub body_crossings: usize,
     pub self_crossings: usize,
     pub start_self_crossings: Option<usize>,
+    /// The frame the attachments were released at because the garment was static under them
+    /// (None: held to their frame limit, or none).
+    pub released_at: Option<u32>,
     /// Wall time of the final counts (intersections, clearance, residual), s.
     pub counts_s: f64,
 }
@@ -74,12 +81,12 @@ impl Attempt {
 }
 
 /// A finished drape: the attempt kept and, when there were two, the first one's summary and
-/// history.
+/// the attempt not kept.
 pub struct Drape {
     pub kept: Attempt,
     pub first_attempt: Option<String>,
-    /// The frames of the attempt not kept, when there were two.
-    pub other_history: Vec<FrameStats>,
+    /// The attempt not kept, when there were two.
+    pub other: Option<Attempt>,
 }
 
 impl Drape {
@@ -104,7 +111,7 @@ pub fn drape(
     setup: &mut DrapeSetup,
     control: &dyn DrapeControl,
 ) -> Result<Drape, DrapeError> {
-    let first = attempt(settings, setup, control)?;
+    let first = attempt_numbered(settings, setup, control, 1)?;
     let retry = settings.retry_max_velocity_cm_s;
     let time_for_retry = control
         .time_left()
@@ -113,27 +120,24 @@ pub fn drape(
         return Ok(Drape {
             kept: first,
             first_attempt: None,
-            other_history: Vec::new(),
+            other: None,
         });
     }
     let first_speed = setup.sim.max_velocity;
     setup.sim.max_velocity = retry;
-    let second = attempt(settings, setup, control);
+    let second = attempt_numbered(settings, setup, control, 2);
     setup.sim.max_velocity = first_speed;
     let second = second?;
     let summary = first.summary();
-    Ok(if passes(settings, &second) {
-        Drape {
-            other_history: first.history.clone(),
-            kept: second.with_time_of(&first),
-            first_attempt: Some(summary),
-        }
+    let (kept, other) = if passes(settings, &second) {
+        (second.with_time_of(&first), first)
     } else {
-        Drape {
-            other_history: second.history.clone(),
-            kept: first.with_time_of(&second),
-            first_attempt: Some(summary),
-        }
+        (first.with_time_of(&second), second)
+    };
+    Ok(Drape {
+        kept,
+        first_attempt: Some(summary),
+        other: Some(other),
     })
 }
 
@@ -143,26 +147,115 @@ pub fn attempt(
     setup: &DrapeSetup,
     control: &dyn DrapeControl,
 ) -> Result<Attempt, DrapeError> {
-    let solver = setup.solver();
-    let (solver, outcome, history, time_s, backend) = match settings.backend.as_str() {
-        "cpu" => run_cpu(solver, control),
-        want => match GpuSolver::with_adapter_choice(solver, want == "gpu") {
+    attempt_numbered(settings, setup, control, 1)
+}
+
+fn attempt_numbered(
+    settings: &DrapeSettings,
+    setup: &DrapeSetup,
+    control: &dyn DrapeControl,
+    number: u32,
+) -> Result<Attempt, DrapeError> {
+    let mut history = Vec::new();
+    let mut time_s = 0.0;
+    // a coarse drape first: the garment starts from its shape, released, with gravity on
+    let mut coarse_end = None;
+    if let Some(c) = &setup.coarse {
+        // the coarse drape ends static or where GarmentCodeData releases the attachments
+        let make = || {
+            let mut solver = setup.coarse_solver().expect("a coarse cloth");
+            // (and leaves the garment's own drape a frame at least, within max_frames)
+            let limit = settings.max_frames.saturating_sub(1).max(1);
+            solver.params.max_frames = limit.min(settings.attachment_frames);
+            solver
+        };
+        let phase = run_phase(settings, setup, &make, control, number, 0)?;
+        time_s += phase.time_s;
+        history.extend(phase.history);
+        let x =
+            garmentgen_boxmesh::embed::carry_over(&c.embedding, &c.scene.faces, &phase.solver.x);
+        coarse_end = Some((phase.solver.frame, phase.solver.released_at, x));
+    }
+    let offset = coarse_end.as_ref().map_or(0, |c| c.0);
+    let make = || {
+        let mut solver = setup.solver();
+        if let Some((_, _, x)) = &coarse_end {
+            solver.x = x.clone();
+            solver.release_attachments();
+            solver.params.zero_gravity_frames = 0;
+            solver.params.max_frames = settings.max_frames.saturating_sub(offset).max(1);
+        }
+        solver
+    };
+    let phase = run_phase(settings, setup, &make, control, number, offset)?;
+    time_s += phase.time_s;
+    history.extend(phase.history);
+    let solver = phase.solver;
+    let t = Instant::now();
+    let (clearance, inside) = solver.body_clearance();
+    let (body_crossings, self_crossings) = solver.intersection_counts();
+    let stretch_residual = solver.stretch_residual();
+    Ok(Attempt {
+        outcome: phase.outcome,
+        history,
+        frames: offset + solver.frame,
+        coarse_frames: coarse_end.as_ref().map(|c| c.0),
+        time_s,
+        backend: phase.backend,
+        max_velocity: setup.sim.max_velocity,
+        stretch_residual,
+        clearance,
+        inside,
+        body_crossings,
+        self_crossings,
+        start_self_crossings: solver.start_self_crossings(),
+        released_at: coarse_end.map_or(solver.released_at, |c| c.1),
+        counts_s: t.elapsed().as_secs_f64(),
+        x: solver.x.clone(),
+    })
+}
+
+/// One solver run to its end, on the backend of `settings`.
+struct Phase<'a> {
+    solver: Solver<'a>,
+    outcome: Outcome,
+    history: Vec<FrameStats>,
+    time_s: f64,
+    backend: String,
+}
+
+/// Runs `solver` to static equilibrium, its frame limit or cancellation; its frames are
+/// numbered from `offset` on (after a coarse drape). A cancelled or diverged run is an error.
+fn run_phase<'a>(
+    settings: &DrapeSettings,
+    setup: &DrapeSetup,
+    make: &dyn Fn() -> Solver<'a>,
+    control: &dyn DrapeControl,
+    number: u32,
+    offset: u32,
+) -> Result<Phase<'a>, DrapeError> {
+    let renumbered = |st: &FrameStats| FrameStats {
+        frame: st.frame + offset,
+        ..*st
+    };
+    let stop = |st: &FrameStats| {
+        control.frame(number, &renumbered(st));
+        control.is_cancelled()
+    };
+    let t = Instant::now();
+    let (solver, outcome, history, backend) = match settings.backend.as_str() {
+        "cpu" => run_cpu(make(), stop),
+        want => match GpuSolver::with_adapter_choice(make(), want == "gpu") {
             Ok(mut gpu) => {
-                let t = Instant::now();
-                let (outcome, history) = gpu.run(|_| control.is_cancelled());
+                let (outcome, history) = gpu.run(stop);
                 let backend = format!("gpu: {}", gpu.adapter);
-                (
-                    gpu.host,
-                    outcome,
-                    history,
-                    t.elapsed().as_secs_f64(),
-                    backend,
-                )
+                (gpu.host, outcome, history, backend)
             }
             Err(e) if want == "auto" => {
                 static SAID: std::sync::Once = std::sync::Once::new();
                 SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
-                run_cpu(setup.solver(), control)
+                // the solver went into the failed GPU setup: a fresh one
+                run_cpu(make(), stop)
             }
             Err(e) => {
                 return Err(DrapeError::Backend(format!(
@@ -176,42 +269,23 @@ pub fn attempt(
     }
     if !solver.all_finite() {
         return Err(DrapeError::Diverged {
-            frame: solver.frame,
+            frame: solver.frame + offset,
             max_velocity: setup.sim.max_velocity,
         });
     }
-    let t = Instant::now();
-    let (clearance, inside) = solver.body_clearance();
-    let (body_crossings, self_crossings) = solver.intersection_counts();
-    let stretch_residual = solver.stretch_residual();
-    Ok(Attempt {
+    Ok(Phase {
+        solver,
         outcome,
-        history,
-        frames: solver.frame,
-        time_s,
+        history: history.iter().map(renumbered).collect(),
+        time_s: t.elapsed().as_secs_f64(),
         backend,
-        max_velocity: setup.sim.max_velocity,
-        stretch_residual,
-        clearance,
-        inside,
-        body_crossings,
-        self_crossings,
-        start_self_crossings: solver.start_self_crossings(),
-        counts_s: t.elapsed().as_secs_f64(),
-        x: solver.x.clone(),
     })
 }
 
-type CpuDrape<'a> = (Solver<'a>, Outcome, Vec<FrameStats>, f64, String);
-
-fn run_cpu<'a>(mut solver: Solver<'a>, control: &dyn DrapeControl) -> CpuDrape<'a> {
-    let t = Instant::now();
-    let (outcome, history) = solver.run(|_| control.is_cancelled());
-    (
-        solver,
-        outcome,
-        history,
-        t.elapsed().as_secs_f64(),
-        "cpu".into(),
-    )
+fn run_cpu<'a>(
+    mut solver: Solver<'a>,
+    stop: impl FnMut(&FrameStats) -> bool,
+) -> (Solver<'a>, Outcome, Vec<FrameStats>, String) {
+    let (outcome, history) = solver.run(stop);
+    (solver, outcome, history, "cpu".into())
 }

@@ -17,8 +17,12 @@ pub struct DrapeSettings {
     pub max_frames: u32,
     /// Frames before gravity switches on.
     pub zero_gravity_frames: u32,
-    /// Frame at which attachments are released.
+    /// Frame at which attachments are released at the latest.
     pub attachment_frames: u32,
+    /// Attachments are released as soon as the garment is static under them (after the
+    /// gravity-free frames) instead of at `attachment_frames` (GarmentCodeData's schedule:
+    /// always there); the drape is then static no sooner than 5 frames after the release.
+    pub release_attachments_when_static: bool,
     pub substeps: u32,
     /// Static when fewer than `static_fraction` of the vertices move more than
     /// `static_threshold_cm` in a frame.
@@ -46,6 +50,12 @@ pub struct DrapeSettings {
     /// The limits of the retry test; keep them equal to the qc stage's.
     pub retry_max_body_intersections: u64,
     pub retry_max_self_intersections: u64,
+    /// Drape a box mesh of the same pattern this many times coarser first (edges this many
+    /// times longer, about its square fewer vertices), then the garment itself from the coarse
+    /// drape's shape (1: no coarse drape). The coarse drape closes the seams, falls onto the
+    /// body and settles, under its attachments for at most `attachment_frames`; the garment
+    /// only has to settle its finer folds, released, within what is left of `max_frames`.
+    pub coarse_resolution_factor: f64,
 }
 
 impl Default for DrapeSettings {
@@ -55,6 +65,7 @@ impl Default for DrapeSettings {
             max_frames: 2400,
             zero_gravity_frames: 10,
             attachment_frames: 400,
+            release_attachments_when_static: true,
             substeps: 10,
             static_threshold_cm: 0.04,
             static_fraction: 0.015,
@@ -65,6 +76,7 @@ impl Default for DrapeSettings {
             retry_max_velocity_cm_s: 15.0,
             retry_max_body_intersections: 35,
             retry_max_self_intersections: 300,
+            coarse_resolution_factor: 2.0,
         }
     }
 }
@@ -105,6 +117,12 @@ impl DrapeSettings {
                 self.retry_max_velocity_cm_s
             ));
         }
+        if !(1.0..=8.0).contains(&self.coarse_resolution_factor) {
+            return bad(format!(
+                "stages.drapes.coarse_resolution_factor: {} is outside 1-8 (1: no coarse drape)",
+                self.coarse_resolution_factor
+            ));
+        }
         if !(0.0..=0.5).contains(&self.untangle_share) {
             return bad(format!(
                 "stages.drapes.untangle_share: {} is outside 0-0.5",
@@ -112,6 +130,11 @@ impl DrapeSettings {
             ));
         }
         Ok(())
+    }
+
+    /// Whether garments drape coarse first.
+    pub fn coarse_first(&self) -> bool {
+        self.coarse_resolution_factor > 1.0
     }
 
     /// The material a garment drapes in: drawn by its seed, in equal shares of `materials`.
@@ -127,6 +150,7 @@ impl DrapeSettings {
             max_frames: self.max_frames,
             zero_gravity_frames: self.zero_gravity_frames,
             attachment_frames: self.attachment_frames,
+            release_when_static: self.release_attachments_when_static,
             static_threshold: self.static_threshold_cm,
             static_fraction: self.static_fraction,
             self_collision: self.self_collision,

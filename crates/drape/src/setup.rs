@@ -90,6 +90,14 @@ pub fn labelled(labels: &[Option<String>], label: &str) -> Vec<u32> {
         .collect()
 }
 
+/// The coarse box mesh a garment drapes first, and where the garment's vertices lie on it.
+pub struct CoarseCloth {
+    pub scene: ClothScene,
+    pub vertex_parts: Vec<u8>,
+    /// Per vertex of the garment: a coarse face and weights (see garmentgen_boxmesh::embed).
+    pub embedding: Vec<garmentgen_boxmesh::embed::Embedding>,
+}
+
 /// A drape ready to run (see [`prepare`]).
 pub struct DrapeSetup {
     pub scene: ClothScene,
@@ -101,6 +109,8 @@ pub struct DrapeSetup {
     pub material: String,
     /// The attachment labels used.
     pub attachments: Vec<&'static str>,
+    /// The coarse cloth draped first, when the settings ask for one.
+    pub coarse: Option<CoarseCloth>,
 }
 
 impl DrapeSetup {
@@ -114,35 +124,37 @@ impl DrapeSetup {
         )
         .with_body_parts(self.vertex_parts.clone(), &self.meshes)
     }
+
+    /// A CPU solver at the coarse drape's start (None without a coarse cloth).
+    pub fn coarse_solver(&self) -> Option<Solver<'_>> {
+        let c = self.coarse.as_ref()?;
+        Some(
+            Solver::new(
+                &c.scene,
+                &self.body,
+                self.no_arms.as_ref(),
+                self.sim.clone(),
+            )
+            .with_body_parts(c.vertex_parts.clone(), &self.meshes),
+        )
+    }
 }
 
-/// Everything the drape of `cloth` on `body` needs, with `material` (soft, mid_bending or
-/// minimal_bending) and the solver settings of `settings`.
-pub fn prepare(
-    settings: &DrapeSettings,
-    cloth: BoxMeshCloth,
-    body: &DrapeBody,
-    material: &str,
-) -> Result<DrapeSetup, DrapeError> {
-    let n = cloth.positions.len();
-    if cloth.labels.len() != n || cloth.body_parts.len() != n {
-        return Err(DrapeError::Input(format!(
-            "{n} vertices, but {} labels and {} body parts",
-            cloth.labels.len(),
-            cloth.body_parts.len()
-        )));
-    }
-    // the body's floor: heights in the measurements are from the lowest point
-    let floor_cm = body.mesh.bounds().0[1] as f32 * 100.0;
+/// The attachments of a cloth with per-vertex `labels` on a body with measurements `m` whose
+/// lowest point is at `floor_cm`, and the labels used.
+fn attachments_of(
+    labels: &[Option<String>],
+    m: &BodyMeasurements,
+    floor_cm: f32,
+) -> (Vec<Attachment>, Vec<&'static str>) {
     let mut attachments = Vec::new();
     let mut used = Vec::new();
     for label in ATTACHMENT_LABELS {
-        let ids = labelled(&cloth.labels, label);
+        let ids = labelled(labels, label);
         if ids.is_empty() {
             continue;
         }
-        let AttachmentPlane { point, normal, kd } =
-            attachment_plane(label, body.measurements, floor_cm);
+        let AttachmentPlane { point, normal, kd } = attachment_plane(label, m, floor_cm);
         attachments.push(Attachment {
             label: label.into(),
             vertices: ids,
@@ -153,21 +165,13 @@ pub fn prepare(
         });
         used.push(label);
     }
-    // skirts and trousers do not collide with the arms: leave them out of their collider
-    let ignore_arms: Vec<bool> = cloth
-        .body_parts
-        .iter()
-        .map(|p| p.as_deref().is_some_and(|p| p.ends_with("_leg")))
-        .collect();
-    let body_cm: Vec<[f32; 3]> = body
-        .mesh
-        .positions
-        .iter()
-        .map(|p| p.map(|c| c as f32 * 100.0))
-        .collect();
-    let need_no_arms = ignore_arms.iter().any(|&b| b);
-    let vertex_parts: Vec<u8> = cloth
-        .body_parts
+    (attachments, used)
+}
+
+/// Per vertex: its body part index (`NO_PART`: none) and whether it leaves the arms out of its
+/// collider (skirts and trousers).
+fn parts_of(body_parts: &[Option<String>]) -> (Vec<u8>, Vec<bool>) {
+    let parts = body_parts
         .iter()
         .map(|p| {
             p.as_deref()
@@ -175,7 +179,78 @@ pub fn prepare(
                 .map_or(NO_PART, |i| i as u8)
         })
         .collect();
-    let meshes = part_meshes(&body_cm, &body.mesh.faces, body.segmentation, &vertex_parts)?;
+    let ignore_arms = body_parts
+        .iter()
+        .map(|p| p.as_deref().is_some_and(|p| p.ends_with("_leg")))
+        .collect();
+    (parts, ignore_arms)
+}
+
+fn check_counts(cloth: &BoxMeshCloth, what: &str) -> Result<(), DrapeError> {
+    let n = cloth.positions.len();
+    if cloth.labels.len() != n || cloth.body_parts.len() != n {
+        return Err(DrapeError::Input(format!(
+            "{what}: {n} vertices, but {} labels and {} body parts",
+            cloth.labels.len(),
+            cloth.body_parts.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Everything the drape of `cloth` on `body` needs, with `material` (soft, mid_bending or
+/// minimal_bending) and the solver settings of `settings`.
+pub fn prepare(
+    settings: &DrapeSettings,
+    cloth: BoxMeshCloth,
+    body: &DrapeBody,
+    material: &str,
+    coarse: Option<(BoxMeshCloth, Vec<garmentgen_boxmesh::embed::Embedding>)>,
+) -> Result<DrapeSetup, DrapeError> {
+    check_counts(&cloth, "the box mesh")?;
+    // the body's floor: heights in the measurements are from the lowest point
+    let floor_cm = body.mesh.bounds().0[1] as f32 * 100.0;
+    let (attachments, used) = attachments_of(&cloth.labels, body.measurements, floor_cm);
+    let (vertex_parts, ignore_arms) = parts_of(&cloth.body_parts);
+    let coarse = match coarse {
+        Some((c, embedding)) => {
+            check_counts(&c, "the coarse box mesh")?;
+            if embedding.len() != cloth.positions.len() {
+                return Err(DrapeError::Input(format!(
+                    "the coarse box mesh embeds {} vertices, the garment has {}",
+                    embedding.len(),
+                    cloth.positions.len()
+                )));
+            }
+            let (attachments, _) = attachments_of(&c.labels, body.measurements, floor_cm);
+            let (vertex_parts, ignore_arms) = parts_of(&c.body_parts);
+            Some(CoarseCloth {
+                scene: ClothScene {
+                    positions: c.positions,
+                    faces: c.faces,
+                    rest_lengths: c.rest_lengths,
+                    attachments,
+                    ignore_arms,
+                },
+                vertex_parts,
+                embedding,
+            })
+        }
+        None => None,
+    };
+    let body_cm: Vec<[f32; 3]> = body
+        .mesh
+        .positions
+        .iter()
+        .map(|p| p.map(|c| c as f32 * 100.0))
+        .collect();
+    let mut all_parts = vertex_parts.clone();
+    let mut need_no_arms = ignore_arms.iter().any(|&b| b);
+    if let Some(c) = &coarse {
+        all_parts.extend(&c.vertex_parts);
+        need_no_arms |= c.scene.ignore_arms.iter().any(|&b| b);
+    }
+    let meshes = part_meshes(&body_cm, &body.mesh.faces, body.segmentation, &all_parts)?;
     let (body_bvh, no_arms) =
         colliders(body_cm, &body.mesh.faces, body.segmentation, need_no_arms)?;
     let bend_ke = MATERIALS
@@ -203,6 +278,7 @@ pub fn prepare(
         sim: settings.sim_params(bend_ke),
         material: material.to_string(),
         attachments: used,
+        coarse,
     })
 }
 

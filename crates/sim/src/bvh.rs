@@ -34,7 +34,24 @@ pub struct BodyBvh {
     order: Vec<u32>,
     /// In `order`: the corners of each face and its unit normal, contiguous for the leaves.
     leaf_faces: Vec<([V3; 3], V3)>,
+    /// Per face: whether it lies within [`SHARP_REACH`] of a sharp convex feature (a vertex
+    /// where the surface curves with a radius under [`SHARP_RADIUS`]: fingers, toes, the rims
+    /// of the soles). Only there can a garment edge with both ends outside the body pass
+    /// through it.
+    near_sharp: Vec<bool>,
+    /// Per face: kept by the filter.
+    in_tree: Vec<bool>,
 }
+
+/// A convex feature curving with a radius under this is sharp (cm). A segment of length L whose
+/// ends rest a distance h outside a surface of curvature radius R can cut through it only where
+/// L² / (8 R) > h: with garment edges up to 1.5 cm and h at least the 0.25 cm thickness, R under
+/// 1.2 cm; this keeps a margin over that.
+pub const SHARP_RADIUS: f32 = 2.0;
+
+/// Faces this close to a sharp vertex count as near it (cm): the closest body point of a garment
+/// vertex on an edge through a sharp feature is on or next to the feature.
+pub const SHARP_REACH: f32 = 2.0;
 
 /// A closest-point answer.
 #[derive(Clone, Copy, Debug)]
@@ -113,6 +130,9 @@ impl BodyBvh {
                 (f.map(|v| positions[v as usize]), face_normals[fi as usize])
             })
             .collect();
+        let near_sharp = near_sharp_features(&positions, &faces, &face_normals);
+        let mut in_tree = vec![false; nf];
+        order.iter().for_each(|&f| in_tree[f as usize] = true);
         Self {
             positions,
             faces,
@@ -122,7 +142,19 @@ impl BodyBvh {
             nodes,
             order,
             leaf_faces,
+            near_sharp,
+            in_tree,
         }
+    }
+
+    /// Whether face `f` is one of the collider's (the filter of [`BodyBvh::new`] kept it).
+    fn in_tree(&self, f: u32) -> bool {
+        self.in_tree.get(f as usize).copied().unwrap_or(false)
+    }
+
+    /// Whether face `f` lies near a sharp convex feature of the surface (see [`SHARP_RADIUS`]).
+    pub fn near_sharp(&self, f: u32) -> bool {
+        self.near_sharp.get(f as usize).copied().unwrap_or(true)
     }
 
     /// How many faces the segment a -> b crosses (interior crossings; faces having a vertex in
@@ -174,11 +206,28 @@ impl BodyBvh {
 
     /// The closest point of the surface to `p` within `max_distance`, or None.
     pub fn closest(&self, p: V3, max_distance: f32) -> Option<Closest> {
+        self.closest_near(p, max_distance, u32::MAX)
+    }
+
+    /// As [`BodyBvh::closest`], starting from face `hint` (a face near `p`, such as the last
+    /// closest one of a particle that moved little; `u32::MAX`: none): its distance bounds the
+    /// search, which then visits only the nodes nearer than it. The same answer (ties aside).
+    pub fn closest_near(&self, p: V3, max_distance: f32, hint: u32) -> Option<Closest> {
         if self.nodes.is_empty() {
             return None;
         }
         let mut best_d2 = max_distance * max_distance;
         let mut best: Option<(u32, V3, Feature)> = None;
+        if let Some(f) = self.faces.get(hint as usize).filter(|_| self.in_tree(hint)) {
+            let [a, b, c] = f.map(|v| self.positions[v as usize]);
+            let (q, feat) = closest_on_triangle(p, a, b, c);
+            let d = sub(p, q);
+            let d2 = dot(d, d);
+            if d2 < best_d2 {
+                best_d2 = d2;
+                best = Some((hint, q, feat));
+            }
+        }
         // depth-first: at most one pending sibling per level of the median-split tree (depth
         // under 32 for any u32 face count), so 64 entries never overflow
         // (node, squared distance to its box), so that each box is measured once
@@ -252,6 +301,87 @@ impl BodyBvh {
             face: fi,
         })
     }
+}
+
+/// Per face, whether it is within [`SHARP_REACH`] of a vertex where the surface turns convexly
+/// with a radius under [`SHARP_RADIUS`]: at each edge between two faces, the turn of the normals
+/// over the distance between the faces' centroids (a cylinder of radius R turns by s / R over
+/// s); boundary edges and degenerate faces count as sharp.
+fn near_sharp_features(positions: &[V3], faces: &[[u32; 3]], normals: &[V3]) -> Vec<bool> {
+    let centroid = |f: usize| {
+        let [a, b, c] = faces[f].map(|v| positions[v as usize]);
+        scale(add(add(a, b), c), 1.0 / 3.0)
+    };
+    let mut edge_faces: std::collections::HashMap<(u32, u32), Vec<u32>> =
+        std::collections::HashMap::new();
+    for (i, f) in faces.iter().enumerate() {
+        for e in 0..3 {
+            let (a, b) = (f[e], f[(e + 1) % 3]);
+            edge_faces
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push(i as u32);
+        }
+    }
+    let mut sharp = vec![false; positions.len()];
+    for (&(a, b), fs) in &edge_faces {
+        let is_sharp = match fs.as_slice() {
+            [f, g] => {
+                let (f, g) = (*f as usize, *g as usize);
+                let (nf, ng) = (normals[f], normals[g]);
+                let degenerate = dot(nf, nf) < 0.5 || dot(ng, ng) < 0.5;
+                let d = sub(centroid(g), centroid(f));
+                // convex: the other face lies behind this one's plane
+                let convex = dot(d, nf) < 0.0 || dot(scale(d, -1.0), ng) < 0.0;
+                let turn = dot(nf, ng).clamp(-1.0, 1.0).acos();
+                degenerate || (convex && turn > 1e-6 && norm(d) / turn < SHARP_RADIUS)
+            }
+            _ => true,
+        };
+        if is_sharp {
+            sharp[a as usize] = true;
+            sharp[b as usize] = true;
+        }
+    }
+    // faces near a sharp vertex, through a grid of cells of the reach
+    let cell = SHARP_REACH;
+    let key = |p: V3| p.map(|c| (c / cell).floor() as i32);
+    let mut grid: std::collections::HashMap<[i32; 3], Vec<u32>> = std::collections::HashMap::new();
+    for (i, p) in positions.iter().enumerate().filter(|(i, _)| sharp[*i]) {
+        grid.entry(key(*p)).or_default().push(i as u32);
+    }
+    (0..faces.len())
+        .map(|f| {
+            if faces[f].iter().any(|&v| sharp[v as usize]) {
+                return true;
+            }
+            let c = centroid(f);
+            // the face's own size adds to the reach
+            let size = faces[f]
+                .iter()
+                .map(|&v| norm(sub(positions[v as usize], c)))
+                .fold(0.0, f32::max);
+            let reach = SHARP_REACH + size;
+            let k = key(c);
+            let span = (reach / cell).ceil() as i32;
+            for dx in -span..=span {
+                for dy in -span..=span {
+                    for dz in -span..=span {
+                        let Some(vs) = grid.get(&[k[0] + dx, k[1] + dy, k[2] + dz]) else {
+                            continue;
+                        };
+                        if vs
+                            .iter()
+                            .any(|&v| norm(sub(positions[v as usize], c)) <= reach)
+                        {
+                            return true;
+                        }
+                    }
+                }
+            }
+            false
+        })
+        .collect()
 }
 
 fn build(

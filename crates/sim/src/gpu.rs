@@ -310,7 +310,7 @@ impl<'a> GpuSolver<'a> {
     pub fn step_frame(&mut self) -> FrameStats {
         let h = &mut self.host;
         let (searched, contact_search_s) = h.collide();
-        let self_search_s = h.collide_self();
+        let (self_search_s, self_searched) = h.collide_self();
         // the self contacts: offsets, then the records, as words
         let sc = &h.self_contacts;
         let mut words: Vec<u32> = sc.offsets.clone();
@@ -334,7 +334,7 @@ impl<'a> GpuSolver<'a> {
         } else {
             p.gravity
         };
-        let attach = h.frame < p.attachment_frames && !h.attachments.is_empty();
+        let attach = h.attachments_hold();
         let params = Params {
             n: n as u32,
             n_springs: h.springs.len() as u32,
@@ -440,6 +440,7 @@ impl<'a> GpuSolver<'a> {
             edge_edge: sc.edge_edge,
             dragged: sc.dragged,
             untangling: sc.untangling,
+            self_searched,
             ..crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
         }
     }
@@ -448,12 +449,14 @@ impl<'a> GpuSolver<'a> {
     pub fn run(&mut self, stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
         let params = self.host.params.clone();
         let (attached, start) = (!self.host.attachments.is_empty(), self.host.frame);
-        crate::solver::drive(&params, attached, start, stop, || {
+        crate::solver::drive(&params, attached, start, stop, |release| {
+            if release {
+                self.host.release_attachments();
+            }
             let st = self.step_frame();
-            (
-                st,
-                self.host.x.iter().all(|q| q.iter().all(|c| c.is_finite())),
-            )
+            let h = &self.host;
+            let finite = h.x.iter().all(|q| q.iter().all(|c| c.is_finite()));
+            (st, finite, h.attachments_hold(), h.released_at)
         })
     }
 }

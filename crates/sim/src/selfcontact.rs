@@ -162,9 +162,27 @@ pub struct SelfSettings {
     pub untangle_share: f32,
 }
 
+/// One self contact as the CPU backend applies it: its geometry once per projection, its
+/// corrections added to every particle it moves (the GPU gathers the same corrections per
+/// particle from the records).
+/// - `KIND_POINT_TRIANGLE`: point `v[0]` kept off triangle (`v[1]`, `v[2]`, `v[3]`) on the side
+///   `f[0]`, `f[1]` = 1 for GarmentCodeData's contact; bit k of `corners`: triangle corner k
+///   moves too;
+/// - `KIND_EDGE_EDGE`: edge (`v[0]`, `v[1]`) kept off edge (`v[2]`, `v[3]`), `f` the direction
+///   from the first to the second when found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    pub kind: u32,
+    pub v: [u32; 4],
+    pub corners: u8,
+    pub f: [f32; 3],
+}
+
 /// One frame's self contacts: records sorted by the particle they move, with offsets.
 #[derive(Default)]
 pub struct SelfContacts {
+    /// The contacts (point–triangle and edge–edge, drags aside), for the CPU backend.
+    pub contacts: Vec<Contact>,
     /// `records[offsets[i]..offsets[i + 1]]` move particle i.
     pub offsets: Vec<u32>,
     pub records: Vec<SelfRecord>,
@@ -294,6 +312,7 @@ impl ClothTree {
         faces: &[[u32; 3]],
         boxes: &[(V3, V3)],
         normals: &[V3],
+        hot: Option<&[bool]>,
     ) -> Vec<(u32, u32)> {
         if self.nodes.is_empty() {
             return Vec::new();
@@ -308,12 +327,27 @@ impl ClothTree {
             .zip(&self.connected)
             .map(|(c, &conn)| conn && c.1 < FLAT_CONE)
             .collect();
+        // with hot faces: only pairs with one; a node is hot when one of its faces is (a node's
+        // faces are a contiguous run of the tree's order, the faces' own order here)
+        let all = vec![true; faces.len()];
+        let hot_face = hot.unwrap_or(&all);
+        let mut before = vec![0u32; faces.len() + 1];
+        for (f, &h) in hot_face.iter().enumerate() {
+            before[f + 1] = before[f] + h as u32;
+        }
+        let hot_node: Vec<bool> = self
+            .nodes
+            .iter()
+            .map(|&[start, end, ..]| before[end as usize] > before[start as usize])
+            .collect();
         let t = Traversal {
             tree: self,
             faces_of: faces,
             boxes,
             nb: &nb,
             flat: &flat,
+            hot: hot_face,
+            hot_node: &hot_node,
         };
         t.within(0)
     }
@@ -381,6 +415,9 @@ struct Traversal<'t> {
     boxes: &'t [(V3, V3)],
     nb: &'t [(V3, V3)],
     flat: &'t [bool],
+    /// Per face, per node: whether it (one of its faces) is hot; only pairs with a hot face.
+    hot: &'t [bool],
+    hot_node: &'t [bool],
 }
 
 impl Traversal<'_> {
@@ -398,6 +435,9 @@ impl Traversal<'_> {
     /// Pairs within node `id` (its two halves in parallel near the root).
     fn within(&self, id: u32) -> Vec<(u32, u32)> {
         let [start, end, l, r] = self.tree.nodes[id as usize];
+        if !self.hot_node[id as usize] {
+            return Vec::new();
+        }
         if end - start <= 4096 || l == LEAF_NODE || self.flat[id as usize] {
             let mut out = Vec::new();
             self.within_into(id, &mut out);
@@ -413,7 +453,7 @@ impl Traversal<'_> {
     }
 
     fn within_into(&self, id: u32, out: &mut Vec<(u32, u32)>) {
-        if self.flat[id as usize] {
+        if self.flat[id as usize] || !self.hot_node[id as usize] {
             return;
         }
         let [_, _, l, r] = self.tree.nodes[id as usize];
@@ -421,7 +461,8 @@ impl Traversal<'_> {
             let fs = self.faces(id);
             for (i, &a) in fs.iter().enumerate() {
                 for &b in &fs[i + 1..] {
-                    if overlap(self.boxes[a as usize], self.boxes[b as usize])
+                    if (self.hot[a as usize] || self.hot[b as usize])
+                        && overlap(self.boxes[a as usize], self.boxes[b as usize])
                         && !self.neighbours(a, b)
                     {
                         out.push((a, b));
@@ -443,7 +484,9 @@ impl Traversal<'_> {
     }
 
     fn between_into(&self, a: u32, b: u32, out: &mut Vec<(u32, u32)>) {
-        if !overlap(self.nb[a as usize], self.nb[b as usize]) {
+        if !(self.hot_node[a as usize] || self.hot_node[b as usize])
+            || !overlap(self.nb[a as usize], self.nb[b as usize])
+        {
             return;
         }
         let na = self.tree.nodes[a as usize];
@@ -455,8 +498,12 @@ impl Traversal<'_> {
                     if !overlap(ba, self.nb[b as usize]) {
                         continue;
                     }
+                    let hot_a = self.hot[fa as usize];
                     for &fb in self.faces(b) {
-                        if overlap(ba, self.boxes[fb as usize]) && !self.neighbours(fa, fb) {
+                        if (hot_a || self.hot[fb as usize])
+                            && overlap(ba, self.boxes[fb as usize])
+                            && !self.neighbours(fa, fb)
+                        {
                             out.push((fa, fb));
                         }
                     }
@@ -597,6 +644,41 @@ pub fn find(
     exempt: Option<&[bool]>,
     s: SelfSettings,
 ) -> (SelfContacts, Vec<bool>, Vec<bool>) {
+    let (contacts, dragged, crossed, _) = find_around(topo, x, v, parts, exempt, s, None);
+    (contacts, dragged, crossed)
+}
+
+/// What one search found before it became contacts: garment edges through triangles (edge,
+/// triangle), edge–edge pairs (edge, edge, direction) and point–triangle records. A search
+/// around the hot particles keeps the last search's finds among the others.
+#[derive(Clone, Default)]
+pub struct RawFinds {
+    crossing: Vec<(u32, u32)>,
+    pairs: Vec<(u32, u32, V3)>,
+    points: Vec<SelfRecord>,
+}
+
+/// A search around some particles only: `hot` per particle, and the last search's finds, which
+/// stand for every pair of particles that are not hot.
+#[derive(Clone, Copy)]
+pub struct Around<'a> {
+    pub hot: &'a [bool],
+    pub last: &'a RawFinds,
+}
+
+/// As [`find`]; with `around`, only the pairs of triangles with a hot corner are searched, and
+/// the last search's finds are kept where none of their particles is hot (they cannot have
+/// changed: see the solver's `collide_self`). Also returns this search's finds, for the next
+/// one.
+pub fn find_around(
+    topo: &SelfTopology,
+    x: &[V3],
+    v: &[V3],
+    parts: &[u8],
+    exempt: Option<&[bool]>,
+    s: SelfSettings,
+    around: Option<Around>,
+) -> (SelfContacts, Vec<bool>, Vec<bool>, RawFinds) {
     let n = x.len();
     let faces = &topo.faces[..];
     let mean_v = scale(
@@ -634,7 +716,15 @@ pub fn find(
             normalize(cross(sub(b, a), sub(c, a)))
         })
         .collect();
-    let pairs = topo.tree.candidate_pairs(faces, &boxes, &normals);
+    let hot_faces: Option<Vec<bool>> = around.map(|a| {
+        faces
+            .iter()
+            .map(|f| f.iter().any(|&k| a.hot[k as usize]))
+            .collect()
+    });
+    let pairs = topo
+        .tree
+        .candidate_pairs(faces, &boxes, &normals, hot_faces.as_deref());
     let part_of = |f: &[u32]| {
         f.iter()
             .map(|&i| parts.get(i as usize).copied().unwrap_or(NO_PART))
@@ -643,14 +733,7 @@ pub fn find(
     };
     const END: f32 = 1e-3;
 
-    #[derive(Default)]
-    struct Finds {
-        /// Edges through triangles: (edge, triangle).
-        crossing: Vec<(u32, u32)>,
-        dragged: Vec<u32>,
-        pairs: Vec<(u32, u32, V3)>,
-        points: Vec<SelfRecord>,
-    }
+    type Finds = RawFinds;
     let own_vertices = |t: usize| {
         let m = topo.owned[t];
         (0..3)
@@ -680,9 +763,6 @@ pub fn find(
             }
             if segment_hits_triangle(xa, xb, pa, pb, pc) {
                 acc.crossing.push((e, u as u32));
-                if drag_pair(part_of(&[a, b]), part_of(&fu)) {
-                    acc.dragged.extend([a, b]);
-                }
             }
         }
         for i in own_vertices(t) {
@@ -772,25 +852,29 @@ pub fn find(
             acc
         })
         .collect::<Vec<_>>();
+    let finds = merge_finds(topo, finds, around);
     let mut tangled = vec![false; n];
     let mut crossed = vec![false; n];
     let mut dragged = vec![false; n];
     let mut crossing = vec![false; topo.edges.len()];
     let may_exempt = |i: u32| exempt.is_none_or(|e| e[i as usize]);
-    for f in &finds {
-        for &(e, _) in &f.crossing {
-            crossing[e as usize] = true;
-            let [a, b] = topo.edges[e as usize];
-            for i in [a, b] {
-                crossed[i as usize] = true;
-                if may_exempt(i) {
-                    tangled[i as usize] = true;
-                }
+    for &(e, u) in &finds.crossing {
+        crossing[e as usize] = true;
+        let [a, b] = topo.edges[e as usize];
+        for i in [a, b] {
+            crossed[i as usize] = true;
+            if may_exempt(i) {
+                tangled[i as usize] = true;
             }
         }
-        f.dragged.iter().for_each(|&i| dragged[i as usize] = true);
+        if drag_pair(part_of(&[a, b]), part_of(&faces[u as usize])) {
+            dragged[a as usize] = true;
+            dragged[b as usize] = true;
+        }
     }
+    let finds = [finds];
     let mut records = Vec::new();
+    let mut contacts = Vec::new();
     let (mut edge_edge, mut point_triangle) = (0, 0);
     for f in &finds {
         for &(e, g, l) in &f.pairs {
@@ -800,6 +884,12 @@ pub fn find(
                 continue;
             }
             edge_edge += 1;
+            contacts.push(Contact {
+                kind: KIND_EDGE_EDGE,
+                v: [a, b, c, d],
+                corners: 0,
+                f: l,
+            });
             let neg = scale(l, -1.0);
             for (own, other, p, q, dir) in [
                 (a, b, c, d, l),
@@ -826,9 +916,11 @@ pub fn find(
         {
             point_triangle += 1;
             let t = [r.a, r.b, r.c];
+            let mut corners = 0u8;
             for k in (0..3).filter(|_| s.both_sides) {
                 let own = t[k];
                 if !tangled[own as usize] {
+                    corners |= 1 << k;
                     records.push(SelfRecord {
                         kind: KIND_TRIANGLE_POINT,
                         own,
@@ -839,6 +931,12 @@ pub fn find(
                     });
                 }
             }
+            contacts.push(Contact {
+                kind: KIND_POINT_TRIANGLE,
+                v: [r.own, r.a, r.b, r.c],
+                corners,
+                f: r.f,
+            });
             records.push(r);
         }
     }
@@ -875,12 +973,19 @@ pub fn find(
                     c: fu[2],
                     f: [side, 0.0, 0.0],
                 });
+                contacts.push(Contact {
+                    kind: KIND_POINT_TRIANGLE,
+                    v: [v, fu[0], fu[1], fu[2]],
+                    corners: 0,
+                    f: [side, 0.0, 0.0],
+                });
                 untangling += !pushed[v as usize] as usize;
                 pushed[v as usize] = true;
             }
         }
     }
     let contacts = SelfContacts {
+        contacts,
         untangling,
         crossing_edges: crossing.iter().filter(|&&c| c).count(),
         tangled: tangled.iter().filter(|&&t| t).count(),
@@ -889,7 +994,51 @@ pub fn find(
         candidate_pairs: pairs.len(),
         ..SelfContacts::default()
     };
-    (sorted(contacts, records, n), dragged, crossed)
+    let [finds] = finds;
+    (sorted(contacts, records, n), dragged, crossed, finds)
+}
+
+/// This search's finds in one: with `around`, those with a hot particle, and the last search's
+/// among the others.
+fn merge_finds(topo: &SelfTopology, parts: Vec<RawFinds>, around: Option<Around>) -> RawFinds {
+    let faces = &topo.faces;
+    let edge = |e: u32| topo.edges[e as usize];
+    let crossing_of = |&(e, u): &(u32, u32)| {
+        let [a, b] = edge(e);
+        let [c, d, g] = faces[u as usize];
+        [a, b, c, d, g]
+    };
+    let pair_of = |&(e, g, _): &(u32, u32, V3)| {
+        let ([a, b], [c, d]) = (edge(e), edge(g));
+        [a, b, c, d]
+    };
+    let point_of = |r: &SelfRecord| [r.own, r.a, r.b, r.c];
+    let mut out = RawFinds::default();
+    for p in parts {
+        out.crossing.extend(p.crossing);
+        out.pairs.extend(p.pairs);
+        out.points.extend(p.points);
+    }
+    if let Some(a) = around {
+        let hot = |vs: &[u32]| vs.iter().any(|&k| a.hot[k as usize]);
+        out.crossing.retain(|c| hot(&crossing_of(c)));
+        out.pairs.retain(|p| hot(&pair_of(p)));
+        out.points.retain(|r| hot(&point_of(r)));
+        let last = a.last;
+        out.crossing
+            .extend(last.crossing.iter().filter(|c| !hot(&crossing_of(c))));
+        out.pairs
+            .extend(last.pairs.iter().filter(|p| !hot(&pair_of(p))));
+        out.points
+            .extend(last.points.iter().filter(|r| !hot(&point_of(r))));
+    }
+    // one order whatever the chunks the parallel search made (they depend on the threads'
+    // timing): the contacts' corrections are summed in this order, and a drape must be a
+    // function of its inputs
+    out.crossing.sort_unstable();
+    out.pairs.sort_unstable_by_key(|x| (x.0, x.1));
+    out.points.sort_unstable_by_key(|r| (r.own, r.a, r.b, r.c));
+    out
 }
 
 /// The vertices of the regions that crossing edges cut off from the rest of the garment
@@ -969,6 +1118,12 @@ pub fn correction(
             let n = cross(sub(b, a), sub(c, a));
             let l2 = dot(n, n);
             if l2 < 1e-12 {
+                return None;
+            }
+            // at least the thickness away from the triangle's plane, on the contact's side: no
+            // correction (the distance to the triangle is at least that to its plane, and on that
+            // side every case below measures at least it), without the closest point
+            if dot(n, sub(q, a)) * r.f[0] >= thickness * l2.sqrt() {
                 return None;
             }
             let (pc, bary, feature) = closest_on_triangle_bary(q, a, b, c);
@@ -1071,6 +1226,111 @@ pub fn particle_correction(
         sum = scale(sum, 1.0 / count);
     }
     sum
+}
+
+/// Every contact's corrections, added to the particles it moves: `acc[i]` sums particle i's
+/// corrections and their weights, as [`particle_correction`] sums its records (the same
+/// corrections, each contact's geometry computed once instead of once per particle it moves).
+/// `acc` is cleared first.
+pub fn scatter_corrections(
+    contacts: &[Contact],
+    x: impl Fn(u32) -> V3 + Copy,
+    w: impl Fn(u32) -> f32 + Copy,
+    thickness: f32,
+    acc: &mut [(V3, f32)],
+) {
+    acc.iter_mut().for_each(|a| *a = ([0.0; 3], 0.0));
+    let mut add_to = |i: u32, d: V3, weight: f32| {
+        let a = &mut acc[i as usize];
+        a.0 = add(a.0, d);
+        a.1 += weight;
+    };
+    for c in contacts {
+        let [v0, v1, v2, v3] = c.v;
+        if c.kind == KIND_EDGE_EDGE {
+            let (p, q, r, s) = (x(v0), x(v1), x(v2), x(v3));
+            let (s_ab, t_cd) = closest_segments(p, q, r, s);
+            let l = sub(lerp(r, s, t_cd), lerp(p, q, s_ab));
+            let dist = norm(l);
+            if dist > REACH * thickness {
+                continue;
+            }
+            let mut dir = if dist > 1e-7 {
+                scale(l, 1.0 / dist)
+            } else {
+                c.f
+            };
+            if dot(dir, c.f) < 0.0 {
+                dir = scale(dir, -1.0);
+            }
+            let cval = dot(dir, l) - thickness;
+            if cval >= 0.0 {
+                continue;
+            }
+            let ws = [w(v0), w(v1), w(v2), w(v3)];
+            let shares = [1.0 - s_ab, s_ab, 1.0 - t_cd, t_cd];
+            let den: f32 = (0..4).map(|k| ws[k] * shares[k] * shares[k]).sum();
+            if den <= 1e-5 {
+                continue;
+            }
+            let g = cval / den;
+            add_to(v0, scale(dir, g * ws[0] * shares[0]), 1.0);
+            add_to(v1, scale(dir, g * ws[1] * shares[1]), 1.0);
+            add_to(v2, scale(dir, -g * ws[2] * shares[2]), 1.0);
+            add_to(v3, scale(dir, -g * ws[3] * shares[3]), 1.0);
+            continue;
+        }
+        let (q, a, b, cc) = (x(v0), x(v1), x(v2), x(v3));
+        let n = cross(sub(b, a), sub(cc, a));
+        let l2 = dot(n, n);
+        if l2 < 1e-12 || dot(n, sub(q, a)) * c.f[0] >= thickness * l2.sqrt() {
+            continue;
+        }
+        let (pc, bary, feature) = closest_on_triangle_bary(q, a, b, cc);
+        let d = sub(q, pc);
+        let dl = norm(d);
+        let legacy = c.f[1] > 0.5;
+        if dl > REACH * thickness && !legacy {
+            continue;
+        }
+        let side = scale(n, c.f[0] / l2.sqrt());
+        let nn = if feature == Feature::Face || dl < 1e-6 || (dot(d, side) < 0.0 && !legacy) {
+            side
+        } else {
+            scale(d, 1.0 / dl)
+        };
+        let cval = dot(nn, d) - thickness;
+        if cval >= 0.0 {
+            continue;
+        }
+        let (wq, wt) = (w(v0), [w(v1), w(v2), w(v3)]);
+        if legacy {
+            add_to(v0, scale(nn, -cval * wq / (wq + wt[0])), 1.0);
+            continue;
+        }
+        let den = wq + (0..3).map(|k| bary[k] * bary[k] * wt[k]).sum::<f32>();
+        if den <= 1e-9 {
+            continue;
+        }
+        let dlam = -cval / den;
+        add_to(v0, scale(nn, dlam * wq), 1.0);
+        for k in 0..3 {
+            if c.corners & (1 << k) != 0 {
+                add_to(c.v[k + 1], scale(nn, -dlam * bary[k] * wt[k]), bary[k]);
+            }
+        }
+    }
+}
+
+/// A particle's move from its summed corrections (see [`particle_correction`]): averaged over
+/// their weights when these add up to more than one.
+#[inline]
+pub fn averaged((sum, count): (V3, f32)) -> V3 {
+    if count > 1.0 {
+        scale(sum, 1.0 / count)
+    } else {
+        sum
+    }
 }
 
 /// Contacts do not throw particles apart: after a substep whose self contact moved a particle by
@@ -1251,6 +1511,64 @@ mod tests {
             .collect();
         let d0 = particle_correction(&ee, |k| x[k as usize], |_| 1.0, 0.2);
         assert!(d0[1] < 0.0, "{d0:?}");
+    }
+
+    /// The CPU's per-contact corrections give every particle what the GPU's per-particle
+    /// records give it: a cloth folded over itself into a stack of close layers, jittered, with
+    /// both-sided and GarmentCodeData's contacts.
+    #[test]
+    fn scattered_contacts_match_the_gathered_records() {
+        let (mut x, faces) = crate::bvh::grid_mesh(24, 0.5, [0.0, 0.0, 0.0]);
+        let mut seed = 12345u32;
+        let mut jitter = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+        };
+        // fold along x = 6: the right half lies 0.1 to 0.3 cm above the left, mirrored
+        for p in x.iter_mut() {
+            if p[0] > 6.0 {
+                p[0] = 12.0 - p[0];
+                p[1] = 0.2 + 0.1 * jitter();
+            } else {
+                p[1] = 0.05 * jitter();
+            }
+            p[2] += 0.05 * jitter();
+        }
+        let topo = SelfTopology::new(&x, &faces);
+        let v = vec![[0.0; 3]; x.len()];
+        let w: Vec<f32> = (0..x.len()).map(|i| 0.5 + (i % 7) as f32 * 0.2).collect();
+        for both_sides in [true, false] {
+            let settings = SelfSettings { both_sides, ..S };
+            let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 576], None, settings);
+            assert!(
+                c.point_triangle > 100 && c.edge_edge > 10,
+                "{} {}",
+                c.point_triangle,
+                c.edge_edge
+            );
+            let mut acc = vec![([0.0; 3], 0.0); x.len()];
+            // the positions the corrections are taken at: moved a little since the search
+            let y: Vec<V3> = x.iter().map(|p| [p[0], p[1] * 0.7, p[2]]).collect();
+            scatter_corrections(
+                &c.contacts,
+                |k| y[k as usize],
+                |k| w[k as usize],
+                0.2,
+                &mut acc,
+            );
+            let mut moved = 0;
+            for (i, &a) in acc.iter().enumerate().take(x.len()) {
+                let r = &c.records[c.offsets[i] as usize..c.offsets[i + 1] as usize];
+                let want = particle_correction(r, |k| y[k as usize], |k| w[k as usize], 0.2);
+                let got = averaged(a);
+                moved += (norm(want) > 1e-4) as usize;
+                assert!(
+                    norm(sub(want, got)) < 1e-5 * (1.0 + norm(want)),
+                    "{i}: {want:?} {got:?}"
+                );
+            }
+            assert!(moved > 50, "{moved}");
+        }
     }
 
     #[test]

@@ -12,7 +12,7 @@ use crate::kernels::{Blocks, Coefficients, Integration, Predicted};
 use crate::lanes::P4;
 use crate::lanes::{F8, LANES};
 use crate::selfcontact::{
-    SelfContacts, SelfRecord, SelfSettings, SelfTopology, KIND_DRAG, NO_PART,
+    Around, SelfContacts, SelfRecord, SelfSettings, SelfTopology, KIND_DRAG, NO_PART,
 };
 use crate::vec::*;
 
@@ -43,8 +43,12 @@ pub struct SimParams {
     /// Mass per cm² of fabric, and a base mass per particle.
     pub density: f32,
     pub base_mass: f32,
-    /// Attachments are released at this frame.
+    /// Attachments are released at this frame at the latest.
     pub attachment_frames: u32,
+    /// Attachments are released as soon as the garment is static under them (after the
+    /// gravity-free frames), instead of at `attachment_frames` (GarmentCodeData: always there);
+    /// the drape then has to be static again, at least 5 frames after the release.
+    pub release_when_static: bool,
     /// A vertex "moves" when it travels more than this in a frame (cm)...
     pub static_threshold: f32,
     /// ...and the drape is static when fewer than this fraction of vertices move.
@@ -65,6 +69,15 @@ pub struct SimParams {
     /// The self-contact search also keeps pairs this much farther apart (cm), and its contacts
     /// serve the following frames until some particle may have closed half of it.
     pub self_slack: f32,
+    /// The self-contact search is made again only around the particles that may have come into
+    /// reach of a pair it left out ("hot"), keeping its other contacts; false: every search
+    /// covers the whole garment. Off by default: on the real-garment benchmark it misses
+    /// contacts (garments jitter, crossing edges grow, some never settle).
+    pub search_around_hot: bool,
+    /// Experiment switches (GARMENTGEN_SIM_OVERRIDES): lift edges only near sharp features;
+    /// self-contact corrections scattered per contact (false: gathered per particle).
+    pub lift_near_sharp_only: bool,
+    pub scatter_self_contacts: bool,
     /// A garment whose box mesh starts with more garment edges through the garment than this
     /// (long sleeves through the bodice's seam triangles, many layers stacked) drapes with
     /// GarmentCodeData's self contacts: moving only the point, applied with the other
@@ -97,6 +110,7 @@ impl Default for SimParams {
             density: 1.0,
             base_mass: 0.1,
             attachment_frames: 400,
+            release_when_static: false,
             static_threshold: 0.04,
             static_fraction: 0.015,
             max_frames: 2400,
@@ -107,6 +121,9 @@ impl Default for SimParams {
             drag_margin: 0.2,
             self_slack: 0.15,
             tangled_start_edges: 50,
+            search_around_hot: false,
+            lift_near_sharp_only: true,
+            scatter_self_contacts: true,
         }
     }
 }
@@ -222,6 +239,9 @@ pub struct FrameStats {
     pub dragged: usize,
     pub untangling: usize,
     pub self_search_s: f32,
+    /// Particles the self-contact search was made around: all for a full search, the hot ones
+    /// for a search around them, none when the last search still served.
+    pub self_searched: usize,
     /// Wall time of the whole frame, searches included (s; set by the frame loop).
     pub frame_s: f32,
 }
@@ -240,6 +260,8 @@ pub struct Solver<'a> {
     blocks: Blocks,
     /// Per worker: the sum of the corrections of its share of the constraints.
     acc: Vec<Vec<P4>>,
+    /// Per particle: the sum of its self-contact corrections and their weights.
+    contact_acc: Vec<(V3, f32)>,
     /// Per particle: its attachments (index into `attachments`).
     pub(crate) attached: Vec<Vec<u32>>,
     pub(crate) attachments: Vec<Attachment>,
@@ -248,7 +270,16 @@ pub struct Solver<'a> {
     pub(crate) body_no_arms: Option<&'a BodyBvh>,
     /// Per particle contact for this frame: body point (pushed out by the thickness) and normal.
     pub(crate) contacts: Vec<Option<(V3, V3)>>,
+    /// Per particle in contact: whether its closest body face is near a sharp feature (only
+    /// there can an edge with both ends outside cut through the body).
+    near_sharp: Vec<bool>,
+    /// Per particle: the body face it was last closest to (`u32::MAX`: none), where its next
+    /// contact search starts.
+    last_face: Vec<u32>,
     pub frame: u32,
+    /// The frame the attachments were released at before `attachment_frames` (the garment
+    /// was static under them); None while they hold or when released by the frame limit.
+    pub released_at: Option<u32>,
     /// Within a frame, packed for the kernels and padded to a multiple of eight particles:
     /// positions with inverse masses, velocities, velocities predicted at the substep start,
     /// positions at the substep start.
@@ -275,6 +306,8 @@ pub struct Solver<'a> {
     /// This frame's self contacts and drags, and the positions they were searched at.
     pub(crate) self_contacts: SelfContacts,
     self_searched_at: Option<Vec<V3>>,
+    /// The last search's finds, which a search around the hot particles keeps for the others.
+    self_finds: crate::selfcontact::RawFinds,
     /// Per particle: whether it is in a tangle the box mesh started with (on an edge through
     /// the garment, exempt from self contacts); None before the first search.
     tangles: Option<Vec<bool>>,
@@ -397,13 +430,17 @@ impl<'a> Solver<'a> {
             faces: scene.faces.clone(),
             blocks,
             acc: Vec::new(),
+            contact_acc: Vec::new(),
             attached,
             attachments: scene.attachments.clone(),
             ignore_arms: scene.ignore_arms.clone(),
             body,
             body_no_arms,
             contacts: vec![None; n],
+            near_sharp: vec![false; n],
+            last_face: vec![u32::MAX; n],
             frame: 0,
+            released_at: None,
             xw: vec![[0.0; 4]; padded],
             v4: vec![[0.0; 4]; padded],
             v_pred: vec![[0.0; 4]; padded],
@@ -419,6 +456,7 @@ impl<'a> Solver<'a> {
             part_meshes: None,
             self_contacts: SelfContacts::default(),
             self_searched_at: None,
+            self_finds: Default::default(),
             tangles: None,
             lifted: Vec::new(),
             self_start_crossings: None,
@@ -438,55 +476,65 @@ impl<'a> Solver<'a> {
 
     /// Self contacts for the coming frame (none when self-collision is off), with the drag
     /// targets of tangled particles: the closest point of their own body part, for those
-    /// outside the body and farther from that part than the drag margin.
-    pub(crate) fn collide_self(&mut self) -> f32 {
+    /// outside the body and farther from that part than the drag margin. Returns the search's
+    /// wall time and the particles it was made around.
+    pub(crate) fn collide_self(&mut self) -> (f32, usize) {
         let t0 = std::time::Instant::now();
         let n = self.x.len();
         let p = &self.params;
         if !p.self_collision {
             self.self_contacts = crate::selfcontact::sorted(SelfContacts::default(), Vec::new(), n);
-            return 0.0;
+            return (0.0, 0);
         }
-        // the last search's contacts serve as long as no pair it left out can have come into
-        // reach: such a pair was at least thickness + margin + slack apart, and closes by at
-        // most the sum of both particles' moves since plus their reach in the coming frame.
-        // With tangles exempt from contacts, or drags, the filter and the drags are redone
-        // every frame (a crossing that keeps its contacts needs no new search).
+        // A search keeps the pairs that may come within thickness + margin + slack in the
+        // coming frame. A pair it left out closes by at most the two particles' moves since
+        // their last search plus their reach in the coming frame: a particle whose move and
+        // reach exceed half the slack is hot; pairs of particles that are not hot cannot have
+        // come into reach, and the last search's contacts stand for them. So only the
+        // triangles with a hot corner are searched again (all of them when a quarter of the
+        // particles are hot), with 1.5 times the slack: a particle that is not hot may still
+        // move up to the slack from where this search sees it. Tangles exempt from contacts
+        // and dragged particles are hot every frame (the filter and the drags follow them).
+        let frame_dt = 1.0 / p.fps;
+        let mut around = None;
         if let Some(at) = &self.self_searched_at {
+            let slack = p.self_slack;
+            let mut hot: Vec<bool> = self
+                .x
+                .par_iter()
+                .zip(at.par_iter())
+                .zip(self.v.par_iter())
+                .with_min_len(4096)
+                .map(|((x, a), v)| 2.0 * (norm(sub(*x, *a)) + norm(*v) * frame_dt) > slack)
+                .collect();
+            if let Some(t) = &self.tangles {
+                hot.iter_mut().zip(t).for_each(|(h, &t)| *h |= t);
+            }
             let c = &self.self_contacts;
-            let exempt = self.tangles.as_ref().is_some_and(|t| t.iter().any(|&t| t));
-            if !exempt && c.dragged == 0 {
-                // a motion common to all particles brings none closer: measured apart from the
-                // mean displacement and the mean velocity
-                let frame_dt = 1.0 / p.fps;
-                let inv = 1.0 / n.max(1) as f32;
-                let mean_d = scale(
-                    self.x
-                        .iter()
-                        .zip(at)
-                        .fold([0.0; 3], |s, (x, a)| add(s, sub(*x, *a))),
-                    inv,
-                );
-                let mean_v = scale(self.v.iter().fold([0.0; 3], |s, v| add(s, *v)), inv);
-                let moved = self
-                    .x
-                    .par_iter()
-                    .zip(at.par_iter())
-                    .zip(self.v.par_iter())
-                    .with_min_len(4096)
-                    .map(|((x, a), v)| {
-                        norm(sub(sub(*x, *a), mean_d)) + norm(sub(*v, mean_v)) * frame_dt
-                    })
-                    .reduce(|| 0.0, f32::max);
-                if 2.0 * moved <= p.self_slack {
-                    return t0.elapsed().as_secs_f32();
+            for &i in &c.owners {
+                let r =
+                    &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
+                if r.iter().any(|r| r.kind == KIND_DRAG) {
+                    hot[i as usize] = true;
                 }
             }
+            let count = hot.iter().filter(|&&h| h).count();
+            if count == 0 {
+                return (t0.elapsed().as_secs_f32(), 0);
+            }
+            if p.search_around_hot && 4 * count <= n {
+                around = Some(hot);
+            }
         }
+        let slack = if around.is_some() {
+            1.5 * p.self_slack
+        } else {
+            p.self_slack
+        };
         let settings = SelfSettings {
             thickness: p.self_thickness,
-            margin: p.self_margin + p.self_slack,
-            frame_dt: 1.0 / p.fps,
+            margin: p.self_margin + slack,
+            frame_dt,
             both_sides: !self.tangled_start(),
             untangle_share: p.untangle_share,
         };
@@ -504,14 +552,17 @@ impl<'a> Solver<'a> {
             };
             grow(&grow(t))
         });
-        let (mut found, dragged, crossed) = crate::selfcontact::find(
+        let last = std::mem::take(&mut self.self_finds);
+        let (mut found, dragged, crossed, finds) = crate::selfcontact::find_around(
             &self.self_topology,
             &self.x,
             &self.v,
             &self.parts,
             exempt.as_deref(),
             settings,
+            around.as_deref().map(|hot| Around { hot, last: &last }),
         );
+        self.self_finds = finds;
         if self.self_start_crossings.is_none() {
             self.self_start_crossings = Some(found.crossing_edges);
         }
@@ -541,8 +592,21 @@ impl<'a> Solver<'a> {
             records.extend(drags);
         }
         self.self_contacts = crate::selfcontact::sorted(found, records, n);
-        self.self_searched_at = Some(self.x.clone());
-        t0.elapsed().as_secs_f32()
+        let searched = match (&mut self.self_searched_at, &around) {
+            (Some(at), Some(hot)) => {
+                let mut count = 0;
+                for (i, _) in hot.iter().enumerate().filter(|(_, &h)| h) {
+                    at[i] = self.x[i];
+                    count += 1;
+                }
+                count
+            }
+            _ => {
+                self.self_searched_at = Some(self.x.clone());
+                n
+            }
+        };
+        (t0.elapsed().as_secs_f32(), searched)
     }
 
     pub fn springs(&self) -> usize {
@@ -574,12 +638,15 @@ impl<'a> Solver<'a> {
             .par_iter_mut()
             .zip(self.clearance.par_iter_mut())
             .zip(self.probe_at.par_iter_mut())
+            .zip(self.near_sharp.par_iter_mut())
+            .zip(self.last_face.par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .map(|(i, ((contact, clear), at))| {
+            .map(|(i, ((((contact, clear), at), sharp), last))| {
                 let moved = norm(sub(x[i], *at));
                 if *clear > 0.0 && *clear - moved > thickness + band {
                     *contact = None;
+                    *sharp = false;
                     return 0;
                 }
                 let b = if ignore[i] {
@@ -590,16 +657,21 @@ impl<'a> Solver<'a> {
                 // unknown (never searched): unbounded
                 let bound = (clear.abs() + moved) * 1.0001 + 1e-4;
                 *at = x[i];
-                let found = b
-                    .closest(x[i], bound.min(probe))
-                    .or_else(|| (bound > probe).then(|| b.closest(x[i], bound)).flatten());
+                let found = b.closest_near(x[i], bound.min(probe), *last).or_else(|| {
+                    (bound > probe)
+                        .then(|| b.closest_near(x[i], bound, *last))
+                        .flatten()
+                });
                 let Some(c) = found else {
                     // no body at all within reach (an empty collider)
                     *clear = f32::INFINITY;
                     *contact = None;
+                    *sharp = false;
                     return 1;
                 };
                 *clear = c.distance;
+                *sharp = b.near_sharp(c.face);
+                *last = c.face;
                 let d = c.distance - thickness;
                 *contact = (c.distance < 0.0 || d < band)
                     .then(|| (sub(x[i], scale(c.normal, d)), c.normal));
@@ -608,8 +680,10 @@ impl<'a> Solver<'a> {
             .sum::<usize>();
         // a garment edge across a sharp body feature (toes, fingers, the rim of a sole) can
         // cut through it with both ends outside: its ends then keep off the plane of the body
-        // point nearest the edge's middle, which lifts the whole edge off the feature
-        let contacts = &self.contacts;
+        // point nearest the edge's middle, which lifts the whole edge off the feature. Only an
+        // edge with an end in contact near such a feature can (see bvh::SHARP_RADIUS)
+        let (contacts, sharp) = (&self.contacts, &self.near_sharp);
+        let sharp_only = p.lift_near_sharp_only;
         let fixes: Vec<(u32, u32, V3, V3)> = self
             .springs
             .par_iter()
@@ -617,6 +691,9 @@ impl<'a> Solver<'a> {
             .filter_map(|&(i, j, _)| {
                 let (iu, ju) = (i as usize, j as usize);
                 if contacts[iu].is_none() && contacts[ju].is_none() {
+                    return None;
+                }
+                if sharp_only && !sharp[iu] && !sharp[ju] {
                     return None;
                 }
                 let b = if ignore[iu] || ignore[ju] {
@@ -658,7 +735,7 @@ impl<'a> Solver<'a> {
     /// One frame: contacts, then `substeps` substeps. Returns how much moved.
     pub fn step_frame(&mut self) -> FrameStats {
         let (searched, contact_search_s) = self.collide();
-        let self_search_s = self.collide_self();
+        let (self_search_s, self_searched) = self.collide_self();
         let start = self.x.clone();
         let dt = 1.0 / (self.params.fps * self.params.substeps as f32);
         let gravity = if self.frame < self.params.zero_gravity_frames {
@@ -666,7 +743,7 @@ impl<'a> Solver<'a> {
         } else {
             self.params.gravity
         };
-        let attach = self.frame < self.params.attachment_frames && !self.attachments.is_empty();
+        let attach = self.attachments_hold();
         for (i, (x, v)) in self.x.iter().zip(&self.v).enumerate() {
             self.xw[i] = [x[0], x[1], x[2], self.w[i]];
             self.v4[i] = [v[0], v[1], v[2], 0.0];
@@ -688,6 +765,7 @@ impl<'a> Solver<'a> {
             edge_edge: self.self_contacts.edge_edge,
             dragged: self.self_contacts.dragged,
             untangling: self.self_contacts.untangling,
+            self_searched,
             ..frame_stats(
                 self.frame,
                 &self.x,
@@ -889,37 +967,70 @@ impl<'a> Solver<'a> {
         }
     }
 
+    /// Whether the attachments hold in the coming frame: the garment has some, they were not
+    /// released early, and their frame limit has not passed.
+    pub fn attachments_hold(&self) -> bool {
+        !self.attachments.is_empty()
+            && self.released_at.is_none()
+            && self.frame < self.params.attachment_frames
+    }
+
+    /// Releases the attachments from the coming frame on.
+    pub fn release_attachments(&mut self) {
+        if self.attachments_hold() {
+            self.released_at = Some(self.frame);
+        }
+    }
+
     /// Runs frames until static (after the attachments are released and gravity is on) or the
     /// frame limit, or until `stop` says so.
     pub fn run(&mut self, stop: impl FnMut(&FrameStats) -> bool) -> (Outcome, Vec<FrameStats>) {
-        let (params, attached, start) = (
-            self.params.clone(),
-            !self.attachments.is_empty(),
-            self.frame,
-        );
-        drive(&params, attached, start, stop, || {
+        let (params, attached) = (self.params.clone(), !self.attachments.is_empty());
+        drive(&params, attached, self.frame, stop, |release| {
+            if release {
+                self.release_attachments();
+            }
             let st = self.step_frame();
-            (st, self.x.iter().all(|p| p.iter().all(|c| c.is_finite())))
+            let finite = self.x.iter().all(|p| p.iter().all(|c| c.is_finite()));
+            (st, finite, self.attachments_hold(), self.released_at)
         })
     }
 
-    /// Each self-contact owner's contact correction at the current positions.
-    fn self_contact_moves(&self) -> Vec<V3> {
+    /// Each self-contact owner's contact correction at the current positions: every contact's
+    /// geometry once, its corrections added to the particles it moves, then averaged per
+    /// particle (the GPU gathers the same per particle from the records).
+    fn self_contact_moves(&mut self) -> Vec<V3> {
         let sc = &self.self_contacts;
         let (xw, w, h) = (&self.xw, &self.w, self.params.self_thickness);
+        if !self.params.scatter_self_contacts {
+            return sc
+                .owners
+                .par_iter()
+                .with_min_len(256)
+                .map(|&i| {
+                    let r = &sc.records
+                        [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
+                    crate::selfcontact::particle_correction(
+                        r,
+                        |k| xyz(xw[k as usize]),
+                        |k| w[k as usize],
+                        h,
+                    )
+                })
+                .collect();
+        }
+        self.contact_acc.resize(xw.len(), ([0.0; 3], 0.0));
+        crate::selfcontact::scatter_corrections(
+            &sc.contacts,
+            |k| xyz(xw[k as usize]),
+            |k| w[k as usize],
+            h,
+            &mut self.contact_acc,
+        );
+        let acc = &self.contact_acc;
         sc.owners
-            .par_iter()
-            .with_min_len(256)
-            .map(|&i| {
-                let r = &sc.records
-                    [sc.offsets[i as usize] as usize..sc.offsets[i as usize + 1] as usize];
-                crate::selfcontact::particle_correction(
-                    r,
-                    |k| xyz(xw[k as usize]),
-                    |k| w[k as usize],
-                    h,
-                )
-            })
+            .iter()
+            .map(|&i| crate::selfcontact::averaged(acc[i as usize]))
             .collect()
     }
 
@@ -1016,34 +1127,47 @@ fn add_to(p: &mut P4, d: V3) {
     }
 }
 
-/// The frame loop of both backends: `step` runs one frame and says whether every position is
-/// still finite; the drape ends static, at the frame limit, on a non-finite position or when
-/// `stop` says so.
+/// The frame loop of both backends. `step(release)` releases the attachments first when asked,
+/// runs one frame and says whether every position is still finite, whether the attachments
+/// still hold, and the frame they were released at early (None: not early). The drape ends
+/// static, at the frame limit, on a non-finite position or when `stop` says so.
+///
+/// Static counts from 5 frames after gravity comes on or, for a garment with attachments, from
+/// 5 frames after their release: at `attachment_frames` (GarmentCodeData), or with
+/// `release_when_static` as soon as the garment is static under them.
 pub(crate) fn drive(
     params: &SimParams,
     has_attachments: bool,
     start_frame: u32,
     mut stop: impl FnMut(&FrameStats) -> bool,
-    mut step: impl FnMut() -> (FrameStats, bool),
+    mut step: impl FnMut(bool) -> (FrameStats, bool, bool, Option<u32>),
 ) -> (Outcome, Vec<FrameStats>) {
-    let min_frames = if has_attachments {
-        params.attachment_frames + 5
-    } else {
-        params.zero_gravity_frames + 5
-    };
+    let free_after = params.zero_gravity_frames + 5;
     let mut history = Vec::new();
     let mut frame = start_frame;
+    let mut release = false;
     while frame < params.max_frames {
         let t = std::time::Instant::now();
-        let (mut st, finite) = step();
+        let (mut st, finite, holding, released_at) = step(std::mem::take(&mut release));
         st.frame_s = t.elapsed().as_secs_f32();
         frame = st.frame;
         history.push(st);
         if !finite {
             break;
         }
-        if frame >= min_frames && st.moving_fraction < params.static_fraction {
-            return (Outcome::Static, history);
+        let still = st.moving_fraction < params.static_fraction;
+        if holding {
+            // static under the attachments: release them for the next frame
+            release = params.release_when_static && frame >= free_after && still;
+        } else {
+            let from = if has_attachments {
+                released_at.unwrap_or(params.attachment_frames) + 5
+            } else {
+                free_after
+            };
+            if frame >= from.max(free_after) && still {
+                return (Outcome::Static, history);
+            }
         }
         if stop(&st) {
             break;
@@ -1150,6 +1274,48 @@ mod tests {
         );
     }
 
+    /// With `release_when_static`, a cloth held by an attachment is released as soon as it is
+    /// static under it, well before `attachment_frames`, and the drape ends static at least 5
+    /// frames later; with GarmentCodeData's schedule the same drape holds on to frame 400 and
+    /// cannot end before 405.
+    #[test]
+    fn attachments_are_released_once_the_garment_is_static_under_them() {
+        let (body, mut scene) = ball_and_cloth();
+        // the middle row is held above y = 5 cm: always satisfied on top of the ball, so the
+        // hold changes nothing but the schedule
+        let row: Vec<u32> = (0..40).map(|k| 20 * 40 + k).collect();
+        scene.attachments.push(Attachment {
+            label: "lower_interface".into(),
+            vertices: row,
+            point: [0.0, 5.0, 0.0],
+            normal: [0.0, 1.0, 0.0],
+            ke: 1000.0,
+            kd: 10.0,
+        });
+        let run = |early: bool| {
+            let params = SimParams {
+                release_when_static: early,
+                self_collision: false,
+                ..SimParams::default()
+            };
+            let mut solver = Solver::new(&scene, &body, None, params);
+            let (outcome, history) = solver.run(|_| false);
+            (outcome, history.len() as u32, solver.released_at)
+        };
+        let (outcome, frames, released) = run(true);
+        let at = released.expect("released early");
+        assert_eq!(outcome, Outcome::Static);
+        assert!((15..300).contains(&at), "released at {at}");
+        assert!(
+            frames >= at + 5 && frames < 400,
+            "static after {frames} frames"
+        );
+        let (outcome, frames, released) = run(false);
+        assert_eq!(outcome, Outcome::Static);
+        assert_eq!(released, None);
+        assert!(frames >= 405, "{frames}");
+    }
+
     /// The contact search skips particles that cannot be in reach; the contacts it finds are
     /// exactly those of a search of every particle, frame after frame, while the cloth falls
     /// onto the ball and settles.
@@ -1181,9 +1347,12 @@ mod tests {
                     (None, None) => {}
                     (Some((b, n)), Some((b2, n2))) => {
                         found += 1;
+                        // the search starts from the particle's last face: the same
+                        // answer up to ties between faces at the same distance (to float
+                        // rounding), whose closest points differ by rounding
                         assert!(
-                            norm(sub(b, b2)) < 1e-4 && norm(sub(n, n2)) < 1e-4,
-                            "particle {i}"
+                            norm(sub(b, b2)) < 5e-4 && norm(sub(n, n2)) < 5e-3,
+                            "particle {i}: want {b:?} {n:?}, got {b2:?} {n2:?}"
                         );
                     }
                     (w, g) => panic!(

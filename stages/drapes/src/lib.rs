@@ -13,7 +13,9 @@ use garmentgen_core::table::{
     dataframe_to_parquet, read_parquet, rows_to_dataframe, str_column, ColumnSpec, ColumnType as T,
     Row, Value,
 };
-use garmentgen_drape::{drape, prepare, BoxMeshCloth, Drape, DrapeBody, DrapeControl, DrapeError};
+use garmentgen_drape::{
+    coarse_cloth, drape, prepare, BoxMeshCloth, Drape, DrapeBody, DrapeControl, DrapeError,
+};
 pub use garmentgen_drape::{DrapeSettings as DrapesParams, DrapeSetup};
 use garmentgen_sim::Outcome;
 use serde_json::json;
@@ -120,7 +122,27 @@ impl DrapesStage {
             .as_u64()
             .context("the sample has no seed")?;
         let material = self.params.material_of(seed).to_string();
-        let setup = prepare(&self.params, cloth, &body, &material)
+        let coarse = if self.params.coarse_first() {
+            let spec_path = ctx.input_file(input, "specification.json");
+            let text = std::fs::read_to_string(&spec_path)
+                .with_context(|| spec_path.display().to_string())?;
+            let spec = garmentgen_pattern::Specification::from_json(&text)
+                .with_context(|| spec_path.display().to_string())?;
+            let params = mesh_params(ctx, input)?;
+            Some(
+                coarse_cloth(
+                    &spec,
+                    &params,
+                    cloth.positions.len(),
+                    self.params.coarse_resolution_factor,
+                    &body,
+                )
+                .with_context(|| format!("the coarse drape of {}", spec_path.display()))?,
+            )
+        } else {
+            None
+        };
+        let setup = prepare(&self.params, cloth, &body, &material, coarse)
             .with_context(|| format!("{}", obj_path.display()))?;
         Ok(LoadedDrape { obj_text, setup })
     }
@@ -131,7 +153,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-11"
+        "drapes-12"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
@@ -163,6 +185,8 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
                 ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
                 ColumnSpec::new("max_velocity_cm_s", T::F64, "cm/s", "the speed limit the kept drape ran under"),
+                ColumnSpec::new("coarse_frames", T::I64, "", "frames of the coarse drape the garment started from, among `frames` (null without one: coarse_resolution_factor = 1)"),
+                ColumnSpec::new("attachments_released_frame", T::I64, "", "the frame the attachments were released at because the garment was static under them; null when they held to attachment_frames, or there are none"),
                 ColumnSpec::new("attempts", T::I64, "", "1, or 2 when the first drape failed GarmentCodeData's checks and was draped again under retry_max_velocity_cm_s"),
                 ColumnSpec::new("first_attempt", T::Str, "", "the first drape of a retried garment: status, frames, body and self intersections, speed limit, time; null with one attempt"),
             ],
@@ -374,6 +398,15 @@ impl Stage for DrapesStage {
             Value::F64(a.max_velocity as f64),
         );
         row.insert(
+            "coarse_frames".into(),
+            a.coarse_frames
+                .map_or(Value::Null, |f| Value::I64(f as i64)),
+        );
+        row.insert(
+            "attachments_released_frame".into(),
+            a.released_at.map_or(Value::Null, |f| Value::I64(f as i64)),
+        );
+        row.insert(
             "attempts".into(),
             Value::I64(1 + first_attempt.is_some() as i64),
         );
@@ -395,6 +428,50 @@ impl Stage for DrapesStage {
             row,
         })
     }
+}
+
+/// The settings a box mesh was made with, from its row in meshes.parquet (the runner's record,
+/// or the table itself for a drape run by hand).
+fn mesh_params(
+    ctx: &SampleContext,
+    input: &SampleRef,
+) -> anyhow::Result<garmentgen_boxmesh::BoxMeshParams> {
+    let value = |row: &Row, k: &str| match row.get(k) {
+        Some(Value::F64(v)) => Ok(*v),
+        other => bail!(
+            "meshes/{}: column {k} is {other:?}, not a number (made by an older meshes stage?)",
+            input.sample
+        ),
+    };
+    let from_table;
+    let row = match ctx.input_row(input) {
+        Ok(r) => r,
+        Err(_) => {
+            let path = ctx.root.join("meshes").join("meshes.parquet");
+            let df = read_parquet(&path)?;
+            let ids = str_column(&df, "sample_id")?;
+            let i = ids
+                .iter()
+                .position(|id| id.as_deref() == Some(input.sample.as_str()))
+                .with_context(|| format!("{}: no row {}", path.display(), input.sample))?;
+            let mut row = Row::new();
+            for k in ["resolution_cm", "target_min_angle_deg", "layer_gap_cm"] {
+                let c = df
+                    .column(k)
+                    .with_context(|| format!("{}: column {k}", path.display()))?
+                    .f64()?;
+                row.insert(k.into(), c.get(i).map_or(Value::Null, Value::F64));
+            }
+            from_table = row;
+            &from_table
+        }
+    };
+    Ok(garmentgen_boxmesh::BoxMeshParams {
+        resolution_cm: value(row, "resolution_cm")?,
+        min_angle_deg: value(row, "target_min_angle_deg")?,
+        refine: true,
+        layer_gap_cm: value(row, "layer_gap_cm")?,
+    })
 }
 
 /// The threads the solver's data parallelism runs on (the runner gives each sample its share).

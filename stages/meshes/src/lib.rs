@@ -240,7 +240,7 @@ impl Stage for MeshesStage {
         "meshes"
     }
     fn code_version(&self) -> &'static str {
-        "meshes-3"
+        "meshes-4"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["bodies", "patterns"]
@@ -277,6 +277,9 @@ impl Stage for MeshesStage {
                 ColumnSpec::new("right_collar_vertices", T::I64, "", "vertices labelled right_collar"),
                 ColumnSpec::new("strapless_top_vertices", T::I64, "", "vertices labelled strapless_top"),
                 ColumnSpec::new("mesh_path", T::Str, "", "box_mesh.obj, relative to the dataset root"),
+                ColumnSpec::new("resolution_cm", T::F64, "cm", "the edge length the mesh was made at (stages.meshes.resolution_cm)"),
+                ColumnSpec::new("target_min_angle_deg", T::F64, "deg", "the smallest angle the refinement aimed for (stages.meshes.min_angle_deg)"),
+                ColumnSpec::new("layer_gap_cm", T::F64, "cm", "the gap between layered panels (stages.meshes.layer_gap_cm)"),
             ],
         }
     }
@@ -529,6 +532,12 @@ impl Stage for MeshesStage {
             "mesh_path".into(),
             Value::Str(format!("meshes/{}/box_mesh.obj", sample.id)),
         );
+        row.insert("resolution_cm".into(), Value::F64(params.resolution_cm));
+        row.insert(
+            "target_min_angle_deg".into(),
+            Value::F64(params.min_angle_deg),
+        );
+        row.insert("layer_gap_cm".into(), Value::F64(params.layer_gap_cm));
         let svg = garmentgen_pattern::draw::svg(&spec)?;
         let png = garmentgen_pattern::draw::png(&spec, self.params.png_px_per_cm)?;
         Ok(SampleOutput {

@@ -1,0 +1,97 @@
+//! A drape is a function of its inputs and the thread count: a garment of the real-garment set
+//! draped with the pipeline's retry policy twice gives the same attempts bit for bit, and its
+//! second attempt (under the retry's speed limit) is bit for bit the drape of the same garment
+//! started alone under that limit. Each on one thread and on two.
+
+use garmentgen::bench_garments::{prepare_garment, DrapeOptions};
+use garmentgen_drape::{attempt, drape, Attempt, DrapeSettings, Unlimited};
+use std::path::Path;
+
+fn model() -> garmentgen_body::BodyModel {
+    garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL).unwrap()
+}
+
+/// The pipeline's settings with a frame limit too short to settle in, so that the first attempt
+/// fails GarmentCodeData's checks and the retry runs: a coarse drape of at most 40 frames (the
+/// attachments' limit), then the garment's own for the rest.
+fn options() -> DrapeOptions {
+    DrapeOptions {
+        threads: 1,
+        time_limit_s: 600.0,
+        drapes: DrapeSettings {
+            backend: "cpu".into(),
+            max_frames: 90,
+            attachment_frames: 40,
+            ..DrapeSettings::default()
+        },
+        meshes: garmentgen_boxmesh::BoxMeshParams::default(),
+        qc: garmentgen_quality::Thresholds::default(),
+    }
+}
+
+fn bits(a: &Attempt) -> Vec<u32> {
+    a.x.iter().flatten().map(|c| c.to_bits()).collect()
+}
+
+fn on_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+fn second_phase_ran(a: &Attempt) -> bool {
+    a.coarse_frames
+        .is_some_and(|c| c <= 40 && a.frames >= c + 40)
+}
+
+#[test]
+fn a_retried_drape_is_the_same_every_time_and_alone() {
+    let set = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench/garments");
+    let opts = options();
+    let settings = &opts.drapes;
+    assert!(settings.coarse_first() && settings.retry_max_velocity_cm_s > 0.0);
+    for threads in [1, 2] {
+        let (retried, again, alone) = on_threads(threads, || {
+            let mut g = prepare_garment(&model(), &set, "design_00252_random", &opts).unwrap();
+            let retried = drape(settings, &mut g.setup, &Unlimited).unwrap();
+            let again = drape(settings, &mut g.setup, &Unlimited).unwrap();
+            // the second attempt's conditions from the start, in a setup of its own
+            let mut fresh = prepare_garment(&model(), &set, "design_00252_random", &opts).unwrap();
+            fresh.setup.sim.max_velocity = settings.retry_max_velocity_cm_s;
+            let alone = attempt(settings, &fresh.setup, &Unlimited).unwrap();
+            (retried, again, alone)
+        });
+        assert!(
+            second_phase_ran(&retried.kept),
+            "the garment's own drape ran"
+        );
+        assert_eq!(
+            retried.attempts(),
+            2,
+            "90 frames are too few: the drape is retried"
+        );
+        let second = retried.other.as_ref().expect("the attempt not kept");
+        // neither settles in 90 frames: the first is kept, the second is the other
+        assert_eq!(retried.kept.max_velocity, 25.0);
+        assert_eq!(second.max_velocity, 15.0);
+        assert_eq!(bits(&retried.kept), bits(&again.kept), "{threads} threads");
+        assert_eq!(
+            bits(second),
+            bits(again.other.as_ref().unwrap()),
+            "{threads} threads"
+        );
+        assert_eq!(
+            bits(second),
+            bits(&alone),
+            "{threads} threads: retry against alone"
+        );
+        assert_eq!(
+            (second.frames, second.self_crossings, second.body_crossings),
+            (alone.frames, alone.self_crossings, alone.body_crossings)
+        );
+        assert_ne!(bits(&retried.kept), bits(second), "the speed limit matters");
+        assert!(retried.kept.x.iter().flatten().all(|c| c.is_finite()));
+    }
+}
