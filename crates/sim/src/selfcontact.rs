@@ -1093,6 +1093,72 @@ pub fn sorted(mut c: SelfContacts, mut records: Vec<SelfRecord>, n: usize) -> Se
     c
 }
 
+/// The point–triangle constraint of point `q` kept off triangle (`a`, `b`, `c`) on the side
+/// `f[0]` (`f[1]` = 1: GarmentCodeData's contact) when violated: its direction, its value
+/// (negative: closer than the thickness) and the closest point's barycentric weights. None when
+/// the point is at least the thickness off the triangle's plane on its side (the distance to the
+/// triangle is at least that to its plane, and on that side every case measures at least it),
+/// beyond a frame's reach (the sides may have changed around the triangle's edge), or satisfied.
+/// Over the face the direction is the normal on the contact's side; beside it, the line from the
+/// closest edge point or corner, unless that line points to the other side (the point has
+/// passed the triangle's plane).
+#[inline]
+fn point_triangle_violation(
+    q: V3,
+    a: V3,
+    b: V3,
+    c: V3,
+    f: V3,
+    thickness: f32,
+) -> Option<(V3, f32, [f32; 3])> {
+    let n = cross(sub(b, a), sub(c, a));
+    let l2 = dot(n, n);
+    if l2 < 1e-12 || dot(n, sub(q, a)) * f[0] >= thickness * l2.sqrt() {
+        return None;
+    }
+    let (pc, bary, feature) = closest_on_triangle_bary(q, a, b, c);
+    let d = sub(q, pc);
+    let dl = norm(d);
+    let legacy = f[1] > 0.5;
+    if dl > REACH * thickness && !legacy {
+        return None;
+    }
+    let side = scale(n, f[0] / l2.sqrt());
+    let dir = if feature == Feature::Face || dl < 1e-6 || (dot(d, side) < 0.0 && !legacy) {
+        side
+    } else {
+        scale(d, 1.0 / dl)
+    };
+    let cval = dot(dir, d) - thickness;
+    (cval < 0.0).then_some((dir, cval, bary))
+}
+
+/// The edge–edge constraint of edges (`p`, `q`) and (`r`, `s`), found apart along `f`, when
+/// violated: the direction from the first edge's closest point to the second's, its value
+/// (negative: closer than the thickness) and the closest points' parameters along the edges.
+#[inline]
+fn edge_edge_violation(
+    p: V3,
+    q: V3,
+    r: V3,
+    s: V3,
+    f: V3,
+    thickness: f32,
+) -> Option<(V3, f32, f32, f32)> {
+    let (s_ab, t_cd) = closest_segments(p, q, r, s);
+    let l = sub(lerp(r, s, t_cd), lerp(p, q, s_ab));
+    let dist = norm(l);
+    if dist > REACH * thickness {
+        return None;
+    }
+    let mut dir = if dist > 1e-7 { scale(l, 1.0 / dist) } else { f };
+    if dot(dir, f) < 0.0 {
+        dir = scale(dir, -1.0);
+    }
+    let cval = dot(dir, l) - thickness;
+    (cval < 0.0).then_some((dir, cval, s_ab, t_cd))
+}
+
 /// The correction one record asks of its particle, from the predicted positions `x` and inverse
 /// masses `w`, or `None` when it is not active. Point–triangle: the particle moves out to the
 /// thickness on its side, by its share w_p / (w_p + w_a) (GarmentCodeData's; where the closest
@@ -1115,39 +1181,8 @@ pub fn correction(
             } else {
                 (x(r.a), p, x(r.b), x(r.c))
             };
-            let n = cross(sub(b, a), sub(c, a));
-            let l2 = dot(n, n);
-            if l2 < 1e-12 {
-                return None;
-            }
-            // at least the thickness away from the triangle's plane, on the contact's side: no
-            // correction (the distance to the triangle is at least that to its plane, and on that
-            // side every case below measures at least it), without the closest point
-            if dot(n, sub(q, a)) * r.f[0] >= thickness * l2.sqrt() {
-                return None;
-            }
-            let (pc, bary, feature) = closest_on_triangle_bary(q, a, b, c);
-            // over the face: along its normal, on the side the contact started on; beside it
-            let d = sub(q, pc);
-            let dl = norm(d);
             let legacy = r.f[1] > 0.5;
-            // a pair that has come apart by more than a frame's reach is no contact (its sides
-            // may have changed around the triangle's edge)
-            if dl > REACH * thickness && !legacy {
-                return None;
-            }
-            // (closest to an edge or a corner): along the line from there, unless that line
-            // points to the other side (then the point has passed the triangle's plane)
-            let side = scale(n, r.f[0] / l2.sqrt());
-            let n = if feature == Feature::Face || dl < 1e-6 || (dot(d, side) < 0.0 && !legacy) {
-                side
-            } else {
-                scale(d, 1.0 / dl)
-            };
-            let cval = dot(n, d) - thickness;
-            if cval >= 0.0 {
-                return None;
-            }
+            let (n, cval, bary) = point_triangle_violation(q, a, b, c, r.f, thickness)?;
             // XPBD: C = n . (q - sum b_i t_i) - h, grad_q = n, grad_t_i = -b_i n
             let (wq, wt) = if r.kind == KIND_POINT_TRIANGLE {
                 (w(r.own), [w(r.a), w(r.b), w(r.c)])
@@ -1172,24 +1207,7 @@ pub fn correction(
         }
         KIND_EDGE_EDGE => {
             let (q, c, d) = (x(r.a), x(r.b), x(r.c));
-            let (s, t) = closest_segments(p, q, c, d);
-            let l = sub(lerp(c, d, t), lerp(p, q, s));
-            let dist = norm(l);
-            if dist > REACH * thickness {
-                return None;
-            }
-            let mut dir = if dist > 1e-7 {
-                scale(l, 1.0 / dist)
-            } else {
-                r.f
-            };
-            if dot(dir, r.f) < 0.0 {
-                dir = scale(dir, -1.0);
-            }
-            let cval = dot(dir, l) - thickness;
-            if cval >= 0.0 {
-                return None;
-            }
+            let (dir, cval, s, t) = edge_edge_violation(p, q, c, d, r.f, thickness)?;
             let den = w(r.own) * (1.0 - s) * (1.0 - s)
                 + w(r.a) * s * s
                 + w(r.b) * (1.0 - t) * (1.0 - t)
@@ -1249,24 +1267,10 @@ pub fn scatter_corrections(
         let [v0, v1, v2, v3] = c.v;
         if c.kind == KIND_EDGE_EDGE {
             let (p, q, r, s) = (x(v0), x(v1), x(v2), x(v3));
-            let (s_ab, t_cd) = closest_segments(p, q, r, s);
-            let l = sub(lerp(r, s, t_cd), lerp(p, q, s_ab));
-            let dist = norm(l);
-            if dist > REACH * thickness {
+            let Some((dir, cval, s_ab, t_cd)) = edge_edge_violation(p, q, r, s, c.f, thickness)
+            else {
                 continue;
-            }
-            let mut dir = if dist > 1e-7 {
-                scale(l, 1.0 / dist)
-            } else {
-                c.f
             };
-            if dot(dir, c.f) < 0.0 {
-                dir = scale(dir, -1.0);
-            }
-            let cval = dot(dir, l) - thickness;
-            if cval >= 0.0 {
-                continue;
-            }
             let ws = [w(v0), w(v1), w(v2), w(v3)];
             let shares = [1.0 - s_ab, s_ab, 1.0 - t_cd, t_cd];
             let den: f32 = (0..4).map(|k| ws[k] * shares[k] * shares[k]).sum();
@@ -1281,28 +1285,10 @@ pub fn scatter_corrections(
             continue;
         }
         let (q, a, b, cc) = (x(v0), x(v1), x(v2), x(v3));
-        let n = cross(sub(b, a), sub(cc, a));
-        let l2 = dot(n, n);
-        if l2 < 1e-12 || dot(n, sub(q, a)) * c.f[0] >= thickness * l2.sqrt() {
-            continue;
-        }
-        let (pc, bary, feature) = closest_on_triangle_bary(q, a, b, cc);
-        let d = sub(q, pc);
-        let dl = norm(d);
         let legacy = c.f[1] > 0.5;
-        if dl > REACH * thickness && !legacy {
+        let Some((nn, cval, bary)) = point_triangle_violation(q, a, b, cc, c.f, thickness) else {
             continue;
-        }
-        let side = scale(n, c.f[0] / l2.sqrt());
-        let nn = if feature == Feature::Face || dl < 1e-6 || (dot(d, side) < 0.0 && !legacy) {
-            side
-        } else {
-            scale(d, 1.0 / dl)
         };
-        let cval = dot(nn, d) - thickness;
-        if cval >= 0.0 {
-            continue;
-        }
         let (wq, wt) = (w(v0), [w(v1), w(v2), w(v3)]);
         if legacy {
             add_to(v0, scale(nn, -cval * wq / (wq + wt[0])), 1.0);
