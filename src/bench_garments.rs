@@ -237,7 +237,8 @@ fn frames_csv(frames: &[(u32, garmentgen_sim::FrameStats)]) -> String {
 }
 
 /// Solver settings changed for an experiment: GARMENTGEN_SIM_OVERRIDES="name=value,..." with
-/// SimParams' field names (substeps, iterations, self_slack, search_around_hot, ...).
+/// SimParams' field names (substeps, iterations, self_slack, search_around_hot, ...), and
+/// spring_ke_scale and bend_ke_scale (the material's stiffness times the value).
 fn apply_overrides(p: &mut garmentgen_sim::SimParams) -> anyhow::Result<()> {
     let Ok(text) = std::env::var("GARMENTGEN_SIM_OVERRIDES") else {
         return Ok(());
@@ -255,6 +256,9 @@ fn apply_overrides(p: &mut garmentgen_sim::SimParams) -> anyhow::Result<()> {
             "self_margin" => p.self_margin = f()?,
             "self_thickness" => p.self_thickness = f()?,
             "max_velocity" => p.max_velocity = f()?,
+            // stiffer materials: the stretch and bending stiffness times this
+            "spring_ke_scale" => p.spring_ke *= f()?,
+            "bend_ke_scale" => p.bend_ke *= f()?,
             "search_around_hot" => p.search_around_hot = v.parse()?,
             "lift_near_sharp_only" => p.lift_near_sharp_only = v.parse()?,
             "scatter_self_contacts" => p.scatter_self_contacts = v.parse()?,
