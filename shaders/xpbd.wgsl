@@ -462,7 +462,10 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
     var c = vec3<f32>(0.0);
     if (P.self_first == 1u) { c = self_move(i); }
     var xn = x + correction(i) + own_drag(i, x) + c;
-    var vel = (xn - xp) / P.dt;
+    // the predicted velocity plus the substep's corrections over dt (in f32 the motion since
+    // XPREV loses a substep's gravity at small time steps; see kernels::apply)
+    let vp = ld(VP(), i);
+    var vel = vp + (xn - (xp + vp * P.dt)) / P.dt;
     let s = length(vel);
     if (P.max_velocity > 0.0 && s > P.max_velocity) {
         vel = vel * (P.max_velocity / s);
@@ -512,8 +515,8 @@ fn self_apply_last(@builtin(global_invocation_id) gid: vec3<u32>) {
     var vel = inelastic(ld(V(), i) + c / P.dt, c);
     let xc = onto_contact_plane(i, xn);
     if (any(xc != xn)) {
+        vel = vel + (xc - xn) / P.dt;
         xn = xc;
-        vel = (xn - ld(XPREV(), i)) / P.dt;
     }
     st(X(), i, xn);
     st(V(), i, vel);

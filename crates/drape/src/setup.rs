@@ -231,6 +231,7 @@ pub fn prepare(
                     rest_lengths: c.rest_lengths,
                     attachments,
                     ignore_arms,
+                    pinned: Vec::new(),
                 },
                 vertex_parts,
                 embedding,
@@ -268,6 +269,7 @@ pub fn prepare(
         rest_lengths: cloth.rest_lengths,
         attachments,
         ignore_arms,
+        pinned: Vec::new(),
     };
     Ok(DrapeSetup {
         scene,

@@ -226,12 +226,16 @@ fn integrate_lanes<L: Lanes>(
 
 lanes_kernel!(
     /// Adds the corrections of every accumulator in `accs` (each as long as `xw`) to the
-    /// positions of `xw`; with `finish`, then also sets the velocities `v` from the motion since
-    /// `x_prev` and limits their speed (moving particles back accordingly).
+    /// positions of `xw`; with `finish` (`x_prev`, `v_pred`, `v`), then also sets the
+    /// velocities `v` and limits their speed (moving particles back accordingly). The velocity
+    /// is the predicted one plus the substep's corrections over dt, not the motion since
+    /// `x_prev` over dt: in f32, a position 100 cm from the origin cannot move by less than
+    /// about 4e-6 cm, so at small time steps the motion since `x_prev` loses the gravity of a
+    /// substep (about 7e-6 cm at 20 substeps per frame, 1.7e-6 cm at 40: nothing falls).
     fn apply => apply_lanes(
         xw: &mut [P4],
         accs: &[&[P4]],
-        finish: Option<(&[P4], &mut [P4])>,
+        finish: Option<(&[P4], &[P4], &mut [P4])>,
         dt: f32,
         max_velocity: f32,
     )
@@ -241,15 +245,18 @@ lanes_kernel!(
 fn apply_lanes<L: Lanes>(
     xw: &mut [P4],
     accs: &[&[P4]],
-    finish: Option<(&[P4], &mut [P4])>,
+    finish: Option<(&[P4], &[P4], &mut [P4])>,
     dt: f32,
     max_velocity: f32,
 ) {
     assert!(accs.iter().all(|a| a.len() == xw.len()));
     let one = L::splat(1.0);
-    let (x_prev, mut v) = match finish {
-        Some((p, v)) => (Some(p), Some(v)),
-        None => (None, None),
+    let (x_prev, v_pred, mut v) = match finish {
+        Some((p, vp, v)) => {
+            assert!(p.len() == xw.len() && vp.len() == xw.len() && v.len() == xw.len());
+            (Some(p), Some(vp), Some(v))
+        }
+        None => (None, None, None),
     };
     for (b, xw) in xw.chunks_exact_mut(LANES).enumerate() {
         let r = b * LANES..(b + 1) * LANES;
@@ -258,10 +265,15 @@ fn apply_lanes<L: Lanes>(
             let [dx, dy, dz, _] = L::load4(&a[r.clone()]);
             (x, y, z) = (x + dx, y + dy, z + dz);
         }
-        if let (Some(x_prev), Some(v)) = (x_prev, v.as_deref_mut()) {
+        if let (Some(x_prev), Some(v_pred), Some(v)) = (x_prev, v_pred, v.as_deref_mut()) {
             let [px, py, pz, _] = L::load4(&x_prev[r.clone()]);
             let prev = V8([px, py, pz]);
-            let mut vel = V8([x, y, z]).sub(prev).scale(L::splat(1.0 / dt));
+            let [ux, uy, uz, _] = L::load4(&v_pred[r.clone()]);
+            let predicted_v = V8([ux, uy, uz]);
+            // the position the integration predicted, as it computed it
+            let predicted_x = prev.add(predicted_v.scale(L::splat(dt)));
+            let corrections = V8([x, y, z]).sub(predicted_x);
+            let mut vel = predicted_v.add(corrections.scale(L::splat(1.0 / dt)));
             if max_velocity > 0.0 {
                 let s = vel.norm();
                 let fast = s.gt(max_velocity);
@@ -533,7 +545,13 @@ mod tests {
                 k: Integration,
             ) {
                 integrate_lanes::<crate::lanes::Avx2>(x, v, vp, prev, k);
-                apply_lanes::<crate::lanes::Avx2>(x, &[acc], Some((prev, v)), k.dt, k.max_velocity);
+                apply_lanes::<crate::lanes::Avx2>(
+                    x,
+                    &[acc],
+                    Some((prev, vp, v)),
+                    k.dt,
+                    k.max_velocity,
+                );
             }
             fn both_plain(
                 x: &mut [P4],
@@ -544,7 +562,7 @@ mod tests {
                 k: Integration,
             ) {
                 integrate_lanes::<Portable>(x, v, vp, prev, k);
-                apply_lanes::<Portable>(x, &[acc], Some((prev, v)), k.dt, k.max_velocity);
+                apply_lanes::<Portable>(x, &[acc], Some((prev, vp, v)), k.dt, k.max_velocity);
             }
             if avx2 {
                 // SAFETY: the CPU has AVX2

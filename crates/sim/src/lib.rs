@@ -9,6 +9,7 @@ pub mod bvh;
 pub mod gpu;
 mod kernels;
 mod lanes;
+pub mod scenes;
 pub mod selfcontact;
 pub mod solver;
 pub mod vec;

@@ -157,6 +157,9 @@ pub struct ClothScene {
     pub attachments: Vec<Attachment>,
     /// Particles that collide with the body without its arms (skirts, trousers).
     pub ignore_arms: Vec<bool>,
+    /// Particles held where they start (infinite mass: no gravity, no corrections, no body
+    /// contacts); the test scenes' pinned edges. Garments have none.
+    pub pinned: Vec<u32>,
 }
 
 impl ClothScene {
@@ -186,6 +189,7 @@ impl ClothScene {
             rest_lengths,
             attachments: Vec::new(),
             ignore_arms: vec![false; n],
+            pinned: Vec::new(),
         }
     }
 }
@@ -321,6 +325,34 @@ pub struct Solver<'a> {
     neighbour_list: Vec<u32>,
 }
 
+/// Each particle's mass (g): the base mass plus the density times a third of the rest area of
+/// every face around it (the area from the rest lengths).
+pub fn particle_masses(scene: &ClothScene, params: &SimParams) -> Vec<f32> {
+    let rest: std::collections::HashMap<(u32, u32), f32> = scene
+        .rest_lengths
+        .iter()
+        .map(|&(i, j, l)| ((i, j), l))
+        .collect();
+    let len = |i: u32, j: u32| {
+        rest.get(&(i.min(j), i.max(j))).copied().unwrap_or_else(|| {
+            norm(sub(
+                scene.positions[i as usize],
+                scene.positions[j as usize],
+            ))
+        })
+    };
+    let mut mass = vec![params.base_mass; scene.positions.len()];
+    for f in &scene.faces {
+        let (a, b, c) = (len(f[0], f[1]), len(f[1], f[2]), len(f[2], f[0]));
+        let s = 0.5 * (a + b + c);
+        let area = (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt();
+        for &v in f {
+            mass[v as usize] += params.density * area / 3.0;
+        }
+    }
+    mass
+}
+
 impl<'a> Solver<'a> {
     pub fn new(
         scene: &ClothScene,
@@ -329,30 +361,11 @@ impl<'a> Solver<'a> {
         params: SimParams,
     ) -> Self {
         let n = scene.positions.len();
-        // masses: base + density * a third of the rest area of every incident face
-        let rest: std::collections::HashMap<(u32, u32), f32> = scene
-            .rest_lengths
-            .iter()
-            .map(|&(i, j, l)| ((i, j), l))
-            .collect();
-        let len = |i: u32, j: u32| {
-            rest.get(&(i.min(j), i.max(j))).copied().unwrap_or_else(|| {
-                norm(sub(
-                    scene.positions[i as usize],
-                    scene.positions[j as usize],
-                ))
-            })
-        };
-        let mut mass = vec![params.base_mass; n];
-        for f in &scene.faces {
-            let (a, b, c) = (len(f[0], f[1]), len(f[1], f[2]), len(f[2], f[0]));
-            let s = 0.5 * (a + b + c);
-            let area = (s * (s - a) * (s - b) * (s - c)).max(0.0).sqrt();
-            for &v in f {
-                mass[v as usize] += params.density * area / 3.0;
-            }
+        let mass = particle_masses(scene, &params);
+        let mut w: Vec<f32> = mass.iter().map(|m| 1.0 / m).collect();
+        for &i in &scene.pinned {
+            w[i as usize] = 0.0;
         }
-        let w: Vec<f32> = mass.iter().map(|m| 1.0 / m).collect();
         let springs: Vec<(u32, u32, f32)> = scene.rest_lengths.clone();
         // bending elements: one per interior edge, (o0, o1, v0, v1)
         let mut edge_faces: std::collections::HashMap<(u32, u32), Vec<u32>> =
@@ -722,6 +735,12 @@ impl<'a> Solver<'a> {
             self.contacts[j as usize] = Some((plane, n));
             self.lifted.extend([i, j]);
         }
+        // pinned particles stay where they are
+        for (c, &w) in self.contacts.iter_mut().zip(&self.w) {
+            if w == 0.0 {
+                *c = None;
+            }
+        }
         self.contact_list.clear();
         self.contact_list.extend(
             self.contacts
@@ -916,11 +935,12 @@ impl<'a> Solver<'a> {
         if last {
             moves
                 .zip(self.x_prev.par_chunks(CHUNK))
+                .zip(self.v_pred.par_chunks(CHUNK))
                 .zip(self.v4.par_chunks_mut(CHUNK))
-                .for_each(|(((c, xw), x_prev), v)| {
+                .for_each(|((((c, xw), x_prev), v_pred), v)| {
                     let part: Vec<&[P4]> =
                         accs.iter().map(|a| &a[c * CHUNK..][..xw.len()]).collect();
-                    crate::kernels::apply(xw, &part, Some((x_prev, v)), dt, max_v);
+                    crate::kernels::apply(xw, &part, Some((x_prev, v_pred, v)), dt, max_v);
                 });
         } else {
             moves.for_each(|(c, xw)| {
@@ -960,8 +980,9 @@ impl<'a> Solver<'a> {
             if c < 0.0 {
                 add_to(&mut self.xw[i], scale(n, -c));
                 if last {
-                    let v = scale(sub(xyz(self.xw[i]), xyz(self.x_prev[i])), 1.0 / dt);
-                    self.v4[i] = [v[0], v[1], v[2], 0.0];
+                    // the push's velocity (added, as in `kernels::apply`, not the motion
+                    // since the substep's start over dt)
+                    add_to(&mut self.v4[i], scale(n, -c / dt));
                 }
             }
         }
@@ -973,6 +994,14 @@ impl<'a> Solver<'a> {
         !self.attachments.is_empty()
             && self.released_at.is_none()
             && self.frame < self.params.attachment_frames
+    }
+
+    /// Sets every particle's velocity to zero, so that the next frame starts from rest.
+    /// Stopping the motion whenever the kinetic energy has just peaked (kinetic damping, as in
+    /// dynamic relaxation) takes a drape to the static state of its settings without changing
+    /// that state: how `bench accuracy` finds each setting's equilibrium.
+    pub fn halt(&mut self) {
+        self.v.iter_mut().for_each(|v| *v = [0.0; 3]);
     }
 
     /// Releases the attachments from the coming frame on.

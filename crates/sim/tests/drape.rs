@@ -65,6 +65,7 @@ fn scene(name: &str) -> ClothScene {
             .collect(),
         attachments,
         ignore_arms: vec![false; m.positions.len()],
+        pinned: vec![],
     }
 }
 

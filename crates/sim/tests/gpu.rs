@@ -60,6 +60,7 @@ fn backends_agree(iterations: u32) {
             .collect(),
         attachments: vec![],
         ignore_arms: vec![false; mesh.positions.len()],
+        pinned: vec![],
     };
     let params = SimParams {
         bend_ke: 100.0,

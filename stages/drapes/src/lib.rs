@@ -153,7 +153,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-12"
+        "drapes-13"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
