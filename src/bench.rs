@@ -176,6 +176,9 @@ pub struct Settings {
     pub substeps: u32,
     pub iterations: u32,
     pub self_collision: bool,
+    /// The per-frame levers (SimParams' switches of the same names).
+    pub lift_near_sharp_only: bool,
+    pub scatter_self_contacts: bool,
 }
 
 impl Default for Settings {
@@ -186,6 +189,8 @@ impl Default for Settings {
             substeps: 10,
             iterations: 1,
             self_collision: true,
+            lift_near_sharp_only: true,
+            scatter_self_contacts: true,
         }
     }
 }
@@ -203,6 +208,8 @@ pub fn bench_scene_with(
         substeps,
         iterations,
         self_collision,
+        lift_near_sharp_only,
+        scatter_self_contacts,
     } = run;
     use anyhow::Context;
     use garmentgen_sim::{Attachment, BodyBvh, ClothScene, SimParams, Solver};
@@ -268,6 +275,8 @@ pub fn bench_scene_with(
         substeps,
         iterations,
         self_collision,
+        lift_near_sharp_only,
+        scatter_self_contacts,
         ..SimParams::default()
     };
     let pool = rayon::ThreadPoolBuilder::new()
@@ -326,94 +335,6 @@ pub fn bench_scene_with(
             stretch_rms,
         })
     })
-}
-
-/// Error against run time: the scene draped at several substep and iteration settings, each
-/// timed and compared with a converged reference (`ref_substeps` x `ref_iterations`). Returns the
-/// markdown table and a log-log plot (PNG) of the mean distance to the reference against wall time.
-pub fn bench_accuracy(
-    scene: &std::path::Path,
-    size: &str,
-    frames: u32,
-) -> anyhow::Result<(String, Vec<u8>)> {
-    let (ref_substeps, ref_iterations) = (40, 4);
-    let reference = bench_scene_with(
-        scene,
-        size,
-        frames,
-        Settings {
-            substeps: ref_substeps,
-            iterations: ref_iterations,
-            ..Settings::default()
-        },
-    )?;
-    let mut table = format!(
-        "reference: {ref_substeps} substeps x {ref_iterations} iterations, {frames} frames of the {size} scene\n\n\
-         | substeps | iterations | wall s | stretch residual rms | max strain | mean distance to reference, cm | max, cm |\n|---:|---:|---:|---:|---:|---:|---:|\n"
-    );
-    let mut points = Vec::new();
-    let mut residuals = Vec::new();
-    let colours = [
-        [220u8, 60, 40],
-        [40, 120, 220],
-        [40, 170, 80],
-        [150, 60, 200],
-    ];
-    for (ci, substeps) in [5u32, 10, 20].into_iter().enumerate() {
-        for (ii, iterations) in [1u32, 2, 4].into_iter().enumerate() {
-            let t = Instant::now();
-            let r = bench_scene_with(
-                scene,
-                size,
-                frames,
-                Settings {
-                    substeps,
-                    iterations,
-                    ..Settings::default()
-                },
-            )?;
-            let wall = t.elapsed().as_secs_f64();
-            let d: Vec<f64> = r
-                .final_positions
-                .iter()
-                .zip(&reference.final_positions)
-                .map(|(a, b)| {
-                    (0..3)
-                        .map(|k| ((a[k] - b[k]) as f64).powi(2))
-                        .sum::<f64>()
-                        .sqrt()
-                })
-                .collect();
-            let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
-            let max = d.iter().cloned().fold(0.0, f64::max);
-            table.push_str(&format!(
-                "| {substeps} | {iterations} | {wall:.2} | {:.3} % | {:.2} % | {mean:.3} | {max:.3} |\n",
-                r.stretch_rms * 100.0,
-                r.stretch_max * 100.0
-            ));
-            points.push(garmentgen_render::PlotPoint {
-                x: wall,
-                y: mean.max(1e-4),
-                colour: colours[ci],
-                radius: 3.0 + 2.0 * ii as f64,
-            });
-            residuals.push(garmentgen_render::PlotPoint {
-                x: wall,
-                y: (r.stretch_rms as f64).max(1e-7),
-                colour: colours[ci],
-                radius: 3.0 + 2.0 * ii as f64,
-            });
-        }
-    }
-    table.push_str(
-        "\nplot, two panels, log-log, grid at 1-2-5 of each decade: x = wall time (s); left y = mean distance to the reference (cm), right y = stretch residual rms; colour = substeps (red 5, blue 10, green 20), size = iterations (1, 2, 4)\n",
-    );
-    let (w, h) = (520, 400);
-    let left = garmentgen_render::log_scatter(&points, w, h);
-    let right = garmentgen_render::log_scatter(&residuals, w, h);
-    let (tw, th, img) = garmentgen_render::side_by_side(&[(w, h, left), (w, h, right)]);
-    let png = garmentgen_render::png_bytes(tw, th, &img).map_err(anyhow::Error::msg)?;
-    Ok((table, png))
 }
 
 /// Designs per second on one thread (see `garmentgen bench patterns`).

@@ -4,6 +4,7 @@
 //! [`registry`] builds the stages it names, [`runner`] brings their artifacts up to date.
 
 pub mod bench;
+pub mod bench_accuracy;
 pub mod bench_garments;
 pub mod config;
 pub mod docs;

@@ -145,15 +145,19 @@ enum BenchTarget {
         #[arg(long, value_delimiter = ',', default_value = "cpu1,cpu,gpu")]
         runs: Vec<String>,
     },
-    /// Error against run time on the benchmark scene: several substep and iteration settings
-    /// against a converged reference drape; a table and a plot (accuracy.png under --out).
+    /// Error against run time where the answer is unique: three scenes with one equilibrium
+    /// (hanging sheet, hammock, cloth on a sphere) and the benchmark skirt over a short
+    /// horizon, each at several substep and iteration settings against a converged reference;
+    /// the per-frame levers; stiff materials at large time steps. Writes accuracy.md and
+    /// accuracy.png under --out.
     Accuracy {
         #[arg(long, default_value = "../shared/scenes/scene.json")]
         scene: PathBuf,
         #[arg(long, default_value = "5k")]
         size: String,
-        #[arg(long, default_value_t = 120)]
-        frames: u32,
+        /// Frames of the skirt's short horizon (the first 10 without gravity).
+        #[arg(long, alias = "frames", default_value_t = 50)]
+        skirt_frames: u32,
         #[arg(long, default_value = "bench-results")]
         out: PathBuf,
     },
@@ -350,14 +354,24 @@ fn real_main() -> anyhow::Result<()> {
                 BenchTarget::Accuracy {
                     scene,
                     size,
-                    frames,
+                    skirt_frames,
                     out,
                 },
         } => {
-            std::fs::create_dir_all(out)?;
-            let (table, png) = garmentgen::bench::bench_accuracy(scene, size, *frames)?;
-            garmentgen_core::artifact::write_atomic(&out.join("accuracy.png"), &png)?;
-            print!("{table}");
+            std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+            let report = garmentgen::bench_accuracy::bench_accuracy(
+                &garmentgen::bench_accuracy::AccuracyOptions {
+                    scene: scene.clone(),
+                    size: size.clone(),
+                    skirt_frames: *skirt_frames,
+                },
+            )?;
+            garmentgen_core::artifact::write_atomic(&out.join("accuracy.png"), &report.png)?;
+            garmentgen_core::artifact::write_atomic(
+                &out.join("accuracy.md"),
+                report.markdown.as_bytes(),
+            )?;
+            print!("{}", report.markdown);
             println!("plot: {}", out.join("accuracy.png").display());
             return Ok(());
         }
