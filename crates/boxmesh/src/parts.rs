@@ -14,7 +14,7 @@ pub struct LabelledBody {
 
 impl LabelledBody {
     /// A body mesh in metres with its segmentation in GarmentCode's layout (`{part: [vertex,
-    /// ...]}`, parts named as in BODY_PARTS; others such as face_internal are ignored, their
+    /// ...]}`, parts named as in BODY_PARTS; other names are ignored, their
     /// vertices count as the first part).
     pub fn from_segmentation<'a>(
         positions_m: &[[f64; 3]],
@@ -36,6 +36,25 @@ impl LabelledBody {
             }
         }
         Self { positions, parts }
+    }
+
+    /// The same from GarmentCode's segmentation file's text. The error says what is wrong: not
+    /// a map of part names to vertex lists, or a vertex beyond the mesh (`positions_m.len()`).
+    pub fn from_segmentation_json(positions_m: &[[f64; 3]], json: &str) -> Result<Self, String> {
+        let map: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(json)
+            .map_err(|e| format!("expected {{part: [vertex, ...]}}: {e}"))?;
+        for (part, ids) in &map {
+            if let Some(&i) = ids.iter().find(|&&i| i >= positions_m.len()) {
+                return Err(format!(
+                    "part {part:?} lists vertex {i}, beyond the body mesh's {} vertices",
+                    positions_m.len()
+                ));
+            }
+        }
+        Ok(Self::from_segmentation(
+            positions_m,
+            map.iter().map(|(k, v)| (k.as_str(), v.as_slice())),
+        ))
     }
 }
 
@@ -160,4 +179,43 @@ pub fn face_body_parts(mesh: &BoxMesh, vertex_parts: &[u8]) -> Vec<u8> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segmentation_json_labels_parts_and_rejects_bad_input() {
+        let positions = [[0.0, 1.0, 0.0], [0.3, 1.4, 0.0], [-0.3, 1.4, 0.0]];
+        let body = LabelledBody::from_segmentation_json(
+            &positions,
+            r#"{"body": [0], "left_arm": [1], "right_arm": [2], "hat": [0]}"#,
+        )
+        .unwrap();
+        let part = |name: &str| BODY_PARTS.iter().position(|p| *p == name).unwrap() as u8;
+        assert_eq!(
+            body.parts,
+            vec![part("body"), part("left_arm"), part("right_arm")]
+        );
+        assert_eq!(
+            body.positions[1],
+            [30.0, 140.0, 0.0],
+            "metres become centimetres"
+        );
+        let beyond = LabelledBody::from_segmentation_json(&positions, r#"{"left_arm": [1, 3]}"#)
+            .err()
+            .unwrap();
+        assert!(
+            beyond.contains("left_arm") && beyond.contains("vertex 3"),
+            "{beyond}"
+        );
+        let not_a_map = LabelledBody::from_segmentation_json(&positions, r#"[1, 2]"#)
+            .err()
+            .unwrap();
+        assert!(
+            not_a_map.contains("expected {part: [vertex, ...]}"),
+            "{not_a_map}"
+        );
+    }
 }

@@ -40,18 +40,14 @@ pub fn cloth_of(mesh: &BoxMesh, body: &LabelledBody) -> BoxMeshCloth {
 
 /// The body with its segmentation as the box mesher labels against it.
 pub fn labelled_body(body: &DrapeBody) -> Result<LabelledBody, DrapeError> {
-    let map: std::collections::BTreeMap<String, Vec<usize>> = match body.segmentation {
-        Some(text) => serde_json::from_str(text).map_err(|e| {
-            DrapeError::Input(format!(
-                "body segmentation: expected {{part: [vertex, ...]}}: {e}"
-            ))
-        })?,
-        None => Default::default(),
-    };
-    Ok(LabelledBody::from_segmentation(
-        &body.mesh.positions,
-        map.iter().map(|(k, v)| (k.as_str(), v.as_slice())),
-    ))
+    match body.segmentation {
+        Some(text) => LabelledBody::from_segmentation_json(&body.mesh.positions, text)
+            .map_err(|e| DrapeError::Input(format!("body segmentation: {e}"))),
+        None => Ok(LabelledBody::from_segmentation(
+            &body.mesh.positions,
+            std::iter::empty(),
+        )),
+    }
 }
 
 /// The coarse cloth of `spec` and where the garment's box mesh (made with `fine`, with

@@ -286,12 +286,21 @@ pub fn prepare(
 
 type Segmentation = std::collections::BTreeMap<String, Vec<usize>>;
 
-fn parse_segmentation(text: &str) -> Result<Segmentation, DrapeError> {
-    serde_json::from_str(text).map_err(|e| {
+/// The segmentation's parts, each vertex checked against the body mesh's `vertices`.
+fn parse_segmentation(text: &str, vertices: usize) -> Result<Segmentation, DrapeError> {
+    let map: Segmentation = serde_json::from_str(text).map_err(|e| {
         DrapeError::Input(format!(
             "body segmentation: expected {{part: [vertex, ...]}}: {e}"
         ))
-    })
+    })?;
+    for (part, ids) in &map {
+        if let Some(&i) = ids.iter().find(|&&i| i >= vertices) {
+            return Err(DrapeError::Input(format!(
+                "body segmentation: part {part:?} lists vertex {i}, beyond the body mesh's {vertices} vertices"
+            )));
+        }
+    }
+    Ok(map)
 }
 
 /// The body as a collider, by GarmentCodeData's collision filters from the segmentation
@@ -306,7 +315,7 @@ pub fn colliders(
 ) -> Result<(BodyBvh, Option<BodyBvh>), DrapeError> {
     let (mut arm, mut internal) = (vec![false; positions.len()], vec![false; positions.len()]);
     if let Some(text) = segmentation {
-        for (k, ids) in parse_segmentation(text)? {
+        for (k, ids) in parse_segmentation(text, positions.len())? {
             let flags = if k.ends_with("_arm") {
                 &mut arm
             } else if k == "face_internal" {
@@ -314,10 +323,7 @@ pub fn colliders(
             } else {
                 continue;
             };
-            let n = flags.len();
-            ids.into_iter()
-                .filter(|&i| i < n)
-                .for_each(|i| flags[i] = true);
+            ids.into_iter().for_each(|i| flags[i] = true);
         }
     }
     let majority =
@@ -349,14 +355,12 @@ pub fn part_meshes(
     let Some(text) = segmentation else {
         return Ok(meshes);
     };
-    let map = parse_segmentation(text)?;
+    let map = parse_segmentation(text, positions.len())?;
     let mesh_of = |names: &[&str]| -> Option<BodyBvh> {
         let mut member = vec![false; positions.len()];
         for name in names {
             for &i in map.get(*name).into_iter().flatten() {
-                if i < member.len() {
-                    member[i] = true;
-                }
+                member[i] = true;
             }
         }
         let keep: Vec<bool> = faces

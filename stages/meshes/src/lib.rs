@@ -17,7 +17,7 @@ use garmentgen_core::table::{
 use garmentgen_pattern::Specification;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// `[stages.meshes]` in pipeline.toml.
@@ -172,18 +172,17 @@ impl MeshesStage {
 
 fn load_body(obj: &Path, seg: Option<&Path>) -> anyhow::Result<LabelledBody> {
     let mesh = read_obj_file(obj)?;
-    let map: BTreeMap<String, Vec<usize>> = match seg {
+    match seg {
         Some(seg) => {
             let text = std::fs::read_to_string(seg).with_context(|| seg.display().to_string())?;
-            serde_json::from_str(&text)
-                .with_context(|| format!("{}: expected {{part: [vertex, ...]}}", seg.display()))?
+            LabelledBody::from_segmentation_json(&mesh.positions, &text)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", seg.display()))
         }
-        None => BTreeMap::new(),
-    };
-    Ok(LabelledBody::from_segmentation(
-        &mesh.positions,
-        map.iter().map(|(k, v)| (k.as_str(), v.as_slice())),
-    ))
+        None => Ok(LabelledBody::from_segmentation(
+            &mesh.positions,
+            std::iter::empty(),
+        )),
+    }
 }
 
 /// Attachment labels counted in the table.
