@@ -1,10 +1,11 @@
 //! Error against run time (`garmentgen bench accuracy`): the solver's settings measured where
-//! the answer is unique. Three scenes with one equilibrium (crates/sim's `scenes`: a hanging
-//! sheet, a hammock, a cloth on a sphere), each draped at several substep and iteration counts
-//! against a reference converged in both; the benchmark skirt over a short horizon (before the
-//! paths of its folds part); the per-frame speed levers that change the numerics; and stiff
-//! materials at large time steps, for NaN and blow-up. Every run is on one thread, as the
-//! pipeline's drapes.
+//! the answer is unique. Two scenes with one equilibrium (crates/sim's `scenes`: a hanging
+//! sheet and a hammock), each draped at several substep and iteration counts and compared with
+//! its static equilibrium solved directly in f64, both where the drape ends and at the
+//! setting's own rest state; the benchmark skirt over a short horizon (before the paths of its
+//! folds part) against a fine run; the per-frame speed levers that change the numerics; and
+//! stiff materials at large time steps, for NaN and blow-up (with a cloth dropped on a sphere).
+//! Every run is on one thread, as the pipeline's drapes.
 
 use crate::bench::{bench_scene_with, Settings};
 use garmentgen_sim::scenes::{

@@ -145,11 +145,11 @@ enum BenchTarget {
         #[arg(long, value_delimiter = ',', default_value = "cpu1,cpu,gpu")]
         runs: Vec<String>,
     },
-    /// Error against run time where the answer is unique: three scenes with one equilibrium
-    /// (hanging sheet, hammock, cloth on a sphere) and the benchmark skirt over a short
-    /// horizon, each at several substep and iteration settings against a converged reference;
-    /// the per-frame levers; stiff materials at large time steps. Writes accuracy.md and
-    /// accuracy.png under --out.
+    /// Error against run time where the answer is unique: a hanging sheet and a hammock against
+    /// their static equilibrium solved in f64, and the benchmark skirt over a short horizon
+    /// against 80 x 4, each at several substep and iteration settings; the per-frame levers;
+    /// stiff materials at large time steps (also on a cloth dropped on a sphere). Writes
+    /// accuracy.md and accuracy.png under --out.
     Accuracy {
         #[arg(long, default_value = "../shared/scenes/scene.json")]
         scene: PathBuf,
