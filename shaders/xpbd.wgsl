@@ -50,6 +50,11 @@ struct Params {
     // 1: self contacts found before `apply` / `gather` and applied with the other corrections,
     // under the speed limit (garments that start tangled); 0: found and applied after them
     self_first: u32,
+    // every velocity's factor for the linear damping (1: none)
+    linear_factor: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 };
 
 @group(0) @binding(0) var<uniform> P: Params;
@@ -94,6 +99,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (W(i) > 0.0) { vel.y = vel.y + P.gravity * P.dt; }
     let s = length(vel);
     if (P.damping > 0.0 && s > P.damping_velocity) { vel = vel * exp(-P.damping * s * P.dt); }
+    if (P.linear_factor != 1.0) { vel = vel * P.linear_factor; }
     if (P.max_velocity > 0.0 && s > P.max_velocity) { vel = vel * (P.max_velocity / s); }
     st(VP(), i, vel);
     st(X(), i, x + vel * P.dt);

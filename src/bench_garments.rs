@@ -256,6 +256,7 @@ fn apply_overrides(p: &mut garmentgen_sim::SimParams) -> anyhow::Result<()> {
             "self_margin" => p.self_margin = f()?,
             "self_thickness" => p.self_thickness = f()?,
             "max_velocity" => p.max_velocity = f()?,
+            "linear_damping" => p.linear_damping = f()?,
             // stiffer materials: the stretch and bending stiffness times this
             "spring_ke_scale" => p.spring_ke *= f()?,
             "bend_ke_scale" => p.bend_ke *= f()?,

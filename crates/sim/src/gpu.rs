@@ -50,6 +50,10 @@ struct Params {
     /// 1: self contacts with the other corrections, before the speed limit (GarmentCodeData's
     /// way, for garments that start tangled); 0: after them
     self_first: u32,
+    /// Every velocity's factor for the linear damping (1: none).
+    linear_factor: f32,
+    /// A uniform's size is a multiple of 16 bytes.
+    pad: [u32; 3],
 }
 
 /// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
@@ -360,6 +364,8 @@ impl<'a> GpuSolver<'a> {
             self_thickness: p.self_thickness,
             self_offset,
             self_first: h.tangled_start() as u32,
+            linear_factor: (-p.linear_damping.max(0.0) * dt).exp(),
+            pad: [0; 3],
         };
         self.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));

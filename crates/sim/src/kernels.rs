@@ -171,6 +171,8 @@ pub(crate) struct Integration {
     pub gravity: f32,
     pub damping: f32,
     pub damping_velocity: f32,
+    /// Every velocity's factor for the linear damping (1: none).
+    pub linear_factor: f32,
     pub max_velocity: f32,
 }
 
@@ -212,6 +214,9 @@ fn integrate_lanes<L: Lanes>(
         if k.damping > 0.0 {
             let f = (s * (-k.damping * k.dt)).exp();
             vel = vel.scale(L::select(s.gt(k.damping_velocity), f, one));
+        }
+        if k.linear_factor != 1.0 {
+            vel = vel.scale(L::splat(k.linear_factor));
         }
         if k.max_velocity > 0.0 {
             let fast = s.gt(k.max_velocity);
@@ -526,6 +531,7 @@ mod tests {
             gravity: -9.81,
             damping: 0.25,
             damping_velocity: 0.0,
+            linear_factor: 0.999,
             max_velocity: 0.2,
         };
         let step = |avx2: bool| {

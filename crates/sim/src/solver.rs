@@ -33,6 +33,10 @@ pub struct SimParams {
     pub zero_gravity_frames: u32,
     pub damping: f32,
     pub damping_velocity: f32,
+    /// Linear damping (1/s): every velocity also shrinks by exp(-rate * dt) per substep, so that
+    /// slow swings die out (the quadratic damping above fades with the speed). It does not move
+    /// the static state. 0: none, as GarmentCodeData. An experiment switch, off by default.
+    pub linear_damping: f32,
     /// Speed limit (cm/s): the main stabiliser while seams close.
     pub max_velocity: f32,
     pub body_thickness: f32,
@@ -101,6 +105,7 @@ impl Default for SimParams {
             zero_gravity_frames: 10,
             damping: 0.25,
             damping_velocity: 0.0,
+            linear_damping: 0.0,
             max_velocity: 25.0,
             body_thickness: 0.25,
             particle_radius: 0.1,
@@ -803,6 +808,7 @@ impl<'a> Solver<'a> {
             gravity,
             damping: p.damping,
             damping_velocity: p.damping_velocity,
+            linear_factor: (-p.linear_damping.max(0.0) * dt).exp(),
             max_velocity: p.max_velocity,
         };
         self.xw

@@ -236,3 +236,55 @@ fn stiff_material_at_one_substep_per_frame_stays_finite() {
         );
     }
 }
+
+#[test]
+fn linear_damping_ends_the_swing_and_keeps_the_static_state() {
+    let scene = hammock(16.0, 1.0);
+    let run = |linear_damping: f32| {
+        let p = SimParams {
+            linear_damping,
+            ..params(10, 1)
+        };
+        let mut s = Solver::new(&scene.cloth, &scene.body, None, p);
+        let mut before = s.x.clone();
+        for _ in 0..scene.frames {
+            before.copy_from_slice(&s.x);
+            s.step_frame();
+        }
+        assert!(s.all_finite());
+        let speed =
+            s.x.iter()
+                .zip(&before)
+                .map(|(a, b)| {
+                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+                        * 60.0
+                })
+                .fold(0.0f32, f32::max);
+        (s.x, speed)
+    };
+    let (swinging, speed) = run(0.0);
+    let (damped, damped_speed) = run(1.0);
+    let exact = static_equilibrium(&scene.cloth, &SimParams::default(), &swinging);
+    let distance = |x: &[[f32; 3]]| -> f64 {
+        x.iter()
+            .zip(&exact.positions)
+            .map(|(a, b)| {
+                (0..3)
+                    .map(|k| (a[k] as f64 - b[k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        damped_speed < 0.25 * speed,
+        "after {} frames: {damped_speed} cm/s with linear damping, {speed} cm/s without",
+        scene.frames
+    );
+    assert!(
+        distance(&damped) < distance(&swinging),
+        "damped drape {} cm from the equilibrium at most, undamped {} cm",
+        distance(&damped),
+        distance(&swinging)
+    );
+}
