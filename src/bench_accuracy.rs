@@ -95,12 +95,12 @@ fn drape_scene(scene: &EquilibriumScene, params: SimParams, relax: bool) -> anyh
     one_thread(|| {
         let fps = params.fps as f64;
         let mut solver = Solver::new(&scene.cloth, &scene.body, None, params);
-        let mut before = solver.x.clone();
         let t = Instant::now();
-        for _ in 0..scene.frames {
-            before.copy_from_slice(&solver.x);
+        for _ in 1..scene.frames {
             solver.step_frame();
         }
+        let before = solver.x.clone();
+        solver.step_frame();
         let wall_s = t.elapsed().as_secs_f64();
         let (stretch_rms, stretch_max) = solver.stretch_residual();
         let last_frame_speed = largest_move_cm(&solver.x, &before) * fps;

@@ -41,16 +41,7 @@ impl LabelledBody {
     /// The same from GarmentCode's segmentation file's text. The error says what is wrong: not
     /// a map of part names to vertex lists, or a vertex beyond the mesh (`positions_m.len()`).
     pub fn from_segmentation_json(positions_m: &[[f64; 3]], json: &str) -> Result<Self, String> {
-        let map: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(json)
-            .map_err(|e| format!("expected {{part: [vertex, ...]}}: {e}"))?;
-        for (part, ids) in &map {
-            if let Some(&i) = ids.iter().find(|&&i| i >= positions_m.len()) {
-                return Err(format!(
-                    "part {part:?} lists vertex {i}, beyond the body mesh's {} vertices",
-                    positions_m.len()
-                ));
-            }
-        }
+        let map = parse_segmentation(json, positions_m.len())?;
         Ok(Self::from_segmentation(
             positions_m,
             map.iter().map(|(k, v)| (k.as_str(), v.as_slice())),
@@ -179,6 +170,24 @@ pub fn face_body_parts(mesh: &BoxMesh, vertex_parts: &[u8]) -> Vec<u8> {
             }
         })
         .collect()
+}
+
+/// GarmentCode's segmentation file's text as `{part: [vertex, ...]}`, every vertex checked
+/// against the body mesh's `vertices`; the error says what is wrong.
+pub fn parse_segmentation(
+    json: &str,
+    vertices: usize,
+) -> Result<std::collections::BTreeMap<String, Vec<usize>>, String> {
+    let map: std::collections::BTreeMap<String, Vec<usize>> =
+        serde_json::from_str(json).map_err(|e| format!("expected {{part: [vertex, ...]}}: {e}"))?;
+    for (part, ids) in &map {
+        if let Some(&i) = ids.iter().find(|&&i| i >= vertices) {
+            return Err(format!(
+                "part {part:?} lists vertex {i}, beyond the body mesh's {vertices} vertices"
+            ));
+        }
+    }
+    Ok(map)
 }
 
 #[cfg(test)]

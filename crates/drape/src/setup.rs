@@ -288,19 +288,8 @@ type Segmentation = std::collections::BTreeMap<String, Vec<usize>>;
 
 /// The segmentation's parts, each vertex checked against the body mesh's `vertices`.
 fn parse_segmentation(text: &str, vertices: usize) -> Result<Segmentation, DrapeError> {
-    let map: Segmentation = serde_json::from_str(text).map_err(|e| {
-        DrapeError::Input(format!(
-            "body segmentation: expected {{part: [vertex, ...]}}: {e}"
-        ))
-    })?;
-    for (part, ids) in &map {
-        if let Some(&i) = ids.iter().find(|&&i| i >= vertices) {
-            return Err(DrapeError::Input(format!(
-                "body segmentation: part {part:?} lists vertex {i}, beyond the body mesh's {vertices} vertices"
-            )));
-        }
-    }
-    Ok(map)
+    garmentgen_boxmesh::parts::parse_segmentation(text, vertices)
+        .map_err(|e| DrapeError::Input(format!("body segmentation: {e}")))
 }
 
 /// The body as a collider, by GarmentCodeData's collision filters from the segmentation

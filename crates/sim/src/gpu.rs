@@ -364,7 +364,7 @@ impl<'a> GpuSolver<'a> {
             self_thickness: p.self_thickness,
             self_offset,
             self_first: h.tangled_start() as u32,
-            linear_factor: (-p.linear_damping.max(0.0) * dt).exp(),
+            linear_factor: p.linear_damping_factor(dt),
             pad: [0; 3],
         };
         self.queue

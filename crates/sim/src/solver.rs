@@ -91,6 +91,14 @@ pub struct SimParams {
     pub tangled_start_edges: usize,
 }
 
+impl SimParams {
+    /// The factor every velocity is multiplied by per substep of `dt` for the linear damping
+    /// (1: none).
+    pub fn linear_damping_factor(&self, dt: f32) -> f32 {
+        (-self.linear_damping.max(0.0) * dt).exp()
+    }
+}
+
 impl Default for SimParams {
     fn default() -> Self {
         Self {
@@ -808,7 +816,7 @@ impl<'a> Solver<'a> {
             gravity,
             damping: p.damping,
             damping_velocity: p.damping_velocity,
-            linear_factor: (-p.linear_damping.max(0.0) * dt).exp(),
+            linear_factor: p.linear_damping_factor(dt),
             max_velocity: p.max_velocity,
         };
         self.xw
