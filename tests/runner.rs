@@ -775,3 +775,70 @@ fn docs_list_every_column() {
         );
     }
 }
+
+#[test]
+fn a_second_writer_stops_at_once_and_names_the_first() {
+    use garmentgen::runner::lock::DatasetLock;
+    use garmentgen::runner::shard::Shard;
+    let dir = tempfile::tempdir().unwrap();
+    let cfg_path = dir.path().join("pipeline.toml");
+    std::fs::write(&cfg_path, "[dataset]\nsize = 2\nseed = 3\nout = \"ds\"\n").unwrap();
+    let root = dir.path().join("ds");
+    let cli = |args: &[&str]| {
+        let mut all = vec!["--config", cfg_path.to_str().unwrap()];
+        all.extend_from_slice(args);
+        Command::new(bin()).args(&all).output().unwrap()
+    };
+    // the first writer: this test process, as a run would hold it
+    let held = DatasetLock::exclusive(&root, "run").unwrap();
+    for args in [
+        &["run", "bodies"][..],
+        &["clean"],
+        &["run", "bodies", "--shard", "1/2"],
+    ] {
+        let t0 = std::time::Instant::now();
+        let out = cli(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} ran beside another writer");
+        assert!(
+            err.contains("is in use by") && err.contains(&format!("pid {}", std::process::id())),
+            "{args:?}: {err}"
+        );
+        assert!(t0.elapsed() < Duration::from_secs(20), "{args:?} waited");
+        eprintln!("{args:?}: {}", err.trim());
+    }
+    assert!(!root.join("bodies").exists(), "nothing was computed");
+    // readers need no lock
+    for args in [&["status"][..], &["run", "--dry-run"], &["stats"]] {
+        let out = cli(args);
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    drop(held);
+    // shards of one split run side by side; the same shard, another split or a whole run not
+    let one = DatasetLock::shard(&root, Shard { index: 1, count: 2 }, "run --shard 1/2").unwrap();
+    let out = cli(&["run", "bodies", "--shard", "2/2"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for args in [
+        &["run", "bodies", "--shard", "1/2"][..],
+        &["run", "bodies", "--shard", "1/3"],
+        &["run", "bodies"],
+    ] {
+        let out = cli(args);
+        assert!(!out.status.success(), "{args:?} ran beside shard 1/2");
+    }
+    drop(one);
+    let out = cli(&["run", "bodies"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

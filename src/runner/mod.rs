@@ -6,6 +6,7 @@
 //! recorded content hash. Everything else runs, and nothing else does.
 
 pub mod ledger;
+pub mod lock;
 pub mod pool;
 mod progress;
 pub mod shard;
@@ -250,6 +251,34 @@ fn remove_stale_outputs(root: &Path, before: &[OutputRecord], now: &[OutputRecor
     }
 }
 
+/// What the stages planned so far in a run offer the next one.
+#[derive(Default)]
+struct Upstream {
+    /// Samples downstream may read: id → fingerprint.
+    available: HashMap<String, BTreeMap<String, String>>,
+    /// Samples that failed with their planned fingerprint.
+    failed: HashMap<String, FailedSamples>,
+    /// Every planned sample id, in plan order.
+    planned: HashMap<String, Vec<String>>,
+}
+
+impl Upstream {
+    fn record(
+        &mut self,
+        stage: &str,
+        planned: &[PlannedSample],
+        available: BTreeMap<String, String>,
+        failed: FailedSamples,
+    ) {
+        self.planned.insert(
+            stage.into(),
+            planned.iter().map(|s| s.plan.id.clone()).collect(),
+        );
+        self.available.insert(stage.into(), available);
+        self.failed.insert(stage.into(), failed);
+    }
+}
+
 struct PlannedSample {
     plan: SamplePlan,
     fingerprint: String,
@@ -352,10 +381,14 @@ impl Pipeline {
         &self,
         stage: &dyn Stage,
         ledger: &Ledger,
-        available: &HashMap<String, BTreeMap<String, String>>,
-        failed: &HashMap<String, FailedSamples>,
+        upstream: &Upstream,
         retry_failed: bool,
     ) -> anyhow::Result<Vec<PlannedSample>> {
+        let Upstream {
+            available,
+            failed,
+            planned,
+        } = upstream;
         let upstream = |name: &str| {
             available
                 .get(name)
@@ -372,11 +405,13 @@ impl Pipeline {
                 })
                 .unwrap_or_default()
         };
+        let upstream_planned = |name: &str| planned.get(name).cloned().unwrap_or_default();
         let ctx = PlanContext {
             dataset_size: self.dataset_size,
             seed: self.seed,
             upstream_samples: &upstream,
             upstream_failed: &upstream_failed,
+            upstream_planned: &upstream_planned,
         };
         let plans = stage
             .plan(&ctx)
@@ -476,8 +511,17 @@ impl Pipeline {
     /// `run`: brings the targets and their upstream stages up to date.
     pub fn run(&self, opts: &RunOptions) -> anyhow::Result<Vec<StageSummary>> {
         let order = self.order(&opts.targets)?;
-        let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
-        let mut failed: HashMap<String, FailedSamples> = HashMap::new();
+        // a dry run only reads; a run writes and holds the dataset (or its shard) until it ends
+        let _lock = match (opts.dry_run, opts.shard) {
+            (true, _) => None,
+            (false, None) => Some(lock::DatasetLock::exclusive(&self.root, "run")?),
+            (false, Some(s)) => Some(lock::DatasetLock::shard(
+                &self.root,
+                s,
+                &format!("run --shard {s}"),
+            )?),
+        };
+        let mut upstream = Upstream::default();
         // the rows and failures of finished stages, for the stages that read them
         let mut records = InputRecords::new();
         let mut summaries = Vec::new();
@@ -485,13 +529,8 @@ impl Pipeline {
             let t0 = Instant::now();
             let name = stage.name();
             let mut ledger = Ledger::load_as(&self.root, name, opts.shard)?;
-            let mut planned = self.plan_stage(
-                stage.as_ref(),
-                &ledger,
-                &available,
-                &failed,
-                opts.retry_failed,
-            )?;
+            let mut planned =
+                self.plan_stage(stage.as_ref(), &ledger, &upstream, opts.retry_failed)?;
             if let Some(shard) = opts.shard {
                 for s in planned.iter_mut() {
                     if s.decision.runs() && !shard.owns(&s.plan.id) {
@@ -525,8 +564,7 @@ impl Pipeline {
                         summary.skipped, summary.failed, summary.waiting
                     );
                 }
-                failed.insert(name.into(), stage_failed);
-                available.insert(name.into(), avail);
+                upstream.record(name, &planned, avail, stage_failed);
                 summary.wall = t0.elapsed();
                 summaries.push(summary);
                 continue;
@@ -550,8 +588,8 @@ impl Pipeline {
                 summary.skipped =
                     planned.iter().filter(|s| !s.decision.runs()).count() - summary.other_shards;
                 summary.done = planned.len() - summary.skipped - summary.other_shards;
-                available.insert(name.into(), avail);
-                failed.insert(name.into(), failures_of(&planned, &ledger));
+                let stage_failed = failures_of(&planned, &ledger);
+                upstream.record(name, &planned, avail, stage_failed);
                 summaries.push(summary);
                 continue;
             }
@@ -686,8 +724,7 @@ impl Pipeline {
                 name.into(),
                 Arc::new(stage_records(&avail, &stage_failed, &ledger)),
             );
-            failed.insert(name.into(), stage_failed);
-            available.insert(name.into(), avail);
+            upstream.record(name, &planned, avail, stage_failed);
             summary.wall = t0.elapsed();
             summaries.push(summary);
         }
@@ -747,13 +784,11 @@ impl Pipeline {
 
     /// `status`: per stage, what is up to date and what would run, without running anything.
     pub fn status(&self) -> anyhow::Result<Vec<StageStatus>> {
-        let mut available: HashMap<String, BTreeMap<String, String>> = HashMap::new();
-        let mut failed: HashMap<String, FailedSamples> = HashMap::new();
+        let mut upstream = Upstream::default();
         let mut out = Vec::new();
         for stage in self.order(&[])? {
             let ledger = Ledger::load(&self.root, stage.name())?;
-            let planned = self.plan_stage(stage.as_ref(), &ledger, &available, &failed, false)?;
-            failed.insert(stage.name().into(), failures_of(&planned, &ledger));
+            let planned = self.plan_stage(stage.as_ref(), &ledger, &upstream, false)?;
             let mut by_decision: BTreeMap<Decision, Vec<String>> = BTreeMap::new();
             let mut failures = Vec::new();
             for s in &planned {
@@ -769,14 +804,13 @@ impl Pipeline {
                     failures.push((s.plan.id.clone(), reason));
                 }
             }
-            available.insert(
-                stage.name().into(),
-                planned
-                    .iter()
-                    .filter(|s| s.decision == Decision::UpToDate)
-                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
-                    .collect(),
-            );
+            let avail = planned
+                .iter()
+                .filter(|s| s.decision == Decision::UpToDate)
+                .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+                .collect();
+            let stage_failed = failures_of(&planned, &ledger);
+            upstream.record(stage.name(), &planned, avail, stage_failed);
             out.push(StageStatus {
                 stage: stage.name().to_string(),
                 by_decision,
@@ -801,6 +835,10 @@ impl Pipeline {
         } else {
             targets.to_vec()
         };
+        if !self.root.exists() {
+            return Ok(Vec::new());
+        }
+        let _lock = lock::DatasetLock::exclusive(&self.root, "clean")?;
         let mut removed = Vec::new();
         for n in &names {
             let dir = self.stage_dir(n);

@@ -68,7 +68,7 @@ impl StageProgress {
                 }
                 let step = (self.total / 10).max(1);
                 if self.done == self.total
-                    || self.done % step == 0
+                    || self.done.is_multiple_of(step)
                     || self.last_line.elapsed() > Duration::from_secs(10)
                 {
                     let el = self.started.elapsed().as_secs_f64();

@@ -72,6 +72,11 @@ pub struct PlanContext<'a> {
     /// The samples of each upstream stage that failed with their current fingerprint, with the
     /// reason. A stage whose [`Stage::reads_failed_inputs`] is true may list them as inputs.
     pub upstream_failed: &'a dyn Fn(&str) -> Vec<(String, String)>,
+    /// Every sample each upstream stage planned, in its plan order, whatever became of it
+    /// (finished, failed, or waiting on its own inputs). A plan that must not move when some
+    /// upstream sample fails (which body a design is fitted to) is made from this list, with
+    /// `upstream_samples` to find what it can read.
+    pub upstream_planned: &'a dyn Fn(&str) -> Vec<String>,
 }
 
 /// What a running sample knows of one of its upstream samples: its row in the upstream stage

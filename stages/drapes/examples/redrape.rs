@@ -191,7 +191,7 @@ fn trace_crossings(
                 );
             }
         }
-        if fresh > 0 || s.frame % 20 == 0 {
+        if fresh > 0 || s.frame.is_multiple_of(20) {
             println!(
                 "  frame {:4}: crossing {:5} (+{fresh}, -{}); new ones: with a contact between them {linked}, edge with any contact {had_any}, next to a crossing {near_tangle}; largest move {moved:.2} cm; pt {} ee {}",
                 s.frame,

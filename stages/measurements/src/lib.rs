@@ -113,7 +113,9 @@ impl Stage for MeasurementsStage {
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
-        Ok((ctx.upstream_samples)("bodies")
+        // every planned body, so that a failed body's measurements wait on it, in its place,
+        // rather than vanish from the list the patterns stage assigns designs from
+        Ok((ctx.upstream_planned)("bodies")
             .into_iter()
             .map(|id| SamplePlan {
                 inputs: vec![SampleRef {

@@ -14,10 +14,11 @@ use garmentgen_design::{BodyParams, DesignSpace, Kind, Value as DValue};
 use garmentgen_garmentcode::sampling::{garment_type, sample_valid_checked, Fitted, Reject};
 use garmentgen_pattern::geometry::{outline, signed_area};
 use garmentgen_pattern::Specification;
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 /// GarmentCodeData's default design space (data/design_space/default.yaml).
@@ -253,22 +254,20 @@ impl Stage for PatternsStage {
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
-        let bodies = (ctx.upstream_samples)("measurements");
-        if !bodies.iter().any(|b| b == "mean") {
+        let available = (ctx.upstream_samples)("measurements");
+        if !available.iter().any(|b| b == "mean") {
             return Ok(Vec::new()); // waits for the neutral body
         }
-        let others: Vec<&String> = bodies.iter().filter(|b| *b != "mean").collect();
+        let slots: Vec<String> = (ctx.upstream_planned)("measurements")
+            .into_iter()
+            .filter(|b| b != "mean")
+            .collect();
+        let available: BTreeSet<String> = available.into_iter().collect();
         Ok((0..ctx.dataset_size)
             .map(|i| {
                 let id = format!("design_{i:05}");
                 let seed = sample_seed(ctx.seed, "patterns", &id);
-                // the second body, drawn from the sample's own seed
-                let random = if others.is_empty() {
-                    "mean".to_string()
-                } else {
-                    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x6f74_6865_725f_626f);
-                    others[rng.random_range(0..others.len())].clone()
-                };
+                let random = random_body_of(i, &id, &slots, &available);
                 let mut inputs = vec![SampleRef {
                     stage: "measurements".into(),
                     sample: "mean".into(),
@@ -406,4 +405,112 @@ impl Stage for PatternsStage {
 /// The resolved design-space file, for messages.
 pub fn design_space_path(params: &PatternsParams, base: &Path) -> Option<PathBuf> {
     (params.design_space != "embedded").then(|| base.join(&params.design_space))
+}
+
+/// The second body of design `index` (`id`): a function of the design and the planned bodies
+/// alone, so that growing the dataset moves no design and a failed body moves only its own.
+///
+/// - Design i takes the i-th planned body (`slots`, in the bodies' plan order, the neutral body
+///   left out): with sampled bodies, design_0000i is fitted to body 0000i, and every body gets
+///   one design. Growing `dataset.size` adds bodies and designs at the end, so no existing pair
+///   changes.
+/// - Designs beyond the bodies (imported bodies, fewer than the designs) take the winner of a
+///   rendezvous hash over the planned bodies: a new body takes over only the designs it wins.
+/// - When that body is not available (it failed, or its measurements did), the design takes
+///   the rendezvous winner among the available bodies, until its own body is back; with no
+///   other body available, the neutral one.
+pub fn random_body_of(
+    index: usize,
+    id: &str,
+    slots: &[String],
+    available: &BTreeSet<String>,
+) -> String {
+    let rendezvous = |candidates: &mut dyn Iterator<Item = &String>| -> Option<String> {
+        candidates
+            .map(|b| {
+                let w = garmentgen_core::artifact::hash_bytes(format!("{id}\0{b}").as_bytes());
+                (w, b)
+            })
+            .max()
+            .map(|(_, b)| b.clone())
+    };
+    let own = match slots.get(index) {
+        Some(b) => Some(b.clone()),
+        None => rendezvous(&mut slots.iter()),
+    };
+    match own {
+        Some(b) if available.contains(&b) => b,
+        _ => rendezvous(&mut slots.iter().filter(|b| available.contains(*b)))
+            .unwrap_or_else(|| "mean".to_string()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ids(n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("{i:05}")).collect()
+    }
+
+    fn assign(designs: usize, slots: &[String], available: &BTreeSet<String>) -> Vec<String> {
+        (0..designs)
+            .map(|i| random_body_of(i, &format!("design_{i:05}"), slots, available))
+            .collect()
+    }
+
+    #[test]
+    fn growing_the_dataset_moves_no_design() {
+        let small = ids(5);
+        let large = ids(20);
+        let before = assign(5, &small, &small.iter().cloned().collect());
+        let after = assign(20, &large, &large.iter().cloned().collect());
+        assert_eq!(before[..], after[..5]);
+        // every sampled body gets one design
+        let distinct: BTreeSet<&String> = after.iter().collect();
+        assert_eq!(distinct.len(), 20);
+    }
+
+    #[test]
+    fn a_failed_body_moves_only_its_own_design() {
+        let slots = ids(10);
+        let all: BTreeSet<String> = slots.iter().cloned().collect();
+        let mut without = all.clone();
+        without.remove("00003");
+        let ok = assign(10, &slots, &all);
+        let failed = assign(10, &slots, &without);
+        for i in 0..10 {
+            if i == 3 {
+                assert_ne!(failed[i], "00003");
+                assert!(without.contains(&failed[i]), "{}", failed[i]);
+            } else {
+                assert_eq!(ok[i], failed[i], "design {i}");
+            }
+        }
+        // no body left but the neutral one
+        assert_eq!(assign(2, &slots, &BTreeSet::new()), vec!["mean", "mean"]);
+    }
+
+    #[test]
+    fn a_new_imported_body_takes_only_the_designs_it_wins() {
+        let three: Vec<String> = ["scan_a", "scan_b", "scan_c"].map(String::from).to_vec();
+        let mut four = three.clone();
+        four.push("scan_d".into());
+        let before = assign(200, &three, &three.iter().cloned().collect());
+        let after = assign(200, &four, &four.iter().cloned().collect());
+        let mut moved = 0;
+        for i in 0..200 {
+            if before[i] != after[i] {
+                assert!(
+                    i == 3 || after[i] == "scan_d",
+                    "design {i}: {} -> {}",
+                    before[i],
+                    after[i]
+                );
+                moved += 1;
+            }
+        }
+        // about a quarter of the designs beyond the bodies, not all of them
+        assert!((25..=80).contains(&moved), "{moved} of 200 moved");
+    }
 }
