@@ -507,7 +507,8 @@ pub fn thumbnails(p: &Pipeline, max: usize) -> anyhow::Result<Vec<(String, Vec<u
         let Some(front) = images.split(',').find(|f| f.ends_with("render_front.png")) else {
             continue;
         };
-        let path = p.root.join(front);
+        let path = garmentgen_core::artifact::path_in_dataset(&p.root, front)
+            .map_err(|e| anyhow::anyhow!("renders/renders.parquet: `images` of {id}: {e}"))?;
         let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
         let img = garmentgen_render::gpu::Image::from_png(&bytes)
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;

@@ -16,7 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 
 use super::shard::Shard;
 use std::fs::{File, OpenOptions};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -132,10 +132,17 @@ pub struct Ledger {
     part: Option<Shard>,
     /// The samples of the files this ledger writes (a part writes only its own).
     own: BTreeSet<String>,
+    /// What loading skipped (damaged journal lines, damaged entries), naming the file and line:
+    /// the runner prints them; those samples are recomputed.
+    pub warnings: Vec<String>,
 }
 
-/// One ledger file pair's contents.
-type FileEntries = (BTreeMap<String, LedgerEntry>, BTreeMap<String, String>);
+/// One ledger file pair's contents: entries, interrupted starts, warnings.
+type FileEntries = (
+    BTreeMap<String, LedgerEntry>,
+    BTreeMap<String, String>,
+    Vec<String>,
+);
 
 impl Ledger {
     pub fn dir(root: &Path) -> PathBuf {
@@ -205,8 +212,10 @@ impl Ledger {
         let mut from: BTreeMap<String, usize> = BTreeMap::new();
         let mut markers: Vec<BTreeMap<String, String>> = Vec::new();
         let mut own = BTreeSet::new();
+        let mut warnings = Vec::new();
         for (k, (p, j)) in files.iter().enumerate() {
-            let (e, i) = load_files(p, j)?;
+            let (e, i, w) = load_files(p, j)?;
+            warnings.extend(w);
             let mine = *p == parquet_path;
             for (id, entry) in e {
                 if mine {
@@ -244,6 +253,7 @@ impl Ledger {
             since_compaction: 0,
             part,
             own,
+            warnings,
         })
     }
 
@@ -402,83 +412,200 @@ impl Ledger {
     }
 }
 
-/// The entries and interrupted starts of one ledger file pair (either may be missing).
+/// The entries, interrupted starts and warnings of one ledger file pair (either may be missing).
 fn load_files(parquet_path: &Path, journal_path: &Path) -> anyhow::Result<FileEntries> {
-    let mut entries = BTreeMap::new();
-    let mut interrupted = BTreeMap::new();
+    let mut loaded = LoadedFiles::default();
     if parquet_path.exists() {
-        let df = read_parquet(parquet_path)
-            .with_context(|| format!("ledger {}", parquet_path.display()))?;
-        let s = |name: &str| {
-            df.column(name)
-                .and_then(|c| c.str().cloned())
-                .with_context(|| format!("ledger column {name}"))
+        load_parquet(parquet_path, &mut loaded)?;
+    }
+    if journal_path.exists() {
+        replay_journal(journal_path, &mut loaded)?;
+    }
+    Ok((loaded.entries, loaded.interrupted, loaded.warnings))
+}
+
+#[derive(Default)]
+struct LoadedFiles {
+    entries: BTreeMap<String, LedgerEntry>,
+    interrupted: BTreeMap<String, String>,
+    warnings: Vec<String>,
+}
+
+/// Why a ledger entry cannot be trusted: its output paths leave the dataset, or a field is
+/// missing. Such a sample is recomputed.
+fn check_entry(e: &LedgerEntry) -> Result<(), String> {
+    if e.sample_id.is_empty() {
+        return Err("no sample id".into());
+    }
+    if e.fingerprint.is_empty() {
+        return Err("no fingerprint".into());
+    }
+    for o in &e.outputs {
+        garmentgen_core::artifact::path_in_dataset(Path::new("."), &o.path)?;
+    }
+    Ok(())
+}
+
+/// The compacted ledger. A file that no longer decodes is an error saying how to recover; a
+/// damaged row is a warning, and its sample is recomputed.
+fn load_parquet(path: &Path, loaded: &mut LoadedFiles) -> anyhow::Result<()> {
+    let recover = || {
+        format!(
+            "ledger {} cannot be read. To recover, remove it: the samples it recorded are \
+             then computed again (their files rewritten), and what its journal recorded since \
+             the last compaction is kept",
+            path.display()
+        )
+    };
+    let df = read_parquet(path).with_context(recover)?;
+    let s = |name: &str| {
+        df.column(name)
+            .and_then(|c| c.str().cloned())
+            .with_context(|| format!("column {name}"))
+            .with_context(recover)
+    };
+    let f = |name: &str| {
+        df.column(name)
+            .and_then(|c| c.f64().cloned())
+            .with_context(|| format!("column {name}"))
+            .with_context(recover)
+    };
+    let (ids, status, reason, fp, outputs, rows) = (
+        s("sample_id")?,
+        s("status")?,
+        s("reason")?,
+        s("fingerprint")?,
+        s("outputs")?,
+        s("row")?,
+    );
+    let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
+    let attempts = df
+        .column("attempts")
+        .and_then(|c| c.i64().cloned())
+        .context("column attempts")
+        .with_context(recover)?;
+    for i in 0..df.height() {
+        let row_no = i + 1;
+        let Some(id) = ids.get(i).map(str::to_string) else {
+            loaded.warnings.push(format!(
+                "{}: row {row_no} has no sample_id; it is ignored",
+                path.display()
+            ));
+            continue;
         };
-        let f = |name: &str| {
-            df.column(name)
-                .and_then(|c| c.f64().cloned())
-                .with_context(|| format!("ledger column {name}"))
+        let damaged = |what: String| {
+            format!(
+                "{}: row {row_no} (sample {id}): {what}; the sample will be recomputed",
+                path.display()
+            )
         };
-        let (ids, status, reason, fp, outputs, rows) = (
-            s("sample_id")?,
-            s("status")?,
-            s("reason")?,
-            s("fingerprint")?,
-            s("outputs")?,
-            s("row")?,
-        );
-        let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
-        let attempts = df.column("attempts").and_then(|c| c.i64().cloned())?;
-        for i in 0..df.height() {
-            let id = ids.get(i).unwrap_or_default().to_string();
-            let st = match status.get(i) {
-                Some("ok") => Status::Ok,
-                Some("failed") => Status::Failed,
-                _ => Status::Pending,
-            };
-            if st == Status::Pending {
-                if reason.get(i) == Some("interrupted") {
-                    interrupted.insert(id, fp.get(i).unwrap_or_default().to_string());
-                }
+        let st = match status.get(i) {
+            Some("ok") => Status::Ok,
+            Some("failed") => Status::Failed,
+            Some("pending") => Status::Pending,
+            other => {
+                loaded.warnings.push(damaged(format!(
+                    "status {other:?} is not ok, failed or pending"
+                )));
                 continue;
             }
+        };
+        if st == Status::Pending {
+            if reason.get(i) == Some("interrupted") {
+                loaded
+                    .interrupted
+                    .insert(id, fp.get(i).unwrap_or_default().to_string());
+            }
+            continue;
+        }
+        let parsed = (|| -> Result<LedgerEntry, String> {
+            let json = |name: &str, text: Option<&str>| -> Result<serde_json::Value, String> {
+                let text = text.ok_or_else(|| format!("`{name}` is missing"))?;
+                serde_json::from_str(text).map_err(|e| format!("`{name}` is not valid JSON: {e}"))
+            };
+            let outputs: Vec<OutputRecord> =
+                serde_json::from_value(json("outputs", outputs.get(i))?)
+                    .map_err(|e| format!("`outputs` is not a list of {{path, hash}}: {e}"))?;
+            let row: Row = serde_json::from_value(json("row", rows.get(i))?)
+                .map_err(|e| format!("`row` is not a table row: {e}"))?;
             let entry = LedgerEntry {
                 sample_id: id.clone(),
                 status: st,
                 reason: reason.get(i).map(str::to_string),
-                fingerprint: fp.get(i).unwrap_or_default().to_string(),
-                duration_s: dur.get(i).unwrap_or(0.0),
-                attempts: attempts.get(i).unwrap_or(1) as u32,
-                finished_unix: fin.get(i).unwrap_or(0.0),
-                outputs: serde_json::from_str(outputs.get(i).unwrap_or("[]")).unwrap_or_default(),
-                row: serde_json::from_str(rows.get(i).unwrap_or("{}")).unwrap_or_default(),
+                fingerprint: fp.get(i).ok_or("`fingerprint` is missing")?.to_string(),
+                duration_s: dur.get(i).unwrap_or(f64::NAN),
+                attempts: attempts.get(i).unwrap_or(1).clamp(0, u32::MAX as i64) as u32,
+                finished_unix: fin.get(i).ok_or("`finished_unix` is missing")?,
+                outputs,
+                row,
             };
-            entries.insert(id, entry);
+            check_entry(&entry)?;
+            Ok(entry)
+        })();
+        match parsed {
+            Ok(entry) => {
+                loaded.entries.insert(id, entry);
+            }
+            Err(why) => loaded.warnings.push(damaged(why)),
         }
     }
-    if journal_path.exists() {
-        let file = File::open(journal_path)?;
-        for line in BufReader::new(file).lines() {
-            let Ok(line) = line else { break };
-            // a torn or garbled line (crash mid-write) ends the usable journal
-            let Ok(ev) = serde_json::from_str::<JournalEvent>(&line) else {
-                break;
-            };
-            match ev {
-                JournalEvent::Start {
-                    sample_id,
-                    fingerprint,
-                } => {
-                    interrupted.insert(sample_id, fingerprint);
+    Ok(())
+}
+
+/// Replays the journal's events. A line that does not parse (a garbage line, or the torn last
+/// line of a write cut off by a crash) is skipped with a warning naming the file and line; the
+/// lines after it still count.
+fn replay_journal(path: &Path, loaded: &mut LoadedFiles) -> anyhow::Result<()> {
+    let bytes =
+        std::fs::read(path).with_context(|| format!("ledger journal {}", path.display()))?;
+    let text = String::from_utf8_lossy(&bytes);
+    let torn_tail = !bytes.is_empty() && !bytes.ends_with(b"\n");
+    let lines: Vec<&str> = text.lines().collect();
+    for (k, line) in lines.iter().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let last = k + 1 == lines.len();
+        let ev = serde_json::from_str::<JournalEvent>(line)
+            .map_err(|e| e.to_string())
+            .and_then(|ev| match &ev {
+                JournalEvent::Done { entry } => check_entry(entry).map(|_| ev),
+                JournalEvent::Start { sample_id, .. } if sample_id.is_empty() => {
+                    Err("no sample id".into())
                 }
-                JournalEvent::Done { entry } => {
-                    interrupted.remove(&entry.sample_id);
-                    entries.insert(entry.sample_id.clone(), entry);
-                }
+                JournalEvent::Start { .. } => Ok(ev),
+            });
+        let ev = match ev {
+            Ok(ev) => ev,
+            Err(why) => {
+                let what = if last && torn_tail {
+                    "an incomplete last line (a write cut off)"
+                } else {
+                    "a damaged line"
+                };
+                loaded.warnings.push(format!(
+                    "{}:{}: {what} is skipped ({why}); the lines after it are kept, and a sample \
+                     it recorded will be recomputed",
+                    path.display(),
+                    k + 1
+                ));
+                continue;
+            }
+        };
+        match ev {
+            JournalEvent::Start {
+                sample_id,
+                fingerprint,
+            } => {
+                loaded.interrupted.insert(sample_id, fingerprint);
+            }
+            JournalEvent::Done { entry } => {
+                loaded.interrupted.remove(&entry.sample_id);
+                loaded.entries.insert(entry.sample_id.clone(), entry);
             }
         }
     }
-    Ok((entries, interrupted))
+    Ok(())
 }
 
 /// Cuts a journal after its last complete line.

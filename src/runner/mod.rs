@@ -235,7 +235,10 @@ fn remove_stale_outputs(root: &Path, before: &[OutputRecord], now: &[OutputRecor
         if now.iter().any(|n| n.path == o.path) {
             continue;
         }
-        let path = root.join(&o.path);
+        // the ledger's paths are checked when it loads; checked again before a delete
+        let Ok(path) = garmentgen_core::artifact::path_in_dataset(root, &o.path) else {
+            continue;
+        };
         if std::fs::remove_file(&path).is_err() {
             continue;
         }
@@ -490,16 +493,17 @@ impl Pipeline {
                     for s in part.iter_mut().filter(|s| s.decision == Decision::UpToDate) {
                         let entry = &ledger.entries[&s.plan.id];
                         for o in &entry.outputs {
-                            match hash_file(&root.join(&o.path)) {
-                                Err(_) => {
+                            let path = garmentgen_core::artifact::path_in_dataset(root, &o.path);
+                            match path.map(|p| hash_file(&p)) {
+                                Err(_) | Ok(Err(_)) => {
                                     s.decision = Decision::OutputMissing;
                                     break;
                                 }
-                                Ok(h) if h != o.hash => {
+                                Ok(Ok(h)) if h != o.hash => {
                                     s.decision = Decision::OutputModified;
                                     break;
                                 }
-                                Ok(_) => {}
+                                Ok(Ok(_)) => {}
                             }
                         }
                     }
@@ -529,6 +533,7 @@ impl Pipeline {
             let t0 = Instant::now();
             let name = stage.name();
             let mut ledger = Ledger::load_as(&self.root, name, opts.shard)?;
+            print_warnings(&ledger);
             let mut planned =
                 self.plan_stage(stage.as_ref(), &ledger, &upstream, opts.retry_failed)?;
             if let Some(shard) = opts.shard {
@@ -788,6 +793,7 @@ impl Pipeline {
         let mut out = Vec::new();
         for stage in self.order(&[])? {
             let ledger = Ledger::load(&self.root, stage.name())?;
+            print_warnings(&ledger);
             let planned = self.plan_stage(stage.as_ref(), &ledger, &upstream, false)?;
             let mut by_decision: BTreeMap<Decision, Vec<String>> = BTreeMap::new();
             let mut failures = Vec::new();
@@ -854,6 +860,13 @@ impl Pipeline {
             }
         }
         Ok(removed)
+    }
+}
+
+/// What loading a ledger skipped, on stderr.
+fn print_warnings(ledger: &Ledger) {
+    for w in &ledger.warnings {
+        eprintln!("warning: {w}");
     }
 }
 

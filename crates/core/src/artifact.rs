@@ -24,13 +24,34 @@ pub fn hash_file(path: &Path) -> io::Result<String> {
     Ok(hasher.finalize().to_hex().to_string())
 }
 
+/// `relative`, read from a ledger or a table, as a path under the dataset `root`: only when it is
+/// relative and stays inside the root (plain names, no `..`, no root or drive prefix, not
+/// empty). A path that would leave the dataset is an error naming it, before anything reads,
+/// writes or deletes it.
+pub fn path_in_dataset(root: &Path, relative: &str) -> Result<std::path::PathBuf, String> {
+    use std::path::Component;
+    let p = Path::new(relative);
+    let plain = !relative.is_empty()
+        && p.components()
+            .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
+        && p.components().any(|c| matches!(c, Component::Normal(_)));
+    if plain {
+        Ok(root.join(p))
+    } else {
+        Err(format!(
+            "path {relative:?} is not a relative path inside the dataset {}",
+            root.display()
+        ))
+    }
+}
+
 /// Writes `bytes` to `path` atomically: into a temporary file in the same folder, then renamed
 /// over the destination. Creates the parent folders. A crash at any point leaves either the old
 /// file or the new one, never a truncated mix (temporary files end in `.tmp` and are ignored).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
     if let Some(parent) = parent {
-        fs::create_dir_all(parent)?;
+        fs::create_dir_all(parent).map_err(|e| with_path(e, parent))?;
     }
     let file_name = path
         .file_name()
@@ -56,7 +77,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     if result.is_err() {
         let _ = fs::remove_file(&tmp);
     }
-    result
+    result.map_err(|e| with_path(e, path))
+}
+
+/// The error with its path in the message; the kind (no space, permission, ...) is kept.
+pub fn with_path(e: io::Error, path: &Path) -> io::Error {
+    io::Error::new(e.kind(), format!("{}: {e}", path.display()))
 }
 
 #[cfg(test)]
@@ -76,5 +102,37 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         assert_eq!(hash_file(&p).unwrap(), hash_bytes(b"two"));
+    }
+
+    #[test]
+    fn only_relative_paths_inside_the_root_resolve() {
+        let root = Path::new("/data/ds");
+        assert_eq!(
+            path_in_dataset(root, "meshes/a/box_mesh.obj").unwrap(),
+            root.join("meshes/a/box_mesh.obj")
+        );
+        assert!(path_in_dataset(root, "./bodies/x.obj").is_ok());
+        for bad in [
+            "../../x",
+            "/etc/passwd",
+            "a/../../b",
+            "",
+            ".",
+            "a/..",
+            "meshes/../../x",
+        ] {
+            let e = path_in_dataset(root, bad).unwrap_err();
+            assert!(e.contains(&format!("{bad:?}")), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_failed_write_names_its_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("f");
+        fs::write(&file, b"x").unwrap();
+        // a folder cannot be made under a file
+        let e = write_atomic(&file.join("g/h.txt"), b"y").unwrap_err();
+        assert!(e.to_string().contains(&file.display().to_string()), "{e}");
     }
 }

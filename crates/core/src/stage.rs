@@ -250,16 +250,17 @@ pub fn box_mesh_body_files(
     let info: serde_json::Value =
         serde_json::from_slice(&std::fs::read(&path).with_context(|| path.display().to_string())?)
             .with_context(|| path.display().to_string())?;
-    let resolve = |key: &str| -> Option<PathBuf> {
+    let resolve = |key: &str| -> Option<anyhow::Result<PathBuf>> {
         let p = info[key].as_str()?;
         Some(if info["in_dataset"].as_bool() == Some(true) {
-            ctx.root.join(p)
+            crate::artifact::path_in_dataset(&ctx.root, p)
+                .map_err(|e| anyhow::anyhow!("{}: `{key}`: {e}", path.display()))
         } else {
-            PathBuf::from(p)
+            Ok(PathBuf::from(p))
         })
     };
-    let obj = resolve("obj").with_context(|| format!("{}: no `obj`", path.display()))?;
-    Ok((obj, resolve("segmentation")))
+    let obj = resolve("obj").with_context(|| format!("{}: no `obj`", path.display()))??;
+    Ok((obj, resolve("segmentation").transpose()?))
 }
 
 #[cfg(test)]

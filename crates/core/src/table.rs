@@ -91,6 +91,8 @@ pub enum TableError {
         path: String,
         source: std::io::Error,
     },
+    #[error("{path}: not a readable Parquet file (damaged or cut off; remove it, and the run that made it makes it again): {source}")]
+    Decode { path: String, source: PolarsError },
 }
 
 /// Builds a DataFrame with exactly the declared columns, in their order. Missing values are null.
@@ -189,7 +191,12 @@ pub fn read_parquet(path: &Path) -> Result<DataFrame, TableError> {
         path: path.display().to_string(),
         source,
     })?;
-    Ok(ParquetReader::new(file).finish()?)
+    ParquetReader::new(file)
+        .finish()
+        .map_err(|source| TableError::Decode {
+            path: path.display().to_string(),
+            source,
+        })
 }
 
 /// A stage table as one dataset: `<dir>/<name>.parquet` together with the partitions that
