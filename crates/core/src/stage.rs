@@ -253,7 +253,7 @@ pub fn box_mesh_body_files(
     let resolve = |key: &str| -> Option<anyhow::Result<PathBuf>> {
         let p = info[key].as_str()?;
         Some(if info["in_dataset"].as_bool() == Some(true) {
-            crate::artifact::path_in_dataset(&ctx.root, p)
+            crate::artifact::path_in_dataset(ctx.root, p)
                 .map_err(|e| anyhow::anyhow!("{}: `{key}`: {e}", path.display()))
         } else {
             Ok(PathBuf::from(p))
