@@ -151,16 +151,18 @@ fn process_cpu_s() -> Option<f64> {
 /// The benchmark's control: a deadline, and every frame kept (so that a drape cut off by the
 /// deadline still says where its time went).
 struct Deadline {
-    at: Instant,
+    /// `None`: no limit.
+    at: Option<Instant>,
     frames: std::sync::Mutex<Vec<(u32, garmentgen_sim::FrameStats)>>,
 }
 
 impl DrapeControl for Deadline {
     fn is_cancelled(&self) -> bool {
-        Instant::now() >= self.at
+        self.at.is_some_and(|at| Instant::now() >= at)
     }
     fn time_left(&self) -> Option<Duration> {
-        Some(self.at.saturating_duration_since(Instant::now()))
+        self.at
+            .map(|at| at.saturating_duration_since(Instant::now()))
     }
     fn frame(&self, attempt: u32, stats: &garmentgen_sim::FrameStats) {
         if let Ok(mut f) = self.frames.lock() {
@@ -389,7 +391,9 @@ pub fn run_garment(
         threads: rayon::current_num_threads(),
     };
     let control = Deadline {
-        at: Instant::now() + Duration::from_secs_f64(opts.time_limit_s),
+        at: Duration::try_from_secs_f64(opts.time_limit_s)
+            .ok()
+            .and_then(|limit| Instant::now().checked_add(limit)),
         frames: Default::default(),
     };
     let (t, cpu0) = (Instant::now(), process_cpu_s());

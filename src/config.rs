@@ -43,8 +43,9 @@ fn default_out() -> PathBuf {
 pub struct RunnerConfig {
     /// Worker threads; 0 = one per core.
     pub jobs: usize,
-    /// A sample running longer is recorded as failed and the stage goes on (seconds).
-    pub sample_timeout_s: f64,
+    /// A sample running longer is recorded as failed and the stage goes on (seconds, positive
+    /// and finite), or `"none"`: no limit.
+    pub sample_timeout_s: TimeLimit,
     /// The ledger journal is folded into the ledger's Parquet file after this many samples.
     pub ledger_compact_every: usize,
 }
@@ -53,8 +54,71 @@ impl Default for RunnerConfig {
     fn default() -> Self {
         Self {
             jobs: 0,
-            sample_timeout_s: 600.0,
+            sample_timeout_s: TimeLimit::Seconds(600.0),
             ledger_compact_every: 500,
+        }
+    }
+}
+
+/// A time limit: seconds, positive and finite (at most a year), or `"none"`. Anything else (0,
+/// negative, NaN, inf, 1e20, another word) is an error at load, naming the key and line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum TimeLimit {
+    Seconds(f64),
+    None,
+}
+
+/// The longest time limit a number may give: a year.
+pub const MAX_TIME_LIMIT_S: f64 = 365.0 * 86_400.0;
+
+impl TimeLimit {
+    /// The limit as a duration; no limit is `Duration::MAX` (the runner adds it to no instant).
+    pub fn duration(self) -> std::time::Duration {
+        match self {
+            TimeLimit::Seconds(s) => std::time::Duration::from_secs_f64(s),
+            TimeLimit::None => std::time::Duration::MAX,
+        }
+    }
+
+    /// Seconds, or infinity for no limit.
+    pub fn seconds(self) -> f64 {
+        match self {
+            TimeLimit::Seconds(s) => s,
+            TimeLimit::None => f64::INFINITY,
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for TimeLimit {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Word(String),
+        }
+        use serde::de::Error;
+        match Raw::deserialize(d)? {
+            Raw::Number(s) if s.is_finite() && s > 0.0 && s <= MAX_TIME_LIMIT_S => {
+                Ok(TimeLimit::Seconds(s))
+            }
+            Raw::Number(s) => Err(D::Error::custom(format!(
+                "{s} is not a time limit: give seconds, more than 0 and at most {MAX_TIME_LIMIT_S} \
+                 (a year), or \"none\" for no limit"
+            ))),
+            Raw::Word(w) if w == "none" => Ok(TimeLimit::None),
+            Raw::Word(w) => Err(D::Error::custom(format!(
+                "{w:?} is not a time limit: give seconds, or \"none\" for no limit"
+            ))),
+        }
+    }
+}
+
+impl Serialize for TimeLimit {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            TimeLimit::Seconds(x) => s.serialize_f64(*x),
+            TimeLimit::None => s.serialize_str("none"),
         }
     }
 }
@@ -162,6 +226,33 @@ mod tests {
         assert!(e.contains("p.toml:7"), "{e}");
         assert!(e.contains("stages.bodies"), "{e}");
         assert!(e.contains("sigmaa"), "{e}");
+    }
+
+    #[test]
+    fn time_limits_are_positive_and_finite_or_none() {
+        let parse = |v: &str| {
+            parse_config(
+                &format!("[dataset]\nsize = 1\nseed = 1\n[runner]\nsample_timeout_s = {v}\n"),
+                "p.toml",
+            )
+        };
+        for bad in ["0", "0.0", "-5", "nan", "inf", "1e20", "\"never\""] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("p.toml:5") && e.contains("runner.sample_timeout_s"),
+                "{bad}: {e}"
+            );
+        }
+        let c = parse("\"none\"").unwrap();
+        assert_eq!(c.runner.sample_timeout_s, TimeLimit::None);
+        assert_eq!(
+            c.runner.sample_timeout_s.duration(),
+            std::time::Duration::MAX
+        );
+        let c = parse("12.5").unwrap();
+        assert_eq!(c.runner.sample_timeout_s.duration().as_secs_f64(), 12.5);
+        let c = parse("400").unwrap();
+        assert_eq!(c.runner.sample_timeout_s, TimeLimit::Seconds(400.0));
     }
 
     #[test]

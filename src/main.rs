@@ -424,9 +424,7 @@ fn real_main() -> anyhow::Result<()> {
                 dry_run,
                 retry_failed,
                 jobs: jobs.unwrap_or(cfg.config.runner.jobs),
-                sample_timeout: Duration::from_secs_f64(
-                    cfg.config.runner.sample_timeout_s.max(0.001),
-                ),
+                sample_timeout: cfg.config.runner.sample_timeout_s.duration(),
                 compact_every: cfg.config.runner.ledger_compact_every,
                 table_every: Duration::from_secs(60),
             };
@@ -724,7 +722,10 @@ fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::
         unreachable!("called for bench garments")
     };
     let c = &cfg.config;
-    let time_limit_s = time_limit_s.unwrap_or(c.runner.sample_timeout_s);
+    if let Some(t) = time_limit_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        anyhow::bail!("--time-limit-s {t}: give seconds, more than 0 and finite");
+    }
+    let time_limit_s = time_limit_s.unwrap_or(c.runner.sample_timeout_s.seconds());
     if *worker {
         let [name] = only.as_slice() else {
             anyhow::bail!("--worker drapes exactly one garment (--only NAME)");
@@ -793,11 +794,17 @@ fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::
     let worker_args = Vec::from([
         "--threads".to_string(),
         threads.to_string(),
-        "--time-limit-s".to_string(),
-        time_limit_s.to_string(),
         "--backend".to_string(),
         backend.clone(),
     ]);
+    // no limit (runner.sample_timeout_s = "none") is no --time-limit-s
+    let worker_args: Vec<String> = if time_limit_s.is_finite() {
+        let mut a = worker_args;
+        a.extend(["--time-limit-s".to_string(), time_limit_s.to_string()]);
+        a
+    } else {
+        worker_args
+    };
     let opts = bg::BatchOptions {
         global_args,
         set: set.clone(),

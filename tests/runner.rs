@@ -44,6 +44,8 @@ struct CountVertices {
     fail: Vec<String>,
     panic: Vec<String>,
     hang: Vec<String>,
+    /// These samples meet a full disk (ENOSPC) while they work.
+    disk_full: Vec<String>,
 }
 
 impl Stage for CountVertices {
@@ -95,6 +97,10 @@ impl Stage for CountVertices {
         if self.panic.contains(&s.id) {
             panic!("asked to panic");
         }
+        if self.disk_full.contains(&s.id) {
+            let e = std::io::Error::from(std::io::ErrorKind::StorageFull);
+            return Err(anyhow::Error::new(e).context("writing /the/dataset/scratch.bin"));
+        }
         if self.hang.contains(&s.id) {
             while !ctx.is_cancelled() {
                 std::thread::sleep(Duration::from_millis(10));
@@ -134,6 +140,7 @@ fn counts(offset: i64) -> CountVertices {
         fail: vec![],
         panic: vec![],
         hang: vec![],
+        disk_full: vec![],
     }
 }
 
@@ -237,6 +244,7 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
         fail: vec!["00001".into()],
         panic: vec!["00003".into()],
         hang: vec!["00004".into()],
+        disk_full: vec![],
     };
     let p = pipeline(&cfg, bad);
     let o = RunOptions {
@@ -841,4 +849,97 @@ fn a_second_writer_stops_at_once_and_names_the_first() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+#[test]
+fn an_io_error_of_the_dataset_stops_the_run_and_leaves_the_sample_pending() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), 4, "");
+    let full = CountVertices {
+        disk_full: vec!["00002".into()],
+        ..counts(0)
+    };
+    let p = pipeline(&cfg, full);
+    let one_worker = RunOptions { jobs: 1, ..opts() };
+    let e = format!("{:#}", p.run(&one_worker).unwrap_err());
+    assert!(
+        e.contains("00002") && e.contains("/the/dataset/scratch.bin") && e.contains("stops"),
+        "{e}"
+    );
+    let l = Ledger::load(&p.root, "counts").unwrap();
+    assert!(
+        !l.entries.contains_key("00002"),
+        "recorded as the sample's failure"
+    );
+    assert!(l.interrupted.contains_key("00002"), "left pending");
+    // the disk has room again: the next plain run (no --retry-failed) finishes it
+    let p = pipeline(&cfg, counts(0));
+    let s = p.run(&opts()).unwrap();
+    assert_eq!(get(&s, "counts").failed, 0);
+    assert!(Ledger::load(&p.root, "counts").unwrap().entries["00002"].status == Status::Ok);
+
+    // an output that cannot be written (a folder in its way) stops the run, naming the path
+    let p = pipeline(&cfg, counts(1));
+    let blocker = p.root.join("counts/00001/count.txt");
+    std::fs::remove_file(&blocker).unwrap();
+    std::fs::create_dir_all(blocker.join("in_the_way")).unwrap();
+    let e = format!("{:#}", p.run(&one_worker).unwrap_err());
+    assert!(e.contains("counts/00001/count.txt"), "{e}");
+    let l = Ledger::load(&p.root, "counts").unwrap();
+    assert_ne!(l.entries["00001"].status, Status::Failed);
+}
+
+#[test]
+fn a_run_removes_temp_files_of_killed_runs_and_with_nothing_to_do_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(dir.path(), 3, "");
+    let p = pipeline(&cfg, counts(0));
+    p.run(&opts()).unwrap();
+    // what a kill -9 between a temporary file and its rename leaves
+    let stale = [
+        p.root.join("counts/00000/.count.txt.4242.ThreadId7.tmp"),
+        p.root
+            .join(".garmentgen/ledger/.counts.parquet.4242.ThreadId2.tmp"),
+        p.root.join("bodies/.bodies.parquet.17.ThreadId1.tmp"),
+    ];
+    for f in &stale {
+        std::fs::write(f, b"half").unwrap();
+    }
+    // files that only look alike are the user's
+    let kept = [
+        p.root.join("counts/00000/notes.tmp"),
+        p.root.join("counts/00000/.draft.tmp"),
+    ];
+    for f in &kept {
+        std::fs::write(f, b"mine").unwrap();
+    }
+    let s = p.run(&opts()).unwrap();
+    assert!(s.iter().all(|x| x.done == 0));
+    for f in &stale {
+        assert!(!f.exists(), "{} left", f.display());
+    }
+    for f in &kept {
+        assert!(f.exists(), "{} removed", f.display());
+    }
+    // a run with nothing to do writes no file (beyond the lock)
+    let snapshot = || -> Vec<(PathBuf, std::time::SystemTime, u64)> {
+        let mut out = Vec::new();
+        let mut dirs = vec![p.root.clone()];
+        while let Some(d) = dirs.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let m = e.metadata().unwrap();
+                if m.is_dir() {
+                    dirs.push(e.path());
+                } else if e.file_name() != "lock" {
+                    out.push((e.path(), m.modified().unwrap(), m.len()));
+                }
+            }
+        }
+        out.sort();
+        out
+    };
+    let before = snapshot();
+    std::thread::sleep(Duration::from_millis(20));
+    p.run(&opts()).unwrap();
+    assert_eq!(snapshot(), before);
 }

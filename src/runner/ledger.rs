@@ -258,22 +258,28 @@ impl Ledger {
     }
 
     fn append(&mut self, ev: &JournalEvent) -> anyhow::Result<()> {
+        let path = self.journal_path.clone();
+        let io = |e: std::io::Error| anyhow::anyhow!("ledger journal {}: {e}", path.display());
         if self.journal.is_none() {
-            std::fs::create_dir_all(self.journal_path.parent().expect("ledger dir"))?;
+            if let Some(dir) = path.parent() {
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+            }
             // a torn tail from a crash would hide later lines: cut it before appending
-            truncate_torn_tail(&self.journal_path)?;
+            truncate_torn_tail(&path).map_err(io)?;
             self.journal = Some(
                 OpenOptions::new()
                     .create(true)
                     .append(true)
-                    .open(&self.journal_path)?,
+                    .open(&path)
+                    .map_err(io)?,
             );
         }
         let mut line = serde_json::to_string(ev)?;
         line.push('\n');
         let j = self.journal.as_mut().expect("open");
-        j.write_all(line.as_bytes())?;
-        j.flush()?;
+        j.write_all(line.as_bytes()).map_err(io)?;
+        j.flush().map_err(io)?;
         Ok(())
     }
 
@@ -366,10 +372,18 @@ impl Ledger {
         }
         let mut df = rows_to_dataframe(LEDGER_COLUMNS, &rows)?;
         let bytes = dataframe_to_parquet(&mut df)?;
-        write_atomic(&self.parquet_path, &bytes)?;
+        // a run with nothing to do writes nothing (it works on a read-only dataset)
+        let same = garmentgen_core::artifact::hash_file(&self.parquet_path).ok()
+            == Some(garmentgen_core::artifact::hash_bytes(&bytes));
+        if !same {
+            write_atomic(&self.parquet_path, &bytes)?;
+        }
         // only after the Parquet file holds everything: empty the journal
         self.journal = None;
-        write_atomic(&self.journal_path, b"")?;
+        let journal_empty = std::fs::metadata(&self.journal_path).map_or(true, |m| m.len() == 0);
+        if !journal_empty {
+            write_atomic(&self.journal_path, b"")?;
+        }
         self.since_compaction = 0;
         if self.part.is_none() {
             let root = self
@@ -382,7 +396,8 @@ impl Ledger {
                 let (p, j) = Self::part_paths(root, &self.stage, shard);
                 for f in [p, j] {
                     if f.exists() {
-                        std::fs::remove_file(f)?;
+                        std::fs::remove_file(&f)
+                            .with_context(|| format!("removing {}", f.display()))?;
                     }
                 }
             }

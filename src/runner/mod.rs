@@ -282,6 +282,53 @@ impl Upstream {
     }
 }
 
+/// Whether a file name is a temporary file of [`write_atomic`]: `.NAME.PID.ThreadIdN.tmp`.
+fn is_atomic_temp_name(name: &str) -> bool {
+    let Some(rest) = name.strip_prefix('.').and_then(|r| r.strip_suffix(".tmp")) else {
+        return false;
+    };
+    let mut parts = rest.rsplitn(3, '.');
+    let (Some(thread), Some(pid), Some(file)) = (parts.next(), parts.next(), parts.next()) else {
+        return false;
+    };
+    !file.is_empty()
+        && !pid.is_empty()
+        && pid.bytes().all(|b| b.is_ascii_digit())
+        && thread
+            .strip_prefix("ThreadId")
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// Removes the temporary files that killed runs left in the dataset (a write cut off between
+/// its temporary file and the rename). Only under the exclusive lock: then no other writer is
+/// alive, so every such file is stale. Returns the files removed.
+fn remove_stale_temp_files(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut removed = Vec::new();
+    let mut folders = vec![root.to_path_buf()];
+    while let Some(dir) = folders.pop() {
+        let entries = match std::fs::read_dir(&dir) {
+            Ok(e) => e,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+            Err(e) => bail!("{}: {e}", dir.display()),
+        };
+        for entry in entries {
+            let entry = entry.with_context(|| dir.display().to_string())?;
+            let path = entry.path();
+            let kind = entry
+                .file_type()
+                .with_context(|| path.display().to_string())?;
+            if kind.is_dir() {
+                folders.push(path);
+            } else if kind.is_file() && is_atomic_temp_name(&entry.file_name().to_string_lossy()) {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("removing {}", path.display()))?;
+                removed.push(path);
+            }
+        }
+    }
+    Ok(removed)
+}
+
 struct PlannedSample {
     plan: SamplePlan,
     fingerprint: String,
@@ -518,7 +565,18 @@ impl Pipeline {
         // a dry run only reads; a run writes and holds the dataset (or its shard) until it ends
         let _lock = match (opts.dry_run, opts.shard) {
             (true, _) => None,
-            (false, None) => Some(lock::DatasetLock::exclusive(&self.root, "run")?),
+            (false, None) => {
+                let held = lock::DatasetLock::exclusive(&self.root, "run")?;
+                let stale = remove_stale_temp_files(&self.root)?;
+                if !stale.is_empty() {
+                    eprintln!(
+                        "removed {} temporary files that an interrupted run left (e.g. {})",
+                        stale.len(),
+                        stale[0].display()
+                    );
+                }
+                Some(held)
+            }
             (false, Some(s)) => Some(lock::DatasetLock::shard(
                 &self.root,
                 s,
@@ -656,6 +714,8 @@ impl Pipeline {
                                     bar.finished(true, &sample_id, None);
                                     (Status::Ok, None, outputs, row)
                                 }
+                                // the pool stops the stage on these before they get here
+                                Outcome::DatasetIo { reason } => anyhow::bail!(reason),
                                 Outcome::Failed { reason } => {
                                     summary.failed += 1;
                                     bar.finished(false, &sample_id, Some(&reason));

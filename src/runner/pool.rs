@@ -30,6 +30,27 @@ pub enum Outcome {
     Failed {
         reason: String,
     },
+    /// The dataset itself could not be written or read (no space, read-only, permission): not
+    /// the sample's failure. The stage stops; the sample stays pending and runs next time.
+    DatasetIo {
+        reason: String,
+    },
+}
+
+/// Whether an IO error is the dataset's (the disk or its permissions) rather than a sample's.
+pub fn is_dataset_io(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind as K;
+    matches!(
+        e.kind(),
+        K::StorageFull | K::ReadOnlyFilesystem | K::PermissionDenied | K::QuotaExceeded
+    )
+}
+
+/// Whether a sample's error comes from an IO error of the dataset, anywhere in its chain.
+fn error_is_dataset_io(e: &anyhow::Error) -> bool {
+    e.chain()
+        .filter_map(|c| c.downcast_ref::<std::io::Error>())
+        .any(is_dataset_io)
 }
 
 pub enum Event {
@@ -108,11 +129,13 @@ fn run_one(
     plan: &SamplePlan,
     cancel: &AtomicBool,
     records: &InputRecords,
-    deadline: Instant,
+    deadline: Option<Instant>,
 ) -> Outcome {
-    let ctx = SampleContext::new(root, cancel)
-        .with_records(records)
-        .with_deadline(deadline);
+    let ctx = SampleContext::new(root, cancel).with_records(records);
+    let ctx = match deadline {
+        Some(d) => ctx.with_deadline(d),
+        None => ctx,
+    };
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         stage.run_sample(plan, &ctx)
     }));
@@ -131,9 +154,11 @@ fn run_one(
                     stage.sample_folder(&plan.id),
                     f.name
                 );
+                // a sample's files that cannot be written are the dataset's problem (no space,
+                // read-only, a folder in the way), never the sample's failure
                 if let Err(e) = write_atomic(&root.join(&rel), &f.bytes) {
-                    return Outcome::Failed {
-                        reason: format!("cannot write {rel}: {e}"),
+                    return Outcome::DatasetIo {
+                        reason: format!("cannot write {rel} of sample {}: {e}", plan.id),
                     };
                 }
                 outputs.push(OutputRecord {
@@ -146,6 +171,9 @@ fn run_one(
                 row: out.row,
             }
         }
+        Ok(Err(e)) if error_is_dataset_io(&e) => Outcome::DatasetIo {
+            reason: format!("sample {}: {e:#}", plan.id),
+        },
         Ok(Err(e)) => Outcome::Failed {
             reason: format!("{e:#}"),
         },
@@ -239,7 +267,8 @@ pub fn execute(
                         fingerprint: job.fingerprint.clone(),
                     });
                     let t0 = Instant::now();
-                    let deadline = t0 + timeout;
+                    // no limit ("none") is a duration no instant can add
+                    let deadline = t0.checked_add(timeout);
                     let run = || {
                         run_one(
                             stage.as_ref(),
@@ -292,6 +321,22 @@ pub fn execute(
                         fingerprint,
                     })?;
                 }
+            }
+            Ok(Msg::Done {
+                outcome: Outcome::DatasetIo { reason },
+                ..
+            }) => {
+                // stop: no new sample starts, the running ones are cancelled; their starts are
+                // in the ledger without an end, so they rerun next time
+                queue.lock().expect("queue").clear();
+                for run in slots.lock().expect("slots").iter().flatten() {
+                    run.cancel.store(true, Ordering::Relaxed);
+                }
+                anyhow::bail!(
+                    "{reason}\nThe run stops here: an error of the dataset's disk or permissions \
+                     is not a sample's failure. Samples not finished stay pending; fix the cause \
+                     and run again"
+                );
             }
             Ok(Msg::Done {
                 worker,
