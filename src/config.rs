@@ -152,6 +152,100 @@ pub struct LoadedConfig {
     pub source: String,
     /// Relative paths in the config resolve against this folder.
     pub base_dir: PathBuf,
+    /// The text it was parsed from (to point at a key's line).
+    pub text: String,
+}
+
+impl LoadedConfig {
+    /// An error about one key (its message starts with the key's full path, as the stages'
+    /// checks write them) with the file and the key's line: `p.toml:12: key `stages.x.y`: ...`.
+    pub fn locate(&self, e: anyhow::Error) -> anyhow::Error {
+        let message = format!("{e:#}");
+        let key: String = message
+            .chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '[' | ']'))
+            .collect();
+        let known = ["dataset.", "runner.", "stages.", "cluster."];
+        let rest = message[key.len()..].trim_start_matches(':').trim_start();
+        if !known.iter().any(|k| key.starts_with(k)) {
+            return anyhow::anyhow!("{}: {message}", self.source);
+        }
+        match line_of_key(&self.text, &key) {
+            Some(line) => anyhow::anyhow!("{}:{line}: key `{key}`: {rest}", self.source),
+            None => anyhow::anyhow!("{}: key `{key}`: {rest}", self.source),
+        }
+    }
+}
+
+/// The line (1-based) of `path` (`table.sub.key`, or a table `table.sub`) in TOML text: the key's
+/// own line, else its table's header; None when neither is written (a default).
+pub fn line_of_key(text: &str, path: &str) -> Option<usize> {
+    let path = path.split('[').next().unwrap_or(path);
+    let (table, key) = path.rsplit_once('.').unwrap_or(("", path));
+    let mut current = String::new();
+    let mut header = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(inner) = line.strip_prefix('[') {
+            current = inner
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            if current == path {
+                header = Some(i + 1);
+            }
+            if current == table && header.is_none() {
+                header = Some(i + 1);
+            }
+            continue;
+        }
+        let Some((k, _)) = line.split_once('=') else {
+            continue;
+        };
+        let k = k.trim().trim_matches('"');
+        let full = if current.is_empty() {
+            k.to_string()
+        } else {
+            format!("{current}.{k}")
+        };
+        if full == path {
+            return Some(i + 1);
+        }
+        // an inline table: `stages = { drapes = { ... } }` or `defaults = { cpus = 2 }`
+        if path.starts_with(&format!("{full}.")) && line.contains(&format!("{key} ")) {
+            return Some(i + 1);
+        }
+    }
+    header
+}
+
+impl PipelineConfig {
+    /// Range checks of the dataset's and the runner's numbers (the stages check their own).
+    pub fn validate(&self) -> anyhow::Result<()> {
+        use garmentgen_core::params::check_range;
+        check_range(
+            "dataset.size",
+            self.dataset.size as f64,
+            0.0..=1e7,
+            "samples",
+        )?;
+        check_range(
+            "runner.jobs",
+            self.runner.jobs as f64,
+            0.0..=4096.0,
+            "worker threads; 0: one per core",
+        )?;
+        check_range(
+            "runner.ledger_compact_every",
+            self.runner.ledger_compact_every as f64,
+            0.0..=1e9,
+            "samples; 0: only at the end of a stage",
+        )?;
+        Ok(())
+    }
 }
 
 /// Parses pipeline.toml text. Errors name `source`, the line and the key's full path.
@@ -195,17 +289,26 @@ pub fn load_config(path: Option<&Path>) -> anyhow::Result<LoadedConfig> {
                 .map(Path::to_path_buf)
                 .filter(|d| !d.as_os_str().is_empty())
                 .unwrap_or_else(|| PathBuf::from("."));
-            Ok(LoadedConfig {
+            checked(LoadedConfig {
                 config,
                 source,
                 base_dir,
+                text,
             })
         }
-        None => Ok(LoadedConfig {
+        None => checked(LoadedConfig {
             config: parse_config(DEFAULT_PIPELINE_TOML, "<embedded pipeline.toml>")?,
             source: "<embedded pipeline.toml>".into(),
             base_dir: PathBuf::from("."),
+            text: DEFAULT_PIPELINE_TOML.to_string(),
         }),
+    }
+}
+
+fn checked(loaded: LoadedConfig) -> anyhow::Result<LoadedConfig> {
+    match loaded.config.validate() {
+        Ok(()) => Ok(loaded),
+        Err(e) => Err(loaded.locate(e)),
     }
 }
 

@@ -2,7 +2,6 @@
 
 use crate::config::LoadedConfig;
 use crate::runner::Pipeline;
-use anyhow::Context;
 use garmentgen_core::stage::Stage;
 use garmentgen_stage_bodies::BodiesStage;
 use garmentgen_stage_drapes::DrapesStage;
@@ -18,21 +17,20 @@ use std::sync::Arc;
 /// Every stage, in pipeline order.
 pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     let base = &cfg.base_dir;
-    let bodies = BodiesStage::new(cfg.config.stages.bodies.clone(), base)
-        .with_context(|| cfg.source.clone())?;
+    let bodies =
+        BodiesStage::new(cfg.config.stages.bodies.clone(), base).map_err(|e| cfg.locate(e))?;
     let measurements = MeasurementsStage::new(cfg.config.stages.measurements.clone())
-        .with_context(|| cfg.source.clone())?;
-    let patterns = PatternsStage::new(cfg.config.stages.patterns.clone(), base)
-        .with_context(|| cfg.source.clone())?;
-    let meshes = MeshesStage::new(cfg.config.stages.meshes.clone(), base)
-        .with_context(|| cfg.source.clone())?;
-    let drapes =
-        DrapesStage::new(cfg.config.stages.drapes.clone()).with_context(|| cfg.source.clone())?;
-    let qc = QcStage::new(cfg.config.stages.qc.clone()).with_context(|| cfg.source.clone())?;
+        .map_err(|e| cfg.locate(e))?;
+    let patterns =
+        PatternsStage::new(cfg.config.stages.patterns.clone(), base).map_err(|e| cfg.locate(e))?;
+    let meshes =
+        MeshesStage::new(cfg.config.stages.meshes.clone(), base).map_err(|e| cfg.locate(e))?;
+    let drapes = DrapesStage::new(cfg.config.stages.drapes.clone()).map_err(|e| cfg.locate(e))?;
+    let qc = QcStage::new(cfg.config.stages.qc.clone()).map_err(|e| cfg.locate(e))?;
     let renders =
-        RendersStage::new(cfg.config.stages.renders.clone()).with_context(|| cfg.source.clone())?;
+        RendersStage::new(cfg.config.stages.renders.clone()).map_err(|e| cfg.locate(e))?;
     let gcd = GarmentCodeDataStage::new(cfg.config.stages.garmentcodedata.clone())
-        .with_context(|| cfg.source.clone())?;
+        .map_err(|e| cfg.locate(e))?;
     Ok(vec![
         Arc::new(bodies),
         Arc::new(measurements),

@@ -683,6 +683,71 @@ fn cli_reports_bad_configuration_and_inputs() {
     );
     let e = run("[dataset]\nsize = 2\nseed = 1\n[stages.drapes]\nx = 1\n");
     assert!(e.contains("stages.drapes"), "{e}");
+    // absurd numbers: the key and its line, before anything runs
+    for (toml, key, line) in [
+        (
+            "[stages.patterns]\npng_px_per_cm = 1000",
+            "stages.patterns.png_px_per_cm",
+            6,
+        ),
+        (
+            "[stages.patterns]\n# sharp\npng_px_per_cm = 0",
+            "stages.patterns.png_px_per_cm",
+            7,
+        ),
+        (
+            "[stages.meshes]\npng_px_per_cm = -3",
+            "stages.meshes.png_px_per_cm",
+            6,
+        ),
+        (
+            "[stages.garmentcodedata]\ntexture_px_per_cm = 1e9",
+            "stages.garmentcodedata.texture_px_per_cm",
+            6,
+        ),
+        (
+            "[runner]\nsample_timeout_s = inf",
+            "runner.sample_timeout_s",
+            6,
+        ),
+        (
+            "[runner]\nsample_timeout_s = 1e20",
+            "runner.sample_timeout_s",
+            6,
+        ),
+        (
+            "[runner]\nsample_timeout_s = -1",
+            "runner.sample_timeout_s",
+            6,
+        ),
+        ("[stages.drapes]\nsubsteps = 0", "stages.drapes.substeps", 6),
+        (
+            "[stages.drapes]\nstatic_fraction = 2.0",
+            "stages.drapes.static_fraction",
+            6,
+        ),
+        (
+            "[stages.bodies]\nheight_range_m = [1.0, 40.0]",
+            "stages.bodies.height_range_m",
+            6,
+        ),
+        (
+            "[stages.renders]\nambient = nan",
+            "stages.renders.ambient",
+            6,
+        ),
+        (
+            "[stages.qc]\nmax_slide_cm = -2",
+            "stages.qc.max_slide_cm",
+            6,
+        ),
+    ] {
+        let e = run(&format!("[dataset]\nsize = 2\nseed = 1\n\n{toml}\n"));
+        assert!(
+            e.contains(&format!("bad.toml:{line}")) && e.contains(key),
+            "{toml}: {e}"
+        );
+    }
     let out = Command::new(bin())
         .args(["--config", "/nonexistent/p.toml", "status"])
         .output()
@@ -753,6 +818,7 @@ fn docs_list_every_column() {
         config: cfg,
         source: "default".into(),
         base_dir: PathBuf::from("."),
+        text: garmentgen::config::DEFAULT_PIPELINE_TOML.into(),
     };
     let p = build_pipeline(&loaded, Some(PathBuf::from("/nonexistent"))).unwrap();
     let doc =

@@ -527,6 +527,54 @@ impl Pipeline {
         Ok(out)
     }
 
+    /// Plans every stage of `order` as if every upstream sample succeeded and checks that each
+    /// stage's sample ids are valid and distinct, so that two samples with one id (a source
+    /// file named like a generated sample) stop the run before any stage has run.
+    fn check_sample_ids(&self, order: &[Arc<dyn Stage>]) -> anyhow::Result<()> {
+        let mut planned: HashMap<String, Vec<String>> = HashMap::new();
+        for stage in order {
+            let ids = |name: &str| planned.get(name).cloned().unwrap_or_default();
+            let none = |_: &str| Vec::new();
+            let ctx = PlanContext {
+                dataset_size: self.dataset_size,
+                seed: self.seed,
+                upstream_samples: &ids,
+                upstream_failed: &none,
+                upstream_planned: &ids,
+            };
+            let plans = stage
+                .plan(&ctx)
+                .with_context(|| format!("planning stage {}", stage.name()))?;
+            let mut seen: HashMap<&str, usize> = HashMap::new();
+            for (k, plan) in plans.iter().enumerate() {
+                if !is_valid_sample_id(&plan.id) {
+                    bail!(
+                        "stage {}: {:?} is not a sample id (1-128 letters, digits, '-', '_', \
+                         '.'; not starting with '.'); nothing was run",
+                        stage.name(),
+                        plan.id
+                    );
+                }
+                if let Some(first) = seen.insert(&plan.id, k) {
+                    bail!(
+                        "stage {}: two of its samples have the id {:?} (planned {} and {}): \
+                         two inputs give one name, such as a source file named like a sample \
+                         the pipeline makes; rename one (a source's id_prefix). Nothing was run",
+                        stage.name(),
+                        plan.id,
+                        first + 1,
+                        k + 1
+                    );
+                }
+            }
+            planned.insert(
+                stage.name().to_string(),
+                plans.into_iter().map(|p| p.id).collect(),
+            );
+        }
+        Ok(())
+    }
+
     /// Checks that every output of an up-to-date sample exists with its recorded hash.
     fn verify_outputs(&self, ledger: &Ledger, samples: &mut [PlannedSample]) {
         let threads = std::thread::available_parallelism()
@@ -562,6 +610,8 @@ impl Pipeline {
     /// `run`: brings the targets and their upstream stages up to date.
     pub fn run(&self, opts: &RunOptions) -> anyhow::Result<Vec<StageSummary>> {
         let order = self.order(&opts.targets)?;
+        // before anything runs: every stage's sample ids, as if every sample succeeded
+        self.check_sample_ids(&order)?;
         // a dry run only reads; a run writes and holds the dataset (or its shard) until it ends
         let _lock = match (opts.dry_run, opts.shard) {
             (true, _) => None,

@@ -21,15 +21,24 @@ pub struct ImportedBody {
     pub unlabelled_vertices: usize,
 }
 
-/// Checks units, up axis and manifoldness, aligns to the floor and segments. `name` names the
-/// source in errors; `segmentation` is `{label: [vertex, ...]}` (GarmentCode's layout, its labels
-/// or ours).
-pub fn import_body(
-    name: &str,
-    mut mesh: TriMesh,
-    segmentation: Option<&BTreeMap<String, Vec<u32>>>,
-) -> Result<ImportedBody, BodyError> {
+/// Checks that a body mesh is in metres with y up, with finite coordinates: a body in
+/// millimetres or centimetres, lying down, or with a NaN or huge coordinate is an error naming
+/// `name`, before anything sizes a grid or an image from its extent.
+pub fn check_body_units(name: &str, mesh: &TriMesh) -> Result<(), BodyError> {
     let err = |m: String| BodyError::Import(format!("{name}: {m}"));
+    if mesh.positions.is_empty() {
+        return Err(err("the mesh has no vertices".into()));
+    }
+    if let Some(v) = mesh
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        return Err(err(format!(
+            "vertex {} has a coordinate that is not a finite number",
+            v + 1
+        )));
+    }
     let (lo, hi) = mesh.bounds();
     let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     let height = ext[1];
@@ -56,6 +65,31 @@ pub fn import_body(
             ext[0], ext[1], ext[2]
         )));
     }
+    if let Some(v) = mesh
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|c| c.abs() > 100.0))
+    {
+        return Err(err(format!(
+            "vertex {} lies more than 100 m from the origin; bodies must be in metres near it",
+            v + 1
+        )));
+    }
+    Ok(())
+}
+
+/// Checks units, up axis and manifoldness, aligns to the floor and segments. `name` names the
+/// source in errors; `segmentation` is `{label: [vertex, ...]}` (GarmentCode's layout, its labels
+/// or ours).
+pub fn import_body(
+    name: &str,
+    mut mesh: TriMesh,
+    segmentation: Option<&BTreeMap<String, Vec<u32>>>,
+) -> Result<ImportedBody, BodyError> {
+    let err = |m: String| BodyError::Import(format!("{name}: {m}"));
+    check_body_units(name, &mesh)?;
+    let (lo, hi) = mesh.bounds();
+    let height = hi[1] - lo[1];
     let topology = mesh.topology();
     if topology.non_manifold_edges > 0 || topology.non_manifold_vertices > 0 {
         return Err(err(format!(

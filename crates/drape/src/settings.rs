@@ -102,9 +102,46 @@ impl DrapeSettings {
                 return bad(format!("stages.drapes.materials: unknown material {m:?} (soft, mid_bending, minimal_bending)"));
             }
         }
-        if self.substeps == 0 || self.max_frames == 0 {
-            return bad("stages.drapes: substeps and max_frames must be positive".into());
-        }
+        let range = |key: &str, v: f64, r: std::ops::RangeInclusive<f64>, what: &str| {
+            garmentgen_core::params::check_range(&format!("stages.drapes.{key}"), v, r, what)
+                .map_err(|e| DrapeError::Settings(e.to_string()))
+        };
+        range(
+            "substeps",
+            self.substeps as f64,
+            1.0..=1000.0,
+            "substeps per frame",
+        )?;
+        range(
+            "max_frames",
+            self.max_frames as f64,
+            1.0..=1e6,
+            "frames of 1/60 s",
+        )?;
+        range(
+            "zero_gravity_frames",
+            self.zero_gravity_frames as f64,
+            0.0..=1e6,
+            "frames",
+        )?;
+        range(
+            "attachment_frames",
+            self.attachment_frames as f64,
+            0.0..=1e6,
+            "frames",
+        )?;
+        range(
+            "static_threshold_cm",
+            self.static_threshold_cm as f64,
+            1e-6..=10.0,
+            "cm per frame",
+        )?;
+        range(
+            "static_fraction",
+            self.static_fraction as f64,
+            0.0..=1.0,
+            "a share of the vertices",
+        )?;
         if !(self.max_velocity_cm_s > 0.0 && self.max_velocity_cm_s <= 1000.0) {
             return bad(format!(
                 "stages.drapes.max_velocity_cm_s: {} is outside 0-1000 cm/s (0 excluded)",

@@ -150,13 +150,32 @@ pub fn svg(spec: &Specification) -> Result<String, PatternError> {
     Ok(out)
 }
 
+/// The largest pattern image: a side of at most this many pixels ...
+pub const MAX_IMAGE_SIDE_PX: f64 = 16_384.0;
+/// ... and at most this many pixels in all (64 Mpx, 256 MB of RGBA).
+pub const MAX_IMAGE_PIXELS: f64 = 64.0 * 1024.0 * 1024.0;
+
 /// The PNG drawing at `px_per_cm` (GarmentCode uses 3): panels filled, outlines black.
 pub fn png(spec: &Specification, px_per_cm: f64) -> Result<Vec<u8>, PatternError> {
+    if !(px_per_cm.is_finite() && px_per_cm > 0.0) {
+        return Err(PatternError::general(format!(
+            "png: {px_per_cm} px per cm is not a positive resolution"
+        )));
+    }
     let lay = layout(spec)?;
-    let (w, h) = (
-        (lay.width * px_per_cm).ceil() as usize + 1,
-        (lay.height * px_per_cm).ceil() as usize + 1,
+    // sized before allocating: a huge layout or resolution is an error, never an abort
+    let (wf, hf) = (
+        (lay.width * px_per_cm).ceil() + 1.0,
+        (lay.height * px_per_cm).ceil() + 1.0,
     );
+    if !(wf <= MAX_IMAGE_SIDE_PX && hf <= MAX_IMAGE_SIDE_PX && wf * hf <= MAX_IMAGE_PIXELS) {
+        return Err(PatternError::general(format!(
+            "png: the pattern ({:.0} × {:.0} cm) at {px_per_cm} px per cm would be {wf:.0} × \
+             {hf:.0} px, more than {MAX_IMAGE_SIDE_PX} px a side or {MAX_IMAGE_PIXELS} px in all",
+            lay.width, lay.height
+        )));
+    }
+    let (w, h) = (wf as usize, hf as usize);
     let mut img = vec![255u8; w * h * 4];
     let to_px = |p: P2| [p[0] * px_per_cm, (lay.height - p[1]) * px_per_cm];
     for (_, poly, _) in &lay.panels {

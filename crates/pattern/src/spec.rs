@@ -221,12 +221,73 @@ impl Serialize for Stitch {
 
 impl Specification {
     /// Parses a specification, or GarmentCodeData's golden layout `{name, body, spec: {...}}`.
+    /// Geometry that no garment has (a coordinate beyond 100 m, a rotation beyond ten turns,
+    /// an edge whose endpoint is not a vertex) is an error naming the panel.
     pub fn from_json(text: &str) -> Result<Self, serde_json::Error> {
         let v: Value = serde_json::from_str(text)?;
-        match v.get("spec") {
+        let spec: Self = match v.get("spec") {
             Some(spec) if v.get("pattern").is_none() => serde_json::from_value(spec.clone()),
             _ => serde_json::from_value(v),
+        }?;
+        spec.check_geometry()
+            .map_err(<serde_json::Error as serde::de::Error>::custom)?;
+        Ok(spec)
+    }
+
+    /// Checks that every number is finite and of a garment's size: coordinates and radii
+    /// within 100 m (in the file's `units_in_meter`), rotations within ten turns, curvature
+    /// control points within 1000 edge lengths, edges between existing vertices.
+    pub fn check_geometry(&self) -> Result<(), String> {
+        let units = self.properties.units_in_meter;
+        if !(units.is_finite() && (1.0..=1e4).contains(&units)) {
+            return Err(format!(
+                "properties.units_in_meter: {units} is not within 1-10000 (100: centimetres)"
+            ));
         }
+        let max_len = 100.0 * units;
+        let sized = |x: f64| x.is_finite() && x.abs() <= max_len;
+        for (name, p) in &self.pattern.panels {
+            let bad = |what: String| Err(format!("panel {name:?}: {what}"));
+            if let Some(t) = p.translation.iter().find(|t| !sized(**t)) {
+                return bad(format!("translation {t} is beyond 100 m"));
+            }
+            if let Some(r) = p
+                .rotation
+                .iter()
+                .find(|r| !(r.is_finite() && r.abs() <= 3600.0))
+            {
+                return bad(format!("rotation {r} degrees is beyond ten turns"));
+            }
+            if let Some((k, v)) = p
+                .vertices
+                .iter()
+                .enumerate()
+                .find(|(_, v)| !(sized(v[0]) && sized(v[1])))
+            {
+                return bad(format!("vertex {k} ({}, {}) is beyond 100 m", v[0], v[1]));
+            }
+            for (k, e) in p.edges.iter().enumerate() {
+                if let Some(&i) = e.endpoints.iter().find(|&&i| i >= p.vertices.len()) {
+                    return bad(format!(
+                        "edge {k} ends at vertex {i}, but the panel has {} vertices",
+                        p.vertices.len()
+                    ));
+                }
+                let control = |c: &[f64; 2]| c.iter().all(|x| x.is_finite() && x.abs() <= 1000.0);
+                let ok = match &e.curvature {
+                    None | Some(Curvature::Other(_)) => true,
+                    Some(Curvature::Quadratic(c)) | Some(Curvature::LegacyQuadratic(c)) => {
+                        control(c)
+                    }
+                    Some(Curvature::Cubic(a, b)) => control(a) && control(b),
+                    Some(Curvature::Circle { radius, .. }) => sized(*radius),
+                };
+                if !ok {
+                    return bad(format!("edge {k}: its curvature is not finite or is huge"));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// JSON as GarmentCode writes it (2-space indent).

@@ -161,9 +161,25 @@ impl BodiesStage {
                 "stages.bodies.distribution: {other:?}; expected \"empirical\" or \"gaussian\""
             ),
         };
-        if !(params.bandwidth >= 0.0 && params.sigma >= 0.0) {
-            bail!("stages.bodies.bandwidth and sigma must be >= 0");
-        }
+        use garmentgen_core::params::check_range;
+        check_range(
+            "stages.bodies.bandwidth",
+            params.bandwidth,
+            0.0..=5.0,
+            "standard deviations",
+        )?;
+        check_range(
+            "stages.bodies.sigma",
+            params.sigma,
+            0.0..=5.0,
+            "standard deviations",
+        )?;
+        check_range(
+            "stages.bodies.max_draws",
+            params.max_draws as f64,
+            1.0..=100_000.0,
+            "draws per body",
+        )?;
         if !(0.0..=45.0).contains(&params.arm_angle_range_deg) {
             bail!(
                 "stages.bodies.arm_angle_range_deg: {} is outside [0, 45]",
@@ -171,8 +187,8 @@ impl BodiesStage {
             );
         }
         let [lo, hi] = params.height_range_m;
-        if !(lo > 0.0 && lo < hi) {
-            bail!("stages.bodies.height_range_m: [{lo}, {hi}] is not an increasing range of positive heights (metres)");
+        if !(lo >= 0.5 && lo < hi && hi <= 3.0) {
+            bail!("stages.bodies.height_range_m: [{lo}, {hi}] is not an increasing range of heights within 0.5-3 m");
         }
         if !matches!(params.source.as_str(), "model" | "import") {
             bail!(

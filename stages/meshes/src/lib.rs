@@ -90,6 +90,12 @@ impl MeshesStage {
                 params.resolution_cm
             );
         }
+        garmentgen_core::params::check_positive(
+            "stages.meshes.png_px_per_cm",
+            params.png_px_per_cm,
+            50.0,
+            "pixels per cm of pattern",
+        )?;
         if !(5.0..=33.0).contains(&params.min_angle_deg) {
             bail!("stages.meshes.min_angle_deg: {} is outside 5-33 degrees (Delaunay refinement cannot promise more)", params.min_angle_deg);
         }
@@ -172,6 +178,8 @@ impl MeshesStage {
 
 fn load_body(obj: &Path, seg: Option<&Path>) -> anyhow::Result<LabelledBody> {
     let mesh = read_obj_file(obj)?;
+    // the bodies stage's checks: a body in millimetres must not size the grids below
+    garmentgen_body::import::check_body_units(&obj.display().to_string(), &mesh)?;
     match seg {
         Some(seg) => {
             let text = std::fs::read_to_string(seg).with_context(|| seg.display().to_string())?;

@@ -66,9 +66,19 @@ pub struct PatternsStage {
 
 impl PatternsStage {
     pub fn new(params: PatternsParams, base: &Path) -> anyhow::Result<Self> {
-        if params.max_attempts == 0 {
-            bail!("stages.patterns.max_attempts: must be at least 1");
-        }
+        use garmentgen_core::params::{check_positive, check_range};
+        check_range(
+            "stages.patterns.max_attempts",
+            params.max_attempts as f64,
+            1.0..=100_000.0,
+            "designs drawn per sample",
+        )?;
+        check_positive(
+            "stages.patterns.png_px_per_cm",
+            params.png_px_per_cm,
+            50.0,
+            "pixels per cm of pattern",
+        )?;
         let r = params.mesh_check_resolution_cm;
         if !(r == 0.0 || (0.1..=20.0).contains(&r)) {
             bail!("stages.patterns.mesh_check_resolution_cm: {r} is neither 0 (off) nor within 0.1-20 cm");

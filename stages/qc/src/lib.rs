@@ -67,8 +67,11 @@ pub struct QcStage {
 
 impl QcStage {
     pub fn new(params: QcParams) -> anyhow::Result<Self> {
-        if params.max_slide_cm.is_nan() {
-            bail!("stages.qc.max_slide_cm: NaN is not a limit (inf turns the check off)");
+        if params.max_slide_cm.is_nan() || params.max_slide_cm < 0.0 {
+            bail!(
+                "stages.qc.max_slide_cm: {} is not a limit (cm, at least 0; inf turns the check off)",
+                params.max_slide_cm
+            );
         }
         Ok(Self {
             params,

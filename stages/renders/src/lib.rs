@@ -105,8 +105,37 @@ impl RendersStage {
         {
             bail!("stages.renders: camera location and angles must be finite numbers");
         }
-        if !(params.light_intensity >= 0.0 && params.ambient >= 0.0) {
-            bail!("stages.renders: light_intensity and ambient must be ≥ 0");
+        use garmentgen_core::params::check_range;
+        check_range(
+            "stages.renders.light_intensity",
+            params.light_intensity as f64,
+            0.0..=1000.0,
+            "relative intensity",
+        )?;
+        check_range(
+            "stages.renders.ambient",
+            params.ambient as f64,
+            0.0..=1000.0,
+            "relative intensity",
+        )?;
+        check_range(
+            "stages.renders.camera_tilt_deg",
+            params.camera_tilt_deg as f64,
+            -90.0..=90.0,
+            "degrees",
+        )?;
+        check_range(
+            "stages.renders.camera_turn_deg",
+            params.camera_turn_deg as f64,
+            -360.0..=360.0,
+            "degrees",
+        )?;
+        if !params
+            .front_camera_location
+            .iter()
+            .all(|c| c.is_finite() && c.abs() <= 1000.0)
+        {
+            bail!("stages.renders.front_camera_location: each coordinate must be finite and within 1000 m");
         }
         if !params.body_colour.iter().all(|c| (0.0..=1.0).contains(c)) {
             bail!("stages.renders.body_colour: components in 0..1");
