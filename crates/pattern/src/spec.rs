@@ -244,6 +244,30 @@ impl Specification {
                 "properties.units_in_meter: {units} is not within 1-10000 (100: centimetres)"
             ));
         }
+        if let Some(order) = &self.pattern.panel_order {
+            let mut seen = std::collections::HashSet::new();
+            for name in order {
+                if !self.pattern.panels.contains_key(name) {
+                    return Err(format!(
+                        "panel_order names panel {name:?}, which is not a panel"
+                    ));
+                }
+                if !seen.insert(name) {
+                    return Err(format!("panel_order names panel {name:?} twice"));
+                }
+            }
+        }
+        for (k, st) in self.pattern.stitches.iter().enumerate() {
+            for side in &st.sides {
+                let edges = self.pattern.panels.get(&side.panel).map(|p| p.edges.len());
+                if edges.is_none_or(|n| side.edge >= n) {
+                    return Err(format!(
+                        "stitch {k}: panel {:?}, edge {} does not exist",
+                        side.panel, side.edge
+                    ));
+                }
+            }
+        }
         let max_len = 100.0 * units;
         let sized = |x: f64| x.is_finite() && x.abs() <= max_len;
         for (name, p) in &self.pattern.panels {
@@ -300,6 +324,49 @@ impl Specification {
         match &self.pattern.panel_order {
             Some(o) => o.clone(),
             None => self.pattern.panels.keys().cloned().collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A square panel of 40 cm, sewn to itself on two sides.
+    fn square(extra: &str, translation_x: &str) -> String {
+        format!(
+            r#"{{"pattern": {{"panels": {{"front": {{"translation": [{translation_x}, 100, 15],
+            "rotation": [0, 0, 0], "vertices": [[0, 0], [40, 0], [40, 40], [0, 40]],
+            "edges": [{{"endpoints": [0, 1]}}, {{"endpoints": [1, 2]}},
+                      {{"endpoints": [2, 3]}}, {{"endpoints": [3, 0]}}]}}}},
+            "stitches": [[{{"panel": "front", "edge": 1}}, {{"panel": "front", "edge": 3}}]]{extra}}},
+            "properties": {{"curvature_coords": "relative", "units_in_meter": 100}}}}"#
+        )
+    }
+
+    #[test]
+    fn geometry_no_garment_has_is_an_error_naming_its_place() {
+        assert!(Specification::from_json(&square("", "0")).is_ok());
+        let cases = [
+            (square("", "1e30"), "translation"),
+            (square(r#", "panel_order": ["back"]"#, "0"), "panel_order"),
+            (
+                square(r#", "panel_order": ["front", "front"]"#, "0"),
+                "twice",
+            ),
+            (
+                square("", "0").replace(r#""edge": 3"#, r#""edge": 9"#),
+                "edge 9 does not exist",
+            ),
+            (square("", "0").replace("[40, 40]", "[40, 1e9]"), "vertex 2"),
+            (
+                square("", "0").replace("[3, 0]", "[3, 7]"),
+                "ends at vertex 7",
+            ),
+        ];
+        for (text, what) in cases {
+            let e = Specification::from_json(&text).unwrap_err().to_string();
+            assert!(e.contains(what), "{what}: {e}");
         }
     }
 }
