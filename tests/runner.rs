@@ -737,7 +737,7 @@ fn cli_reports_bad_configuration_and_inputs() {
             6,
         ),
         (
-            "[stages.qc]\nmax_slide_cm = -2",
+            "[stages.qc]\nmax_slide_cm = nan",
             "stages.qc.max_slide_cm",
             6,
         ),

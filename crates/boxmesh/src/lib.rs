@@ -112,6 +112,41 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
+/// The most vertices a box mesh may have (a garment has 10^4-10^5): a pattern that would make
+/// more is an error before anything is allocated, never an abort.
+pub const MAX_VERTICES: f64 = 5.0e6;
+
+/// Estimates the vertex count from the edge lengths and the panels' bounding boxes and refuses
+/// a pattern beyond [`MAX_VERTICES`] (too fine a resolution, or panels metres wide).
+fn check_size(spec: &Specification, curves: &[Vec<Curve>], res: f64) -> Result<(), MeshError> {
+    if !(res.is_finite() && res > 0.0) {
+        return Err(PatternError::general(format!("resolution {res} cm is not positive")).into());
+    }
+    let mut estimate = 0.0;
+    for (name, cs) in spec.panel_order().iter().zip(curves) {
+        let panel = &spec.pattern.panels[name];
+        let boundary: f64 = cs.iter().map(|c| c.length() / res).sum();
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for v in &panel.vertices {
+            for k in 0..2 {
+                lo[k] = lo[k].min(v[k]);
+                hi[k] = hi[k].max(v[k]);
+            }
+        }
+        let area = ((hi[0] - lo[0]) * (hi[1] - lo[1])).max(0.0);
+        // equilateral triangles of side res: one vertex per sqrt(3)/2 res² of area
+        estimate += boundary + area / (0.866 * res * res);
+    }
+    if estimate.is_nan() || estimate > MAX_VERTICES {
+        return Err(PatternError::general(format!(
+            "at {res} cm the panels would make about {estimate:.3e} vertices, more than \
+             {MAX_VERTICES:.0e}: the resolution is too fine or the panels too large"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 /// Meshes a pattern.
 pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh, MeshError> {
     check(spec)?;
@@ -132,6 +167,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
                 .collect::<Result<_, _>>()?,
         );
     }
+    check_size(spec, &curves, res)?;
     let mut counts: Vec<Vec<usize>> = curves
         .iter()
         .map(|cs| {
@@ -462,4 +498,39 @@ fn uv_layout(tri: &[PanelTriangulation]) -> Vec<[f64; 2]> {
     }
     let w = (max_u + PAD).max(max_v + PAD);
     uvs.iter().map(|p| [p[0] / w, p[1] / w]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(side_cm: f64) -> Specification {
+        Specification::from_json(&format!(
+            r#"{{"pattern": {{"panels": {{"p": {{"translation": [0, 100, 15],
+            "rotation": [0, 0, 0], "vertices": [[0, 0], [{side_cm}, 0], [{side_cm}, {side_cm}], [0, {side_cm}]],
+            "edges": [{{"endpoints": [0, 1]}}, {{"endpoints": [1, 2]}},
+                      {{"endpoints": [2, 3]}}, {{"endpoints": [3, 0]}}]}}}}, "stitches": []}},
+            "properties": {{"curvature_coords": "relative", "units_in_meter": 100}}}}"#
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn a_pattern_too_large_to_mesh_is_an_error_before_allocating() {
+        let params = |res| BoxMeshParams {
+            resolution_cm: res,
+            refine: false,
+            ..BoxMeshParams::default()
+        };
+        assert!(box_mesh(&square(40.0), &params(2.0)).is_ok());
+        // 90 m a side at 1 cm: about 10^8 vertices
+        let e = box_mesh(&square(9000.0), &params(1.0))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("vertices") && e.contains("too fine"), "{e}");
+        let e = box_mesh(&square(40.0), &params(1e-4))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("vertices"), "{e}");
+    }
 }

@@ -67,9 +67,10 @@ pub struct QcStage {
 
 impl QcStage {
     pub fn new(params: QcParams) -> anyhow::Result<Self> {
-        if params.max_slide_cm.is_nan() || params.max_slide_cm < 0.0 {
+        // a negative limit asks the attachment to rise: odd, but a limit
+        if params.max_slide_cm.is_nan() || params.max_slide_cm < -1000.0 {
             bail!(
-                "stages.qc.max_slide_cm: {} is not a limit (cm, at least 0; inf turns the check off)",
+                "stages.qc.max_slide_cm: {} is not a limit (cm, at least -1000; inf turns the check off)",
                 params.max_slide_cm
             );
         }
