@@ -61,6 +61,9 @@ fn every_body_is_measured_and_a_t_pose_fails_alone() {
 
     let df = read_parquet(&p.root.join("measurements/measurements.parquet")).unwrap();
     assert_eq!(df.height(), 2);
+    // plan order, as docs/dataset.md says: the neutral body first, then the bodies stage's order
+    let ids = df.column("sample_id").unwrap().str().unwrap().clone();
+    assert_eq!((ids.get(0), ids.get(1)), (Some("mean"), Some("gc_female")));
     for (key, _) in garmentgen_measure::GARMENTCODE_KEYS {
         let col = df.column(key).unwrap().f64().unwrap().clone();
         assert_eq!(col.null_count(), 0, "{key}");

@@ -78,6 +78,83 @@ pub fn check_body_units(name: &str, mesh: &TriMesh) -> Result<(), BodyError> {
     Ok(())
 }
 
+/// How a body mesh stands, from its surface alone (no segmentation needed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orientation {
+    /// Separate clusters of the surface (gaps wider than 3 cm along x) in a slab 2–6 % of the
+    /// height above the lowest point: 2 for a person standing on two feet.
+    pub clusters_at_bottom: usize,
+    /// The same in a slab 2–6 % of the height below the highest point: 1 (the head).
+    pub clusters_at_top: usize,
+    /// How far the soles (the lowest 2 % of the height) lie in front of the ankles (6–9 %)
+    /// along +z, in the mesh's unit: several centimetres when the toes point to +z.
+    pub feet_forward: f64,
+}
+
+/// The surface's standing measures (see [`Orientation`]).
+pub fn orientation(mesh: &TriMesh) -> Orientation {
+    let (lo, hi) = mesh.bounds();
+    let height = (hi[1] - lo[1]).max(1e-12);
+    let slab = |a: f64, b: f64| -> Vec<[f64; 3]> {
+        mesh.positions
+            .iter()
+            .filter(|p| p[1] >= a && p[1] <= b)
+            .copied()
+            .collect()
+    };
+    let clusters = |points: &[[f64; 3]]| -> usize {
+        let mut x: Vec<f64> = points.iter().map(|p| p[0]).collect();
+        x.sort_by(f64::total_cmp);
+        if x.is_empty() {
+            return 0;
+        }
+        1 + x
+            .windows(2)
+            .filter(|w| w[1] - w[0] > 0.03 * height / 1.7)
+            .count()
+    };
+    let mean_z = |points: &[[f64; 3]]| -> f64 {
+        points.iter().map(|p| p[2]).sum::<f64>() / points.len().max(1) as f64
+    };
+    let bottom = slab(lo[1] + 0.02 * height, lo[1] + 0.06 * height);
+    let top = slab(hi[1] - 0.06 * height, hi[1] - 0.02 * height);
+    let soles = slab(lo[1], lo[1] + 0.02 * height);
+    let ankles = slab(lo[1] + 0.06 * height, lo[1] + 0.09 * height);
+    Orientation {
+        clusters_at_bottom: clusters(&bottom),
+        clusters_at_top: clusters(&top),
+        feet_forward: if soles.is_empty() || ankles.is_empty() {
+            0.0
+        } else {
+            mean_z(&soles) - mean_z(&ankles)
+        },
+    }
+}
+
+/// Checks that a body stands head up and faces +z (y up): an upside-down or turned-round
+/// import is an error saying so, before the measurements fail on it in a less telling way.
+pub fn check_body_orientation(name: &str, mesh: &TriMesh) -> Result<(), BodyError> {
+    let err = |m: String| BodyError::Import(format!("{name}: {m}"));
+    let o = orientation(mesh);
+    // only a clear reading is an error: feet together or a scan's stand leave it unsaid
+    if o.clusters_at_top >= 2 && o.clusters_at_bottom == 1 {
+        return Err(err(format!(
+            "the body seems upside down: {} separate parts near its top (feet?) and one near \
+             its bottom (the head?); bodies must have y up",
+            o.clusters_at_top
+        )));
+    }
+    let height = mesh.bounds().1[1] - mesh.bounds().0[1];
+    if o.clusters_at_bottom == 2 && o.feet_forward < -0.01 * height {
+        return Err(err(format!(
+            "the body seems to face -z: its soles lie {:.1} cm behind its ankles; bodies must \
+             face +z (turn it 180 degrees about y)",
+            -100.0 * o.feet_forward
+        )));
+    }
+    Ok(())
+}
+
 /// Checks units, up axis and manifoldness, aligns to the floor and segments. `name` names the
 /// source in errors; `segmentation` is `{label: [vertex, ...]}` (GarmentCode's layout, its labels
 /// or ours).
@@ -88,6 +165,7 @@ pub fn import_body(
 ) -> Result<ImportedBody, BodyError> {
     let err = |m: String| BodyError::Import(format!("{name}: {m}"));
     check_body_units(name, &mesh)?;
+    check_body_orientation(name, &mesh)?;
     let (lo, hi) = mesh.bounds();
     let height = hi[1] - lo[1];
     let topology = mesh.topology();

@@ -1,7 +1,11 @@
 //! Sampling bodies: a shape from the model's distribution, an arm angle around the A-pose, and
 //! the checks every sampled body passes (height range, no arm through the body).
 
-use crate::intersect::count_part_intersections;
+use crate::intersect::{count_part_intersections, self_intersections};
+
+/// The hash grid cell of the self-intersection check of sampled bodies (metres: about two edge
+/// lengths of the model's mesh).
+pub const SELF_INTERSECTION_CELL_M: f64 = 0.02;
 use crate::model::{BodyModel, Side};
 use crate::part::BodyPart;
 use crate::BodyError;
@@ -171,9 +175,11 @@ pub fn sample_body(
             continue;
         }
         let mesh = model.mesh(vertices);
-        let hits = arm_intersections(&mesh, model.parts());
-        if hits > 0 {
-            rejected.push(format!("arm passes through the body ({hits} face pairs)"));
+        // an arm through the body, a leg through the other, a fold through itself: no garment
+        // has a consistent inside on such a body
+        let crossings = self_intersections(&mesh, model.parts(), SELF_INTERSECTION_CELL_M);
+        if crossings.face_pairs() > 0 {
+            rejected.push(format!("passes through itself ({})", crossings.describe()));
             continue;
         }
         return Ok(SampledBody {

@@ -53,6 +53,17 @@ fn sampled_bodies_are_closed_manifolds_without_arm_intersections() {
                 "outward faces, plausible volume"
             );
             assert_eq!(arm_intersections(&b.mesh, m.parts()), 0, "seed {seed}");
+            let crossings = garmentgen_body::intersect::self_intersections(
+                &b.mesh,
+                m.parts(),
+                garmentgen_body::sample::SELF_INTERSECTION_CELL_M,
+            );
+            assert_eq!(
+                crossings.face_pairs(),
+                0,
+                "seed {seed}: {}",
+                crossings.describe()
+            );
             assert!(b.mesh.positions.iter().flatten().all(|x| x.is_finite()));
             let min_y = b
                 .mesh
@@ -67,6 +78,39 @@ fn sampled_bodies_are_closed_manifolds_without_arm_intersections() {
     let mb = mean_body(m);
     assert!(mb.mesh.topology().is_closed_manifold());
     assert_eq!(arm_intersections(&mb.mesh, m.parts()), 0);
+}
+
+/// Bodies the sampler meets that pass through themselves, found by drawing without the check
+/// (`posed_body`, the same mesh a draw gives): the sampler redraws each of them.
+#[test]
+fn the_sampler_redraws_bodies_that_pass_through_themselves() {
+    use garmentgen_body::intersect::self_intersections;
+    use garmentgen_body::sample::SELF_INTERSECTION_CELL_M;
+    let m = model();
+    // Gaussian shapes at 1.5 sigma: heavier and thinner than most; some cross at the thighs
+    let mut found = 0;
+    for seed in 0..40u64 {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let n = Normal::new(0.0, 1.5).unwrap();
+        let coefficients: Vec<f64> = (0..m.components()).map(|_| n.sample(&mut rng)).collect();
+        let mesh = posed_body(m, &coefficients, 0.0);
+        if self_intersections(&mesh, m.parts(), SELF_INTERSECTION_CELL_M).face_pairs() > 0 {
+            found += 1;
+        }
+    }
+    assert!(
+        found > 0,
+        "no crossing body among 40 at 1.5 sigma: the test shows nothing"
+    );
+    for seed in 0..12u64 {
+        let b = sample_body(m, &cfg(ShapeDistribution::Gaussian { sigma: 1.5 }), seed).unwrap();
+        assert_eq!(
+            self_intersections(&b.mesh, m.parts(), SELF_INTERSECTION_CELL_M).face_pairs(),
+            0
+        );
+    }
 }
 
 #[test]
@@ -334,4 +378,52 @@ fn bad_bodies_get_clear_errors() {
         BodyModel::from_bytes(&full[..full.len() - 10]).is_err(),
         "truncated model is rejected"
     );
+}
+
+/// Orientation from the surface alone: every sampled body (extremes included) stands head up
+/// facing +z with a margin, and the same bodies turned upside down or round are refused.
+#[test]
+fn upside_down_and_turned_bodies_are_refused_at_import() {
+    use garmentgen_body::import::{check_body_orientation, orientation};
+    let m = model();
+    let mut worst = f64::INFINITY;
+    for (k, dist) in [
+        ShapeDistribution::Empirical { bandwidth: 0.3 },
+        ShapeDistribution::Gaussian { sigma: 2.0 },
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        for seed in 0..16u64 {
+            let b = sample_body(m, &cfg(dist), 500 + seed).unwrap();
+            let o = orientation(&b.mesh);
+            assert_eq!(
+                (o.clusters_at_bottom, o.clusters_at_top),
+                (2, 1),
+                "{k}/{seed}: {o:?}"
+            );
+            worst = worst.min(o.feet_forward);
+            check_body_orientation("ok.obj", &b.mesh).unwrap();
+            let mut flipped = b.mesh.clone();
+            flipped.positions.iter_mut().for_each(|p| p[1] = -p[1]);
+            let e = check_body_orientation("flipped.obj", &flipped)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("flipped.obj") && e.contains("upside down"),
+                "{k}/{seed}: {e}"
+            );
+            let mut turned = b.mesh.clone();
+            turned.positions.iter_mut().for_each(|p| {
+                p[0] = -p[0];
+                p[2] = -p[2];
+            });
+            let e = check_body_orientation("turned.obj", &turned)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("face -z"), "{k}/{seed}: {e}");
+        }
+    }
+    // the soles lie centimetres in front of the ankles (the check wants 1 % of the height)
+    assert!(worst > 0.04, "{worst}");
 }

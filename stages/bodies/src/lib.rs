@@ -4,9 +4,10 @@
 
 use anyhow::{bail, Context};
 use garmentgen_body::import::import_body;
+use garmentgen_body::intersect::{self_intersections, SelfIntersections};
 use garmentgen_body::part::{garmentcode_segmentation_json, segmentation_json};
 use garmentgen_body::sample::{
-    mean_body, sample_body, SampledBody, SamplerConfig, ShapeDistribution,
+    mean_body, sample_body, SampledBody, SamplerConfig, ShapeDistribution, SELF_INTERSECTION_CELL_M,
 };
 use garmentgen_body::{BodyModel, BodyPart};
 use garmentgen_core::artifact::hash_bytes;
@@ -52,6 +53,11 @@ pub struct BodiesParams {
     pub import: Vec<ImportSpec>,
     /// A body that replaces the model's mean body.
     pub mean: Option<ImportSpec>,
+    /// An imported body that passes through itself (a leg through the other, an arm through
+    /// the trunk, a fold through itself): "warn" keeps it and records where in bodies.parquet
+    /// (GarmentCode's own SMPL bodies cross slightly at the armpit and the groin); "reject"
+    /// fails the sample. Sampled bodies are always redrawn instead.
+    pub on_self_intersection: String,
 }
 
 impl Default for BodiesParams {
@@ -67,6 +73,7 @@ impl Default for BodiesParams {
             max_draws: 50,
             import: Vec::new(),
             mean: None,
+            on_self_intersection: "warn".into(),
         }
     }
 }
@@ -190,6 +197,12 @@ impl BodiesStage {
         if !(lo >= 0.5 && lo < hi && hi <= 3.0) {
             bail!("stages.bodies.height_range_m: [{lo}, {hi}] is not an increasing range of heights within 0.5-3 m");
         }
+        if !matches!(params.on_self_intersection.as_str(), "warn" | "reject") {
+            bail!(
+                "stages.bodies.on_self_intersection: {:?}; expected \"warn\" or \"reject\"",
+                params.on_self_intersection
+            );
+        }
         if !matches!(params.source.as_str(), "model" | "import") {
             bail!(
                 "stages.bodies.source: {:?}; expected \"model\" or \"import\"",
@@ -282,6 +295,15 @@ impl BodiesStage {
             None => None,
         };
         let body = import_body(&imp.obj.display().to_string(), mesh, seg.as_ref())?;
+        let crossings = self_intersections(&body.mesh, &body.parts, SELF_INTERSECTION_CELL_M);
+        if crossings.face_pairs() > 0 && self.params.on_self_intersection == "reject" {
+            bail!(
+                "{}: the body passes through itself ({}); stages.bodies.on_self_intersection = \
+                 \"warn\" keeps it",
+                imp.obj.display(),
+                crossings.describe()
+            );
+        }
         let header = vec![
             format!(
                 "garmentgen body {} imported from {}",
@@ -312,6 +334,15 @@ impl BodiesStage {
             Value::Str(imp.obj.display().to_string()),
         );
         row.insert("draws".into(), Value::I64(1));
+        insert_crossings(&mut row, &crossings);
+        let segmentation = match &imp.segmentation {
+            Some(p) => format!("file {}", p.display()),
+            // said in the table, where `show bodies` and stats see it
+            None => "none: every vertex is labelled trunk (no arm, leg or head collisions or \
+                     labels); give the import a segmentation"
+                .to_string(),
+        };
+        row.insert("segmentation_source".into(), Value::Str(segmentation));
         Ok(SampleOutput { files, row })
     }
 
@@ -366,7 +397,29 @@ impl BodiesStage {
                 Value::Str(body.rejected.join("; ")),
             );
         }
+        // the sampler redraws crossing bodies; the model's mean body is checked here
+        let crossings =
+            self_intersections(&body.mesh, self.model.parts(), SELF_INTERSECTION_CELL_M);
+        insert_crossings(&mut row, &crossings);
+        row.insert(
+            "segmentation_source".into(),
+            Value::Str("model: the body model's own parts".into()),
+        );
         Ok(SampleOutput { files, row })
+    }
+}
+
+/// The self-intersection columns of a body's row.
+fn insert_crossings(row: &mut Row, crossings: &SelfIntersections) {
+    row.insert(
+        "self_intersections".into(),
+        Value::I64(crossings.face_pairs() as i64),
+    );
+    if crossings.face_pairs() > 0 {
+        row.insert(
+            "self_intersection_regions".into(),
+            Value::Str(crossings.describe()),
+        );
     }
 }
 
@@ -390,7 +443,7 @@ impl Stage for BodiesStage {
         "bodies"
     }
     fn code_version(&self) -> &'static str {
-        "bodies-1"
+        "bodies-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &[]
@@ -422,8 +475,11 @@ impl Stage for BodiesStage {
                 ColumnSpec::new("vertices", T::I64, "", "vertex count of body.obj"),
                 ColumnSpec::new("faces", T::I64, "", "triangle count of body.obj"),
                 ColumnSpec::new("closed", T::Bool, "", "whether the mesh is a closed, consistently oriented 2-manifold"),
-                ColumnSpec::new("draws", T::I64, "", "shape draws needed (draws after the first were rejected: height range, arm through the body)"),
+                ColumnSpec::new("draws", T::I64, "", "shape draws needed (draws after the first were rejected: height range, the body through itself)"),
                 ColumnSpec::new("rejected_draws", T::Str, "", "why earlier draws were rejected, `; `-separated; null when none"),
+                ColumnSpec::new("self_intersections", T::I64, "", "face pairs where the body passes through itself (a region through another or a fold through itself; fingers and toes not counted); 0 for every sampled body (they are redrawn)"),
+                ColumnSpec::new("self_intersection_regions", T::Str, "", "where: `left_leg/right_leg: 12 face pairs at y 0.712` per pair of regions, `, `-separated (y in metres); null when none"),
+                ColumnSpec::new("segmentation_source", T::Str, "", "where the body parts come from: `model`, `file <path>` (an import's segmentation), or `none: ...` (an import without one: all trunk)"),
                 ColumnSpec::new("source_obj", T::Str, "", "the imported OBJ file; null for model bodies"),
                 ColumnSpec::new("mesh_path", T::Str, "", "body.obj, relative to the dataset root"),
                 ColumnSpec::new("segmentation_path", T::Str, "", "segmentation.json, relative to the dataset root"),

@@ -1,0 +1,154 @@
+//! The bodies stage's self-intersection check: sampled bodies never pass through themselves
+//! (they are redrawn) and record it; an imported body whose legs cross is kept and flagged with
+//! the regions ("warn"), or fails ("reject").
+
+use garmentgen::config::load_config;
+use garmentgen::registry::build_pipeline;
+use garmentgen::runner::ledger::{Ledger, Status};
+use garmentgen::runner::{Pipeline, RunOptions};
+use garmentgen_core::table::{read_parquet, Value};
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Duration;
+
+fn pipeline(dir: &Path, size: usize, bodies: &str) -> Pipeline {
+    let text =
+        format!("[dataset]\nsize = {size}\nseed = 21\nout = \"ds\"\n[stages.bodies]\n{bodies}");
+    std::fs::write(dir.join("pipeline.toml"), text).unwrap();
+    build_pipeline(
+        &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
+        None,
+    )
+    .unwrap()
+}
+
+fn run(p: &Pipeline) {
+    p.run(&RunOptions {
+        jobs: 2,
+        sample_timeout: Duration::from_secs(300),
+        ..RunOptions::for_targets(&["bodies"])
+    })
+    .unwrap();
+}
+
+#[test]
+fn sampled_bodies_never_cross_themselves_and_a_crossing_import_is_flagged() {
+    let dir = tempfile::tempdir().unwrap();
+    let sampled = pipeline(dir.path(), 24, "");
+    run(&sampled);
+    let df = read_parquet(&sampled.root.join("bodies/bodies.parquet")).unwrap();
+    let counts = df
+        .column("self_intersections")
+        .unwrap()
+        .i64()
+        .unwrap()
+        .clone();
+    assert_eq!(counts.len(), 25);
+    assert!(
+        (0..counts.len()).all(|i| counts.get(i) == Some(0)),
+        "a sampled body crosses itself"
+    );
+
+    // the mean body with its left leg pushed 4 cm into the right one
+    let mean = sampled.root.join("bodies/mean");
+    let seg_text = std::fs::read_to_string(mean.join("segmentation_ggg.json")).unwrap();
+    let seg: BTreeMap<String, Vec<u32>> = serde_json::from_str(&seg_text).unwrap();
+    let mut mesh = garmentgen_core::obj::read_obj_file(&mean.join("body.obj")).unwrap();
+    let centre = |ids: &[u32], m: &garmentgen_core::TriMesh| {
+        ids.iter().map(|&i| m.positions[i as usize][0]).sum::<f64>() / ids.len() as f64
+    };
+    let (left, right) = (&seg["left_leg"], &seg["right_leg"]);
+    let towards = (centre(right, &mesh) - centre(left, &mesh)).signum();
+    for &i in left {
+        let p = &mut mesh.positions[i as usize];
+        // the thighs only (feet apart): above the knee
+        if p[1] > 0.55 {
+            p[0] += towards * 0.04;
+        }
+    }
+    let crossed = dir.path().join("crossed.obj");
+    garmentgen_core::artifact::write_atomic(
+        &crossed,
+        garmentgen_core::obj::write_obj(&mesh, &[]).as_bytes(),
+    )
+    .unwrap();
+    std::fs::write(dir.path().join("crossed_seg.json"), &seg_text).unwrap();
+    let import = "source = \"import\"\nimport = [{ obj = \"crossed.obj\", segmentation = \"crossed_seg.json\", id = \"crossed\" }]\n";
+    for (policy, ok) in [("warn", true), ("reject", false)] {
+        let dir_p = dir.path().join(policy);
+        std::fs::create_dir_all(&dir_p).unwrap();
+        for f in ["crossed.obj", "crossed_seg.json"] {
+            std::fs::copy(dir.path().join(f), dir_p.join(f)).unwrap();
+        }
+        let p = pipeline(
+            &dir_p,
+            0,
+            &format!("{import}on_self_intersection = \"{policy}\"\n"),
+        );
+        run(&p);
+        let l = Ledger::load(&p.root, "bodies").unwrap();
+        let e = &l.entries["crossed"];
+        if ok {
+            assert_eq!(e.status, Status::Ok);
+            let n = match e.row.get("self_intersections") {
+                Some(Value::I64(n)) => *n,
+                other => panic!("{other:?}"),
+            };
+            let regions = match e.row.get("self_intersection_regions") {
+                Some(Value::Str(s)) => s.clone(),
+                other => panic!("{other:?}"),
+            };
+            assert!(
+                n > 0 && regions.contains("left_leg/right_leg"),
+                "{n}: {regions}"
+            );
+        } else {
+            assert_eq!(e.status, Status::Failed);
+            let reason = e.reason.clone().unwrap();
+            assert!(
+                reason.contains("left_leg/right_leg") && reason.contains("crossed.obj"),
+                "{reason}"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_upside_down_import_fails_at_import_and_one_without_segmentation_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let made = pipeline(dir.path(), 0, "");
+    run(&made);
+    let mesh =
+        garmentgen_core::obj::read_obj_file(&made.root.join("bodies/mean/body.obj")).unwrap();
+    let write = |name: &str, m: &garmentgen_core::TriMesh| {
+        std::fs::write(
+            dir.path().join(name),
+            garmentgen_core::obj::write_obj(m, &[]),
+        )
+        .unwrap();
+    };
+    write("plain.obj", &mesh);
+    let mut flipped = mesh.clone();
+    flipped.positions.iter_mut().for_each(|p| p[1] = -p[1]);
+    write("flipped.obj", &flipped);
+    let p = pipeline(
+        dir.path(),
+        0,
+        "source = \"import\"\nimport = [{ obj = \"plain.obj\", id = \"plain\" }, { obj = \"flipped.obj\", id = \"flipped\" }]\n",
+    );
+    run(&p);
+    let l = Ledger::load(&p.root, "bodies").unwrap();
+    let e = &l.entries["flipped"];
+    assert_eq!(e.status, Status::Failed);
+    let reason = e.reason.clone().unwrap();
+    assert!(
+        reason.contains("upside down") && reason.contains("flipped.obj"),
+        "{reason}"
+    );
+    let e = &l.entries["plain"];
+    assert_eq!(e.status, Status::Ok);
+    match e.row.get("segmentation_source") {
+        Some(Value::Str(s)) => assert!(s.starts_with("none") && s.contains("trunk"), "{s}"),
+        other => panic!("{other:?}"),
+    }
+}
