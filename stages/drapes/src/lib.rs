@@ -444,9 +444,15 @@ fn mesh_params(
         ),
     };
     let from_table;
-    let row = match ctx.input_row(input) {
-        Ok(r) => r,
-        Err(_) => {
+    // the runner passes the upstream row; a caller outside it (the redrape example, the
+    // benchmark) has none, and the meshes table stands in. A failed mesh is an error, never
+    // read around.
+    let row = match ctx.input_record(input) {
+        Some(garmentgen_core::stage::InputRecord::Ok(r)) => r,
+        Some(garmentgen_core::stage::InputRecord::Failed(reason)) => {
+            bail!("meshes/{} failed: {reason}", input.sample)
+        }
+        None => {
             let path = ctx.root.join("meshes").join("meshes.parquet");
             let df = read_parquet(&path)?;
             let ids = str_column(&df, "sample_id")?;
@@ -477,4 +483,39 @@ fn mesh_params(
 /// The threads the solver's data parallelism runs on (the runner gives each sample its share).
 fn rayon_threads() -> usize {
     rayon::current_num_threads()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use garmentgen_core::stage::{InputRecord, InputRecords};
+    use std::collections::BTreeMap;
+    use std::sync::atomic::AtomicBool;
+    use std::sync::Arc;
+
+    #[test]
+    fn a_failed_mesh_is_an_error_and_without_records_the_table_stands_in() {
+        // a dataset root with nothing in it
+        let root = std::path::Path::new("/nonexistent/garmentgen-dataset");
+        let cancel = AtomicBool::new(false);
+        let input = SampleRef {
+            stage: "meshes".into(),
+            sample: "m1".into(),
+        };
+        let mut records = InputRecords::new();
+        records.insert(
+            "meshes".into(),
+            Arc::new(BTreeMap::from([(
+                "m1".to_string(),
+                InputRecord::Failed("no box mesh".into()),
+            )])),
+        );
+        let ctx = SampleContext::new(root, &cancel).with_records(&records);
+        let e = mesh_params(&ctx, &input).unwrap_err().to_string();
+        assert!(e.contains("meshes/m1 failed: no box mesh"), "{e}");
+        // outside the runner: the meshes table, and an error naming it when it is not there
+        let ctx = SampleContext::new(root, &cancel);
+        let e = format!("{:#}", mesh_params(&ctx, &input).unwrap_err());
+        assert!(e.contains("meshes.parquet"), "{e}");
+    }
 }
