@@ -15,6 +15,45 @@ pub struct MeasureBench {
     pub measure_s: Vec<f64>,
     /// Per body, seconds: sampling and posing the same body (the baseline, side by side).
     pub sample_s: Vec<f64>,
+    /// Bodies whose measurements contradict each other: (seed, what).
+    pub implausible: Vec<(u64, String)>,
+}
+
+/// What contradicts itself in one body's measurements: a bust smaller than the underbust or
+/// the waist, a bust plane not between the underbust plane and the underarms, a non-finite
+/// value. Empty when nothing does.
+pub fn implausibilities(m: &garmentgen_measure::BodyMeasurements) -> Vec<String> {
+    let mut out = Vec::new();
+    if let Some((k, v)) = m.values.iter().find(|(_, v)| !v.is_finite()) {
+        out.push(format!("{k} = {v}"));
+    }
+    let get = |k: &str| m.get(k).unwrap_or(f64::NAN);
+    let plane = |k: &str| {
+        m.planes
+            .iter()
+            .find(|(n, _)| *n == k)
+            .map_or(f64::NAN, |p| p.1)
+    };
+    let (bust, underbust, waist) = (get("bust"), get("underbust"), get("waist"));
+    if bust < underbust {
+        out.push(format!("bust {bust:.1} < underbust {underbust:.1} cm"));
+    }
+    if bust < waist {
+        out.push(format!("bust {bust:.1} < waist {waist:.1} cm"));
+    }
+    let underarm = ["underarm_left", "underarm_right"]
+        .iter()
+        .filter_map(|k| m.landmark(k))
+        .map(|p| p[1])
+        .fold(f64::INFINITY, f64::min);
+    let (bust_y, underbust_y) = (plane("bust"), plane("underbust"));
+    if !(bust_y > underbust_y && bust_y < underarm) {
+        out.push(format!(
+            "bust plane {bust_y:.3} m not between the underbust plane {underbust_y:.3} and the \
+             underarm {underarm:.3}"
+        ));
+    }
+    out
 }
 
 impl MeasureBench {
@@ -41,7 +80,21 @@ impl MeasureBench {
             p95 * 1e3,
             sm * 1e3,
             m / sm.max(1e-12)
-        )
+        ) + &self.implausible_report()
+    }
+
+    /// The bodies whose measurements contradict each other, a line each (the first 20).
+    fn implausible_report(&self) -> String {
+        let mut s = format!(
+            "implausible: {} of {} bodies (bust below underbust or waist, bust plane outside \
+             underbust plane to underarm, non-finite values)\n",
+            self.implausible.len(),
+            self.bodies - self.failed
+        );
+        for (seed, why) in self.implausible.iter().take(20) {
+            s += &format!("  seed {seed}: {why}\n");
+        }
+        s
     }
 }
 
@@ -59,6 +112,7 @@ pub fn bench_measurements(model: &BodyModel, n: usize) -> MeasureBench {
         triangles: 0,
         measure_s: Vec::new(),
         sample_s: Vec::new(),
+        implausible: Vec::new(),
     };
     for seed in 1..=n as u64 {
         let t = Instant::now();
@@ -72,8 +126,14 @@ pub fn bench_measurements(model: &BodyModel, n: usize) -> MeasureBench {
         out.sample_s.push(t_sample);
         out.bodies += 1;
         out.triangles = body.mesh.faces.len();
-        if result.is_err() {
-            out.failed += 1;
+        match &result {
+            Ok(m) => {
+                let why = implausibilities(m);
+                if !why.is_empty() {
+                    out.implausible.push((seed, why.join("; ")));
+                }
+            }
+            Err(_) => out.failed += 1,
         }
     }
     out

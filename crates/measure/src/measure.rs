@@ -16,6 +16,11 @@ pub const SWEEP_STEP_M: f64 = 0.005;
 /// Half-width of the window a girth plane is shifted within, and its step (metres).
 pub const PLANE_SEARCH_M: f64 = 0.02;
 pub const PLANE_STEP_M: f64 = 0.005;
+/// The bust level's front profile runs this many sweep steps above the underarms.
+const BUST_PROFILE_ABOVE_UNDERARM: usize = 12;
+/// The bust level reads the front profile within this distance of the midline (metres): the
+/// breasts and the chest, never an arm joined to the trunk.
+const BUST_BAND_M: f64 = 0.15;
 
 /// GarmentCode's body keys, in the order of its YAML (sorted), with their unit.
 pub const GARMENTCODE_KEYS: [(&str, Unit); 26] = [
@@ -768,19 +773,27 @@ pub fn measure_body_with(
     };
     // the bust level: the first local maximum of the front profile below the underarms, in the
     // upper quarter of the trunk (a flat chest has none there: then 11 % of the underarm-crotch
-    // span below the underarms)
-
+    // span below the underarms). The profile runs on above the underarms (a peak close under
+    // them, where a heavy body's arms join its trunk, still has samples on both sides) and
+    // reads the chest only: within BUST_BAND_M of the midline, where an arm never is.
     let bust_level = {
-        let front: Vec<(f64, f64)> = levels
-            .iter()
+        let above: Vec<(f64, Loop)> = (1..=BUST_PROFILE_ABOVE_UNDERARM)
             .rev()
+            .filter_map(|k| {
+                let y = underarm_y + k as f64 * step;
+                body.trunk(y).map(|l| (y, l))
+            })
+            .collect();
+        let front: Vec<(f64, f64)> = above
+            .iter()
+            .chain(levels.iter().rev())
             .filter(|(y, _)| *y > crotch_y + 0.75 * span)
             .map(|(y, l)| {
                 (
                     *y,
                     l.points
                         .iter()
-                        .filter(|p| p[0] < body.axis[0])
+                        .filter(|p| p[0] < body.axis[0] && p[0] > body.axis[0] - BUST_BAND_M)
                         .map(|p| p[2])
                         .fold(f64::NEG_INFINITY, f64::max),
                 )
@@ -788,6 +801,7 @@ pub fn measure_body_with(
             .collect();
         let w = 3;
         (w..front.len().saturating_sub(w))
+            .filter(|&i| front[i].0 < underarm_y && front[i].1.is_finite())
             .find(|&i| (i - w..=i + w).all(|j| j == i || front[j].1 < front[i].1))
             .map(|i| front[i].0)
             .unwrap_or(underarm_y - 0.11 * span)

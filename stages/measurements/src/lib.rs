@@ -62,7 +62,7 @@ impl Stage for MeasurementsStage {
         "measurements"
     }
     fn code_version(&self) -> &'static str {
-        "measurements-1"
+        "measurements-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["bodies"]
