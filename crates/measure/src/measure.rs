@@ -408,12 +408,58 @@ fn side_points(l: &Loop, what: &str) -> Result<([f64; 3], [f64; 3]), MeasureErro
 /// Arm angles (below the horizontal) the procedure accepts as an A-pose.
 pub const ARM_ANGLE_RANGE_DEG: (f64, f64) = (15.0, 75.0);
 
+/// The smallest concave corner of the front profile that counts as the fold under the breasts
+/// (metres: second difference over +-FOLD_CORNER_SAMPLES sweep steps).
+pub const FOLD_CORNER_M: f64 = 0.005;
+/// Samples either side of a level for the local minimum (2: +-1 cm) ...
+const FOLD_WINDOW_SAMPLES: usize = 2;
+/// ... and for the corner's second difference (3: +-1.5 cm).
+const FOLD_CORNER_SAMPLES: usize = 3;
+
+/// The fold under the breasts on a front profile `(y, z)` sampled downward from just under the
+/// bust apex: the sharpest concave corner, where the breast's steep underside meets the
+/// abdomen (whether that rises again below, a true fold, or goes on receding), when its second
+/// difference reaches FOLD_CORNER_M; else the first local minimum from the top, refined by a
+/// parabola over +-2 cm. None when the profile has neither (a flat chest). The lowest point of
+/// the range is never the answer by itself: on an abdomen that recedes down to the waist it is
+/// the waist's.
+fn fold_under_bust(profile: &[(f64, f64)]) -> Option<f64> {
+    let h = FOLD_CORNER_SAMPLES;
+    let corner = (h..profile.len().saturating_sub(h))
+        .map(|i| {
+            let c = profile[i - h].1 + profile[i + h].1 - 2.0 * profile[i].1;
+            (c, i)
+        })
+        .filter(|(c, _)| *c >= FOLD_CORNER_M)
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    if let Some((_, i)) = corner {
+        // the corner's own peak, refined over its neighbours
+        let window: Vec<(f64, f64)> = (i.saturating_sub(2)..(i + 3).min(profile.len() - h))
+            .filter(|&j| j >= h)
+            .map(|j| {
+                let c = profile[j - h].1 + profile[j + h].1 - 2.0 * profile[j].1;
+                (profile[j].0, c)
+            })
+            .collect();
+        return Some(parabola_vertex(&window, true).unwrap_or(profile[i].0));
+    }
+    let w = FOLD_WINDOW_SAMPLES;
+    let i = (w..profile.len().saturating_sub(w))
+        .find(|&i| (i - w..=i + w).all(|j| j == i || profile[j].1 > profile[i].1))?;
+    let window: Vec<(f64, f64)> = profile
+        .iter()
+        .copied()
+        .filter(|s| (s.0 - profile[i].0).abs() <= 0.02 + 1e-9)
+        .collect();
+    Some(parabola_vertex(&window, false).unwrap_or(profile[i].0))
+}
+
 /// Where the underbust lies between waist and bust when there is no fold under the breasts:
 /// the ratio on GarmentCode's template (mean_all: underbust ring 1.1707 m between the waist
 /// plane 1.1005 m and the bust plane 1.2453 m).
 pub const UNDERBUST_FRACTION: f64 = 0.485;
 /// A fold under the breasts counts when the bust stands this far in front of it (metres).
-pub const FOLD_PROMINENCE_M: f64 = 0.015;
+pub const FOLD_PROMINENCE_M: f64 = 0.01;
 
 /// Breasts point this far outward from straight ahead, buttocks from straight back (degrees).
 pub const BUST_OUTWARD_DEG: f64 = 12.5;
@@ -905,14 +951,33 @@ pub fn measure_body_with(
                 .max_by(|a, b| a.total_cmp(b))
         };
         let proportional = waist.y + UNDERBUST_FRACTION * (bust.y - waist.y);
-        let fold = extremum(
-            ((waist.y + 0.01).max(bust.y - 0.25 * span), bust_r[1] - 0.01),
-            &front_z,
-            false,
-        );
+        // the profile downward from under the bust apex: the fold is where the breast's
+        // underside ends, a local minimum or, when the abdomen goes on receding below it, the
+        // sharpest concave corner (the lowest point of the range would be the waist's)
+        let range = ((waist.y + 0.01).max(bust.y - 0.25 * span), bust_r[1] - 0.01);
+        let profile: Vec<(f64, f64)> = levels
+            .iter()
+            .rev()
+            .filter(|(y, _)| *y >= range.0 && *y <= range.1)
+            .filter_map(|(y, l)| front_z(l).map(|z| (*y, z)))
+            .collect();
+        let fold = fold_under_bust(&profile);
+        // how far the breast stands in front of the fold: the profile's highest point above it
+        // (the bust point's own height can lie above the profile's apex)
         let prominence = fold.and_then(|y| {
             let at_fold = body.trunk(y).as_ref().and_then(front_z)?;
-            let at_apex = body.trunk(bust_r[1]).as_ref().and_then(front_z)?;
+            let at_apex = body
+                .trunk(bust_r[1])
+                .as_ref()
+                .and_then(front_z)
+                .into_iter()
+                .chain(
+                    levels
+                        .iter()
+                        .filter(|(ly, _)| *ly > y && *ly <= bust.y + 0.02)
+                        .filter_map(|(_, l)| front_z(l)),
+                )
+                .fold(f64::NEG_INFINITY, f64::max);
             Some(at_apex - at_fold)
         });
         match (fold, prominence) {
