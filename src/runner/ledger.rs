@@ -456,7 +456,7 @@ fn check_entry(e: &LedgerEntry) -> Result<(), String> {
         return Err("no fingerprint".into());
     }
     for o in &e.outputs {
-        garmentgen_core::artifact::path_in_dataset(Path::new("."), &o.path)?;
+        garmentgen_core::artifact::check_dataset_relative(&o.path)?;
     }
     Ok(())
 }
@@ -548,7 +548,7 @@ fn load_parquet(path: &Path, loaded: &mut LoadedFiles) -> anyhow::Result<()> {
                 status: st,
                 reason: reason.get(i).map(str::to_string),
                 fingerprint: fp.get(i).ok_or("`fingerprint` is missing")?.to_string(),
-                duration_s: dur.get(i).unwrap_or(f64::NAN),
+                duration_s: dur.get(i).unwrap_or(0.0), // a timing only: never decides a rerun
                 attempts: attempts.get(i).unwrap_or(1).clamp(0, u32::MAX as i64) as u32,
                 finished_unix: fin.get(i).ok_or("`finished_unix` is missing")?,
                 outputs,

@@ -125,18 +125,7 @@ fn write_holder(file: &mut File, path: &Path, what: &str) -> anyhow::Result<()> 
 /// Who holds the locks of `root` now, as their lock files say (one line per holder).
 fn holders(root: &Path) -> String {
     let mut files = vec![lock_path(root)];
-    let mut shards: Vec<PathBuf> = std::fs::read_dir(lock_dir(root))
-        .into_iter()
-        .flatten()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with("lock.shard-"))
-        })
-        .collect();
-    shards.sort();
-    files.extend(shards);
+    files.extend(shard_lock_files(root).into_iter().map(|(_, p)| p));
     let lines: Vec<String> = files
         .iter()
         .filter(|p| is_held(p))
@@ -232,17 +221,28 @@ impl DatasetLock {
     }
 }
 
-/// The shards whose lock a live process holds now.
-fn running_shards(root: &Path) -> Vec<Shard> {
-    std::fs::read_dir(lock_dir(root))
+/// The shard lock files of `root`, in name order.
+fn shard_lock_files(root: &Path) -> Vec<(Shard, PathBuf)> {
+    let mut out: Vec<(Shard, PathBuf)> = std::fs::read_dir(lock_dir(root))
         .into_iter()
         .flatten()
         .flatten()
         .filter_map(|e| {
             let name = e.file_name().to_string_lossy().to_string();
             let shard = Shard::from_part_name(name.strip_prefix("lock.")?)?;
-            is_held(&e.path()).then_some(shard)
+            Some((shard, e.path()))
         })
+        .collect();
+    out.sort_by(|a, b| a.1.cmp(&b.1));
+    out
+}
+
+/// The shards whose lock a live process holds now.
+fn running_shards(root: &Path) -> Vec<Shard> {
+    shard_lock_files(root)
+        .into_iter()
+        .filter(|(_, p)| is_held(p))
+        .map(|(s, _)| s)
         .collect()
 }
 

@@ -456,16 +456,7 @@ impl Pipeline {
                 .unwrap_or_default()
         };
         let upstream_planned = |name: &str| planned.get(name).cloned().unwrap_or_default();
-        let ctx = PlanContext {
-            dataset_size: self.dataset_size,
-            seed: self.seed,
-            upstream_samples: &upstream,
-            upstream_failed: &upstream_failed,
-            upstream_planned: &upstream_planned,
-        };
-        let plans = stage
-            .plan(&ctx)
-            .with_context(|| format!("planning stage {}", stage.name()))?;
+        let plans = self.plans_of(stage, &upstream, &upstream_failed, &upstream_planned)?;
         let params_hash = hash_bytes(canonical_json(&stage.params()).as_bytes());
         let mut seen = std::collections::HashSet::new();
         let mut out = Vec::with_capacity(plans.len());
@@ -527,6 +518,26 @@ impl Pipeline {
         Ok(out)
     }
 
+    /// The stage's own plan, given what its upstream stages offer (see [`PlanContext`]).
+    fn plans_of(
+        &self,
+        stage: &dyn Stage,
+        samples: &dyn Fn(&str) -> Vec<String>,
+        failed: &dyn Fn(&str) -> Vec<(String, String)>,
+        planned: &dyn Fn(&str) -> Vec<String>,
+    ) -> anyhow::Result<Vec<SamplePlan>> {
+        let ctx = PlanContext {
+            dataset_size: self.dataset_size,
+            seed: self.seed,
+            upstream_samples: samples,
+            upstream_failed: failed,
+            upstream_planned: planned,
+        };
+        stage
+            .plan(&ctx)
+            .with_context(|| format!("planning stage {}", stage.name()))
+    }
+
     /// Plans every stage of `order` as if every upstream sample succeeded and checks that each
     /// stage's sample ids are valid and distinct, so that two samples with one id (a source
     /// file named like a generated sample) stop the run before any stage has run.
@@ -534,17 +545,7 @@ impl Pipeline {
         let mut planned: HashMap<String, Vec<String>> = HashMap::new();
         for stage in order {
             let ids = |name: &str| planned.get(name).cloned().unwrap_or_default();
-            let none = |_: &str| Vec::new();
-            let ctx = PlanContext {
-                dataset_size: self.dataset_size,
-                seed: self.seed,
-                upstream_samples: &ids,
-                upstream_failed: &none,
-                upstream_planned: &ids,
-            };
-            let plans = stage
-                .plan(&ctx)
-                .with_context(|| format!("planning stage {}", stage.name()))?;
+            let plans = self.plans_of(stage.as_ref(), &ids, &|_| Vec::new(), &ids)?;
             let mut seen: HashMap<&str, usize> = HashMap::new();
             for (k, plan) in plans.iter().enumerate() {
                 if !is_valid_sample_id(&plan.id) {

@@ -1,97 +1,11 @@
-//! Triangle–triangle intersections between body parts (arms through the trunk, leg through leg)
-//! and a body's self-intersection report (any region through any other, or through itself: the
-//! inner thighs of heavy bodies, a breast fold).
+//! A body's self-intersection report: any region through any other, or through itself (an arm
+//! through the trunk, the inner thighs of heavy bodies, a breast fold), from triangle–triangle
+//! tests over a cell grid.
 
 use crate::part::BodyPart;
 use garmentgen_core::mesh::{cross, dot, sub};
 use garmentgen_core::TriMesh;
 use std::collections::HashMap;
-
-/// Counts pairs of faces, one from each group, that intersect. Faces sharing a vertex are never
-/// counted (they meet by construction). A face belongs to the part most of its vertices have.
-pub fn count_part_intersections(
-    mesh: &TriMesh,
-    parts: &[BodyPart],
-    group_a: &dyn Fn(BodyPart) -> bool,
-    group_b: &dyn Fn(BodyPart) -> bool,
-) -> usize {
-    let face_part = |f: &[u32; 3]| -> BodyPart {
-        let [a, b, c] = f.map(|i| parts[i as usize]);
-        if b == c {
-            b
-        } else {
-            a
-        }
-    };
-    let a_faces: Vec<usize> = (0..mesh.faces.len())
-        .filter(|&i| group_a(face_part(&mesh.faces[i])))
-        .collect();
-    let b_faces: Vec<usize> = (0..mesh.faces.len())
-        .filter(|&i| group_b(face_part(&mesh.faces[i])))
-        .collect();
-    if a_faces.is_empty() || b_faces.is_empty() {
-        return 0;
-    }
-    // uniform grid over group B, cell = 2 cm
-    let cell = 0.02;
-    let key = |p: f64| (p / cell).floor() as i32;
-    let mut grid: HashMap<(i32, i32, i32), Vec<usize>> = HashMap::new();
-    let aabb = |f: usize| {
-        let t = mesh.faces[f].map(|i| mesh.positions[i as usize]);
-        let mut lo = t[0];
-        let mut hi = t[0];
-        for p in &t[1..] {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        (lo, hi)
-    };
-    for &f in &b_faces {
-        let (lo, hi) = aabb(f);
-        for x in key(lo[0])..=key(hi[0]) {
-            for y in key(lo[1])..=key(hi[1]) {
-                for z in key(lo[2])..=key(hi[2]) {
-                    grid.entry((x, y, z)).or_default().push(f);
-                }
-            }
-        }
-    }
-    let mut count = 0;
-    let mut candidates = Vec::new();
-    for &fa in &a_faces {
-        let (lo, hi) = aabb(fa);
-        candidates.clear();
-        for x in key(lo[0])..=key(hi[0]) {
-            for y in key(lo[1])..=key(hi[1]) {
-                for z in key(lo[2])..=key(hi[2]) {
-                    if let Some(list) = grid.get(&(x, y, z)) {
-                        candidates.extend_from_slice(list);
-                    }
-                }
-            }
-        }
-        candidates.sort_unstable();
-        candidates.dedup();
-        let ta = mesh.faces[fa];
-        for &fb in &candidates {
-            if fb == fa {
-                continue;
-            }
-            let tb = mesh.faces[fb];
-            if ta.iter().any(|v| tb.contains(v)) {
-                continue;
-            }
-            let pa = ta.map(|i| mesh.positions[i as usize]);
-            let pb = tb.map(|i| mesh.positions[i as usize]);
-            if triangles_intersect(&pa, &pb) {
-                count += 1;
-            }
-        }
-    }
-    count
-}
 
 /// The regions of a body that a self-intersection report names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -137,6 +51,15 @@ impl Region {
         )
     }
 
+    /// The arm a region belongs to (its hand with it): 0 left, 1 right.
+    pub fn arm(self) -> Option<usize> {
+        match self {
+            Region::LeftArm | Region::LeftHand => Some(0),
+            Region::RightArm | Region::RightHand => Some(1),
+            _ => None,
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Region::Trunk => "trunk",
@@ -175,6 +98,15 @@ impl SelfIntersections {
     /// Crossing face pairs in all.
     pub fn face_pairs(&self) -> usize {
         self.crossings.iter().map(|c| c.face_pairs).sum()
+    }
+
+    /// Crossing face pairs where an arm (with its hand) passes through another region.
+    pub fn arm_face_pairs(&self) -> usize {
+        self.crossings
+            .iter()
+            .filter(|c| (c.a.arm().is_some() || c.b.arm().is_some()) && c.a.arm() != c.b.arm())
+            .map(|c| c.face_pairs)
+            .sum()
     }
 
     /// `left_leg/right_leg: 12 face pairs at y 0.712, trunk: 3 face pairs at y 1.205`, or

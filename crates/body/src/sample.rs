@@ -1,7 +1,7 @@
 //! Sampling bodies: a shape from the model's distribution, an arm angle around the A-pose, and
 //! the checks every sampled body passes (height range, no arm through the body).
 
-use crate::intersect::{count_part_intersections, self_intersections};
+use crate::intersect::{self_intersections, SelfIntersections};
 
 /// The hash grid cell of the self-intersection check of sampled bodies (metres: about two edge
 /// lengths of the model's mesh).
@@ -55,6 +55,9 @@ pub struct SampledBody {
     pub height_m: f64,
     /// Draws rejected before this one, with their reasons.
     pub rejected: Vec<String>,
+    /// Where the body passes through itself: none for a sampled body (the sampler redraws
+    /// those), found for the mean body.
+    pub self_intersections: SelfIntersections,
 }
 
 /// Shifts vertices so that the lowest one is at y = 0; returns the shift.
@@ -66,21 +69,9 @@ pub fn align_to_floor(vertices: &mut [[f64; 3]]) -> f64 {
     -min_y
 }
 
-/// Number of face pairs where an arm passes through another part.
+/// Number of face pairs where an arm (with its hand) passes through another part of the body.
 pub fn arm_intersections(mesh: &TriMesh, parts: &[BodyPart]) -> usize {
-    let left = |p: BodyPart| matches!(p, BodyPart::LeftArm | BodyPart::LeftHand);
-    let right = |p: BodyPart| matches!(p, BodyPart::RightArm | BodyPart::RightHand);
-    let not_left = |p: BodyPart| !left(p) && p != BodyPart::Internal;
-    let not_right = |p: BodyPart| !right(p) && p != BodyPart::Internal;
-    count_part_intersections(mesh, parts, &left, &not_left)
-        + count_part_intersections(mesh, parts, &right, &not_right)
-}
-
-/// Number of face pairs where one leg passes through the other.
-pub fn leg_intersections(mesh: &TriMesh, parts: &[BodyPart]) -> usize {
-    let left = |p: BodyPart| matches!(p, BodyPart::LeftLeg | BodyPart::LeftFoot);
-    let right = |p: BodyPart| matches!(p, BodyPart::RightLeg | BodyPart::RightFoot);
-    count_part_intersections(mesh, parts, &left, &right)
+    self_intersections(mesh, parts, SELF_INTERSECTION_CELL_M).arm_face_pairs()
 }
 
 /// The model's mean body at its default arm angle, floor-aligned.
@@ -90,13 +81,15 @@ pub fn mean_body(model: &BodyModel) -> SampledBody {
     let mut vertices = shape.vertices;
     align_to_floor(&mut vertices);
     let (lo, hi) = bounds_y(&vertices);
+    let mesh = model.mesh(vertices);
     SampledBody {
-        arm_angle_deg: model.arm_angle_deg(&vertices, Side::Right),
-        arm_angle_left_deg: model.arm_angle_deg(&vertices, Side::Left),
+        arm_angle_deg: model.arm_angle_deg(&mesh.positions, Side::Right),
+        arm_angle_left_deg: model.arm_angle_deg(&mesh.positions, Side::Left),
         arm_offset_deg: 0.0,
         shoulder_rotation_deg: [0.0; 2],
-        mesh: model.mesh(vertices),
         height_m: hi - lo,
+        self_intersections: self_intersections(&mesh, model.parts(), SELF_INTERSECTION_CELL_M),
+        mesh,
         coefficients,
         rejected: Vec::new(),
     }
@@ -191,6 +184,7 @@ pub fn sample_body(
             mesh,
             coefficients,
             rejected,
+            self_intersections: crossings,
         });
     }
     Err(BodyError::Exhausted {

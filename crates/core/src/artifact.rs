@@ -29,6 +29,13 @@ pub fn hash_file(path: &Path) -> io::Result<String> {
 /// empty). A path that would leave the dataset is an error naming it, before anything reads,
 /// writes or deletes it.
 pub fn path_in_dataset(root: &Path, relative: &str) -> Result<std::path::PathBuf, String> {
+    check_dataset_relative(relative).map_err(|e| format!("{e} {}", root.display()))?;
+    Ok(root.join(relative))
+}
+
+/// Whether `relative` is a path that stays inside whatever dataset root it is joined to (the
+/// check of [`path_in_dataset`], for a path read before its root is known).
+pub fn check_dataset_relative(relative: &str) -> Result<(), String> {
     use std::path::Component;
     let p = Path::new(relative);
     let plain = !relative.is_empty()
@@ -36,11 +43,10 @@ pub fn path_in_dataset(root: &Path, relative: &str) -> Result<std::path::PathBuf
             .all(|c| matches!(c, Component::Normal(_) | Component::CurDir))
         && p.components().any(|c| matches!(c, Component::Normal(_)));
     if plain {
-        Ok(root.join(p))
+        Ok(())
     } else {
         Err(format!(
-            "path {relative:?} is not a relative path inside the dataset {}",
-            root.display()
+            "path {relative:?} is not a relative path inside the dataset"
         ))
     }
 }

@@ -425,23 +425,20 @@ const FOLD_CORNER_SAMPLES: usize = 3;
 /// the waist's.
 fn fold_under_bust(profile: &[(f64, f64)]) -> Option<f64> {
     let h = FOLD_CORNER_SAMPLES;
-    let corner = (h..profile.len().saturating_sub(h))
+    // (height, second difference) of every level with samples either side
+    let corners: Vec<(f64, f64)> = (h..profile.len().saturating_sub(h))
         .map(|i| {
             let c = profile[i - h].1 + profile[i + h].1 - 2.0 * profile[i].1;
-            (c, i)
+            (profile[i].0, c)
         })
-        .filter(|(c, _)| *c >= FOLD_CORNER_M)
-        .max_by(|a, b| a.0.total_cmp(&b.0));
-    if let Some((_, i)) = corner {
+        .collect();
+    let sharpest = (0..corners.len())
+        .filter(|&k| corners[k].1 >= FOLD_CORNER_M)
+        .max_by(|&a, &b| corners[a].1.total_cmp(&corners[b].1));
+    if let Some(k) = sharpest {
         // the corner's own peak, refined over its neighbours
-        let window: Vec<(f64, f64)> = (i.saturating_sub(2)..(i + 3).min(profile.len() - h))
-            .filter(|&j| j >= h)
-            .map(|j| {
-                let c = profile[j - h].1 + profile[j + h].1 - 2.0 * profile[j].1;
-                (profile[j].0, c)
-            })
-            .collect();
-        return Some(parabola_vertex(&window, true).unwrap_or(profile[i].0));
+        let window = &corners[k.saturating_sub(2)..(k + 3).min(corners.len())];
+        return Some(parabola_vertex(window, true).unwrap_or(corners[k].0));
     }
     let w = FOLD_WINDOW_SAMPLES;
     let i = (w..profile.len().saturating_sub(w))

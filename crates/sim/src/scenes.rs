@@ -177,19 +177,26 @@ pub fn hanging_sheet(side_cm: f32, spacing_cm: f32) -> EquilibriumScene {
     }
 }
 
-/// A `side_cm` square sheet, horizontal, pinned along two opposite edges: it sags under its own
-/// weight into one stretched surface, symmetric about both of its axes (the sag depends on the
-/// stretch stiffness, which XPBD reaches only with enough substeps and iterations).
-pub fn hammock(side_cm: f32, spacing_cm: f32) -> EquilibriumScene {
+/// A horizontal `side_cm` square grid centred on the y axis at height `y_cm`: its cells per
+/// side, vertices (row-major, rows along z) and triangles.
+fn horizontal_square(side_cm: f32, spacing_cm: f32, y_cm: f32) -> (u32, Vec<V3>, Vec<[u32; 3]>) {
     let n = (side_cm / spacing_cm).round().max(1.0) as u32;
     let (positions, faces) = grid(
         n,
         n,
         spacing_cm,
-        [-side_cm / 2.0, 0.0, -side_cm / 2.0],
+        [-side_cm / 2.0, y_cm, -side_cm / 2.0],
         [0.0, 0.0, 1.0],
         [1.0, 0.0, 0.0],
     );
+    (n, positions, faces)
+}
+
+/// A `side_cm` square sheet, horizontal, pinned along two opposite edges: it sags under its own
+/// weight into one stretched surface, symmetric about both of its axes (the sag depends on the
+/// stretch stiffness, which XPBD reaches only with enough substeps and iterations).
+pub fn hammock(side_cm: f32, spacing_cm: f32) -> EquilibriumScene {
+    let (n, positions, faces) = horizontal_square(side_cm, spacing_cm, 0.0);
     let pinned = (0..=n)
         .flat_map(|r| [r * (n + 1), r * (n + 1) + n])
         .collect();
@@ -214,15 +221,7 @@ pub fn hammock(side_cm: f32, spacing_cm: f32) -> EquilibriumScene {
 /// `radius_cm` (large enough that the sheet covers a shallow cap and stays without folds):
 /// it comes to rest on the cap, held by contact and friction.
 pub fn cloth_on_sphere(side_cm: f32, spacing_cm: f32, radius_cm: f32) -> EquilibriumScene {
-    let n = (side_cm / spacing_cm).round().max(1.0) as u32;
-    let (positions, faces) = grid(
-        n,
-        n,
-        spacing_cm,
-        [-side_cm / 2.0, 0.5, -side_cm / 2.0],
-        [0.0, 0.0, 1.0],
-        [1.0, 0.0, 0.0],
-    );
+    let (_, positions, faces) = horizontal_square(side_cm, spacing_cm, 0.5);
     let (body_p, body_f) = icosphere(radius_cm, [0.0, -radius_cm, 0.0], 5);
     EquilibriumScene {
         name: "sphere",

@@ -397,10 +397,8 @@ impl BodiesStage {
                 Value::Str(body.rejected.join("; ")),
             );
         }
-        // the sampler redraws crossing bodies; the model's mean body is checked here
-        let crossings =
-            self_intersections(&body.mesh, self.model.parts(), SELF_INTERSECTION_CELL_M);
-        insert_crossings(&mut row, &crossings);
+        // none for a sampled body (the sampler redraws those); the mean body's as found
+        insert_crossings(&mut row, &body.self_intersections);
         row.insert(
             "segmentation_source".into(),
             Value::Str("model: the body model's own parts".into()),

@@ -435,11 +435,16 @@ pub fn random_body_of(
     slots: &[String],
     available: &BTreeSet<String>,
 ) -> String {
+    // the weight of a body for this design: a 64-bit mix, cheap enough to run over every
+    // body for every design (a plan of 10^5 designs over 10^3 bodies)
+    let design_key = fnv1a(id.as_bytes());
     let rendezvous = |candidates: &mut dyn Iterator<Item = &String>| -> Option<String> {
         candidates
             .map(|b| {
-                let w = garmentgen_core::artifact::hash_bytes(format!("{id}\0{b}").as_bytes());
-                (w, b)
+                (
+                    splitmix64(design_key ^ fnv1a(b.as_bytes()).rotate_left(29)),
+                    b,
+                )
             })
             .max()
             .map(|(_, b)| b.clone())
@@ -453,6 +458,20 @@ pub fn random_body_of(
         _ => rendezvous(&mut slots.iter().filter(|b| available.contains(*b)))
             .unwrap_or_else(|| "mean".to_string()),
     }
+}
+
+/// FNV-1a, 64 bits.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// SplitMix64's finaliser: every input bit moves every output bit.
+fn splitmix64(mut x: u64) -> u64 {
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
 }
 
 #[cfg(test)]
