@@ -213,6 +213,78 @@ pub struct ClothTree {
     nodes: Vec<[u32; 4]>,
     order: Vec<u32>,
     connected: Vec<bool>,
+    /// Per node: its index among the leaves (`LEAF_NODE` for an inner node), where a search
+    /// keeps the leaf's face boxes side by side ([`LeafBoxes`]).
+    leaf_slot: Vec<u32>,
+    /// The leaves' node ids, by slot.
+    leaves: Vec<u32>,
+}
+
+/// The boxes of a leaf's faces (at most [`LEAF_FACES`]), one array per bound and axis, so that
+/// one box is tested against all of them in a few vector instructions. Unused lanes hold an
+/// empty box (lower bound +∞, upper −∞), which overlaps nothing.
+#[derive(Clone, Copy)]
+#[repr(C, align(32))]
+struct LeafBoxes {
+    lo: [[f32; LEAF_FACES]; 3],
+    hi: [[f32; LEAF_FACES]; 3],
+}
+
+impl LeafBoxes {
+    const EMPTY: LeafBoxes = LeafBoxes {
+        lo: [[f32::INFINITY; LEAF_FACES]; 3],
+        hi: [[f32::NEG_INFINITY; LEAF_FACES]; 3],
+    };
+
+    fn of(faces: &[u32], boxes: &[(V3, V3)]) -> Self {
+        let mut l = Self::EMPTY;
+        for (lane, &f) in faces.iter().enumerate() {
+            let (lo, hi) = boxes[f as usize];
+            for k in 0..3 {
+                l.lo[k][lane] = lo[k];
+                l.hi[k][lane] = hi[k];
+            }
+        }
+        l
+    }
+
+    /// Bit `lane` set where that face's box overlaps `(lo, hi)`, as [`overlap`] decides it
+    /// (a NaN bound overlaps nothing).
+    #[inline(always)]
+    fn overlapping(&self, (lo, hi): (V3, V3)) -> u32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SSE2, which every x86-64 CPU has: four lanes at a time
+            use std::arch::x86_64::*;
+            let mut mask = 0u32;
+            for half in 0..LEAF_FACES / 4 {
+                // SAFETY: SSE2 is part of x86-64; the loads read 4 of the 8 floats of a row
+                unsafe {
+                    let mut o = _mm_castsi128_ps(_mm_set1_epi32(-1));
+                    for k in 0..3 {
+                        let l = _mm_loadu_ps(self.lo[k].as_ptr().add(4 * half));
+                        let h = _mm_loadu_ps(self.hi[k].as_ptr().add(4 * half));
+                        o = _mm_and_ps(o, _mm_cmple_ps(l, _mm_set1_ps(hi[k])));
+                        o = _mm_and_ps(o, _mm_cmple_ps(_mm_set1_ps(lo[k]), h));
+                    }
+                    mask |= (_mm_movemask_ps(o) as u32) << (4 * half);
+                }
+            }
+            mask
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let mut mask = 0u32;
+            for lane in 0..LEAF_FACES {
+                let mut o = true;
+                for k in 0..3 {
+                    o &= (self.lo[k][lane] <= hi[k]) & (lo[k] <= self.hi[k][lane]);
+                }
+                mask |= (o as u32) << lane;
+            }
+            mask
+        }
+    }
 }
 
 const LEAF_NODE: u32 = u32::MAX;
@@ -298,10 +370,19 @@ impl ClothTree {
                 pieces == 1
             })
             .collect();
+        let leaves: Vec<u32> = (0..nodes.len() as u32)
+            .filter(|&id| nodes[id as usize][2] == LEAF_NODE)
+            .collect();
+        let mut leaf_slot = vec![LEAF_NODE; nodes.len()];
+        for (slot, &id) in leaves.iter().enumerate() {
+            leaf_slot[id as usize] = slot as u32;
+        }
         Self {
             nodes,
             order,
             connected,
+            leaf_slot,
+            leaves,
         }
     }
 
@@ -340,10 +421,20 @@ impl ClothTree {
             .iter()
             .map(|&[start, end, ..]| before[end as usize] > before[start as usize])
             .collect();
+        let leaf_boxes: Vec<LeafBoxes> = self
+            .leaves
+            .par_iter()
+            .with_min_len(256)
+            .map(|&id| {
+                let [start, end, ..] = self.nodes[id as usize];
+                LeafBoxes::of(&self.order[start as usize..end as usize], boxes)
+            })
+            .collect();
         let t = Traversal {
             tree: self,
             faces_of: faces,
             boxes,
+            leaf_boxes: &leaf_boxes,
             nb: &nb,
             flat: &flat,
             hot: hot_face,
@@ -413,6 +504,8 @@ struct Traversal<'t> {
     tree: &'t ClothTree,
     faces_of: &'t [[u32; 3]],
     boxes: &'t [(V3, V3)],
+    /// Per leaf slot: its faces' boxes side by side.
+    leaf_boxes: &'t [LeafBoxes],
     nb: &'t [(V3, V3)],
     flat: &'t [bool],
     /// Per face, per node: whether it (one of its faces) is hot; only pairs with a hot face.
@@ -493,17 +586,21 @@ impl Traversal<'_> {
         let nb = self.tree.nodes[b as usize];
         match (na[2] == LEAF_NODE, nb[2] == LEAF_NODE) {
             (true, true) => {
-                for &fa in self.faces(a) {
-                    let ba = self.boxes[fa as usize];
-                    if !overlap(ba, self.nb[b as usize]) {
-                        continue;
-                    }
+                // the faces of a whose boxes meet b's, each against b's faces, in the order of
+                // the two leaves' faces (so the pairs come out in one order)
+                let slot = |id: u32| self.tree.leaf_slot[id as usize] as usize;
+                let (la, lb) = (&self.leaf_boxes[slot(a)], &self.leaf_boxes[slot(b)]);
+                let (faces_a, faces_b) = (self.faces(a), self.faces(b));
+                let mut in_a = la.overlapping(self.nb[b as usize]);
+                while in_a != 0 {
+                    let fa = faces_a[in_a.trailing_zeros() as usize];
+                    in_a &= in_a - 1;
                     let hot_a = self.hot[fa as usize];
-                    for &fb in self.faces(b) {
-                        if (hot_a || self.hot[fb as usize])
-                            && overlap(ba, self.boxes[fb as usize])
-                            && !self.neighbours(fa, fb)
-                        {
+                    let mut in_b = lb.overlapping(self.boxes[fa as usize]);
+                    while in_b != 0 {
+                        let fb = faces_b[in_b.trailing_zeros() as usize];
+                        in_b &= in_b - 1;
+                        if (hot_a || self.hot[fb as usize]) && !self.neighbours(fa, fb) {
                             out.push((fa, fb));
                         }
                     }
@@ -1343,6 +1440,48 @@ pub fn inelastic(v: V3, contact: V3, dt: f32) -> V3 {
 
 #[cfg(test)]
 mod tests {
+    /// The leaf's vector box test says what the scalar [`overlap`] says, lane by lane, for
+    /// boxes that touch, miss on one axis, contain NaN, and for the empty lanes of a short leaf.
+    #[test]
+    fn leaf_box_masks_agree_with_the_scalar_test() {
+        use super::*;
+        // a small deterministic generator (xorshift), values on a coarse grid so that boxes
+        // often touch exactly
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state % 9) as f32 * 0.5
+        };
+        let mut random_box = |nan: bool| {
+            let mut lo = [next(), next(), next()];
+            let hi = [lo[0] + next(), lo[1] + next(), lo[2] + next()];
+            if nan {
+                lo[(next() as usize) % 3] = f32::NAN;
+            }
+            (lo, hi)
+        };
+        let mut checked = 0;
+        for round in 0..400 {
+            let count = 1 + round % LEAF_FACES;
+            let boxes: Vec<(V3, V3)> = (0..count).map(|i| random_box(i == 3)).collect();
+            let faces: Vec<u32> = (0..count as u32).rev().collect();
+            let leaf = LeafBoxes::of(&faces, &boxes);
+            let other = random_box(round % 50 == 7);
+            let mask = leaf.overlapping(other);
+            for lane in 0..LEAF_FACES {
+                let expected = lane < count && overlap(boxes[faces[lane] as usize], other);
+                assert_eq!(mask >> lane & 1 == 1, expected, "round {round} lane {lane}");
+                checked += expected as usize;
+            }
+        }
+        assert!(
+            checked > 200,
+            "too few overlapping pairs to test: {checked}"
+        );
+    }
+
     #[test]
     fn regions_ringed_by_crossing_edges_are_cut_off() {
         // a path 0-1-...-19 and a triangle 20-21-22 hanging from vertex 15 by edge 15-20
