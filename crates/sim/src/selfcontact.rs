@@ -552,12 +552,14 @@ impl Traversal<'_> {
         let [_, _, l, r] = self.tree.nodes[id as usize];
         if l == LEAF_NODE {
             let fs = self.faces(id);
+            let leaf = &self.leaf_boxes[self.tree.leaf_slot[id as usize] as usize];
             for (i, &a) in fs.iter().enumerate() {
-                for &b in &fs[i + 1..] {
-                    if (self.hot[a as usize] || self.hot[b as usize])
-                        && overlap(self.boxes[a as usize], self.boxes[b as usize])
-                        && !self.neighbours(a, b)
-                    {
+                // the faces after a whose boxes meet a's, in order
+                let mut later = leaf.overlapping(self.boxes[a as usize]) & !((2u32 << i) - 1);
+                while later != 0 {
+                    let b = fs[later.trailing_zeros() as usize];
+                    later &= later - 1;
+                    if (self.hot[a as usize] || self.hot[b as usize]) && !self.neighbours(a, b) {
                         out.push((a, b));
                     }
                 }
