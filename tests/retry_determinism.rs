@@ -4,8 +4,10 @@
 //! started alone under that limit. Each on one thread and on two.
 
 use garmentgen::bench_garments::{prepare_garment, DrapeOptions};
-use garmentgen_drape::{attempt, drape, Attempt, DrapeSettings, Unlimited};
+use garmentgen_drape::{attempt, drape, Attempt, DrapeControl, DrapeSettings, Unlimited};
 use std::path::Path;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::Duration;
 
 fn model() -> garmentgen_body::BodyModel {
     garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL).unwrap()
@@ -94,4 +96,56 @@ fn a_retried_drape_is_the_same_every_time_and_alone() {
         assert_ne!(bits(&retried.kept), bits(second), "the speed limit matters");
         assert!(retried.kept.x.iter().flatten().all(|c| c.is_finite()));
     }
+}
+
+/// A time limit that runs short during the retry: 1000 s left until the retry's tenth frame,
+/// then half a second (inside the retry's reserve, while the limit itself has not passed).
+struct ShortForTheRetry {
+    retry_frames: AtomicU32,
+}
+
+impl DrapeControl for ShortForTheRetry {
+    fn is_cancelled(&self) -> bool {
+        false
+    }
+    fn time_left(&self) -> Option<Duration> {
+        Some(if self.retry_frames.load(Ordering::Relaxed) >= 10 {
+            Duration::from_millis(500)
+        } else {
+            Duration::from_secs(1000)
+        })
+    }
+    fn frame(&self, attempt: u32, _stats: &garmentgen_sim::FrameStats) {
+        if attempt == 2 {
+            self.retry_frames.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// A retry that runs into the time kept for writing stops there and gives the first attempt,
+/// bit for bit, with the reason; it does not lose the drape already made.
+#[test]
+fn a_retry_out_of_time_keeps_the_first_attempt() {
+    let set = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench/garments");
+    let opts = options();
+    let settings = &opts.drapes;
+    let mut g = prepare_garment(&model(), &set, "design_00252_random", &opts).unwrap();
+    let first = attempt(settings, &g.setup, &Unlimited).unwrap();
+    let control = ShortForTheRetry {
+        retry_frames: AtomicU32::new(0),
+    };
+    let d = drape(settings, &mut g.setup, &control).expect("the first attempt is kept");
+    let frames = control.retry_frames.load(Ordering::Relaxed);
+    assert!(
+        (10..=12).contains(&frames),
+        "the retry stopped at once: {frames} frames"
+    );
+    let why = d.retry_error.as_deref().expect("the retry's reason");
+    assert!(why.contains("the retry stopped"), "{why}");
+    assert_eq!(d.attempts(), 2);
+    assert!(d.first_attempt.is_none() && d.other.is_none());
+    assert_eq!(bits(&d.kept), bits(&first), "the first attempt, unchanged");
+    assert_eq!(d.kept.max_velocity, 25.0);
+    // the speed limit of the setup is restored for whoever drapes it next
+    assert_eq!(g.setup.sim.max_velocity, 25.0);
 }

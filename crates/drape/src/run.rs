@@ -87,11 +87,61 @@ pub struct Drape {
     pub first_attempt: Option<String>,
     /// The attempt not kept, when there were two.
     pub other: Option<Attempt>,
+    /// Why a retry that was started gave no drape (it ran into the time reserve or diverged):
+    /// the first attempt is then kept.
+    pub retry_error: Option<String>,
 }
 
 impl Drape {
     pub fn attempts(&self) -> u32 {
-        1 + self.first_attempt.is_some() as u32
+        1 + (self.first_attempt.is_some() || self.retry_error.is_some()) as u32
+    }
+}
+
+/// The share of the time left when a retry starts that it leaves for writing the drape kept
+/// (at least [`RETRY_RESERVE_MIN_S`]): a retry still running then stops, and the first attempt
+/// is kept, so that a retry never costs the drape already made.
+pub const RETRY_RESERVE_SHARE: f64 = 0.05;
+pub const RETRY_RESERVE_MIN_S: f64 = 1.0;
+
+/// The control of a retry: its caller's, and stopped once only the reserve is left of the
+/// caller's time (the reserve fixed when the retry starts).
+struct RetryControl<'c> {
+    caller: &'c dyn DrapeControl,
+    reserve: Option<Duration>,
+}
+
+impl RetryControl<'_> {
+    fn new(caller: &dyn DrapeControl) -> RetryControl<'_> {
+        let reserve = caller.time_left().map(|left| {
+            let left = left.as_secs_f64();
+            Duration::from_secs_f64(
+                (left * RETRY_RESERVE_SHARE)
+                    .max(RETRY_RESERVE_MIN_S)
+                    .min(left),
+            )
+        });
+        RetryControl { caller, reserve }
+    }
+
+    fn out_of_time(&self) -> bool {
+        match (self.caller.time_left(), self.reserve) {
+            (Some(left), Some(reserve)) => left <= reserve,
+            _ => false,
+        }
+    }
+}
+
+impl DrapeControl for RetryControl<'_> {
+    fn is_cancelled(&self) -> bool {
+        self.caller.is_cancelled() || self.out_of_time()
+    }
+    fn time_left(&self) -> Option<Duration> {
+        let left = self.caller.time_left()?;
+        Some(left.saturating_sub(self.reserve.unwrap_or_default()))
+    }
+    fn frame(&self, attempt: u32, stats: &FrameStats) {
+        self.caller.frame(attempt, stats)
     }
 }
 
@@ -104,8 +154,9 @@ pub fn passes(settings: &DrapeSettings, a: &Attempt) -> bool {
 
 /// Drapes `setup` with the retry policy of `settings`: a drape that fails GarmentCodeData's
 /// checks is draped again from the start under `retry_max_velocity_cm_s`, when the time left is
-/// at least what the first took (a second attempt cut off by the time limit would lose the first
-/// drape too); the second is kept when it passes, else the first.
+/// at least what the first took; the second is kept when it passes, else the first. A retry
+/// that runs into the time reserve ([`RETRY_RESERVE_SHARE`]) or diverges stops, and the first
+/// attempt is kept, with the reason in `retry_error`.
 pub fn drape(
     settings: &DrapeSettings,
     setup: &mut DrapeSetup,
@@ -121,12 +172,37 @@ pub fn drape(
             kept: first,
             first_attempt: None,
             other: None,
+            retry_error: None,
         });
     }
     let first_speed = setup.sim.max_velocity;
     setup.sim.max_velocity = retry;
-    let second = attempt_numbered(settings, setup, control, 2);
+    let retry_control = RetryControl::new(control);
+    let started = Instant::now();
+    let second = attempt_numbered(settings, setup, &retry_control, 2);
     setup.sim.max_velocity = first_speed;
+    let retry_error = match &second {
+        Err(DrapeError::Cancelled) if !control.is_cancelled() && retry_control.out_of_time() => {
+            Some(format!(
+                "the retry stopped after {:.1} s, with {:.1} s left of the time limit kept to \
+                 write the first attempt",
+                started.elapsed().as_secs_f64(),
+                control.time_left().map_or(0.0, |d| d.as_secs_f64())
+            ))
+        }
+        Err(e @ DrapeError::Diverged { .. }) => Some(format!("the retry failed: {e}")),
+        _ => None,
+    };
+    if let Some(retry_error) = retry_error {
+        let mut kept = first;
+        kept.time_s += started.elapsed().as_secs_f64();
+        return Ok(Drape {
+            kept,
+            first_attempt: None,
+            other: None,
+            retry_error: Some(retry_error),
+        });
+    }
     let second = second?;
     let summary = first.summary();
     let (kept, other) = if passes(settings, &second) {
@@ -138,6 +214,7 @@ pub fn drape(
         kept,
         first_attempt: Some(summary),
         other: Some(other),
+        retry_error: None,
     })
 }
 

@@ -189,6 +189,7 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("attachments_released_frame", T::I64, "", "the frame the attachments were released at because the garment was static under them; null when they held to attachment_frames, or there are none"),
                 ColumnSpec::new("attempts", T::I64, "", "1, or 2 when the first drape failed GarmentCodeData's checks and was draped again under retry_max_velocity_cm_s"),
                 ColumnSpec::new("first_attempt", T::Str, "", "the first drape of a retried garment: status, frames, body and self intersections, speed limit, time; null with one attempt"),
+                ColumnSpec::new("retry_error", T::Str, "", "why a retry gave no drape (it ran into the time kept to write the first attempt, or diverged), the first attempt then being kept; null otherwise"),
             ],
         }
     }
@@ -222,6 +223,7 @@ impl Stage for DrapesStage {
         let Drape {
             kept,
             first_attempt,
+            retry_error,
             ..
         } = match result {
             Err(DrapeError::Cancelled) => {
@@ -408,11 +410,15 @@ impl Stage for DrapesStage {
         );
         row.insert(
             "attempts".into(),
-            Value::I64(1 + first_attempt.is_some() as i64),
+            Value::I64(1 + (first_attempt.is_some() || retry_error.is_some()) as i64),
         );
         row.insert(
             "first_attempt".into(),
             first_attempt.map_or(Value::Null, Value::Str),
+        );
+        row.insert(
+            "retry_error".into(),
+            retry_error.map_or(Value::Null, Value::Str),
         );
         Ok(SampleOutput {
             files: vec![
