@@ -220,18 +220,20 @@ impl Stage for DrapesStage {
         let input = sample.inputs.first().context("no box mesh")?;
         let control = RunnerControl(ctx);
         let result = drape(&self.params, &mut loaded.setup, &control);
-        let Drape {
-            kept,
-            first_attempt,
-            retry_error,
-            ..
-        } = match result {
+        let drape = match result {
             Err(DrapeError::Cancelled) => {
                 ctx.check_cancelled()?;
                 bail!("the drape was cancelled")
             }
             other => other?,
         };
+        let attempts = drape.attempts();
+        let Drape {
+            kept,
+            first_attempt,
+            retry_error,
+            ..
+        } = drape;
         let setup = &loaded.setup;
         let a = &kept;
         let (material, used) = (&setup.material, &setup.attachments);
@@ -408,10 +410,7 @@ impl Stage for DrapesStage {
             "attachments_released_frame".into(),
             a.released_at.map_or(Value::Null, |f| Value::I64(f as i64)),
         );
-        row.insert(
-            "attempts".into(),
-            Value::I64(1 + (first_attempt.is_some() || retry_error.is_some()) as i64),
-        );
+        row.insert("attempts".into(), Value::I64(attempts as i64));
         row.insert(
             "first_attempt".into(),
             first_attempt.map_or(Value::Null, Value::Str),
