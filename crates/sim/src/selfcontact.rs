@@ -274,16 +274,23 @@ impl LeafBoxes {
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
-            let mut mask = 0u32;
-            for lane in 0..LEAF_FACES {
-                let mut o = true;
-                for k in 0..3 {
-                    o &= (self.lo[k][lane] <= hi[k]) & (lo[k] <= self.hi[k][lane]);
-                }
-                mask |= (o as u32) << lane;
-            }
-            mask
+            self.overlapping_lane_by_lane((lo, hi))
         }
+    }
+
+    /// [`LeafBoxes::overlapping`] lane by lane, for CPUs other than x86-64 (and the test that
+    /// holds the two to one answer).
+    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+    fn overlapping_lane_by_lane(&self, (lo, hi): (V3, V3)) -> u32 {
+        let mut mask = 0u32;
+        for lane in 0..LEAF_FACES {
+            let mut o = true;
+            for k in 0..3 {
+                o &= (self.lo[k][lane] <= hi[k]) & (lo[k] <= self.hi[k][lane]);
+            }
+            mask |= (o as u32) << lane;
+        }
+        mask
     }
 }
 
@@ -1442,8 +1449,9 @@ pub fn inelastic(v: V3, contact: V3, dt: f32) -> V3 {
 
 #[cfg(test)]
 mod tests {
-    /// The leaf's vector box test says what the scalar [`overlap`] says, lane by lane, for
-    /// boxes that touch, miss on one axis, contain NaN, and for the empty lanes of a short leaf.
+    /// The leaf's vector box test (and its lane-by-lane form for other CPUs) says what the
+    /// scalar [`overlap`] says, lane by lane, for boxes that touch, miss on one axis, contain
+    /// NaN, and for the empty lanes of a short leaf.
     #[test]
     fn leaf_box_masks_agree_with_the_scalar_test() {
         use super::*;
@@ -1472,6 +1480,7 @@ mod tests {
             let leaf = LeafBoxes::of(&faces, &boxes);
             let other = random_box(round % 50 == 7);
             let mask = leaf.overlapping(other);
+            assert_eq!(mask, leaf.overlapping_lane_by_lane(other), "round {round}");
             for lane in 0..LEAF_FACES {
                 let expected = lane < count && overlap(boxes[faces[lane] as usize], other);
                 assert_eq!(mask >> lane & 1 == 1, expected, "round {round} lane {lane}");
