@@ -160,6 +160,11 @@ pub struct SelfSettings {
     /// through the triangles those edges cross ([`cut_off_regions`]); at most this share of the
     /// garment's vertices in one region (0: no untangling, as GarmentCodeData).
     pub untangle_share: f32,
+    /// The finds keep the edge–edge pairs whose closest points are at an end of either edge
+    /// (point–triangle contacts there, so no edge–edge contact is made of them while they stay
+    /// so): a search around hot particles keeps the last search's finds among the others, and
+    /// such a pair's edges can slide past the end without either becoming hot.
+    pub keep_end_pairs: bool,
 }
 
 /// One self contact as the CPU backend applies it: its geometry once per projection, its
@@ -837,7 +842,9 @@ pub fn find_around(
             .find(|&p| p != NO_PART)
             .unwrap_or(NO_PART)
     };
+    // contacts at an end of either edge are point–triangle contacts
     const END: f32 = 1e-3;
+    let at_end = |s: f32| !(END..=1.0 - END).contains(&s);
 
     type Finds = RawFinds;
     let own_vertices = |t: usize| {
@@ -935,8 +942,7 @@ pub fn find_around(
                         continue;
                     }
                     let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
-                    // contacts at an end of either edge are point–triangle contacts
-                    if !(END..=1.0 - END).contains(&s_ab) || !(END..=1.0 - END).contains(&t_cd) {
+                    if !s.keep_end_pairs && (at_end(s_ab) || at_end(t_cd)) {
                         continue;
                     }
                     let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
@@ -988,6 +994,13 @@ pub fn find_around(
             let [c, d] = topo.edges[g as usize];
             if [a, b, c, d].iter().any(|&i| tangled[i as usize]) {
                 continue;
+            }
+            if s.keep_end_pairs {
+                let [pa, pb, pc, pd] = [a, b, c, d].map(|k| x[k as usize]);
+                let (s_ab, t_cd) = closest_segments(pa, pb, pc, pd);
+                if at_end(s_ab) || at_end(t_cd) {
+                    continue;
+                }
             }
             edge_edge += 1;
             contacts.push(Contact {
@@ -1534,7 +1547,62 @@ mod tests {
         frame_dt: 1.0 / 60.0,
         both_sides: true,
         untangle_share: 0.0,
+        keep_end_pairs: false,
     };
+
+    /// An edge of one triangle held above the end of another's edge, 0.1 cm up, across it:
+    /// `over` cm beyond the end (negative: over the edge, short of its end).
+    fn edge_over_an_edge_end(over: f32) -> Vec<V3> {
+        let x0 = 1.0 + over;
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [x0, 0.1, -0.5],
+            [x0, 0.1, 0.5],
+            [x0 + 1.0, 0.1, 0.0],
+        ]
+    }
+
+    /// A search around hot particles keeps the last search's finds for the particles that are
+    /// not hot. Two edges whose closest points were at an end of one (a point–triangle contact
+    /// there) and that slide past it, no particle moving more than 0.1 cm, need an edge–edge
+    /// contact: the last search must have kept their pair (it left such pairs out, and the
+    /// search around hot particles missed contacts a whole search makes).
+    #[test]
+    fn a_search_around_hot_particles_keeps_edge_pairs_that_slide_past_an_end() {
+        let faces = vec![[0, 1, 2], [3, 4, 5]];
+        let before = edge_over_an_edge_end(0.05);
+        let after = edge_over_an_edge_end(-0.05);
+        let topo = SelfTopology::new(&before, &faces);
+        let v = vec![[0.0; 3]; 6];
+        let s = SelfSettings {
+            keep_end_pairs: true,
+            ..S
+        };
+        let whole = |x: &[V3]| find_around(&topo, x, &v, &[NO_PART; 6], None, s, None);
+        let (at_end, _, _, last) = whole(&before);
+        assert_eq!(at_end.edge_edge, 0, "closest points at an edge's end");
+        let (slid, _, _, _) = whole(&after);
+        // over both edges at the corner (1, 0, 0), 0.1 cm up
+        assert_eq!(slid.edge_edge, 2, "closest points inside the edges");
+        let around = Around {
+            hot: &[false; 6],
+            last: &last,
+        };
+        let (kept, ..) = find_around(&topo, &after, &v, &[NO_PART; 6], None, s, Some(around));
+        assert_eq!(kept.edge_edge, 2);
+        // the same contacts; an edge–edge pair's direction is the one it was found along,
+        // which gives the same side
+        assert_eq!(kept.records.len(), slid.records.len());
+        for (k, w) in kept.records.iter().zip(&slid.records) {
+            assert_eq!(
+                (k.kind, k.own, k.a, k.b, k.c),
+                (w.kind, w.own, w.a, w.b, w.c)
+            );
+            assert!(dot(k.f, w.f) > 0.0, "{k:?} against {w:?}");
+        }
+    }
 
     #[test]
     fn close_layers_get_contacts_that_push_them_apart() {

@@ -75,8 +75,11 @@ pub struct SimParams {
     pub self_slack: f32,
     /// The self-contact search is made again only around the particles that may have come into
     /// reach of a pair it left out ("hot"), keeping its other contacts; false: every search
-    /// covers the whole garment. Off by default: on the real-garment benchmark it misses
-    /// contacts (garments jitter, crossing edges grow, some never settle).
+    /// covers the whole garment. Its searches keep the edge–edge pairs whose closest points are
+    /// at an end (they can slide past it without either edge becoming hot; left out, they
+    /// were the contacts it missed). Off by default: it is no cheaper on the garments that
+    /// cost most (half or more of their particles are hot in a frame, which makes most faces,
+    /// and most of the tree, hot; docs/drapes/speed.md).
     pub search_around_hot: bool,
     /// Experiment switches (GARMENTGEN_SIM_OVERRIDES): lift edges only near sharp features;
     /// self-contact corrections scattered per contact (false: gathered per particle).
@@ -563,6 +566,7 @@ impl<'a> Solver<'a> {
             frame_dt,
             both_sides: !self.tangled_start(),
             untangle_share: p.untangle_share,
+            keep_end_pairs: p.search_around_hot,
         };
         // GarmentCodeData's filter exempts every vertex of an edge through the garment from
         // contacts, so that tangles can come apart. Here only the tangles the box mesh starts
