@@ -737,7 +737,8 @@ fn lerp(a: V3, b: V3, s: f32) -> V3 {
 
 /// Finds this frame's self contacts. `x`, `v`: positions and velocities at the frame start;
 /// `parts`: per particle its body part (`NO_PART`: none). Returns the contacts and, per
-/// particle, whether it is to be dragged onto its own body part.
+/// particle, whether it is to be dragged onto its own body part and whether it is on a garment
+/// edge through the garment.
 ///
 /// One pass over the triangles: each triangle's box is grown by half the contact distance plus
 /// how far its corners can move in the frame apart from the garment's mean motion (a common
@@ -754,9 +755,18 @@ pub fn find(
     parts: &[u8],
     exempt: Option<&[bool]>,
     s: SelfSettings,
-) -> (SelfContacts, Vec<bool>, Vec<bool>) {
-    let (contacts, dragged, crossed, _) = find_around(topo, x, v, parts, exempt, s, None);
-    (contacts, dragged, crossed)
+) -> SelfSearch {
+    find_around(topo, x, v, parts, exempt, s, None)
+}
+
+/// What one search gives: its contacts; per particle, whether it is to be dragged onto its own
+/// body part and whether it is on a garment edge through the garment; and its finds, which the
+/// next search around hot particles keeps for the others.
+pub struct SelfSearch {
+    pub contacts: SelfContacts,
+    pub dragged: Vec<bool>,
+    pub crossed: Vec<bool>,
+    pub finds: RawFinds,
 }
 
 /// What one search found before it became contacts: garment edges through triangles (edge,
@@ -779,8 +789,7 @@ pub struct Around<'a> {
 
 /// As [`find`]; with `around`, only the pairs of triangles with a hot corner are searched, and
 /// the last search's finds are kept where none of their particles is hot (they cannot have
-/// changed: see the solver's `collide_self`). Also returns this search's finds, for the next
-/// one.
+/// changed: see the solver's `collide_self`).
 pub fn find_around(
     topo: &SelfTopology,
     x: &[V3],
@@ -789,135 +798,150 @@ pub fn find_around(
     exempt: Option<&[bool]>,
     s: SelfSettings,
     around: Option<Around>,
-) -> (SelfContacts, Vec<bool>, Vec<bool>, RawFinds) {
+) -> SelfSearch {
     let n = x.len();
     let faces = &topo.faces[..];
-    let mean_v = scale(
-        v.iter().fold([0.0f32; 3], |a, b| add(a, *b)),
-        1.0 / n.max(1) as f32,
-    );
-    // how far each particle moves in the frame apart from the mean motion
-    let deviation: Vec<f32> = v
-        .iter()
-        .map(|v| norm(sub(*v, mean_v)) * s.frame_dt)
-        .collect();
-    let keep = s.thickness + s.margin;
-    let face_speed: Vec<f32> = faces
-        .iter()
-        .map(|f| f.iter().map(|&k| deviation[k as usize]).fold(0.0, f32::max))
-        .collect();
-    // the most two particles approach each other in the frame
-    let approach = |i: u32, j: u32| norm(sub(v[i as usize], v[j as usize])) * s.frame_dt;
-    // each face's box over the frame (its corners moving at their velocities less the mean)
-    let boxes: Vec<(V3, V3)> = faces
-        .par_iter()
-        .map(|f| {
-            let ends = f.map(|i| {
-                let i = i as usize;
-                add(x[i], scale(sub(v[i], mean_v), s.frame_dt))
-            });
-            let start = bounds(&f.map(|i| x[i as usize]));
-            grow(union(start, bounds(&ends)), 0.5 * keep)
-        })
-        .collect();
-    let normals: Vec<V3> = faces
-        .par_iter()
-        .map(|f| {
-            let [a, b, c] = f.map(|i| x[i as usize]);
-            normalize(cross(sub(b, a), sub(c, a)))
-        })
-        .collect();
+    let motion = FrameMotion::of(faces, x, v, s);
     let hot_faces: Option<Vec<bool>> = around.map(|a| {
         faces
             .iter()
             .map(|f| f.iter().any(|&k| a.hot[k as usize]))
             .collect()
     });
-    let pairs = topo
-        .tree
-        .candidate_pairs(faces, &boxes, &normals, hot_faces.as_deref());
-    let part_of = |f: &[u32]| {
-        f.iter()
-            .map(|&i| parts.get(i as usize).copied().unwrap_or(NO_PART))
-            .find(|&p| p != NO_PART)
-            .unwrap_or(NO_PART)
+    let pairs =
+        topo.tree
+            .candidate_pairs(faces, &motion.boxes, &motion.normals, hot_faces.as_deref());
+    let finds = merge_finds(topo, narrow_phase(topo, x, &motion, &pairs, s), around);
+    let marks = CrossingMarks::of(topo, n, &finds, parts, exempt);
+    let mut made = contacts_of(topo, x, &finds, &marks.tangled, s);
+    let untangling = untangle(topo, x, &finds, &marks.crossing, s, &mut made);
+    let contacts = SelfContacts {
+        contacts: made.contacts,
+        untangling,
+        crossing_edges: marks.crossing.iter().filter(|&&c| c).count(),
+        tangled: marks.tangled.iter().filter(|&&t| t).count(),
+        point_triangle: made.point_triangle,
+        edge_edge: made.edge_edge,
+        candidate_pairs: pairs.len(),
+        ..SelfContacts::default()
     };
-    // contacts at an end of either edge are point–triangle contacts
-    const END: f32 = 1e-3;
-    let at_end = |s: f32| !(END..=1.0 - END).contains(&s);
+    SelfSearch {
+        contacts: sorted(contacts, made.records, n),
+        dragged: marks.dragged,
+        crossed: marks.crossed,
+        finds,
+    }
+}
 
-    type Finds = RawFinds;
-    let own_vertices = |t: usize| {
-        let m = topo.owned[t];
+/// How the garment may move in the coming frame, as the search bounds it: per particle how far
+/// it moves apart from the garment's mean motion, per face the most its corners do, each face's
+/// box over the frame (its corners moving at their velocities less the mean) grown by half the
+/// contact distance, and each face's normal.
+struct FrameMotion<'a> {
+    v: &'a [V3],
+    frame_dt: f32,
+    deviation: Vec<f32>,
+    face_speed: Vec<f32>,
+    boxes: Vec<(V3, V3)>,
+    normals: Vec<V3>,
+}
+
+impl<'a> FrameMotion<'a> {
+    fn of(faces: &[[u32; 3]], x: &[V3], v: &'a [V3], s: SelfSettings) -> Self {
+        let mean_v = scale(
+            v.iter().fold([0.0f32; 3], |a, b| add(a, *b)),
+            1.0 / x.len().max(1) as f32,
+        );
+        let deviation: Vec<f32> = v
+            .iter()
+            .map(|v| norm(sub(*v, mean_v)) * s.frame_dt)
+            .collect();
+        let keep = s.thickness + s.margin;
+        let face_speed: Vec<f32> = faces
+            .iter()
+            .map(|f| f.iter().map(|&k| deviation[k as usize]).fold(0.0, f32::max))
+            .collect();
+        let boxes: Vec<(V3, V3)> = faces
+            .par_iter()
+            .map(|f| {
+                let ends = f.map(|i| {
+                    let i = i as usize;
+                    add(x[i], scale(sub(v[i], mean_v), s.frame_dt))
+                });
+                let start = bounds(&f.map(|i| x[i as usize]));
+                grow(union(start, bounds(&ends)), 0.5 * keep)
+            })
+            .collect();
+        let normals: Vec<V3> = faces
+            .par_iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|i| x[i as usize]);
+                normalize(cross(sub(b, a), sub(c, a)))
+            })
+            .collect();
+        Self {
+            v,
+            frame_dt: s.frame_dt,
+            deviation,
+            face_speed,
+            boxes,
+            normals,
+        }
+    }
+
+    /// The most particles `i` and `j` approach each other in the frame.
+    fn approach(&self, i: u32, j: u32) -> f32 {
+        norm(sub(self.v[i as usize], self.v[j as usize])) * self.frame_dt
+    }
+}
+
+/// Contacts at an end of either edge are point–triangle contacts, not edge–edge ones.
+const EDGE_END: f32 = 1e-3;
+
+fn at_edge_end(s: f32) -> bool {
+    !(EDGE_END..=1.0 - EDGE_END).contains(&s)
+}
+
+impl SelfTopology {
+    /// The vertices face `t` owns.
+    fn own_vertices(&self, t: usize) -> impl Iterator<Item = u32> + '_ {
+        let m = self.owned[t];
         (0..3)
             .filter(move |k| m & (1 << k) != 0)
-            .map(move |k| faces[t][k])
-    };
-    let own_edges = |t: usize| {
-        let m = topo.owned[t];
+            .map(move |k| self.faces[t][k])
+    }
+
+    /// The edges face `t` owns.
+    fn own_edges(&self, t: usize) -> impl Iterator<Item = u32> + '_ {
+        let m = self.owned[t];
         (0..3)
             .filter(move |k| m & (8 << k) != 0)
-            .map(move |k| topo.face_edges[t][k])
-    };
-    // face t's own vertices and edges against face u: point–triangle and edge through triangle
-    let one_way = |acc: &mut Finds, t: usize, u: usize| {
-        let fu = faces[u];
-        let [pa, pb, pc] = fu.map(|k| x[k as usize]);
-        let (ulo, uhi) = boxes[u];
-        for e in own_edges(t) {
-            let [a, b] = topo.edges[e as usize];
-            if fu.contains(&a) || fu.contains(&b) {
-                continue;
-            }
-            let (xa, xb) = (x[a as usize], x[b as usize]);
-            let (elo, ehi) = bounds(&[xa, xb]);
-            if (0..3).any(|k| elo[k] > uhi[k] || ehi[k] < ulo[k]) {
-                continue;
-            }
-            if segment_hits_triangle(xa, xb, pa, pb, pc) {
-                acc.crossing.push((e, u as u32));
-            }
-        }
-        for i in own_vertices(t) {
-            let p = x[i as usize];
-            let reach = 0.5 * keep + deviation[i as usize];
-            if (0..3).any(|k| p[k] < ulo[k] - reach || p[k] > uhi[k] + reach) {
-                continue;
-            }
-            let (q, _) = closest_on_triangle(p, pa, pb, pc);
-            let closing = fu.iter().map(|&k| approach(i, k)).fold(0.0, f32::max);
-            if norm(sub(p, q)) - closing >= keep {
-                continue;
-            }
-            let nrm = cross(sub(pb, pa), sub(pc, pa));
-            if dot(nrm, nrm) < 1e-12 {
-                continue;
-            }
-            let side = if dot(nrm, sub(p, pa)) < 0.0 {
-                -1.0
-            } else {
-                1.0
-            };
-            acc.points.push(SelfRecord {
-                kind: KIND_POINT_TRIANGLE,
-                own: i,
-                a: fu[0],
-                b: fu[1],
-                c: fu[2],
-                f: [side, if s.both_sides { 0.0 } else { 1.0 }, 0.0],
-            });
-        }
-    };
-    let finds = pairs
+            .map(move |k| self.face_edges[t][k])
+    }
+}
+
+/// The finds among the candidate pairs of faces, in the parts rayon's fold made: for each pair
+/// not wholly apart, each face's own vertices and edges against the other and their own edges
+/// against each other.
+fn narrow_phase(
+    topo: &SelfTopology,
+    x: &[V3],
+    m: &FrameMotion,
+    pairs: &[(u32, u32)],
+    s: SelfSettings,
+) -> Vec<RawFinds> {
+    let keep = s.thickness + s.margin;
+    let faces = &topo.faces;
+    pairs
         .par_iter()
         .with_min_len(1024)
-        .fold(Finds::default, |mut acc, &(t, u)| {
+        .fold(RawFinds::default, |mut acc, &(t, u)| {
             let (t, u) = (t as usize, u as usize);
             // one triangle wholly on one side of the other's plane, beyond reach: nothing to
             // find (boxes of long slivers, as the box mesh's seams start, overlap far too much)
-            let reach = keep + face_speed[t] + face_speed[u];
+            let reach = keep + m.face_speed[t] + m.face_speed[u];
             let apart = |a: usize, b: usize| {
-                let n = normals[a];
+                let n = m.normals[a];
                 let o = x[faces[a][0] as usize];
                 let d = faces[b].map(|k| dot(n, sub(x[k as usize], o)));
                 d.iter().all(|&d| d > reach) || d.iter().all(|&d| d < -reach)
@@ -925,196 +949,326 @@ pub fn find_around(
             if apart(t, u) || apart(u, t) {
                 return acc;
             }
-            one_way(&mut acc, t, u);
-            one_way(&mut acc, u, t);
-            // edge–edge: the edges t owns against those u owns (each pair once)
-            for e in own_edges(t) {
-                let [a, b] = topo.edges[e as usize];
-                let (xa, xb) = (x[a as usize], x[b as usize]);
-                let reach = keep + deviation[a as usize].max(deviation[b as usize]);
-                let (elo, ehi) = grow(bounds(&[xa, xb]), reach);
-                for g in own_edges(u) {
-                    let [c, d] = topo.edges[g as usize];
-                    let (xc, xd) = (x[c as usize], x[d as usize]);
-                    let dev = deviation[c as usize].max(deviation[d as usize]);
-                    let (glo, ghi) = grow(bounds(&[xc, xd]), dev);
-                    if (0..3).any(|k| glo[k] > ehi[k] || ghi[k] < elo[k]) {
-                        continue;
-                    }
-                    let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
-                    if !s.keep_end_pairs && (at_end(s_ab) || at_end(t_cd)) {
-                        continue;
-                    }
-                    let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
-                    let dist = norm(l);
-                    let closing = approach(a, c)
-                        .max(approach(a, d))
-                        .max(approach(b, c))
-                        .max(approach(b, d));
-                    if dist > 1e-6 && dist - closing < keep {
-                        let (e, g, l) = if e < g {
-                            (e, g, l)
-                        } else {
-                            (g, e, scale(l, -1.0))
-                        };
-                        acc.pairs.push((e, g, scale(l, 1.0 / dist)));
-                    }
-                }
-            }
+            one_way_finds(&mut acc, topo, x, m, s, t, u);
+            one_way_finds(&mut acc, topo, x, m, s, u, t);
+            edge_pair_finds(&mut acc, topo, x, m, s, t, u);
             acc
         })
-        .collect::<Vec<_>>();
-    let finds = merge_finds(topo, finds, around);
-    let mut tangled = vec![false; n];
-    let mut crossed = vec![false; n];
-    let mut dragged = vec![false; n];
-    let mut crossing = vec![false; topo.edges.len()];
-    let may_exempt = |i: u32| exempt.is_none_or(|e| e[i as usize]);
-    for &(e, u) in &finds.crossing {
-        crossing[e as usize] = true;
+        .collect()
+}
+
+/// Face `t`'s own vertices and edges against face `u`: point–triangle pairs and edges through
+/// the triangle.
+fn one_way_finds(
+    acc: &mut RawFinds,
+    topo: &SelfTopology,
+    x: &[V3],
+    m: &FrameMotion,
+    s: SelfSettings,
+    t: usize,
+    u: usize,
+) {
+    let keep = s.thickness + s.margin;
+    let fu = topo.faces[u];
+    let [pa, pb, pc] = fu.map(|k| x[k as usize]);
+    let (ulo, uhi) = m.boxes[u];
+    for e in topo.own_edges(t) {
         let [a, b] = topo.edges[e as usize];
-        for i in [a, b] {
-            crossed[i as usize] = true;
-            if may_exempt(i) {
-                tangled[i as usize] = true;
-            }
+        if fu.contains(&a) || fu.contains(&b) {
+            continue;
         }
-        if drag_pair(part_of(&[a, b]), part_of(&faces[u as usize])) {
-            dragged[a as usize] = true;
-            dragged[b as usize] = true;
+        let (xa, xb) = (x[a as usize], x[b as usize]);
+        let (elo, ehi) = bounds(&[xa, xb]);
+        if (0..3).any(|k| elo[k] > uhi[k] || ehi[k] < ulo[k]) {
+            continue;
+        }
+        if segment_hits_triangle(xa, xb, pa, pb, pc) {
+            acc.crossing.push((e, u as u32));
         }
     }
-    let finds = [finds];
-    let mut records = Vec::new();
-    let mut contacts = Vec::new();
-    let (mut edge_edge, mut point_triangle) = (0, 0);
-    for f in &finds {
-        for &(e, g, l) in &f.pairs {
-            let [a, b] = topo.edges[e as usize];
+    for i in topo.own_vertices(t) {
+        let p = x[i as usize];
+        let reach = 0.5 * keep + m.deviation[i as usize];
+        if (0..3).any(|k| p[k] < ulo[k] - reach || p[k] > uhi[k] + reach) {
+            continue;
+        }
+        let (q, _) = closest_on_triangle(p, pa, pb, pc);
+        let closing = fu.iter().map(|&k| m.approach(i, k)).fold(0.0, f32::max);
+        if norm(sub(p, q)) - closing >= keep {
+            continue;
+        }
+        let nrm = cross(sub(pb, pa), sub(pc, pa));
+        if dot(nrm, nrm) < 1e-12 {
+            continue;
+        }
+        let side = if dot(nrm, sub(p, pa)) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        acc.points.push(SelfRecord {
+            kind: KIND_POINT_TRIANGLE,
+            own: i,
+            a: fu[0],
+            b: fu[1],
+            c: fu[2],
+            f: [side, if s.both_sides { 0.0 } else { 1.0 }, 0.0],
+        });
+    }
+}
+
+/// The edges face `t` owns against those face `u` owns (each pair once): edge–edge pairs.
+fn edge_pair_finds(
+    acc: &mut RawFinds,
+    topo: &SelfTopology,
+    x: &[V3],
+    m: &FrameMotion,
+    s: SelfSettings,
+    t: usize,
+    u: usize,
+) {
+    let keep = s.thickness + s.margin;
+    for e in topo.own_edges(t) {
+        let [a, b] = topo.edges[e as usize];
+        let (xa, xb) = (x[a as usize], x[b as usize]);
+        let reach = keep + m.deviation[a as usize].max(m.deviation[b as usize]);
+        let (elo, ehi) = grow(bounds(&[xa, xb]), reach);
+        for g in topo.own_edges(u) {
             let [c, d] = topo.edges[g as usize];
-            if [a, b, c, d].iter().any(|&i| tangled[i as usize]) {
+            let (xc, xd) = (x[c as usize], x[d as usize]);
+            let dev = m.deviation[c as usize].max(m.deviation[d as usize]);
+            let (glo, ghi) = grow(bounds(&[xc, xd]), dev);
+            if (0..3).any(|k| glo[k] > ehi[k] || ghi[k] < elo[k]) {
                 continue;
             }
-            if s.keep_end_pairs {
-                let [pa, pb, pc, pd] = [a, b, c, d].map(|k| x[k as usize]);
-                let (s_ab, t_cd) = closest_segments(pa, pb, pc, pd);
-                if at_end(s_ab) || at_end(t_cd) {
-                    continue;
-                }
+            let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
+            if !s.keep_end_pairs && (at_edge_end(s_ab) || at_edge_end(t_cd)) {
+                continue;
             }
-            edge_edge += 1;
-            contacts.push(Contact {
-                kind: KIND_EDGE_EDGE,
-                v: [a, b, c, d],
-                corners: 0,
-                f: l,
-            });
-            let neg = scale(l, -1.0);
-            for (own, other, p, q, dir) in [
-                (a, b, c, d, l),
-                (b, a, c, d, l),
-                (c, d, a, b, neg),
-                (d, c, a, b, neg),
-            ] {
-                records.push(SelfRecord {
-                    kind: KIND_EDGE_EDGE,
-                    own,
-                    a: other,
-                    b: p,
-                    c: q,
-                    f: dir,
-                });
-            }
-        }
-        // each point–triangle contact moves the point and the triangle's corners
-        for r in f
-            .points
-            .iter()
-            .copied()
-            .filter(|r| !tangled[r.own as usize])
-        {
-            point_triangle += 1;
-            let t = [r.a, r.b, r.c];
-            let mut corners = 0u8;
-            for k in (0..3).filter(|_| s.both_sides) {
-                let own = t[k];
-                if !tangled[own as usize] {
-                    corners |= 1 << k;
-                    records.push(SelfRecord {
-                        kind: KIND_TRIANGLE_POINT,
-                        own,
-                        a: r.own,
-                        b: t[(k + 1) % 3],
-                        c: t[(k + 2) % 3],
-                        f: r.f,
-                    });
-                }
-            }
-            contacts.push(Contact {
-                kind: KIND_POINT_TRIANGLE,
-                v: [r.own, r.a, r.b, r.c],
-                corners,
-                f: r.f,
-            });
-            records.push(r);
-        }
-    }
-    let mut untangling = 0;
-    if s.untangle_share > 0.0 && crossing.iter().any(|&c| c) {
-        let limit = (s.untangle_share * n as f32) as u32;
-        let cut = cut_off_regions(n, &topo.edges, &crossing, limit);
-        let mut pushed = vec![false; n];
-        for f in &finds {
-            for &(e, u) in &f.crossing {
-                let [a, b] = topo.edges[e as usize];
-                // the end in the cut-off region goes back to the other end's side
-                let (v, w) = match (cut[a as usize], cut[b as usize]) {
-                    (true, false) => (a, b),
-                    (false, true) => (b, a),
-                    _ => continue,
-                };
-                let fu = faces[u as usize];
-                let [pa, pb, pc] = fu.map(|k| x[k as usize]);
-                let nrm = cross(sub(pb, pa), sub(pc, pa));
-                if dot(nrm, nrm) < 1e-12 {
-                    continue;
-                }
-                let side = if dot(nrm, sub(x[w as usize], pa)) < 0.0 {
-                    -1.0
+            let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
+            let dist = norm(l);
+            let closing = m
+                .approach(a, c)
+                .max(m.approach(a, d))
+                .max(m.approach(b, c))
+                .max(m.approach(b, d));
+            if dist > 1e-6 && dist - closing < keep {
+                let (e, g, l) = if e < g {
+                    (e, g, l)
                 } else {
-                    1.0
+                    (g, e, scale(l, -1.0))
                 };
-                records.push(SelfRecord {
-                    kind: KIND_POINT_TRIANGLE,
-                    own: v,
-                    a: fu[0],
-                    b: fu[1],
-                    c: fu[2],
-                    f: [side, 0.0, 0.0],
-                });
-                contacts.push(Contact {
-                    kind: KIND_POINT_TRIANGLE,
-                    v: [v, fu[0], fu[1], fu[2]],
-                    corners: 0,
-                    f: [side, 0.0, 0.0],
-                });
-                untangling += !pushed[v as usize] as usize;
-                pushed[v as usize] = true;
+                acc.pairs.push((e, g, scale(l, 1.0 / dist)));
             }
         }
     }
-    let contacts = SelfContacts {
-        contacts,
-        untangling,
-        crossing_edges: crossing.iter().filter(|&&c| c).count(),
-        tangled: tangled.iter().filter(|&&t| t).count(),
-        point_triangle,
-        edge_edge,
-        candidate_pairs: pairs.len(),
-        ..SelfContacts::default()
+}
+
+/// What the garment edges through the garment mark: per edge whether it crosses; per particle
+/// whether it is on a crossing edge (`crossed`), exempt from contacts for it (`tangled`: those
+/// `exempt` allows, all without `exempt`) and to be dragged onto its own body part (an edge of
+/// one part through a triangle of a part it must not mix with, [`drag_pair`]).
+struct CrossingMarks {
+    crossing: Vec<bool>,
+    crossed: Vec<bool>,
+    tangled: Vec<bool>,
+    dragged: Vec<bool>,
+}
+
+impl CrossingMarks {
+    /// The marks of `finds` on a garment of `n` particles.
+    fn of(
+        topo: &SelfTopology,
+        n: usize,
+        finds: &RawFinds,
+        parts: &[u8],
+        exempt: Option<&[bool]>,
+    ) -> Self {
+        let part_of = |f: &[u32]| {
+            f.iter()
+                .map(|&i| parts.get(i as usize).copied().unwrap_or(NO_PART))
+                .find(|&p| p != NO_PART)
+                .unwrap_or(NO_PART)
+        };
+        let mut marks = CrossingMarks {
+            crossing: vec![false; topo.edges.len()],
+            crossed: vec![false; n],
+            tangled: vec![false; n],
+            dragged: vec![false; n],
+        };
+        let may_exempt = |i: u32| exempt.is_none_or(|e| e[i as usize]);
+        for &(e, u) in &finds.crossing {
+            marks.crossing[e as usize] = true;
+            let [a, b] = topo.edges[e as usize];
+            for i in [a, b] {
+                marks.crossed[i as usize] = true;
+                if may_exempt(i) {
+                    marks.tangled[i as usize] = true;
+                }
+            }
+            if drag_pair(part_of(&[a, b]), part_of(&topo.faces[u as usize])) {
+                marks.dragged[a as usize] = true;
+                marks.dragged[b as usize] = true;
+            }
+        }
+        marks
+    }
+}
+
+/// The contacts a search makes of its finds and their records, one per particle moved, with
+/// how many of each kind.
+struct ContactsMade {
+    contacts: Vec<Contact>,
+    records: Vec<SelfRecord>,
+    point_triangle: usize,
+    edge_edge: usize,
+}
+
+/// The contacts of `finds` at positions `x`, leaving out every pair with a tangled particle:
+/// edge–edge pairs whose closest points are inside both edges, and point–triangle pairs, which
+/// move the triangle's corners too when `s.both_sides`.
+fn contacts_of(
+    topo: &SelfTopology,
+    x: &[V3],
+    finds: &RawFinds,
+    tangled: &[bool],
+    s: SelfSettings,
+) -> ContactsMade {
+    let mut made = ContactsMade {
+        contacts: Vec::new(),
+        records: Vec::new(),
+        point_triangle: 0,
+        edge_edge: 0,
     };
-    let [finds] = finds;
-    (sorted(contacts, records, n), dragged, crossed, finds)
+    for &(e, g, l) in &finds.pairs {
+        let [a, b] = topo.edges[e as usize];
+        let [c, d] = topo.edges[g as usize];
+        if [a, b, c, d].iter().any(|&i| tangled[i as usize]) {
+            continue;
+        }
+        if s.keep_end_pairs {
+            let [pa, pb, pc, pd] = [a, b, c, d].map(|k| x[k as usize]);
+            let (s_ab, t_cd) = closest_segments(pa, pb, pc, pd);
+            if at_edge_end(s_ab) || at_edge_end(t_cd) {
+                continue;
+            }
+        }
+        made.edge_edge += 1;
+        made.contacts.push(Contact {
+            kind: KIND_EDGE_EDGE,
+            v: [a, b, c, d],
+            corners: 0,
+            f: l,
+        });
+        let neg = scale(l, -1.0);
+        for (own, other, p, q, dir) in [
+            (a, b, c, d, l),
+            (b, a, c, d, l),
+            (c, d, a, b, neg),
+            (d, c, a, b, neg),
+        ] {
+            made.records.push(SelfRecord {
+                kind: KIND_EDGE_EDGE,
+                own,
+                a: other,
+                b: p,
+                c: q,
+                f: dir,
+            });
+        }
+    }
+    // each point–triangle contact moves the point and the triangle's corners
+    for r in finds
+        .points
+        .iter()
+        .copied()
+        .filter(|r| !tangled[r.own as usize])
+    {
+        made.point_triangle += 1;
+        let t = [r.a, r.b, r.c];
+        let mut corners = 0u8;
+        for k in (0..3).filter(|_| s.both_sides) {
+            let own = t[k];
+            if !tangled[own as usize] {
+                corners |= 1 << k;
+                made.records.push(SelfRecord {
+                    kind: KIND_TRIANGLE_POINT,
+                    own,
+                    a: r.own,
+                    b: t[(k + 1) % 3],
+                    c: t[(k + 2) % 3],
+                    f: r.f,
+                });
+            }
+        }
+        made.contacts.push(Contact {
+            kind: KIND_POINT_TRIANGLE,
+            v: [r.own, r.a, r.b, r.c],
+            corners,
+            f: r.f,
+        });
+        made.records.push(r);
+    }
+    made
+}
+
+/// Pushes back the regions that crossing edges cut off from the rest ([`cut_off_regions`], up to
+/// `s.untangle_share` of the vertices each): the end of a crossing edge inside such a region gets
+/// a contact that keeps it on its other end's side of the triangle the edge crosses. Adds them to
+/// `made`; returns how many particles are pushed.
+fn untangle(
+    topo: &SelfTopology,
+    x: &[V3],
+    finds: &RawFinds,
+    crossing: &[bool],
+    s: SelfSettings,
+    made: &mut ContactsMade,
+) -> usize {
+    if s.untangle_share <= 0.0 || !crossing.iter().any(|&c| c) {
+        return 0;
+    }
+    let n = x.len();
+    let limit = (s.untangle_share * n as f32) as u32;
+    let cut = cut_off_regions(n, &topo.edges, crossing, limit);
+    let mut pushed = vec![false; n];
+    let mut untangling = 0;
+    for &(e, u) in &finds.crossing {
+        let [a, b] = topo.edges[e as usize];
+        // the end in the cut-off region goes back to the other end's side
+        let (v, w) = match (cut[a as usize], cut[b as usize]) {
+            (true, false) => (a, b),
+            (false, true) => (b, a),
+            _ => continue,
+        };
+        let fu = topo.faces[u as usize];
+        let [pa, pb, pc] = fu.map(|k| x[k as usize]);
+        let nrm = cross(sub(pb, pa), sub(pc, pa));
+        if dot(nrm, nrm) < 1e-12 {
+            continue;
+        }
+        let side = if dot(nrm, sub(x[w as usize], pa)) < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
+        made.records.push(SelfRecord {
+            kind: KIND_POINT_TRIANGLE,
+            own: v,
+            a: fu[0],
+            b: fu[1],
+            c: fu[2],
+            f: [side, 0.0, 0.0],
+        });
+        made.contacts.push(Contact {
+            kind: KIND_POINT_TRIANGLE,
+            v: [v, fu[0], fu[1], fu[2]],
+            corners: 0,
+            f: [side, 0.0, 0.0],
+        });
+        untangling += !pushed[v as usize] as usize;
+        pushed[v as usize] = true;
+    }
+    untangling
 }
 
 /// This search's finds in one: with `around`, those with a hot particle, and the last search's
@@ -1581,16 +1735,20 @@ mod tests {
             ..S
         };
         let whole = |x: &[V3]| find_around(&topo, x, &v, &[NO_PART; 6], None, s, None);
-        let (at_end, _, _, last) = whole(&before);
+        let SelfSearch {
+            contacts: at_end,
+            finds: last,
+            ..
+        } = whole(&before);
         assert_eq!(at_end.edge_edge, 0, "closest points at an edge's end");
-        let (slid, _, _, _) = whole(&after);
+        let slid = whole(&after).contacts;
         // over both edges at the corner (1, 0, 0), 0.1 cm up
         assert_eq!(slid.edge_edge, 2, "closest points inside the edges");
         let around = Around {
             hot: &[false; 6],
             last: &last,
         };
-        let (kept, ..) = find_around(&topo, &after, &v, &[NO_PART; 6], None, s, Some(around));
+        let kept = find_around(&topo, &after, &v, &[NO_PART; 6], None, s, Some(around)).contacts;
         assert_eq!(kept.edge_edge, 2);
         // the same contacts; an edge–edge pair's direction is the one it was found along,
         // which gives the same side
@@ -1609,7 +1767,11 @@ mod tests {
         let (x, faces) = two_sheets(0.15);
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; x.len()];
-        let (c, dragged, _) = find(&topo, &x, &v, &[NO_PART; 8], None, S);
+        let SelfSearch {
+            contacts: c,
+            dragged,
+            ..
+        } = find(&topo, &x, &v, &[NO_PART; 8], None, S);
         assert!(dragged.iter().all(|d| !d));
         assert_eq!(c.crossing_edges, 0);
         // the corners on the shared diagonal see both triangles of the other sheet, the other
@@ -1632,7 +1794,7 @@ mod tests {
             untangle_share: 0.0,
             ..S
         };
-        let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, legacy);
+        let c = find(&topo, &x, &v, &[NO_PART; 8], None, legacy).contacts;
         assert_eq!(c.records.len(), 12);
         assert!(c
             .records
@@ -1646,7 +1808,7 @@ mod tests {
         }
         // far apart: nothing
         let (x, ..) = two_sheets(1.0);
-        let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 8], None, S);
+        let c = find(&topo, &x, &v, &[NO_PART; 8], None, S).contacts;
         assert_eq!(c.records.len(), 0);
     }
 
@@ -1665,14 +1827,22 @@ mod tests {
         let topo = SelfTopology::new(&x, &faces);
         let v = vec![[0.0; 3]; 6];
         let parts = [0, 0, 0, 1, 1, 1];
-        let (c, dragged, _) = find(&topo, &x, &v, &parts, None, S);
+        let SelfSearch {
+            contacts: c,
+            dragged,
+            ..
+        } = find(&topo, &x, &v, &parts, None, S);
         assert_eq!(c.crossing_edges, 2, "3-4 and 3-5 pass through the sheet");
         assert_eq!(c.tangled, 3);
         assert_eq!(dragged, vec![false, false, false, true, true, true]);
         // tangled vertices get no new point–triangle contacts
         assert!(c.records.iter().all(|r| ![3, 4, 5].contains(&r.own)));
         // the same garment part: tangled, not dragged
-        let (c, dragged, _) = find(&topo, &x, &v, &[0; 6], None, S);
+        let SelfSearch {
+            contacts: c,
+            dragged,
+            ..
+        } = find(&topo, &x, &v, &[0; 6], None, S);
         assert_eq!(c.crossing_edges, 2);
         assert!(dragged.iter().all(|d| !d));
     }
@@ -1691,7 +1861,7 @@ mod tests {
         // two faces far apart in the middle that carry the two edges
         let faces = vec![[0, 1, 4], [2, 3, 5]];
         let topo = SelfTopology::new(&x, &faces);
-        let (c, _, _) = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], None, S);
+        let c = find(&topo, &x, &[[0.0; 3]; 6], &[NO_PART; 6], None, S).contacts;
         assert!(c.edge_edge >= 1);
         let sum: V3 = (0..4u32)
             .map(|i| {
@@ -1743,7 +1913,7 @@ mod tests {
         let w: Vec<f32> = (0..x.len()).map(|i| 0.5 + (i % 7) as f32 * 0.2).collect();
         for both_sides in [true, false] {
             let settings = SelfSettings { both_sides, ..S };
-            let (c, _, _) = find(&topo, &x, &v, &[NO_PART; 576], None, settings);
+            let c = find(&topo, &x, &v, &[NO_PART; 576], None, settings).contacts;
             assert!(
                 c.point_triangle > 100 && c.edge_edge > 10,
                 "{} {}",

@@ -515,46 +515,14 @@ impl<'a> Solver<'a> {
             self.self_contacts = crate::selfcontact::sorted(SelfContacts::default(), Vec::new(), n);
             return (0.0, 0);
         }
-        // A search keeps the pairs that may come within thickness + margin + slack in the
-        // coming frame. A pair it left out closes by at most the two particles' moves since
-        // their last search plus their reach in the coming frame: a particle whose move and
-        // reach exceed half the slack is hot; pairs of particles that are not hot cannot have
-        // come into reach, and the last search's contacts stand for them. So only the
-        // triangles with a hot corner are searched again (all of them when a quarter of the
-        // particles are hot), with 1.5 times the slack: a particle that is not hot may still
-        // move up to the slack from where this search sees it. Tangles exempt from contacts
-        // and dragged particles are hot every frame (the filter and the drags follow them).
         let frame_dt = 1.0 / p.fps;
-        let mut around = None;
-        if let Some(at) = &self.self_searched_at {
-            let slack = p.self_slack;
-            let mut hot: Vec<bool> = self
-                .x
-                .par_iter()
-                .zip(at.par_iter())
-                .zip(self.v.par_iter())
-                .with_min_len(4096)
-                .map(|((x, a), v)| 2.0 * (norm(sub(*x, *a)) + norm(*v) * frame_dt) > slack)
-                .collect();
-            if let Some(t) = &self.tangles {
-                hot.iter_mut().zip(t).for_each(|(h, &t)| *h |= t);
+        let around = match self.hot_particles() {
+            Some(hot) if hot.iter().all(|&h| !h) => return (t0.elapsed().as_secs_f32(), 0),
+            Some(hot) if p.search_around_hot && 4 * hot.iter().filter(|&&h| h).count() <= n => {
+                Some(hot)
             }
-            let c = &self.self_contacts;
-            for &i in &c.owners {
-                let r =
-                    &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
-                if r.iter().any(|r| r.kind == KIND_DRAG) {
-                    hot[i as usize] = true;
-                }
-            }
-            let count = hot.iter().filter(|&&h| h).count();
-            if count == 0 {
-                return (t0.elapsed().as_secs_f32(), 0);
-            }
-            if p.search_around_hot && 4 * count <= n {
-                around = Some(hot);
-            }
-        }
+            _ => None,
+        };
         let slack = if around.is_some() {
             1.5 * p.self_slack
         } else {
@@ -583,7 +551,12 @@ impl<'a> Solver<'a> {
             grow(&grow(t))
         });
         let last = std::mem::take(&mut self.self_finds);
-        let (mut found, dragged, crossed, finds) = crate::selfcontact::find_around(
+        let crate::selfcontact::SelfSearch {
+            contacts: mut found,
+            dragged,
+            crossed,
+            finds,
+        } = crate::selfcontact::find_around(
             &self.self_topology,
             &self.x,
             &self.v,
@@ -601,26 +574,7 @@ impl<'a> Solver<'a> {
             None => crossed,
         });
         let mut records = std::mem::take(&mut found.records);
-        if let Some(meshes) = self.part_meshes {
-            let (x, parts, clearance) = (&self.x, &self.parts, &self.clearance);
-            let margin = p.drag_margin;
-            let drags: Vec<SelfRecord> = (0..n)
-                .into_par_iter()
-                .filter(|&i| dragged[i] && clearance[i] > 0.0)
-                .filter_map(|i| {
-                    let c = meshes.of(parts[i])?.closest(x[i], 1000.0)?;
-                    (norm(sub(c.point, x[i])) > margin).then_some(SelfRecord {
-                        kind: KIND_DRAG,
-                        own: i as u32,
-                        a: 0,
-                        b: 0,
-                        c: 0,
-                        f: c.point,
-                    })
-                })
-                .collect();
-            records.extend(drags);
-        }
+        records.extend(self.drag_records(&dragged));
         self.self_contacts = crate::selfcontact::sorted(found, records, n);
         let searched = match (&mut self.self_searched_at, &around) {
             (Some(at), Some(hot)) => {
@@ -637,6 +591,65 @@ impl<'a> Solver<'a> {
             }
         };
         (t0.elapsed().as_secs_f32(), searched)
+    }
+
+    /// Per particle, whether it is hot for the coming self-contact search (None before the first
+    /// search). A search keeps the pairs that may come within thickness + margin + slack in the
+    /// coming frame. A pair it left out closes by at most the two particles' moves since their
+    /// last search plus their reach in the coming frame: a particle whose move and reach exceed
+    /// half the slack is hot; pairs of particles that are not hot cannot have come into reach,
+    /// and the last search's contacts stand for them. So only the triangles with a hot corner
+    /// need searching again (with `search_around_hot`, when at most a quarter of the particles
+    /// are hot), with 1.5 times the slack: a particle that is not hot may still move up to the
+    /// slack from where this search sees it. Tangles exempt from contacts and dragged
+    /// particles are hot every frame (the filter and the drags follow them).
+    fn hot_particles(&self) -> Option<Vec<bool>> {
+        let at = self.self_searched_at.as_ref()?;
+        let (slack, frame_dt) = (self.params.self_slack, 1.0 / self.params.fps);
+        let mut hot: Vec<bool> = self
+            .x
+            .par_iter()
+            .zip(at.par_iter())
+            .zip(self.v.par_iter())
+            .with_min_len(4096)
+            .map(|((x, a), v)| 2.0 * (norm(sub(*x, *a)) + norm(*v) * frame_dt) > slack)
+            .collect();
+        if let Some(t) = &self.tangles {
+            hot.iter_mut().zip(t).for_each(|(h, &t)| *h |= t);
+        }
+        let c = &self.self_contacts;
+        for &i in &c.owners {
+            let r = &c.records[c.offsets[i as usize] as usize..c.offsets[i as usize + 1] as usize];
+            if r.iter().any(|r| r.kind == KIND_DRAG) {
+                hot[i as usize] = true;
+            }
+        }
+        Some(hot)
+    }
+
+    /// The drags of the particles marked `dragged`: each outside the body and farther than the
+    /// drag margin from its own body part is pulled to that part's closest point.
+    fn drag_records(&self, dragged: &[bool]) -> Vec<SelfRecord> {
+        let Some(meshes) = self.part_meshes else {
+            return Vec::new();
+        };
+        let (x, parts, clearance) = (&self.x, &self.parts, &self.clearance);
+        let margin = self.params.drag_margin;
+        (0..x.len())
+            .into_par_iter()
+            .filter(|&i| dragged[i] && clearance[i] > 0.0)
+            .filter_map(|i| {
+                let c = meshes.of(parts[i])?.closest(x[i], 1000.0)?;
+                (norm(sub(c.point, x[i])) > margin).then_some(SelfRecord {
+                    kind: KIND_DRAG,
+                    own: i as u32,
+                    a: 0,
+                    b: 0,
+                    c: 0,
+                    f: c.point,
+                })
+            })
+            .collect()
     }
 
     pub fn springs(&self) -> usize {
