@@ -24,29 +24,7 @@ struct Cli {
 enum Command {
     /// Bring stages up to date (all stages when none is named; a named stage runs together with
     /// whatever upstream of it is out of date).
-    Run {
-        stages: Vec<String>,
-        /// Print what would run and why, run nothing.
-        #[arg(long)]
-        dry_run: bool,
-        /// Rerun samples that failed before (they are otherwise kept as failed).
-        #[arg(long)]
-        retry_failed: bool,
-        /// Run only the named stages; upstream stages are read as they stand (finished and
-        /// failed samples), none of their samples runs. Not while another run writes them.
-        #[arg(long, requires = "stages")]
-        only: bool,
-        /// Worker threads (default: runner.jobs of the configuration; 0 = one per core).
-        #[arg(long, short)]
-        jobs: Option<usize>,
-        /// Run shard K of N (K from 1 to N): a fixed share of every stage's samples, chosen by
-        /// sample id; shards write their own ledger parts and table partitions, so they can run
-        /// at once on different machines over one dataset folder. `slurm` takes K and N from a
-        /// Slurm job array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT). A run without
-        /// --shard afterwards brings the shards' work together into the stage tables.
-        #[arg(long)]
-        shard: Option<String>,
-    },
+    Run(RunArgs),
     /// Show, per stage, what is up to date, what would run and what failed; with shards (ledger
     /// parts in the dataset, or --shards N), the same per shard.
     Status {
@@ -94,9 +72,9 @@ enum Command {
     /// Measure body meshes (OBJ, metres, y up, A-pose): print GarmentCode's body YAML for each.
     Measure {
         objs: Vec<PathBuf>,
-        /// Which thigh leg_circ reports: right, min or max.
-        #[arg(long, default_value = "right")]
-        leg_circ: String,
+        /// Which thigh leg_circ reports.
+        #[arg(long, value_enum, default_value_t = LegCirc::Right)]
+        leg_circ: LegCirc,
         /// Print the landmarks too (metres, the mesh's frame), as YAML comments.
         #[arg(long)]
         landmarks: bool,
@@ -130,21 +108,7 @@ enum BenchTarget {
     },
     /// The drape benchmark scene (../shared/scenes): ms per frame and per substep on one thread
     /// and on all, and the final drape as OBJ (scene vertex order, cm) for comparison with peers.
-    Drapes {
-        #[arg(long, default_value = "../shared/scenes/scene.json")]
-        scene: PathBuf,
-        #[arg(long, default_value = "30k")]
-        size: String,
-        #[arg(long, default_value_t = 300)]
-        frames: u32,
-        /// Where to write the final drapes (<dir>/garmentgen_<size>_<threads>t.obj).
-        #[arg(long, default_value = "bench-results")]
-        out: PathBuf,
-        /// Which runs: cpu1 (CPU backend, one thread), cpu (all threads), gpu (wgpu backend);
-        /// each with -noself for self-collision off (the cost of self-collision).
-        #[arg(long, value_delimiter = ',', default_value = "cpu1,cpu,gpu")]
-        runs: Vec<String>,
-    },
+    Drapes(DrapesArgs),
     /// Error against run time where the answer is unique: a hanging sheet and a hammock against
     /// their static equilibrium solved in f64, and the benchmark skirt over a short horizon
     /// against 80 x 4, each at several substep and iteration settings; the per-frame levers;
@@ -169,38 +133,7 @@ enum BenchTarget {
     /// summary.md under --out. With --baseline BIN each garment is draped by that build too, in
     /// the same batch (the builds' order alternating), and the summary gives the ratios and the
     /// mean vertex distance between the two drapes.
-    Garments {
-        #[arg(long, default_value = "data/bench/garments")]
-        set: PathBuf,
-        /// Only these garments (names in the set).
-        #[arg(long, value_delimiter = ',')]
-        only: Vec<String>,
-        /// Threads per drape.
-        #[arg(long, default_value_t = 1)]
-        threads: usize,
-        /// Drapes at once (worker processes).
-        #[arg(long, default_value_t = 2)]
-        jobs: usize,
-        /// A drape running longer counts as a timeout (s; default runner.sample_timeout_s).
-        #[arg(long)]
-        time_limit_s: Option<f64>,
-        /// Drape backend: cpu or gpu (the configuration's auto is not used: say which).
-        #[arg(long, default_value = "cpu")]
-        backend: String,
-        /// Another build of garmentgen to drape the same set with, side by side.
-        #[arg(long)]
-        baseline: Option<PathBuf>,
-        /// Labels of this build and of the baseline in the table.
-        #[arg(long, default_value = "current")]
-        label: String,
-        #[arg(long, default_value = "baseline")]
-        baseline_label: String,
-        #[arg(long, default_value = "bench-results/garments")]
-        out: PathBuf,
-        /// Internal: drape the one garment of --only into --out (the batch's worker process).
-        #[arg(long, hide = true)]
-        worker: bool,
-    },
+    Garments(GarmentsArgs),
     /// Time per garment of box meshing at the default resolution, with the outline-only
     /// triangulation of the same garment as the baseline; best of --repeats runs.
     Meshes {
@@ -232,6 +165,162 @@ enum BenchTarget {
     },
 }
 
+/// The options of `run`.
+#[derive(clap::Args)]
+struct RunArgs {
+    stages: Vec<String>,
+    /// Print what would run and why, run nothing.
+    #[arg(long)]
+    dry_run: bool,
+    /// Rerun samples that failed before (they are otherwise kept as failed).
+    #[arg(long)]
+    retry_failed: bool,
+    /// Run only the named stages; upstream stages are read as they stand (finished and
+    /// failed samples), none of their samples runs. Not while another run writes them.
+    #[arg(long, requires = "stages")]
+    only: bool,
+    /// Worker threads (default: runner.jobs of the configuration; 0 = one per core).
+    #[arg(long, short)]
+    jobs: Option<usize>,
+    /// Run shard K of N (K from 1 to N): a fixed share of every stage's samples, chosen by
+    /// sample id; shards write their own ledger parts and table partitions, so they can run
+    /// at once on different machines over one dataset folder. `slurm` takes K and N from a
+    /// Slurm job array (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_COUNT). A run without
+    /// --shard afterwards brings the shards' work together into the stage tables.
+    #[arg(long)]
+    shard: Option<String>,
+}
+
+/// The options of `bench garments`.
+#[derive(clap::Args)]
+struct GarmentsArgs {
+    #[arg(long, default_value = "data/bench/garments")]
+    set: PathBuf,
+    /// Only these garments (names in the set).
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+    /// Threads per drape.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Drapes at once (worker processes).
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// A drape running longer counts as a timeout (s; default runner.sample_timeout_s).
+    #[arg(long)]
+    time_limit_s: Option<f64>,
+    /// Drape backend (the configuration's auto is not used: say which).
+    #[arg(long, value_enum, default_value_t = BenchBackend::Cpu)]
+    backend: BenchBackend,
+    /// Another build of garmentgen to drape the same set with, side by side.
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// Labels of this build and of the baseline in the table.
+    #[arg(long, default_value = "current")]
+    label: String,
+    #[arg(long, default_value = "baseline")]
+    baseline_label: String,
+    #[arg(long, default_value = "bench-results/garments")]
+    out: PathBuf,
+    /// Internal: drape the one garment of --only into --out (the batch's worker process).
+    #[arg(long, hide = true)]
+    worker: bool,
+}
+
+/// The options of `bench drapes`.
+#[derive(clap::Args)]
+struct DrapesArgs {
+    #[arg(long, default_value = "../shared/scenes/scene.json")]
+    scene: PathBuf,
+    #[arg(long, default_value = "30k")]
+    size: String,
+    #[arg(long, default_value_t = 300)]
+    frames: u32,
+    /// Where to write the final drapes (<dir>/garmentgen_<size>_<threads>t.obj).
+    #[arg(long, default_value = "bench-results")]
+    out: PathBuf,
+    /// Which runs: cpu1 (CPU backend, one thread), cpu (all threads), gpu (wgpu backend);
+    /// each with -noself for self-collision off (the cost of self-collision).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "cpu1,cpu,gpu"
+    )]
+    runs: Vec<DrapeRun>,
+}
+
+/// Which thigh `leg_circ` reports (`measure --leg-circ`).
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum LegCirc {
+    Right,
+    Min,
+    Max,
+}
+
+impl LegCirc {
+    fn rule(self) -> garmentgen_measure::LegCircRule {
+        match self {
+            LegCirc::Right => garmentgen_measure::LegCircRule::Right,
+            LegCirc::Min => garmentgen_measure::LegCircRule::Min,
+            LegCirc::Max => garmentgen_measure::LegCircRule::Max,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            LegCirc::Right => "right",
+            LegCirc::Min => "min",
+            LegCirc::Max => "max",
+        }
+    }
+}
+
+/// The drape backend of `bench garments --backend`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BenchBackend {
+    Cpu,
+    Gpu,
+}
+
+impl BenchBackend {
+    /// The name `[stages.drapes] backend` takes.
+    fn name(self) -> &'static str {
+        match self {
+            BenchBackend::Cpu => "cpu",
+            BenchBackend::Gpu => "gpu",
+        }
+    }
+}
+
+/// One run of `bench drapes --runs`: a backend and thread count, with or without
+/// self-collision.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum DrapeRun {
+    Cpu1,
+    Cpu,
+    Gpu,
+    #[value(name = "cpu1-noself")]
+    Cpu1Noself,
+    #[value(name = "cpu-noself")]
+    CpuNoself,
+    #[value(name = "gpu-noself")]
+    GpuNoself,
+}
+
+impl DrapeRun {
+    /// (threads, 0 for all; on the GPU; with self-collision)
+    fn setup(self) -> (usize, bool, bool) {
+        match self {
+            DrapeRun::Cpu1 => (1, false, true),
+            DrapeRun::Cpu => (0, false, true),
+            DrapeRun::Gpu => (0, true, true),
+            DrapeRun::Cpu1Noself => (1, false, false),
+            DrapeRun::CpuNoself => (0, false, false),
+            DrapeRun::GpuNoself => (0, true, false),
+        }
+    }
+}
+
 fn main() {
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
@@ -245,118 +334,84 @@ fn real_main() -> anyhow::Result<()> {
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
-    if let Command::DefaultConfig = cli.command {
-        print!("{}", garmentgen::config::DEFAULT_PIPELINE_TOML);
-        return Ok(());
-    }
+    let open = || -> anyhow::Result<_> {
+        let cfg = load_config(cli.config.as_deref())?;
+        let pipeline = build_pipeline(&cfg, cli.out.clone())?;
+        Ok((cfg, pipeline))
+    };
     match &cli.command {
+        Command::DefaultConfig => {
+            print!("{}", garmentgen::config::DEFAULT_PIPELINE_TOML);
+            Ok(())
+        }
         Command::Measure {
             objs,
             leg_circ,
             landmarks,
-        } => return measure(objs, leg_circ, *landmarks),
-        Command::Bench {
-            what: BenchTarget::Measurements { bodies },
+        } => measure(objs, *leg_circ, *landmarks),
+        Command::Preview {
+            garment,
+            body,
+            out,
+            height,
+        } => preview(garment, body, out, *height),
+        Command::Bench { what } => bench(&cli, what),
+        Command::Run(args) => {
+            let (cfg, pipeline) = open()?;
+            run_stages(&cfg, &pipeline, args)
+        }
+        Command::Status { shards } => {
+            let (cfg, pipeline) = open()?;
+            print_status(&cfg, &pipeline, *shards)
+        }
+        Command::Slurm {
+            until,
+            shards,
+            submit,
         } => {
+            let (cfg, pipeline) = open()?;
+            write_slurm_chain(&cfg, &pipeline, until.as_deref(), *shards, *submit)
+        }
+        Command::Clean { stages } => {
+            let (_, pipeline) = open()?;
+            for p in pipeline.clean(stages)? {
+                println!("removed {}", p.display());
+            }
+            Ok(())
+        }
+        Command::Docs => {
+            let (_, pipeline) = open()?;
+            print!("{}", garmentgen::docs::columns_markdown(&pipeline));
+            Ok(())
+        }
+        Command::Stats { plot, html } => {
+            let (_, pipeline) = open()?;
+            print_stats(&pipeline, plot.as_deref(), html.as_deref())
+        }
+        Command::Show { stage, columns } => {
+            let (_, pipeline) = open()?;
+            show_table(&pipeline, stage, columns)
+        }
+    }
+}
+
+/// `garmentgen bench ...`
+fn bench(cli: &Cli, what: &BenchTarget) -> anyhow::Result<()> {
+    match what {
+        BenchTarget::Measurements { bodies } => {
             let model =
                 garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL)?;
             print!(
                 "{}",
                 garmentgen::bench::bench_measurements(&model, *bodies).report()
             );
-            return Ok(());
         }
-        Command::Preview {
-            garment,
-            body,
+        BenchTarget::Drapes(args) => bench_drapes(args)?,
+        BenchTarget::Accuracy {
+            scene,
+            size,
+            skirt_frames,
             out,
-            height,
-        } => return preview(garment, body, out, *height),
-        Command::Bench {
-            what:
-                BenchTarget::Drapes {
-                    scene,
-                    size,
-                    frames,
-                    out,
-                    runs,
-                },
-        } => {
-            let runs = runs
-                .iter()
-                .map(|r| {
-                    let (base, self_collision) = match r.strip_suffix("-noself") {
-                        Some(b) => (b, false),
-                        None => (r.as_str(), true),
-                    };
-                    match base {
-                        "cpu1" => Ok((1, false, self_collision)),
-                        "cpu" => Ok((0, false, self_collision)),
-                        "gpu" => Ok((0, true, self_collision)),
-                        _ => Err(anyhow::anyhow!(
-                            "--runs: unknown run {r:?} (cpu1, cpu or gpu, each optionally with -noself)"
-                        )),
-                    }
-                })
-                .collect::<anyhow::Result<Vec<_>>>()?;
-            std::fs::create_dir_all(out)?;
-            println!("| backend | threads | self-collision | frames | wall ms/frame (median) | mean | ms/substep (median) | contact search share | self search share | min body distance cm | vertices inside | body / self intersections | max edge strain |");
-            println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-            for (threads, gpu, self_collision) in runs {
-                let r = match garmentgen::bench::bench_scene(
-                    scene,
-                    size,
-                    *frames,
-                    threads,
-                    gpu,
-                    self_collision,
-                ) {
-                    Ok(r) => r,
-                    Err(e) if gpu => {
-                        println!("| gpu | | | | {e} | | | | | | | | |");
-                        continue;
-                    }
-                    Err(e) => return Err(e),
-                };
-                println!(
-                    "| {} | {} | {} | {} | {:.1} | {:.1} | {:.2} | {:.1} % | {:.1} % | {:.3} | {} | {} / {} | {:.1} % |",
-                    if gpu { "gpu" } else { "cpu" },
-                    r.threads,
-                    if self_collision { "on" } else { "off" },
-                    r.frames,
-                    r.ms_per_frame_median,
-                    r.ms_per_frame_mean,
-                    r.ms_per_substep_median,
-                    r.contact_search_share * 100.0,
-                    r.self_search_share * 100.0,
-                    r.min_body_distance_cm,
-                    r.inside,
-                    r.body_intersections,
-                    r.self_intersections,
-                    r.stretch_max * 100.0
-                );
-                let mut obj = String::new();
-                for p in &r.final_positions {
-                    obj.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
-                }
-                let suffix = if self_collision { "" } else { "_noself" };
-                let name = if gpu {
-                    format!("garmentgen_{size}_gpu{suffix}.obj")
-                } else {
-                    format!("garmentgen_{size}_{}t{suffix}.obj", r.threads)
-                };
-                garmentgen_core::artifact::write_atomic(&out.join(name), obj.as_bytes())?;
-            }
-            return Ok(());
-        }
-        Command::Bench {
-            what:
-                BenchTarget::Accuracy {
-                    scene,
-                    size,
-                    skirt_frames,
-                    out,
-                },
         } => {
             std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
             let report = garmentgen::bench_accuracy::bench_accuracy(
@@ -373,235 +428,299 @@ fn real_main() -> anyhow::Result<()> {
             )?;
             print!("{}", report.markdown);
             println!("plot: {}", out.join("accuracy.png").display());
-            return Ok(());
         }
-        Command::Bench {
-            what: BenchTarget::Meshes { folder, repeats },
-        } => {
+        BenchTarget::Meshes { folder, repeats } => {
             print!("{}", garmentgen::bench::bench_meshes(folder, *repeats)?);
-            return Ok(());
         }
-        Command::Bench {
-            what:
-                BenchTarget::Patterns {
-                    designs,
-                    neutral,
-                    other,
-                    seed,
-                },
+        BenchTarget::Patterns {
+            designs,
+            neutral,
+            other,
+            seed,
         } => {
             print!(
                 "{}",
                 garmentgen::bench::bench_patterns(*designs, neutral, other, *seed)?
             );
-            return Ok(());
         }
-        _ => {}
-    }
-    let cfg = load_config(cli.config.as_deref())?;
-    if let Command::Bench {
-        what: BenchTarget::Garments { .. },
-    } = &cli.command
-    {
-        return bench_garments(&cli, &cfg);
-    }
-    let pipeline = build_pipeline(&cfg, cli.out.clone())?;
-    match cli.command {
-        Command::Run {
-            stages,
-            dry_run,
-            retry_failed,
-            only,
-            jobs,
-            shard,
-        } => {
-            let t0 = Instant::now();
-            let shard = shard.as_deref().map(parse_shard).transpose()?;
-            let opts = RunOptions {
-                shard,
-                targets: stages,
-                only,
-                dry_run,
-                retry_failed,
-                jobs: jobs.unwrap_or(cfg.config.runner.jobs),
-                sample_timeout: cfg.config.runner.sample_timeout_s.duration(),
-                compact_every: cfg.config.runner.ledger_compact_every,
-                table_every: Duration::from_secs(60),
-            };
-            if let Some(s) = shard {
-                eprintln!("shard {s}: this run's samples are those of shard {s}");
-            }
-            if !dry_run {
-                std::fs::create_dir_all(&pipeline.root)
-                    .with_context(|| format!("creating {}", pipeline.root.display()))?;
-            }
-            let summaries = pipeline.run(&opts)?;
-            if !dry_run {
-                print!("{}", format_summary(&summaries, t0.elapsed()));
-                println!("dataset: {}", pipeline.root.display());
-            }
+        BenchTarget::Garments(args) => {
+            let cfg = load_config(cli.config.as_deref())?;
+            bench_garments(cli, &cfg, args)?;
         }
-        Command::Status { shards } => {
-            println!(
-                "dataset: {} (config {})",
-                pipeline.root.display(),
-                cfg.source
-            );
-            let shards = shards.or_else(|| {
-                pipeline
-                    .stage_names()
-                    .iter()
-                    .flat_map(|s| garmentgen::runner::ledger::Ledger::parts(&pipeline.root, s))
-                    .map(|s| s.count)
-                    .max()
-            });
-            let statuses = pipeline.status()?;
-            for st in &statuses {
-                let (stage, by, failures) = (&st.stage, &st.by_decision, &st.failures);
-                let total: usize = by.values().map(Vec::len).sum();
-                let ok = by.get(&Decision::UpToDate).map_or(0, Vec::len);
-                let failed = by.get(&Decision::KeptFailure).map_or(0, Vec::len);
-                println!(
-                    "{stage}: {total} planned, {ok} done, {failed} failed, {} pending",
-                    total - ok - failed
-                );
-                for (d, ids) in by {
-                    if *d != Decision::UpToDate && *d != Decision::KeptFailure {
-                        let shown: Vec<&str> = ids.iter().take(5).map(String::as_str).collect();
-                        println!(
-                            "  {:>6}  {}: {}{}",
-                            ids.len(),
-                            d.describe(),
-                            shown.join(", "),
-                            if ids.len() > 5 { ", …" } else { "" }
-                        );
-                    }
-                }
-                for (id, reason) in failures.iter().take(10) {
-                    println!("  failed {id}: {reason}");
-                }
-            }
-            if let Some(n) = shards.filter(|&n| n > 0) {
-                println!("per shard of {n} (done / failed / pending):");
-                print!("{:<16}", "stage");
-                for k in 1..=n {
-                    print!(" {:>14}", format!("{k}/{n}"));
-                }
-                println!();
-                for st in &statuses {
-                    print!("{:<16}", st.stage);
-                    for [d, f, p] in st.by_shard(n) {
-                        print!(" {:>14}", format!("{d} / {f} / {p}"));
-                    }
-                    println!();
-                }
-            }
-        }
-        Command::Slurm {
-            until,
-            shards,
-            submit,
-        } => {
-            let mut cluster = cfg.config.cluster.clone();
-            if let Some(n) = shards {
-                cluster.shards = n;
-            }
-            cluster.check(&pipeline.stage_names())?;
-            let targets: Vec<String> = until.into_iter().collect();
-            let order = pipeline.order(&targets)?;
-            let stages: Vec<&str> = order.iter().map(|s| s.name()).collect();
-            std::fs::create_dir_all(&pipeline.root)
-                .with_context(|| format!("creating {}", pipeline.root.display()))?;
-            let root = std::fs::canonicalize(&pipeline.root)?;
-            let config = if cfg.source.starts_with('<') {
-                // the embedded default: the tasks read a copy
-                let p = root.join("slurm").join("pipeline.toml");
-                garmentgen_core::artifact::write_atomic(
-                    &p,
-                    garmentgen::config::DEFAULT_PIPELINE_TOML.as_bytes(),
-                )?;
-                p
-            } else {
-                std::fs::canonicalize(&cfg.source)
-                    .with_context(|| format!("config {}", cfg.source))?
-            };
-            let garmentgen = if cluster.garmentgen.is_empty() {
-                std::env::current_exe()?
-            } else {
-                PathBuf::from(&cluster.garmentgen)
-            };
-            let inv = garmentgen::slurm::Invocation {
-                garmentgen,
-                config,
-                root: root.clone(),
-            };
-            let jobs = garmentgen::slurm::jobs(&cluster, &stages, &inv);
-            let scripts = garmentgen::slurm::write_scripts(&root, &jobs)?;
-            for p in &scripts {
-                println!("wrote {}", p.display());
-            }
-            if submit {
-                for (name, id) in garmentgen::slurm::submit(&root, &jobs, &scripts)? {
-                    println!("submitted {name}: job {id}");
-                }
-            } else {
-                println!(
-                    "submit with {} (or garmentgen slurm --submit)",
-                    root.join("slurm/submit.sh").display()
-                );
-            }
-        }
-        Command::Clean { stages } => {
-            for p in pipeline.clean(&stages)? {
-                println!("removed {}", p.display());
-            }
-        }
-        Command::Docs => print!("{}", garmentgen::docs::columns_markdown(&pipeline)),
-        Command::Stats { plot, html } => {
-            let tables = garmentgen::stats::dataset_stats(&pipeline)?;
-            print!("{}", garmentgen::stats::format_stats(&tables));
-            if let Some(dir) = plot {
-                for f in garmentgen::stats::write_plots(&pipeline, &tables, &dir)? {
-                    println!("wrote {}", f.display());
-                }
-            }
-            if let Some(file) = html {
-                let page = garmentgen::stats::html_report(&pipeline, &tables)?;
-                garmentgen_core::artifact::write_atomic(&file, page.as_bytes())
-                    .with_context(|| file.display().to_string())?;
-                println!("wrote {}", file.display());
-            }
-        }
-        Command::Show { stage, columns } => {
-            let st = pipeline
-                .stages()
-                .iter()
-                .find(|s| s.name() == stage)
-                .with_context(|| format!("no stage {stage:?}"))?;
-            let path = pipeline.root.join(st.name()).join(st.table().file);
-            let df = garmentgen_core::table::read_stage_table(&path)?
-                .with_context(|| format!("{}: no table yet", path.display()))?;
-            let df = if columns.is_empty() {
-                df
-            } else {
-                df.select(columns.iter().map(String::as_str))?
-            };
-            std::env::set_var("POLARS_FMT_MAX_ROWS", "1000");
-            std::env::set_var("POLARS_FMT_MAX_COLS", "30");
-            println!("{df}");
-        }
-        Command::DefaultConfig
-        | Command::Measure { .. }
-        | Command::Bench { .. }
-        | Command::Preview { .. } => unreachable!(),
     }
     Ok(())
 }
 
-fn measure(objs: &[PathBuf], leg_circ: &str, landmarks: bool) -> anyhow::Result<()> {
-    let rule = garmentgen_measure::LegCircRule::parse(leg_circ)
-        .with_context(|| format!("--leg-circ {leg_circ:?}: expected right, min or max"))?;
-    let options = garmentgen_measure::MeasureOptions { leg_circ: rule };
+/// `garmentgen bench drapes`: the benchmark scene per run, a table row each and the final
+/// drapes as OBJ.
+fn bench_drapes(args: &DrapesArgs) -> anyhow::Result<()> {
+    let DrapesArgs {
+        scene,
+        size,
+        frames,
+        out,
+        runs,
+    } = args;
+    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+    println!("| backend | threads | self-collision | frames | wall ms/frame (median) | mean | ms/substep (median) | contact search share | self search share | min body distance cm | vertices inside | body / self intersections | max edge strain |");
+    println!("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for run in runs {
+        let (threads, gpu, self_collision) = run.setup();
+        let r = match garmentgen::bench::bench_scene(
+            scene,
+            size,
+            *frames,
+            threads,
+            gpu,
+            self_collision,
+        ) {
+            Ok(r) => r,
+            Err(e) if gpu => {
+                println!("| gpu | | | | {e} | | | | | | | | |");
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        println!(
+            "| {} | {} | {} | {} | {:.1} | {:.1} | {:.2} | {:.1} % | {:.1} % | {:.3} | {} | {} / {} | {:.1} % |",
+            if gpu { "gpu" } else { "cpu" },
+            r.threads,
+            if self_collision { "on" } else { "off" },
+            r.frames,
+            r.ms_per_frame_median,
+            r.ms_per_frame_mean,
+            r.ms_per_substep_median,
+            r.contact_search_share * 100.0,
+            r.self_search_share * 100.0,
+            r.min_body_distance_cm,
+            r.inside,
+            r.body_intersections,
+            r.self_intersections,
+            r.stretch_max * 100.0
+        );
+        let mut obj = String::new();
+        for p in &r.final_positions {
+            obj.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
+        }
+        let suffix = if self_collision { "" } else { "_noself" };
+        let name = if gpu {
+            format!("garmentgen_{size}_gpu{suffix}.obj")
+        } else {
+            format!("garmentgen_{size}_{}t{suffix}.obj", r.threads)
+        };
+        garmentgen_core::artifact::write_atomic(&out.join(name), obj.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// `garmentgen run`: brings the stages up to date and prints the summary.
+fn run_stages(
+    cfg: &garmentgen::config::LoadedConfig,
+    pipeline: &garmentgen::runner::Pipeline,
+    args: &RunArgs,
+) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let opts = RunOptions {
+        shard,
+        targets: args.stages.clone(),
+        only: args.only,
+        dry_run: args.dry_run,
+        retry_failed: args.retry_failed,
+        jobs: args.jobs.unwrap_or(cfg.config.runner.jobs),
+        sample_timeout: cfg.config.runner.sample_timeout_s.duration(),
+        compact_every: cfg.config.runner.ledger_compact_every,
+        table_every: Duration::from_secs(60),
+    };
+    if let Some(s) = shard {
+        eprintln!("shard {s}: this run's samples are those of shard {s}");
+    }
+    if !args.dry_run {
+        std::fs::create_dir_all(&pipeline.root)
+            .with_context(|| format!("creating {}", pipeline.root.display()))?;
+    }
+    let summaries = pipeline.run(&opts)?;
+    if !args.dry_run {
+        print!("{}", format_summary(&summaries, t0.elapsed()));
+        println!("dataset: {}", pipeline.root.display());
+    }
+    Ok(())
+}
+
+/// `garmentgen status`: per stage what is done, failed and pending, and per shard of `shards`
+/// (default: the shards that wrote ledger parts).
+fn print_status(
+    cfg: &garmentgen::config::LoadedConfig,
+    pipeline: &garmentgen::runner::Pipeline,
+    shards: Option<u32>,
+) -> anyhow::Result<()> {
+    println!(
+        "dataset: {} (config {})",
+        pipeline.root.display(),
+        cfg.source
+    );
+    let shards = shards.or_else(|| {
+        pipeline
+            .stage_names()
+            .iter()
+            .flat_map(|s| garmentgen::runner::ledger::Ledger::parts(&pipeline.root, s))
+            .map(|s| s.count)
+            .max()
+    });
+    let statuses = pipeline.status()?;
+    for st in &statuses {
+        let (stage, by, failures) = (&st.stage, &st.by_decision, &st.failures);
+        let total: usize = by.values().map(Vec::len).sum();
+        let ok = by.get(&Decision::UpToDate).map_or(0, Vec::len);
+        let failed = by.get(&Decision::KeptFailure).map_or(0, Vec::len);
+        println!(
+            "{stage}: {total} planned, {ok} done, {failed} failed, {} pending",
+            total - ok - failed
+        );
+        for (d, ids) in by {
+            if *d != Decision::UpToDate && *d != Decision::KeptFailure {
+                let shown: Vec<&str> = ids.iter().take(5).map(String::as_str).collect();
+                println!(
+                    "  {:>6}  {}: {}{}",
+                    ids.len(),
+                    d.describe(),
+                    shown.join(", "),
+                    if ids.len() > 5 { ", …" } else { "" }
+                );
+            }
+        }
+        for (id, reason) in failures.iter().take(10) {
+            println!("  failed {id}: {reason}");
+        }
+    }
+    if let Some(n) = shards.filter(|&n| n > 0) {
+        println!("per shard of {n} (done / failed / pending):");
+        print!("{:<16}", "stage");
+        for k in 1..=n {
+            print!(" {:>14}", format!("{k}/{n}"));
+        }
+        println!();
+        for st in &statuses {
+            print!("{:<16}", st.stage);
+            for [d, f, p] in st.by_shard(n) {
+                print!(" {:>14}", format!("{d} / {f} / {p}"));
+            }
+            println!();
+        }
+    }
+    Ok(())
+}
+
+/// `garmentgen slurm`: writes the job chain up to `until` (and submits it).
+fn write_slurm_chain(
+    cfg: &garmentgen::config::LoadedConfig,
+    pipeline: &garmentgen::runner::Pipeline,
+    until: Option<&str>,
+    shards: Option<u32>,
+    submit: bool,
+) -> anyhow::Result<()> {
+    let mut cluster = cfg.config.cluster.clone();
+    if let Some(n) = shards {
+        cluster.shards = n;
+    }
+    cluster.check(&pipeline.stage_names())?;
+    let targets: Vec<String> = until.map(str::to_string).into_iter().collect();
+    let order = pipeline.order(&targets)?;
+    let stages: Vec<&str> = order.iter().map(|s| s.name()).collect();
+    std::fs::create_dir_all(&pipeline.root)
+        .with_context(|| format!("creating {}", pipeline.root.display()))?;
+    let root = std::fs::canonicalize(&pipeline.root)
+        .with_context(|| pipeline.root.display().to_string())?;
+    let config = if cfg.source.starts_with('<') {
+        // the embedded default: the tasks read a copy
+        let p = root.join("slurm").join("pipeline.toml");
+        garmentgen_core::artifact::write_atomic(
+            &p,
+            garmentgen::config::DEFAULT_PIPELINE_TOML.as_bytes(),
+        )?;
+        p
+    } else {
+        std::fs::canonicalize(&cfg.source).with_context(|| format!("config {}", cfg.source))?
+    };
+    let garmentgen = if cluster.garmentgen.is_empty() {
+        std::env::current_exe()?
+    } else {
+        PathBuf::from(&cluster.garmentgen)
+    };
+    let inv = garmentgen::slurm::Invocation {
+        garmentgen,
+        config,
+        root: root.clone(),
+    };
+    let jobs = garmentgen::slurm::jobs(&cluster, &stages, &inv);
+    let scripts = garmentgen::slurm::write_scripts(&root, &jobs)?;
+    for p in &scripts {
+        println!("wrote {}", p.display());
+    }
+    if submit {
+        for (name, id) in garmentgen::slurm::submit(&root, &jobs, &scripts)? {
+            println!("submitted {name}: job {id}");
+        }
+    } else {
+        println!(
+            "submit with {} (or garmentgen slurm --submit)",
+            root.join("slurm/submit.sh").display()
+        );
+    }
+    Ok(())
+}
+
+/// `garmentgen stats`: the tables, and the plots and HTML page asked for.
+fn print_stats(
+    pipeline: &garmentgen::runner::Pipeline,
+    plot: Option<&std::path::Path>,
+    html: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    let tables = garmentgen::stats::dataset_stats(pipeline)?;
+    print!("{}", garmentgen::stats::format_stats(&tables));
+    if let Some(dir) = plot {
+        for f in garmentgen::stats::write_plots(pipeline, &tables, dir)? {
+            println!("wrote {}", f.display());
+        }
+    }
+    if let Some(file) = html {
+        let page = garmentgen::stats::html_report(pipeline, &tables)?;
+        garmentgen_core::artifact::write_atomic(file, page.as_bytes())
+            .with_context(|| file.display().to_string())?;
+        println!("wrote {}", file.display());
+    }
+    Ok(())
+}
+
+/// `garmentgen show`: a stage's table, or some of its columns.
+fn show_table(
+    pipeline: &garmentgen::runner::Pipeline,
+    stage: &str,
+    columns: &[String],
+) -> anyhow::Result<()> {
+    let st = pipeline
+        .stages()
+        .iter()
+        .find(|s| s.name() == stage)
+        .with_context(|| format!("no stage {stage:?}"))?;
+    let path = pipeline.root.join(st.name()).join(st.table().file);
+    let df = garmentgen_core::table::read_stage_table(&path)?
+        .with_context(|| format!("{}: no table yet", path.display()))?;
+    let df = if columns.is_empty() {
+        df
+    } else {
+        df.select(columns.iter().map(String::as_str))?
+    };
+    std::env::set_var("POLARS_FMT_MAX_ROWS", "1000");
+    std::env::set_var("POLARS_FMT_MAX_COLS", "30");
+    println!("{df}");
+    Ok(())
+}
+
+fn measure(objs: &[PathBuf], leg_circ: LegCirc, landmarks: bool) -> anyhow::Result<()> {
+    let options = garmentgen_measure::MeasureOptions {
+        leg_circ: leg_circ.rule(),
+    };
     let mut failed = 0;
     for obj in objs {
         let result = garmentgen_core::obj::read_obj_file(obj)
@@ -610,8 +729,9 @@ fn measure(objs: &[PathBuf], leg_circ: &str, landmarks: bool) -> anyhow::Result<
         match result {
             Ok(m) => {
                 let mut comment = format!(
-                    "{} (cm, degrees; leg_circ: {leg_circ} thigh)",
-                    obj.display()
+                    "{} (cm, degrees; leg_circ: {} thigh)",
+                    obj.display(),
+                    leg_circ.name()
                 );
                 if landmarks {
                     for (name, p) in &m.landmarks {
@@ -700,27 +820,26 @@ fn parse_shard(text: &str) -> anyhow::Result<garmentgen::runner::shard::Shard> {
 }
 
 /// `garmentgen bench garments`: the worker drapes one garment; the parent runs the batch.
-fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::Result<()> {
+fn bench_garments(
+    cli: &Cli,
+    cfg: &garmentgen::config::LoadedConfig,
+    args: &GarmentsArgs,
+) -> anyhow::Result<()> {
     use garmentgen::bench_garments as bg;
-    let Command::Bench {
-        what:
-            BenchTarget::Garments {
-                set,
-                only,
-                threads,
-                jobs,
-                time_limit_s,
-                backend,
-                baseline,
-                label,
-                baseline_label,
-                out,
-                worker,
-            },
-    } = &cli.command
-    else {
-        unreachable!("called for bench garments")
-    };
+    let GarmentsArgs {
+        set,
+        only,
+        threads,
+        jobs,
+        time_limit_s,
+        backend,
+        baseline,
+        label,
+        baseline_label,
+        out,
+        worker,
+    } = args;
+    let backend = backend.name();
     let c = &cfg.config;
     if let Some(t) = time_limit_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
         anyhow::bail!("--time-limit-s {t}: give seconds, more than 0 and finite");
@@ -738,7 +857,7 @@ fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::
             threads: *threads,
             time_limit_s,
             drapes: garmentgen_drape::DrapeSettings {
-                backend: backend.clone(),
+                backend: backend.to_string(),
                 ..c.stages.drapes.clone()
             },
             meshes: garmentgen_boxmesh::BoxMeshParams {
@@ -795,7 +914,7 @@ fn bench_garments(cli: &Cli, cfg: &garmentgen::config::LoadedConfig) -> anyhow::
         "--threads".to_string(),
         threads.to_string(),
         "--backend".to_string(),
-        backend.clone(),
+        backend.to_string(),
     ]);
     // no limit (runner.sample_timeout_s = "none") is no --time-limit-s
     let worker_args: Vec<String> = if time_limit_s.is_finite() {
