@@ -452,7 +452,7 @@ pub fn run_garment(
         &final_heights,
         &measurements,
         floor_cm,
-    );
+    )?;
     run.slide_cm = slide.map(|s| s.0);
     let measures = DrapeMeasures {
         is_static: kept.outcome == garmentgen_sim::Outcome::Static,

@@ -5,6 +5,7 @@ use garmentgen_measure::BodyMeasurements;
 use garmentgen_quality::slide_below;
 
 use crate::setup::{attachment_plane, labelled};
+use crate::DrapeError;
 
 /// The attachments that hold an edge up, whose slide is checked.
 pub const HOLDING_LABELS: [&str; 2] = ["lower_interface", "strapless_top"];
@@ -12,21 +13,22 @@ pub const HOLDING_LABELS: [&str; 2] = ["lower_interface", "strapless_top"];
 /// The larger slide over the held edges (cm below the attachment level, or below the edge's
 /// start in the box mesh when that is lower), with its label; None without a held edge.
 /// `labels`: per vertex, comma-separated; heights (y, cm) at the start and the end; the body's
-/// measurements and its floor height (cm).
+/// measurements and its floor height (cm). An error names a measurement an attachment level
+/// needs that the body lacks.
 pub fn held_slide(
     labels: &[Option<String>],
     start_heights_cm: &[f64],
     final_heights_cm: &[f64],
     body: &BodyMeasurements,
     floor_cm: f32,
-) -> Option<(f64, &'static str)> {
+) -> Result<Option<(f64, &'static str)>, DrapeError> {
     let mut slide: Option<(f64, &'static str)> = None;
     for label in HOLDING_LABELS {
         let held = labelled(labels, label);
         if held.is_empty() {
             continue;
         }
-        let level = attachment_plane(label, body, floor_cm).point[1] as f64;
+        let level = attachment_plane(label, body, floor_cm)?.point[1] as f64;
         let slid = slide_below(
             level,
             held.iter().map(|&i| start_heights_cm[i as usize]),
@@ -38,5 +40,5 @@ pub fn held_slide(
             }
         }
     }
-    slide
+    Ok(slide)
 }

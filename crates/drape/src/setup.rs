@@ -49,32 +49,45 @@ pub struct AttachmentPlane {
 
 /// GarmentCodeData's attachment of `label` on a body with measurements `m` (cm) whose lowest
 /// point is at `floor_cm`: waistbands (`lower_interface`) above the waist line, strapless tops
-/// above the armscye depth, collars inside the neck width.
-pub fn attachment_plane(label: &str, m: &BodyMeasurements, floor_cm: f32) -> AttachmentPlane {
-    let g = |k: &str| m.get(k).unwrap_or(0.0) as f32;
-    let top = floor_cm + g("height") - g("head_l");
-    match label {
+/// above the armscye depth, collars inside the neck width. An error names a measurement the
+/// plane needs that `m` lacks (or that is not finite).
+pub fn attachment_plane(
+    label: &str,
+    m: &BodyMeasurements,
+    floor_cm: f32,
+) -> Result<AttachmentPlane, DrapeError> {
+    let g = |k: &str| match m.get(k) {
+        Some(v) if v.is_finite() => Ok(v as f32),
+        Some(v) => Err(DrapeError::Input(format!(
+            "the body's measurement {k} is {v}: the {label} attachment needs it"
+        ))),
+        None => Err(DrapeError::Input(format!(
+            "the body has no measurement {k}: the {label} attachment needs it"
+        ))),
+    };
+    let top = || -> Result<f32, DrapeError> { Ok(floor_cm + g("height")? - g("head_l")?) };
+    Ok(match label {
         "lower_interface" => AttachmentPlane {
-            point: [0.0, top - g("waist_line"), 0.0],
+            point: [0.0, top()? - g("waist_line")?, 0.0],
             normal: [0.0, 1.0, 0.0],
             kd: 10.0,
         },
         "right_collar" => AttachmentPlane {
-            point: [-(g("neck_w") - 2.0) / 2.0, 0.0, 0.0],
+            point: [-(g("neck_w")? - 2.0) / 2.0, 0.0, 0.0],
             normal: [1.0, 0.0, 0.0],
             kd: 0.0,
         },
         "left_collar" => AttachmentPlane {
-            point: [(g("neck_w") - 2.0) / 2.0, 0.0, 0.0],
+            point: [(g("neck_w")? - 2.0) / 2.0, 0.0, 0.0],
             normal: [-1.0, 0.0, 0.0],
             kd: 0.0,
         },
         _ => AttachmentPlane {
-            point: [0.0, top - g("armscye_depth"), 0.0],
+            point: [0.0, top()? - g("armscye_depth")?, 0.0],
             normal: [0.0, 1.0, 0.0],
             kd: 0.0,
         },
-    }
+    })
 }
 
 /// The vertices carrying `label` among per-vertex comma-separated labels.
@@ -146,7 +159,7 @@ fn attachments_of(
     labels: &[Option<String>],
     m: &BodyMeasurements,
     floor_cm: f32,
-) -> (Vec<Attachment>, Vec<&'static str>) {
+) -> Result<(Vec<Attachment>, Vec<&'static str>), DrapeError> {
     let mut attachments = Vec::new();
     let mut used = Vec::new();
     for label in ATTACHMENT_LABELS {
@@ -154,7 +167,7 @@ fn attachments_of(
         if ids.is_empty() {
             continue;
         }
-        let AttachmentPlane { point, normal, kd } = attachment_plane(label, m, floor_cm);
+        let AttachmentPlane { point, normal, kd } = attachment_plane(label, m, floor_cm)?;
         attachments.push(Attachment {
             label: label.into(),
             vertices: ids,
@@ -165,7 +178,7 @@ fn attachments_of(
         });
         used.push(label);
     }
-    (attachments, used)
+    Ok((attachments, used))
 }
 
 /// Per vertex: its body part index (`NO_PART`: none) and whether it leaves the arms out of its
@@ -210,7 +223,7 @@ pub fn prepare(
     check_counts(&cloth, "the box mesh")?;
     // the body's floor: heights in the measurements are from the lowest point
     let floor_cm = body.mesh.bounds().0[1] as f32 * 100.0;
-    let (attachments, used) = attachments_of(&cloth.labels, body.measurements, floor_cm);
+    let (attachments, used) = attachments_of(&cloth.labels, body.measurements, floor_cm)?;
     let (vertex_parts, ignore_arms) = parts_of(&cloth.body_parts);
     let coarse = match coarse {
         Some((c, embedding)) => {
@@ -222,7 +235,7 @@ pub fn prepare(
                     cloth.positions.len()
                 )));
             }
-            let (attachments, _) = attachments_of(&c.labels, body.measurements, floor_cm);
+            let (attachments, _) = attachments_of(&c.labels, body.measurements, floor_cm)?;
             let (vertex_parts, ignore_arms) = parts_of(&c.body_parts);
             Some(CoarseCloth {
                 scene: ClothScene {
@@ -404,6 +417,45 @@ mod tests {
         let (body, no_arms) = super::colliders(p, &f, Some(seg), true).unwrap();
         assert_eq!(near_inner(&body), Some(4));
         assert_ne!(near_inner(&no_arms.unwrap()), Some(4));
+    }
+
+    fn measurements(values: Vec<(&'static str, f64)>) -> garmentgen_measure::BodyMeasurements {
+        garmentgen_measure::BodyMeasurements {
+            values,
+            landmarks: Vec::new(),
+            planes: Vec::new(),
+            yaw_deg: 0.0,
+            chest_profile: Vec::new(),
+        }
+    }
+
+    /// The attachment planes from the measurements (GarmentCodeData's levels), and a body that
+    /// lacks one a plane needs is an error naming it, not a plane at 0 cm.
+    #[test]
+    fn attachment_planes_need_their_measurements() {
+        let full = measurements(vec![
+            ("height", 170.0),
+            ("head_l", 22.0),
+            ("waist_line", 40.0),
+            ("neck_w", 12.0),
+            ("armscye_depth", 20.0),
+        ]);
+        let waist = super::attachment_plane("lower_interface", &full, -1.0).unwrap();
+        assert_eq!(waist.point, [0.0, -1.0 + 170.0 - 22.0 - 40.0, 0.0]);
+        let collar = super::attachment_plane("left_collar", &full, -1.0).unwrap();
+        assert_eq!(collar.point, [5.0, 0.0, 0.0]);
+        let no_waist = measurements(vec![("height", 170.0), ("head_l", 22.0), ("neck_w", 12.0)]);
+        let e = super::attachment_plane("lower_interface", &no_waist, 0.0).unwrap_err();
+        assert!(e.to_string().contains("no measurement waist_line"), "{e}");
+        // a collar needs only the neck width
+        assert!(super::attachment_plane("right_collar", &no_waist, 0.0).is_ok());
+        let nan_height = measurements(vec![
+            ("height", f64::NAN),
+            ("head_l", 22.0),
+            ("armscye_depth", 20.0),
+        ]);
+        let e = super::attachment_plane("strapless_top", &nan_height, 0.0).unwrap_err();
+        assert!(e.to_string().contains("height is NaN"), "{e}");
     }
 
     /// A segmentation that is not GarmentCode's layout is an error that says what was expected.

@@ -143,6 +143,7 @@ impl QcStage {
         let slide = if held {
             let body = self.body(ctx, mesh)?;
             held_slide(&labels, &start, &heights, &body.0, body.1)
+                .with_context(|| format!("meshes/{}: the held edges' slide", mesh.sample))?
         } else {
             None
         };
