@@ -149,13 +149,23 @@ impl<'a> SampleContext<'a> {
         }
     }
 
-    /// One value of an upstream sample's row (`Value::Null` when the column is absent).
+    /// One value of an upstream sample's row; an error when its row has no such column (a
+    /// misspelt name, or a row written by a stage that does not make that column), which would
+    /// otherwise read as null.
     pub fn input_value(&self, input: &SampleRef, column: &str) -> anyhow::Result<Value> {
-        Ok(self
-            .input_row(input)?
-            .get(column)
-            .cloned()
-            .unwrap_or(Value::Null))
+        let row = self.input_row(input)?;
+        match row.get(column) {
+            Some(v) => Ok(v.clone()),
+            None => anyhow::bail!(
+                "{}/{}: its row has no column {column:?} (it has {})",
+                input.stage,
+                input.sample,
+                row.keys()
+                    .map(String::as_str)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }
     }
 
     /// The path of a file of an upstream sample.
@@ -279,5 +289,43 @@ mod tests {
         let past = SampleContext::new(root, &cancel).with_deadline(Instant::now());
         std::thread::sleep(Duration::from_millis(5));
         assert_eq!(past.time_left(), Some(Duration::ZERO));
+    }
+
+    /// An upstream row's value, null included; a column the row lacks is an error naming the
+    /// sample and the column, and so is a failed upstream sample.
+    #[test]
+    fn input_values_of_columns_a_row_lacks_are_errors() {
+        let row: Row = [
+            ("accepted".to_string(), Value::Bool(true)),
+            ("reason".to_string(), Value::Null),
+        ]
+        .into();
+        let qc: BTreeMap<String, InputRecord> = [
+            ("a".to_string(), InputRecord::Ok(row)),
+            ("b".to_string(), InputRecord::Failed("no drape".into())),
+        ]
+        .into();
+        let records: InputRecords = [("qc".to_string(), Arc::new(qc))].into();
+        let cancel = AtomicBool::new(false);
+        let ctx = SampleContext::new(Path::new("/nonexistent"), &cancel).with_records(&records);
+        let at = |sample: &str| SampleRef {
+            stage: "qc".into(),
+            sample: sample.into(),
+        };
+        assert_eq!(
+            ctx.input_value(&at("a"), "accepted").unwrap(),
+            Value::Bool(true)
+        );
+        assert_eq!(ctx.input_value(&at("a"), "reason").unwrap(), Value::Null);
+        let e = ctx
+            .input_value(&at("a"), "acepted")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("qc/a") && e.contains("\"acepted\""), "{e}");
+        let e = ctx
+            .input_value(&at("b"), "accepted")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("qc/b failed: no drape"), "{e}");
     }
 }
