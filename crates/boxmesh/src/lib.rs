@@ -150,16 +150,80 @@ fn check_size(spec: &Specification, curves: &[Vec<Curve>], res: f64) -> Result<(
 /// Meshes a pattern.
 pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh, MeshError> {
     check(spec)?;
-    let res = params.resolution_cm;
     let order = spec.panel_order();
     let pidx: HashMap<&str, usize> = order
         .iter()
         .enumerate()
         .map(|(i, n)| (n.as_str(), i))
         .collect();
-    // curves and sample counts; both sides of a stitch take the count of the longer
+    let EdgeSamples { curves, counts } =
+        edge_curves_and_counts(spec, &order, &pidx, params.resolution_cm)?;
+    let b = triangulate_panels(&order, &curves, &counts, params)?;
+    let welded = weld_stitches(spec, &pidx, &b)?;
+    let placed = place_vertices(spec, &order, &b, &welded, params.layer_gap_cm);
+    let faces = faces_and_rest_lengths(&b, &welded);
+    let labels = edge_labels(spec, &order, &pidx, &b, &welded);
+    let panels = panel_summaries(spec, &order, &b)?;
+    let stitch_sides = welded
+        .stitch_nodes
+        .iter()
+        .map(|[a, b2]| {
+            [
+                a.iter().map(|&n| welded.global[n as usize]).collect(),
+                b2.iter().map(|&n| welded.global[n as usize]).collect(),
+            ]
+        })
+        .collect();
+    let stitch_lengths = spec
+        .pattern
+        .stitches
+        .iter()
+        .map(|st| {
+            st.sides
+                .clone()
+                .map(|s| curves[pidx[s.panel.as_str()]][s.edge].length())
+        })
+        .collect();
+    let vertex_on_seam: Vec<bool> = (0..welded.vertices)
+        .map(|g| (g as u32) < welded.seams)
+        .collect();
+    // UV islands, one per panel, in columns
+    let uvs = uv_layout(&b.tri);
+    Ok(BoxMesh {
+        positions: placed.positions,
+        faces: faces.faces,
+        face_panel: faces.face_panel,
+        uvs,
+        face_uvs: faces.face_uvs,
+        vertex_panel: placed.vertex_panel,
+        vertex_on_seam,
+        labels,
+        rest_lengths: faces.rest_lengths,
+        panels,
+        stitch_sides,
+        stitch_lengths,
+        triangulations: b.tri,
+        uv_offsets: welded.offsets,
+        layered: placed.layered,
+    })
+}
+
+/// Every panel's edge curves (in panel order) and how many samples each edge takes: both
+/// sides of a stitch take the count of the longer.
+struct EdgeSamples {
+    curves: Vec<Vec<Curve>>,
+    counts: Vec<Vec<usize>>,
+}
+
+/// The edge samples of the panels in `order` at `res` cm.
+fn edge_curves_and_counts(
+    spec: &Specification,
+    order: &[String],
+    pidx: &HashMap<&str, usize>,
+    res: f64,
+) -> Result<EdgeSamples, MeshError> {
     let mut curves: Vec<Vec<Curve>> = Vec::new();
-    for name in &order {
+    for name in order {
         let panel = &spec.pattern.panels[name];
         curves.push(
             (0..panel.edges.len())
@@ -183,7 +247,16 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
         counts[pa][a.edge] = n;
         counts[pb][b.edge] = n;
     }
-    // each panel: boundary samples, edge ranges, triangulation
+    Ok(EdgeSamples { curves, counts })
+}
+
+/// Each panel's boundary samples, the vertex range of every edge, and its triangulation.
+fn triangulate_panels(
+    order: &[String],
+    curves: &[Vec<Curve>],
+    counts: &[Vec<usize>],
+    params: &BoxMeshParams,
+) -> Result<Builder, MeshError> {
     let mut b = Builder {
         tri: Vec::new(),
         ranges: Vec::new(),
@@ -210,11 +283,38 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
                 r
             })
             .collect();
-        let t = triangulate_panel(name, &boundary, res, params.min_angle_deg, params.refine)?;
+        let t = triangulate_panel(
+            name,
+            &boundary,
+            params.resolution_cm,
+            params.min_angle_deg,
+            params.refine,
+        )?;
         b.tri.push(t);
         b.ranges.push(ranges);
     }
-    // union of stitched vertices
+    Ok(b)
+}
+
+/// The panels' vertices welded along the stitches: where each panel's vertices start in the
+/// panels' joint numbering (`offsets`), the stitches' two sides in it, and every panel vertex's
+/// global vertex: seam groups first, in order of first appearance (`seams` of them), then each
+/// panel's own vertices (`vertices` in all).
+struct Welded {
+    offsets: Vec<u32>,
+    stitch_nodes: Vec<[Vec<u32>; 2]>,
+    global: Vec<u32>,
+    seams: u32,
+    vertices: usize,
+}
+
+/// Welds the stitched edges of the panels of `b`; a stitch that would join an edge's start and
+/// end into one point is an error naming the panel and edge.
+fn weld_stitches(
+    spec: &Specification,
+    pidx: &HashMap<&str, usize>,
+    b: &Builder,
+) -> Result<Welded, MeshError> {
     let offsets: Vec<u32> = b
         .tri
         .iter()
@@ -297,11 +397,35 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
             next += 1;
         }
     }
-    let nv = next as usize;
+    Ok(Welded {
+        offsets,
+        stitch_nodes,
+        global,
+        seams,
+        vertices: next as usize,
+    })
+}
+
+/// The global vertices in 3-D: the mean of their panel vertices placed by their panels, with
+/// the panels GarmentCode overlaps in one plane a layer apart; and the first panel of each.
+struct PlacedVertices {
+    positions: Vec<[f64; 3]>,
+    vertex_panel: Vec<u32>,
+    layered: Vec<layers::Overlap>,
+}
+
+fn place_vertices(
+    spec: &Specification,
+    order: &[String],
+    b: &Builder,
+    welded: &Welded,
+    layer_gap_cm: f64,
+) -> PlacedVertices {
+    let nv = welded.vertices;
     // panels GarmentCode overlaps in one plane start one layer apart
-    let (layer_offset, layered) = if params.layer_gap_cm > 0.0 {
+    let (layer_offset, layered) = if layer_gap_cm > 0.0 {
         let placed: Vec<_> = order.iter().map(|n| &spec.pattern.panels[n]).collect();
-        layers::layer_offsets(&placed, &b.tri, params.layer_gap_cm)
+        layers::layer_offsets(&placed, &b.tri, layer_gap_cm)
     } else {
         (vec![[0.0; 3]; order.len()], Vec::new())
     };
@@ -311,7 +435,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
     for (p, name) in order.iter().enumerate() {
         let panel = &spec.pattern.panels[name];
         for (l, q) in b.tri[p].points.iter().enumerate() {
-            let g = global[(offsets[p] + l as u32) as usize] as usize;
+            let g = welded.global[(welded.offsets[p] + l as u32) as usize] as usize;
             let x = place(panel, *q);
             for k in 0..3 {
                 positions[g][k] += x[k] + layer_offset[p][k];
@@ -327,15 +451,30 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
             *c /= w;
         }
     }
-    let vertex_on_seam: Vec<bool> = (0..nv).map(|g| (g as u32) < seams).collect();
-    // faces, per panel in panel order, with their 2-D rest shape
+    PlacedVertices {
+        positions,
+        vertex_panel,
+        layered,
+    }
+}
+
+/// The mesh's faces (per panel in panel order; faces a weld collapsed left out), their panels
+/// and texture corners, and every edge's rest length.
+struct MeshFaces {
+    faces: Vec<[u32; 3]>,
+    face_panel: Vec<u32>,
+    face_uvs: Vec<[u32; 3]>,
+    rest_lengths: Vec<(u32, u32, f64)>,
+}
+
+fn faces_and_rest_lengths(b: &Builder, welded: &Welded) -> MeshFaces {
+    let (global, offsets) = (&welded.global, &welded.offsets);
     let mut faces = Vec::new();
     let mut face_panel = Vec::new();
     let mut face_uvs = Vec::new();
     let mut candidates: HashMap<(u32, u32), Vec<(f64, f64)>> = HashMap::new(); // edge -> (length, other-two bound info)
     let mut bounds: HashMap<(u32, u32), (f64, f64)> = HashMap::new();
-    for p in 0..order.len() {
-        let t = &b.tri[p];
+    for (p, t) in b.tri.iter().enumerate() {
         for f in &t.faces {
             let g = f.map(|l| global[(offsets[p] + l) as usize]);
             if g[0] == g[1] || g[1] == g[2] || g[0] == g[2] {
@@ -374,9 +513,24 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
         })
         .collect();
     rest_lengths.sort_by_key(|e| (e.0, e.1));
-    // UV islands, one per panel, in columns
-    let uvs = uv_layout(&b.tri);
-    // labels of edges and stitches
+    MeshFaces {
+        faces,
+        face_panel,
+        face_uvs,
+        rest_lengths,
+    }
+}
+
+/// The global vertices of every edge label: a stitch's both sides under the label of either
+/// side's edge, an unstitched labelled edge's inner vertices; each label once, its vertices
+/// sorted.
+fn edge_labels(
+    spec: &Specification,
+    order: &[String],
+    pidx: &HashMap<&str, usize>,
+    b: &Builder,
+    welded: &Welded,
+) -> Vec<(String, Vec<u32>)> {
     let mut labels: Vec<(String, Vec<u32>)> = Vec::new();
     let mut add_label = |name: &str, ids: Vec<u32>| match labels.iter_mut().find(|(l, _)| l == name)
     {
@@ -395,10 +549,10 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
             .iter()
             .find_map(|s| spec.pattern.panels[&s.panel].edges[s.edge].label.clone());
         if let Some(label) = label {
-            let ids: Vec<u32> = stitch_nodes[i]
+            let ids: Vec<u32> = welded.stitch_nodes[i]
                 .iter()
                 .flatten()
-                .map(|&n| global[n as usize])
+                .map(|&n| welded.global[n as usize])
                 .collect();
             add_label(&label, ids);
         }
@@ -409,7 +563,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
                 let r = &b.ranges[p][k];
                 let ids: Vec<u32> = r[1..r.len() - 1]
                     .iter()
-                    .map(|&l| global[(offsets[p] + l) as usize])
+                    .map(|&l| welded.global[(welded.offsets[p] + l) as usize])
                     .collect();
                 add_label(label, ids);
             }
@@ -419,7 +573,15 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
         v.sort_unstable();
         v.dedup();
     }
-    // per-panel summary
+    labels
+}
+
+/// Per panel: its flat and meshed areas, vertices, faces and smallest angle.
+fn panel_summaries(
+    spec: &Specification,
+    order: &[String],
+    b: &Builder,
+) -> Result<Vec<PanelMesh>, MeshError> {
     let mut panels = Vec::new();
     for (p, name) in order.iter().enumerate() {
         let panel = &spec.pattern.panels[name];
@@ -435,42 +597,7 @@ pub fn box_mesh(spec: &Specification, params: &BoxMeshParams) -> Result<BoxMesh,
             min_angle_deg: t.min_angle_deg(),
         });
     }
-    let stitch_sides = stitch_nodes
-        .iter()
-        .map(|[a, b2]| {
-            [
-                a.iter().map(|&n| global[n as usize]).collect(),
-                b2.iter().map(|&n| global[n as usize]).collect(),
-            ]
-        })
-        .collect();
-    let stitch_lengths = spec
-        .pattern
-        .stitches
-        .iter()
-        .map(|st| {
-            st.sides
-                .clone()
-                .map(|s| curves[pidx[s.panel.as_str()]][s.edge].length())
-        })
-        .collect();
-    Ok(BoxMesh {
-        positions,
-        faces,
-        face_panel,
-        uvs,
-        face_uvs,
-        vertex_panel,
-        vertex_on_seam,
-        labels,
-        rest_lengths,
-        panels,
-        stitch_sides,
-        stitch_lengths,
-        triangulations: b.tri,
-        uv_offsets: offsets,
-        layered,
-    })
+    Ok(panels)
 }
 
 /// Islands per panel: local coordinates shifted to start at 0, stacked in columns of
