@@ -219,215 +219,33 @@ impl Stage for DrapesStage {
         let mut loaded = self.load(sample, ctx)?;
         let input = sample.inputs.first().context("no box mesh")?;
         let control = RunnerControl(ctx);
-        let result = drape(&self.params, &mut loaded.setup, &control);
-        let drape = match result {
+        let drape = match drape(&self.params, &mut loaded.setup, &control) {
             Err(DrapeError::Cancelled) => {
                 ctx.check_cancelled()?;
                 bail!("the drape was cancelled")
             }
             other => other?,
         };
-        let attempts = drape.attempts();
-        let Drape {
-            kept,
-            first_attempt,
-            retry_error,
-            ..
-        } = drape;
-        let setup = &loaded.setup;
-        let a = &kept;
-        let (material, used) = (&setup.material, &setup.attachments);
-        let bend_ke = setup.sim.bend_ke;
-        let history = &a.history;
+        let a = &drape.kept;
         // the drape: the box mesh's OBJ with its v records replaced
-        let out = loaded.drape_obj(
+        let obj = loaded.drape_obj(
             &a.x,
             &format!(
-                "garmentgen drape of {} ({material}, {} frames, {:?}, speed limit {} cm/s)",
-                input.sample, a.frames, a.outcome, a.max_velocity
+                "garmentgen drape of {} ({}, {} frames, {:?}, speed limit {} cm/s)",
+                input.sample, loaded.setup.material, a.frames, a.outcome, a.max_velocity
             ),
         );
-        let frame_cols = vec![
-            ColumnSpec::new("frame", T::I64, "", "frame number"),
-            ColumnSpec::new(
-                "moving_fraction",
-                T::F64,
-                "",
-                "fraction of vertices that moved more than the static threshold",
-            ),
-            ColumnSpec::new(
-                "contacts",
-                T::I64,
-                "",
-                "garment vertices in contact with the body",
-            ),
-            ColumnSpec::new(
-                "searched",
-                T::I64,
-                "",
-                "garment vertices the contact search looked at (the others were provably out of reach)",
-            ),
-            ColumnSpec::new(
-                "contact_search_ms",
-                T::F64,
-                "ms",
-                "wall time of the frame's contact search",
-            ),
-            ColumnSpec::new(
-                "crossing_edges",
-                T::I64,
-                "",
-                "garment edges through a garment triangle at the frame's start (the intersection filter; their vertices get no new self contacts)",
-            ),
-            ColumnSpec::new("point_triangle", T::I64, "", "point–triangle self contacts"),
-            ColumnSpec::new("edge_edge", T::I64, "", "edge–edge self contacts"),
-            ColumnSpec::new(
-                "dragged",
-                T::I64,
-                "",
-                "tangled vertices pulled towards their own body part",
-            ),
-            ColumnSpec::new(
-                "untangling",
-                T::I64,
-                "",
-                "vertices of regions that crossing edges cut off from the rest of the garment, pushed back through the triangles those edges cross",
-            ),
-            ColumnSpec::new(
-                "self_search_ms",
-                T::F64,
-                "ms",
-                "wall time of the frame's self-contact search (near zero when the last search still serves)",
-            ),
-            ColumnSpec::new(
-                "frame_ms",
-                T::F64,
-                "ms",
-                "wall time of the whole frame, both searches included",
-            ),
-        ];
-        let frame_rows: Vec<Row> = history
-            .iter()
-            .map(|h| {
-                let mut r = Row::new();
-                r.insert("frame".into(), Value::I64(h.frame as i64));
-                r.insert(
-                    "moving_fraction".into(),
-                    Value::F64(h.moving_fraction as f64),
-                );
-                r.insert("contacts".into(), Value::I64(h.contacts as i64));
-                r.insert("searched".into(), Value::I64(h.searched as i64));
-                r.insert(
-                    "contact_search_ms".into(),
-                    Value::F64(h.contact_search_s as f64 * 1e3),
-                );
-                r.insert("crossing_edges".into(), Value::I64(h.crossing_edges as i64));
-                r.insert("point_triangle".into(), Value::I64(h.point_triangle as i64));
-                r.insert("edge_edge".into(), Value::I64(h.edge_edge as i64));
-                r.insert("dragged".into(), Value::I64(h.dragged as i64));
-                r.insert("untangling".into(), Value::I64(h.untangling as i64));
-                r.insert(
-                    "self_search_ms".into(),
-                    Value::F64(h.self_search_s as f64 * 1e3),
-                );
-                r.insert("frame_ms".into(), Value::F64(h.frame_s as f64 * 1e3));
-                r
-            })
-            .collect();
-        let mut fdf = rows_to_dataframe(&frame_cols, &frame_rows)?;
-        let mut row = Row::new();
-        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
-        row.insert(
-            "status".into(),
-            Value::Str(
-                if a.outcome == Outcome::Static {
-                    "static"
-                } else {
-                    "not_static"
-                }
-                .into(),
-            ),
-        );
-        row.insert("frames".into(), Value::I64(a.frames as i64));
-        row.insert("substeps".into(), Value::I64(self.params.substeps as i64));
-        row.insert("time_s".into(), Value::F64(a.time_s));
-        row.insert("backend".into(), Value::Str(a.backend.clone()));
-        row.insert("threads".into(), Value::I64(rayon_threads() as i64));
-        row.insert("material".into(), Value::Str(material.clone()));
-        row.insert("bend_ke".into(), Value::F64(bend_ke as f64));
-        row.insert(
-            "stretch_residual_rms".into(),
-            Value::F64(a.stretch_residual.0 as f64),
-        );
-        row.insert(
-            "stretch_residual_max".into(),
-            Value::F64(a.stretch_residual.1 as f64),
-        );
-        row.insert(
-            "min_body_distance_cm".into(),
-            Value::F64(a.clearance as f64),
-        );
-        row.insert("vertices_inside_body".into(), Value::I64(a.inside as i64));
-        row.insert(
-            "body_intersections".into(),
-            Value::I64(a.body_crossings as i64),
-        );
-        row.insert(
-            "self_intersections".into(),
-            Value::I64(a.self_crossings as i64),
-        );
-        row.insert(
-            "start_self_intersections".into(),
-            a.start_self_crossings
-                .map_or(Value::Null, |n| Value::I64(n as i64)),
-        );
-        row.insert(
-            "moving_fraction".into(),
-            Value::F64(history.last().map_or(1.0, |h| h.moving_fraction) as f64),
-        );
-        row.insert(
-            "attachments".into(),
-            if used.is_empty() {
-                Value::Null
-            } else {
-                Value::Str(used.join(","))
-            },
-        );
-        row.insert(
-            "drape_path".into(),
-            Value::Str(format!("drapes/{}/drape.obj", sample.id)),
-        );
-        row.insert(
-            "max_velocity_cm_s".into(),
-            Value::F64(a.max_velocity as f64),
-        );
-        row.insert(
-            "coarse_frames".into(),
-            a.coarse_frames
-                .map_or(Value::Null, |f| Value::I64(f as i64)),
-        );
-        row.insert(
-            "attachments_released_frame".into(),
-            a.released_at.map_or(Value::Null, |f| Value::I64(f as i64)),
-        );
-        row.insert("attempts".into(), Value::I64(attempts as i64));
-        row.insert(
-            "first_attempt".into(),
-            first_attempt.map_or(Value::Null, Value::Str),
-        );
-        row.insert(
-            "retry_error".into(),
-            retry_error.map_or(Value::Null, Value::Str),
-        );
+        let frames = frames_parquet(&a.history)?;
+        let row = DrapeRow::of(&sample.id, self.params.substeps, &loaded.setup, drape).into_row();
         Ok(SampleOutput {
             files: vec![
                 OutputFile {
                     name: "drape.obj".into(),
-                    bytes: out.into_bytes(),
+                    bytes: obj.into_bytes(),
                 },
                 OutputFile {
                     name: "frames.parquet".into(),
-                    bytes: dataframe_to_parquet(&mut fdf)?,
+                    bytes: frames,
                 },
             ],
             row,
@@ -486,6 +304,239 @@ fn mesh_params(
 }
 
 /// The threads the solver's data parallelism runs on (the runner gives each sample its share).
+/// A drape's frames.parquet: per frame what moved, the contacts and the time of each part.
+fn frames_parquet(history: &[garmentgen_sim::FrameStats]) -> anyhow::Result<Vec<u8>> {
+    let frame_cols = vec![
+        ColumnSpec::new("frame", T::I64, "", "frame number"),
+        ColumnSpec::new(
+            "moving_fraction",
+            T::F64,
+            "",
+            "fraction of vertices that moved more than the static threshold",
+        ),
+        ColumnSpec::new(
+            "contacts",
+            T::I64,
+            "",
+            "garment vertices in contact with the body",
+        ),
+        ColumnSpec::new(
+            "searched",
+            T::I64,
+            "",
+            "garment vertices the contact search looked at (the others were provably out of reach)",
+        ),
+        ColumnSpec::new(
+            "contact_search_ms",
+            T::F64,
+            "ms",
+            "wall time of the frame's contact search",
+        ),
+        ColumnSpec::new(
+            "crossing_edges",
+            T::I64,
+            "",
+            "garment edges through a garment triangle at the frame's start (the intersection filter; their vertices get no new self contacts)",
+        ),
+        ColumnSpec::new("point_triangle", T::I64, "", "point–triangle self contacts"),
+        ColumnSpec::new("edge_edge", T::I64, "", "edge–edge self contacts"),
+        ColumnSpec::new(
+            "dragged",
+            T::I64,
+            "",
+            "tangled vertices pulled towards their own body part",
+        ),
+        ColumnSpec::new(
+            "untangling",
+            T::I64,
+            "",
+            "vertices of regions that crossing edges cut off from the rest of the garment, pushed back through the triangles those edges cross",
+        ),
+        ColumnSpec::new(
+            "self_search_ms",
+            T::F64,
+            "ms",
+            "wall time of the frame's self-contact search (near zero when the last search still serves)",
+        ),
+        ColumnSpec::new(
+            "frame_ms",
+            T::F64,
+            "ms",
+            "wall time of the whole frame, both searches included",
+        ),
+    ];
+    let frame_rows: Vec<Row> = history
+        .iter()
+        .map(|h| {
+            let mut r = Row::new();
+            r.insert("frame".into(), Value::I64(h.frame as i64));
+            r.insert(
+                "moving_fraction".into(),
+                Value::F64(h.moving_fraction as f64),
+            );
+            r.insert("contacts".into(), Value::I64(h.contacts as i64));
+            r.insert("searched".into(), Value::I64(h.searched as i64));
+            r.insert(
+                "contact_search_ms".into(),
+                Value::F64(h.contact_search_s as f64 * 1e3),
+            );
+            r.insert("crossing_edges".into(), Value::I64(h.crossing_edges as i64));
+            r.insert("point_triangle".into(), Value::I64(h.point_triangle as i64));
+            r.insert("edge_edge".into(), Value::I64(h.edge_edge as i64));
+            r.insert("dragged".into(), Value::I64(h.dragged as i64));
+            r.insert("untangling".into(), Value::I64(h.untangling as i64));
+            r.insert(
+                "self_search_ms".into(),
+                Value::F64(h.self_search_s as f64 * 1e3),
+            );
+            r.insert("frame_ms".into(), Value::F64(h.frame_s as f64 * 1e3));
+            r
+        })
+        .collect();
+    let mut fdf = rows_to_dataframe(&frame_cols, &frame_rows)?;
+    Ok(dataframe_to_parquet(&mut fdf)?)
+}
+
+/// One row of drapes.parquet: the kept attempt and how it was made (the table's columns, one
+/// field each; `None` is null).
+struct DrapeRow {
+    sample_id: String,
+    is_static: bool,
+    frames: u32,
+    substeps: u32,
+    time_s: f64,
+    backend: String,
+    threads: usize,
+    material: String,
+    bend_ke: f32,
+    stretch_residual_rms: f32,
+    stretch_residual_max: f32,
+    min_body_distance_cm: f32,
+    vertices_inside_body: usize,
+    body_intersections: usize,
+    self_intersections: usize,
+    start_self_intersections: Option<usize>,
+    moving_fraction: f32,
+    attachments: Option<String>,
+    max_velocity_cm_s: f32,
+    coarse_frames: Option<u32>,
+    attachments_released_frame: Option<u32>,
+    attempts: u32,
+    first_attempt: Option<String>,
+    retry_error: Option<String>,
+}
+
+impl DrapeRow {
+    /// The row of sample `sample_id`'s drape, made from `setup` with `substeps` substeps.
+    fn of(sample_id: &str, substeps: u32, setup: &DrapeSetup, drape: Drape) -> Self {
+        let attempts = drape.attempts();
+        let Drape {
+            kept: a,
+            first_attempt,
+            retry_error,
+            ..
+        } = drape;
+        Self {
+            sample_id: sample_id.to_string(),
+            is_static: a.outcome == Outcome::Static,
+            frames: a.frames,
+            substeps,
+            time_s: a.time_s,
+            backend: a.backend.clone(),
+            threads: rayon_threads(),
+            material: setup.material.clone(),
+            bend_ke: setup.sim.bend_ke,
+            stretch_residual_rms: a.stretch_residual.0,
+            stretch_residual_max: a.stretch_residual.1,
+            min_body_distance_cm: a.clearance,
+            vertices_inside_body: a.inside,
+            body_intersections: a.body_crossings,
+            self_intersections: a.self_crossings,
+            start_self_intersections: a.start_self_crossings,
+            moving_fraction: a.history.last().map_or(1.0, |h| h.moving_fraction),
+            attachments: (!setup.attachments.is_empty()).then(|| setup.attachments.join(",")),
+            max_velocity_cm_s: a.max_velocity,
+            coarse_frames: a.coarse_frames,
+            attachments_released_frame: a.released_at,
+            attempts,
+            first_attempt,
+            retry_error,
+        }
+    }
+
+    fn into_row(self) -> Row {
+        let int = |n: i64| Value::I64(n);
+        let opt_int = |n: Option<i64>| n.map_or(Value::Null, Value::I64);
+        let opt_str = |s: Option<String>| s.map_or(Value::Null, Value::Str);
+        let status = if self.is_static {
+            "static"
+        } else {
+            "not_static"
+        };
+        let drape_path = format!("drapes/{}/drape.obj", self.sample_id);
+        Row::from([
+            ("sample_id".into(), Value::Str(self.sample_id)),
+            ("status".into(), Value::Str(status.into())),
+            ("frames".into(), int(self.frames as i64)),
+            ("substeps".into(), int(self.substeps as i64)),
+            ("time_s".into(), Value::F64(self.time_s)),
+            ("backend".into(), Value::Str(self.backend)),
+            ("threads".into(), int(self.threads as i64)),
+            ("material".into(), Value::Str(self.material)),
+            ("bend_ke".into(), Value::F64(self.bend_ke as f64)),
+            (
+                "stretch_residual_rms".into(),
+                Value::F64(self.stretch_residual_rms as f64),
+            ),
+            (
+                "stretch_residual_max".into(),
+                Value::F64(self.stretch_residual_max as f64),
+            ),
+            (
+                "min_body_distance_cm".into(),
+                Value::F64(self.min_body_distance_cm as f64),
+            ),
+            (
+                "vertices_inside_body".into(),
+                int(self.vertices_inside_body as i64),
+            ),
+            (
+                "body_intersections".into(),
+                int(self.body_intersections as i64),
+            ),
+            (
+                "self_intersections".into(),
+                int(self.self_intersections as i64),
+            ),
+            (
+                "start_self_intersections".into(),
+                opt_int(self.start_self_intersections.map(|n| n as i64)),
+            ),
+            (
+                "moving_fraction".into(),
+                Value::F64(self.moving_fraction as f64),
+            ),
+            ("attachments".into(), opt_str(self.attachments)),
+            ("drape_path".into(), Value::Str(drape_path)),
+            (
+                "max_velocity_cm_s".into(),
+                Value::F64(self.max_velocity_cm_s as f64),
+            ),
+            (
+                "coarse_frames".into(),
+                opt_int(self.coarse_frames.map(|f| f as i64)),
+            ),
+            (
+                "attachments_released_frame".into(),
+                opt_int(self.attachments_released_frame.map(|f| f as i64)),
+            ),
+            ("attempts".into(), int(self.attempts as i64)),
+            ("first_attempt".into(), opt_str(self.first_attempt)),
+            ("retry_error".into(), opt_str(self.retry_error)),
+        ])
+    }
+}
+
 fn rayon_threads() -> usize {
     rayon::current_num_threads()
 }
@@ -522,5 +573,57 @@ mod tests {
         let ctx = SampleContext::new(root, &cancel);
         let e = format!("{:#}", mesh_params(&ctx, &input).unwrap_err());
         assert!(e.contains("meshes.parquet"), "{e}");
+    }
+
+    /// A drape's row has exactly the columns drapes.parquet declares, each of its declared type
+    /// (null where optional).
+    #[test]
+    fn a_drape_row_has_the_tables_columns() {
+        let row = DrapeRow {
+            sample_id: "design_00001_mean".into(),
+            is_static: true,
+            frames: 412,
+            substeps: 10,
+            time_s: 3.5,
+            backend: "cpu".into(),
+            threads: 1,
+            material: "soft".into(),
+            bend_ke: 1.0,
+            stretch_residual_rms: 0.01,
+            stretch_residual_max: 0.05,
+            min_body_distance_cm: 0.1,
+            vertices_inside_body: 0,
+            body_intersections: 0,
+            self_intersections: 3,
+            start_self_intersections: None,
+            moving_fraction: 0.01,
+            attachments: None,
+            max_velocity_cm_s: 25.0,
+            coarse_frames: Some(120),
+            attachments_released_frame: None,
+            attempts: 1,
+            first_attempt: None,
+            retry_error: None,
+        }
+        .into_row();
+        let stage = DrapesStage::new(DrapesParams::default()).unwrap();
+        let table = stage.table();
+        let declared: Vec<&str> = table.columns.iter().map(|c| c.name).collect();
+        let made: Vec<&str> = row.keys().map(String::as_str).collect();
+        let mut sorted = declared.clone();
+        sorted.sort_unstable();
+        assert_eq!(made, sorted, "the row's columns against the table's");
+        // the row makes a table of the declared types
+        let df = rows_to_dataframe(&table.columns, &[row]).unwrap();
+        assert_eq!(df.height(), 1);
+        assert_eq!(
+            row_value(&df, "drape_path"),
+            "drapes/design_00001_mean/drape.obj"
+        );
+        assert_eq!(row_value(&df, "status"), "static");
+    }
+
+    fn row_value(df: &polars::prelude::DataFrame, column: &str) -> String {
+        str_column(df, column).unwrap()[0].clone().unwrap()
     }
 }
