@@ -16,7 +16,7 @@ use garmentgen_core::artifact::{hash_bytes, hash_file, write_atomic};
 use garmentgen_core::stage::{
     is_valid_sample_id, InputRecord, InputRecords, PlanContext, SamplePlan, Stage,
 };
-use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe};
+use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe, Row};
 use ledger::{Ledger, LedgerEntry, OutputRecord, Status};
 use pool::{Event, Job, Outcome};
 use std::collections::{BTreeMap, HashMap};
@@ -226,6 +226,104 @@ fn stage_records(
         }
     }
     out
+}
+
+/// The ledger entry of a sample that finished: its outputs and row, or why it failed (with no
+/// outputs and an empty row), and its attempts with this fingerprint so far.
+fn finished_entry(
+    ledger: &Ledger,
+    sample_id: String,
+    fingerprint: String,
+    duration: Duration,
+    result: Result<(Vec<OutputRecord>, Row), String>,
+) -> LedgerEntry {
+    let attempts = ledger.attempts(&sample_id, &fingerprint) + 1;
+    let finished_unix = SystemTime::now()
+        .duration_since(SystemTime::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0);
+    let (status, reason, outputs, row) = match result {
+        Ok((outputs, row)) => (Status::Ok, None, outputs, row),
+        Err(reason) => (Status::Failed, Some(reason), Vec::new(), Default::default()),
+    };
+    LedgerEntry {
+        sample_id,
+        status,
+        reason,
+        fingerprint,
+        duration_s: duration.as_secs_f64(),
+        attempts,
+        finished_unix,
+        outputs,
+        row,
+    }
+}
+
+/// A stage that `run --only` does not run, read as it stands: its finished and verified samples
+/// and its failures, for the stages downstream.
+fn read_as_it_stands(
+    name: &str,
+    planned: &[PlannedSample],
+    ledger: &Ledger,
+    upstream: &mut Upstream,
+    records: &mut InputRecords,
+) -> StageSummary {
+    let avail: BTreeMap<String, String> = planned
+        .iter()
+        .filter(|s| s.decision == Decision::UpToDate)
+        .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+        .collect();
+    let stage_failed = failures_of(planned, ledger);
+    records.insert(
+        name.into(),
+        Arc::new(stage_records(&avail, &stage_failed, ledger)),
+    );
+    let summary = StageSummary {
+        stage: name.into(),
+        planned: planned.len(),
+        skipped: avail.len(),
+        failed: stage_failed.len(),
+        waiting: planned.len() - avail.len() - stage_failed.len(),
+        ..Default::default()
+    };
+    upstream.record(name, planned, avail, stage_failed);
+    summary
+}
+
+/// A stage in a dry run: what would run, counted as if it succeeded, for the stages
+/// downstream.
+fn dry_run_stage(
+    name: &str,
+    planned: &[PlannedSample],
+    ledger: &Ledger,
+    upstream: &mut Upstream,
+) -> StageSummary {
+    let avail: BTreeMap<String, String> = planned
+        .iter()
+        .filter(|s| {
+            !matches!(
+                s.decision,
+                Decision::KeptFailure | Decision::Waiting | Decision::OtherShard
+            )
+        })
+        .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+        .collect();
+    let other_shards = planned
+        .iter()
+        .filter(|s| s.decision == Decision::OtherShard)
+        .count();
+    let skipped = planned.iter().filter(|s| !s.decision.runs()).count() - other_shards;
+    let summary = StageSummary {
+        stage: name.into(),
+        planned: planned.len(),
+        other_shards,
+        skipped,
+        done: planned.len() - skipped - other_shards,
+        ..Default::default()
+    };
+    let stage_failed = failures_of(planned, ledger);
+    upstream.record(name, planned, avail, stage_failed);
+    summary
 }
 
 /// Deletes the files of `before` that are not in `now`, and the folders that leaves empty
@@ -613,27 +711,7 @@ impl Pipeline {
         let order = self.order(&opts.targets)?;
         // before anything runs: every stage's sample ids, as if every sample succeeded
         self.check_sample_ids(&order)?;
-        // a dry run only reads; a run writes and holds the dataset (or its shard) until it ends
-        let _lock = match (opts.dry_run, opts.shard) {
-            (true, _) => None,
-            (false, None) => {
-                let held = lock::DatasetLock::exclusive(&self.root, "run")?;
-                let stale = remove_stale_temp_files(&self.root)?;
-                if !stale.is_empty() {
-                    eprintln!(
-                        "removed {} temporary files that an interrupted run left (e.g. {})",
-                        stale.len(),
-                        stale[0].display()
-                    );
-                }
-                Some(held)
-            }
-            (false, Some(s)) => Some(lock::DatasetLock::shard(
-                &self.root,
-                s,
-                &format!("run --shard {s}"),
-            )?),
-        };
+        let _lock = self.hold_dataset(opts)?;
         let mut upstream = Upstream::default();
         // the rows and failures of finished stages, for the stages that read them
         let mut records = InputRecords::new();
@@ -652,199 +730,207 @@ impl Pipeline {
                     }
                 }
             }
-            let mut summary = StageSummary {
-                stage: name.into(),
-                planned: planned.len(),
-                ..Default::default()
-            };
-            if opts.only && !opts.targets.iter().any(|t| t == name) {
-                // read as it stands: finished and verified, or failed
-                let avail: BTreeMap<String, String> = planned
-                    .iter()
-                    .filter(|s| s.decision == Decision::UpToDate)
-                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
-                    .collect();
-                let stage_failed = failures_of(&planned, &ledger);
-                records.insert(
-                    name.into(),
-                    Arc::new(stage_records(&avail, &stage_failed, &ledger)),
-                );
-                summary.skipped = avail.len();
-                summary.failed = stage_failed.len();
-                summary.waiting = planned.len() - avail.len() - stage_failed.len();
+            let mut summary = if opts.only && !opts.targets.iter().any(|t| t == name) {
+                let s = read_as_it_stands(name, &planned, &ledger, &mut upstream, &mut records);
                 if opts.dry_run {
                     println!(
                         "{name}: read as it stands (--only): {} finished, {} failed, {} not available",
-                        summary.skipped, summary.failed, summary.waiting
+                        s.skipped, s.failed, s.waiting
                     );
                 }
-                upstream.record(name, &planned, avail, stage_failed);
-                summary.wall = t0.elapsed();
-                summaries.push(summary);
-                continue;
-            }
-            if opts.dry_run {
+                s
+            } else if opts.dry_run {
                 print_decisions(name, &planned);
-                let avail: BTreeMap<String, String> = planned
-                    .iter()
-                    .filter(|s| {
-                        !matches!(
-                            s.decision,
-                            Decision::KeptFailure | Decision::Waiting | Decision::OtherShard
-                        )
-                    })
-                    .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
-                    .collect();
-                summary.other_shards = planned
-                    .iter()
-                    .filter(|s| s.decision == Decision::OtherShard)
-                    .count();
-                summary.skipped =
-                    planned.iter().filter(|s| !s.decision.runs()).count() - summary.other_shards;
-                summary.done = planned.len() - summary.skipped - summary.other_shards;
-                let stage_failed = failures_of(&planned, &ledger);
-                upstream.record(name, &planned, avail, stage_failed);
-                summaries.push(summary);
-                continue;
-            }
-            let mut jobs = Vec::new();
-            for s in &planned {
-                match s.decision {
-                    Decision::UpToDate => summary.skipped += 1,
-                    Decision::KeptFailure => summary.failed += 1,
-                    Decision::Waiting => summary.waiting += 1,
-                    Decision::OtherShard => summary.other_shards += 1,
-                    _ => jobs.push(Job {
-                        plan: s.plan.clone(),
-                        fingerprint: s.fingerprint.clone(),
-                    }),
-                }
-            }
-            let workers = if opts.jobs == 0 {
-                std::thread::available_parallelism()
-                    .map(|n| n.get())
-                    .unwrap_or(1)
+                dry_run_stage(name, &planned, &ledger, &mut upstream)
             } else {
-                opts.jobs
+                self.execute_stage(
+                    &stage,
+                    &planned,
+                    &mut ledger,
+                    opts,
+                    &mut upstream,
+                    &mut records,
+                )?
             };
-            let mut bar = progress::StageProgress::new(name, jobs.len(), summary.skipped);
-            let mut compact_due = false;
-            let mut table_written = Instant::now();
-            let inputs: InputRecords = stage
-                .inputs()
-                .iter()
-                .filter_map(|i| Some((i.to_string(), records.get(*i)?.clone())))
-                .collect();
-            let result = pool::execute(
-                stage.clone(),
-                self.root.clone(),
-                Arc::new(inputs),
-                jobs,
-                workers,
-                opts.sample_timeout,
-                |ev| {
-                    match ev {
-                        Event::Started {
-                            sample_id,
-                            fingerprint,
-                        } => ledger.record_start(&sample_id, &fingerprint)?,
-                        Event::Finished {
-                            sample_id,
-                            fingerprint,
-                            duration,
-                            outcome,
-                        } => {
-                            let attempts = ledger.attempts(&sample_id, &fingerprint) + 1;
-                            let finished_unix = SystemTime::now()
-                                .duration_since(SystemTime::UNIX_EPOCH)
-                                .map(|d| d.as_secs_f64())
-                                .unwrap_or(0.0);
-                            let (status, reason, outputs, row) = match outcome {
-                                Outcome::Ok { outputs, row } => {
-                                    summary.done += 1;
-                                    bar.finished(true, &sample_id, None);
-                                    (Status::Ok, None, outputs, row)
-                                }
-                                // the pool stops the stage on these before they get here
-                                Outcome::DatasetIo { reason } => anyhow::bail!(reason),
-                                Outcome::Failed { reason } => {
-                                    summary.failed += 1;
-                                    bar.finished(false, &sample_id, Some(&reason));
-                                    (Status::Failed, Some(reason), Vec::new(), Default::default())
-                                }
-                            };
-                            // outputs of the sample's last run that this successful run did
-                            // not write again are stale: a data point that left an index loses
-                            // its files (a failed run keeps the old ones to look at)
-                            if let (Status::Ok, Some(before)) =
-                                (status, ledger.entries.get(&sample_id))
-                            {
-                                remove_stale_outputs(&self.root, &before.outputs, &outputs);
-                            }
-                            let entry = LedgerEntry {
-                                sample_id,
-                                status,
-                                reason,
-                                fingerprint,
-                                duration_s: duration.as_secs_f64(),
-                                attempts,
-                                finished_unix,
-                                outputs,
-                                row,
-                            };
-                            compact_due |= ledger.record_done(entry, opts.compact_every)?;
-                            if compact_due {
-                                ledger.compact(&BTreeMap::new())?;
-                                compact_due = false;
-                            }
-                            // a long stage shows its table as it goes, not only at its end
-                            if table_written.elapsed() >= opts.table_every {
-                                self.write_table(stage.as_ref(), &planned, &ledger)?;
-                                table_written = Instant::now();
-                            }
-                        }
-                    }
-                    Ok(())
-                },
-            );
-            bar.finish();
-            result?;
-            // what downstream may read: ok samples with the fingerprint planned now
-            let avail: BTreeMap<String, String> = planned
-                .iter()
-                .filter(|s| {
-                    ledger
-                        .entries
-                        .get(&s.plan.id)
-                        .is_some_and(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint)
-                })
-                .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
-                .collect();
-            let pending: BTreeMap<String, (String, String)> = planned
-                .iter()
-                .filter(|s| s.decision == Decision::Waiting)
-                .map(|s| {
-                    (
-                        s.plan.id.clone(),
-                        (
-                            s.fingerprint.clone(),
-                            Decision::Waiting.describe().to_string(),
-                        ),
-                    )
-                })
-                .collect();
-            self.write_table(stage.as_ref(), &planned, &ledger)?;
-            ledger.compact(&pending)?;
-            let stage_failed = failures_of(&planned, &ledger);
-            records.insert(
-                name.into(),
-                Arc::new(stage_records(&avail, &stage_failed, &ledger)),
-            );
-            upstream.record(name, &planned, avail, stage_failed);
             summary.wall = t0.elapsed();
             summaries.push(summary);
         }
         Ok(summaries)
+    }
+
+    /// A dry run only reads; a run writes and holds the dataset (or its shard) until it ends,
+    /// and first removes the temporary files an interrupted run left.
+    fn hold_dataset(&self, opts: &RunOptions) -> anyhow::Result<Option<lock::DatasetLock>> {
+        Ok(match (opts.dry_run, opts.shard) {
+            (true, _) => None,
+            (false, None) => {
+                let held = lock::DatasetLock::exclusive(&self.root, "run")?;
+                let stale = remove_stale_temp_files(&self.root)?;
+                if !stale.is_empty() {
+                    eprintln!(
+                        "removed {} temporary files that an interrupted run left (e.g. {})",
+                        stale.len(),
+                        stale[0].display()
+                    );
+                }
+                Some(held)
+            }
+            (false, Some(s)) => Some(lock::DatasetLock::shard(
+                &self.root,
+                s,
+                &format!("run --shard {s}"),
+            )?),
+        })
+    }
+
+    /// Runs the samples of `stage` that `planned` says must run, records each in the ledger as
+    /// it finishes (with the stage table written now and then), then the table, the compacted
+    /// ledger, and what downstream stages may read.
+    fn execute_stage(
+        &self,
+        stage: &Arc<dyn Stage>,
+        planned: &[PlannedSample],
+        ledger: &mut Ledger,
+        opts: &RunOptions,
+        upstream: &mut Upstream,
+        records: &mut InputRecords,
+    ) -> anyhow::Result<StageSummary> {
+        let name = stage.name();
+        let mut summary = StageSummary {
+            stage: name.into(),
+            planned: planned.len(),
+            ..Default::default()
+        };
+        let mut jobs = Vec::new();
+        for s in planned {
+            match s.decision {
+                Decision::UpToDate => summary.skipped += 1,
+                Decision::KeptFailure => summary.failed += 1,
+                Decision::Waiting => summary.waiting += 1,
+                Decision::OtherShard => summary.other_shards += 1,
+                _ => jobs.push(Job {
+                    plan: s.plan.clone(),
+                    fingerprint: s.fingerprint.clone(),
+                }),
+            }
+        }
+        let workers = if opts.jobs == 0 {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        } else {
+            opts.jobs
+        };
+        let mut bar = progress::StageProgress::new(name, jobs.len(), summary.skipped);
+        let mut compact_due = false;
+        let mut table_written = Instant::now();
+        let inputs: InputRecords = stage
+            .inputs()
+            .iter()
+            .filter_map(|i| Some((i.to_string(), records.get(*i)?.clone())))
+            .collect();
+        let result = pool::execute(
+            stage.clone(),
+            self.root.clone(),
+            Arc::new(inputs),
+            jobs,
+            workers,
+            opts.sample_timeout,
+            |ev| {
+                match ev {
+                    Event::Started {
+                        sample_id,
+                        fingerprint,
+                    } => ledger.record_start(&sample_id, &fingerprint)?,
+                    Event::Finished {
+                        sample_id,
+                        fingerprint,
+                        duration,
+                        outcome,
+                    } => {
+                        let entry = match outcome {
+                            Outcome::Ok { outputs, row } => {
+                                summary.done += 1;
+                                bar.finished(true, &sample_id, None);
+                                // outputs of the sample's last run that this successful run
+                                // did not write again are stale: a data point that left an
+                                // index loses its files (a failed run keeps the old ones to
+                                // look at)
+                                if let Some(before) = ledger.entries.get(&sample_id) {
+                                    remove_stale_outputs(&self.root, &before.outputs, &outputs);
+                                }
+                                finished_entry(
+                                    ledger,
+                                    sample_id,
+                                    fingerprint,
+                                    duration,
+                                    Ok((outputs, row)),
+                                )
+                            }
+                            // the pool stops the stage on these before they get here
+                            Outcome::DatasetIo { reason } => anyhow::bail!(reason),
+                            Outcome::Failed { reason } => {
+                                summary.failed += 1;
+                                bar.finished(false, &sample_id, Some(&reason));
+                                finished_entry(
+                                    ledger,
+                                    sample_id,
+                                    fingerprint,
+                                    duration,
+                                    Err(reason),
+                                )
+                            }
+                        };
+                        compact_due |= ledger.record_done(entry, opts.compact_every)?;
+                        if compact_due {
+                            ledger.compact(&BTreeMap::new())?;
+                            compact_due = false;
+                        }
+                        // a long stage shows its table as it goes, not only at its end
+                        if table_written.elapsed() >= opts.table_every {
+                            self.write_table(stage.as_ref(), planned, ledger)?;
+                            table_written = Instant::now();
+                        }
+                    }
+                }
+                Ok(())
+            },
+        );
+        bar.finish();
+        result?;
+        // what downstream may read: ok samples with the fingerprint planned now
+        let avail: BTreeMap<String, String> = planned
+            .iter()
+            .filter(|s| {
+                ledger
+                    .entries
+                    .get(&s.plan.id)
+                    .is_some_and(|e| e.status == Status::Ok && e.fingerprint == s.fingerprint)
+            })
+            .map(|s| (s.plan.id.clone(), s.fingerprint.clone()))
+            .collect();
+        let pending: BTreeMap<String, (String, String)> = planned
+            .iter()
+            .filter(|s| s.decision == Decision::Waiting)
+            .map(|s| {
+                (
+                    s.plan.id.clone(),
+                    (
+                        s.fingerprint.clone(),
+                        Decision::Waiting.describe().to_string(),
+                    ),
+                )
+            })
+            .collect();
+        self.write_table(stage.as_ref(), planned, ledger)?;
+        ledger.compact(&pending)?;
+        let stage_failed = failures_of(planned, ledger);
+        records.insert(
+            name.into(),
+            Arc::new(stage_records(&avail, &stage_failed, ledger)),
+        );
+        upstream.record(name, planned, avail, stage_failed);
+        Ok(summary)
     }
 
     /// Writes the stage table from the rows of its ok samples, in plan order, when it changed.
