@@ -4,7 +4,7 @@
 
 use anyhow::{bail, Context};
 use garmentgen_boxmesh::parts::{face_body_parts, vertex_body_parts, LabelledBody, BODY_PARTS};
-use garmentgen_boxmesh::{box_mesh, BoxMeshParams};
+use garmentgen_boxmesh::{box_mesh, BoxMesh, BoxMeshParams};
 use garmentgen_core::artifact::hash_bytes;
 use garmentgen_core::obj::{read_obj_file, write_obj_with_uvs};
 use garmentgen_core::stage::{
@@ -454,6 +454,255 @@ const EDGE_COLUMNS: fn() -> Vec<ColumnSpec> = || {
     ]
 };
 
+/// A sample's specification: its text, where it is (for messages and the table), and where its
+/// body is.
+struct SampleSpec<'a> {
+    text: String,
+    spec_path: String,
+    body: BodySource<'a>,
+}
+
+/// The body a specification was fitted to: a body of the dataset's bodies stage (a design of
+/// the patterns stage), or the body of a source folder's file.
+enum BodySource<'a> {
+    InDataset(String),
+    OfFile(&'a SpecFile),
+}
+
+/// The body a garment is labelled against: its mesh with segmentation, its name in the table
+/// and its body.json.
+struct GarmentBody {
+    mesh: LabelledBody,
+    name: String,
+    json: serde_json::Value,
+}
+
+impl MeshesStage {
+    /// The specification of `sample` and the body it was fitted to: a design of the patterns
+    /// stage, or a file of a source folder.
+    fn specification_of<'a>(
+        &'a self,
+        sample: &SamplePlan,
+        ctx: &SampleContext,
+    ) -> anyhow::Result<SampleSpec<'a>> {
+        if let Some(design) = sample.params.get("patterns") {
+            let design = design.as_str().context("patterns")?;
+            let tag = sample.params["tag"].as_str().context("tag")?;
+            let input = SampleRef {
+                stage: "patterns".into(),
+                sample: design.into(),
+            };
+            let path = ctx.input_file(&input, &format!("specification_{tag}.json"));
+            let bodies_path = ctx.input_file(&input, "bodies.json");
+            let bodies: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(&bodies_path)
+                    .with_context(|| bodies_path.display().to_string())?,
+            )
+            .with_context(|| bodies_path.display().to_string())?;
+            let body = bodies[tag]
+                .as_str()
+                .with_context(|| format!("{}: no body for {tag}", bodies_path.display()))?
+                .to_string();
+            let text =
+                std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
+            Ok(SampleSpec {
+                text,
+                spec_path: format!("patterns/{design}/specification_{tag}.json"),
+                body: BodySource::InDataset(body),
+            })
+        } else {
+            let f = self
+                .files
+                .iter()
+                .find(|f| f.id == sample.id)
+                .context("specification vanished from the plan")?;
+            let text =
+                std::fs::read_to_string(&f.path).with_context(|| f.path.display().to_string())?;
+            if let Some(Err(why)) = &f.body {
+                bail!("{}: {why}", f.path.display());
+            }
+            Ok(SampleSpec {
+                text,
+                spec_path: f.path.display().to_string(),
+                body: BodySource::OfFile(f),
+            })
+        }
+    }
+
+    /// The body of `source`: the dataset's body of that id, or a source file's own or its
+    /// folder's body (the dataset's mean body when it has none).
+    fn garment_body(&self, ctx: &SampleContext, source: BodySource) -> anyhow::Result<GarmentBody> {
+        let in_dataset = |id: &str| -> anyhow::Result<GarmentBody> {
+            let obj = ctx.root.join("bodies").join(id).join("body.obj");
+            let seg = ctx
+                .root
+                .join("bodies")
+                .join(id)
+                .join("segmentation_ggg.json");
+            Ok(GarmentBody {
+                mesh: load_body(&obj, Some(&seg))?,
+                name: format!("bodies/{id}"),
+                json: json!({"obj": format!("bodies/{id}/body.obj"), "segmentation": format!("bodies/{id}/segmentation_ggg.json"), "in_dataset": true}),
+            })
+        };
+        match source {
+            BodySource::InDataset(id) => in_dataset(&id),
+            BodySource::OfFile(f) => match self.body_obj(f) {
+                Some(obj) => {
+                    let seg = self.segmentations[f.source].as_ref().map(|(p, _)| p);
+                    Ok(GarmentBody {
+                        mesh: load_body(obj, seg.map(PathBuf::as_path))?,
+                        name: obj.display().to_string(),
+                        json: json!({"obj": obj.display().to_string(), "segmentation": seg.map(|s| s.display().to_string()), "in_dataset": false}),
+                    })
+                }
+                None => in_dataset("mean"),
+            },
+        }
+    }
+}
+
+/// The rows of vertices.parquet (panel, seam, body part, labels) and faces.parquet (panel,
+/// body part) of a box mesh labelled against `body`.
+fn vertex_and_face_rows(mesh: &BoxMesh, body: &LabelledBody) -> (Vec<Row>, Vec<Row>) {
+    let vparts = vertex_body_parts(mesh, Some(body));
+    let fparts = face_body_parts(mesh, &vparts);
+    let mut vertex_labels: Vec<Vec<&str>> = vec![Vec::new(); mesh.positions.len()];
+    for (label, ids) in &mesh.labels {
+        for &v in ids {
+            vertex_labels[v as usize].push(label);
+        }
+    }
+    let names: Vec<&str> = mesh.panels.iter().map(|p| p.name.as_str()).collect();
+    let vrows: Vec<Row> = (0..mesh.positions.len())
+        .map(|v| {
+            let mut r = Row::new();
+            r.insert("vertex".into(), Value::I64(v as i64));
+            r.insert(
+                "panel".into(),
+                Value::Str(names[mesh.vertex_panel[v] as usize].to_string()),
+            );
+            r.insert("on_seam".into(), Value::Bool(mesh.vertex_on_seam[v]));
+            r.insert(
+                "body_part".into(),
+                Value::Str(BODY_PARTS[vparts[v] as usize].to_string()),
+            );
+            r.insert(
+                "labels".into(),
+                if vertex_labels[v].is_empty() {
+                    Value::Null
+                } else {
+                    Value::Str(vertex_labels[v].join(","))
+                },
+            );
+            r
+        })
+        .collect();
+    let frows: Vec<Row> = (0..mesh.faces.len())
+        .map(|i| {
+            let mut r = Row::new();
+            r.insert("face".into(), Value::I64(i as i64));
+            r.insert(
+                "panel".into(),
+                Value::Str(names[mesh.face_panel[i] as usize].to_string()),
+            );
+            r.insert(
+                "body_part".into(),
+                Value::Str(BODY_PARTS[fparts[i] as usize].to_string()),
+            );
+            r
+        })
+        .collect();
+    (vrows, frows)
+}
+
+/// The rows of edges.parquet: every edge with its rest length.
+fn edge_rows(mesh: &BoxMesh) -> Vec<Row> {
+    mesh.rest_lengths
+        .iter()
+        .map(|&(a, b, l)| {
+            let mut r = Row::new();
+            r.insert("v0".into(), Value::I64(a as i64));
+            r.insert("v1".into(), Value::I64(b as i64));
+            r.insert("rest_length_cm".into(), Value::F64(l));
+            r
+        })
+        .collect()
+}
+
+/// The meshes.parquet row of a box mesh: its counts and topology, panels, labels and the
+/// parameters it was made with.
+fn mesh_row(
+    sample_id: &str,
+    spec_path: &str,
+    body_name: String,
+    mesh: &BoxMesh,
+    params: &BoxMeshParams,
+) -> Row {
+    let names: Vec<&str> = mesh.panels.iter().map(|p| p.name.as_str()).collect();
+    let topo = garmentgen_core::TriMesh::new(mesh.positions.clone(), mesh.faces.clone()).topology();
+    let (edges, open, non_manifold) = (topo.edges, topo.boundary_edges, topo.non_manifold_edges);
+    let label_count = |l: &str| {
+        mesh.labels
+            .iter()
+            .find(|(k, _)| k == l)
+            .map_or(0, |(_, v)| v.len()) as i64
+    };
+    let mut row = Row::new();
+    row.insert("sample_id".into(), Value::Str(sample_id.to_string()));
+    row.insert("spec_file".into(), Value::Str(spec_path.to_string()));
+    row.insert("body".into(), Value::Str(body_name));
+    row.insert("vertices".into(), Value::I64(mesh.positions.len() as i64));
+    row.insert("edges".into(), Value::I64(edges as i64));
+    row.insert("faces".into(), Value::I64(mesh.faces.len() as i64));
+    row.insert("open_edges".into(), Value::I64(open as i64));
+    row.insert("non_manifold_edges".into(), Value::I64(non_manifold as i64));
+    row.insert("components".into(), Value::I64(topo.components as i64));
+    row.insert("panels".into(), Value::I64(names.len() as i64));
+    row.insert("panel_names".into(), Value::Str(names.join(",")));
+    row.insert(
+        "panel_areas_cm2".into(),
+        Value::F64List(mesh.panels.iter().map(|p| p.flat_area).collect()),
+    );
+    row.insert(
+        "panel_mesh_areas_cm2".into(),
+        Value::F64List(mesh.panels.iter().map(|p| p.mesh_area).collect()),
+    );
+    row.insert(
+        "layered_panels".into(),
+        Value::Str(
+            mesh.layered
+                .iter()
+                .map(|o| format!("{}>{}", names[o.upper], names[o.lower]))
+                .collect::<Vec<_>>()
+                .join(","),
+        ),
+    );
+    row.insert(
+        "min_angle_deg".into(),
+        Value::F64(
+            mesh.panels
+                .iter()
+                .map(|p| p.min_angle_deg)
+                .fold(180.0, f64::min),
+        ),
+    );
+    for l in ATTACHMENT_LABELS {
+        row.insert(format!("{l}_vertices"), Value::I64(label_count(l)));
+    }
+    row.insert(
+        "mesh_path".into(),
+        Value::Str(format!("meshes/{sample_id}/box_mesh.obj")),
+    );
+    row.insert("resolution_cm".into(), Value::F64(params.resolution_cm));
+    row.insert(
+        "target_min_angle_deg".into(),
+        Value::F64(params.min_angle_deg),
+    );
+    row.insert("layer_gap_cm".into(), Value::F64(params.layer_gap_cm));
+    row
+}
+
 impl Stage for MeshesStage {
     fn name(&self) -> &'static str {
         "meshes"
@@ -568,136 +817,14 @@ impl Stage for MeshesStage {
             refine: true,
             layer_gap_cm: self.params.layer_gap_cm,
         };
-        // the specification and the body it was fitted to: a design of the patterns stage, or
-        // a file of a source folder
-        let (text, spec_path, body_source) = if let Some(design) = sample.params.get("patterns") {
-            let design = design.as_str().context("patterns")?;
-            let tag = sample.params["tag"].as_str().context("tag")?;
-            let input = SampleRef {
-                stage: "patterns".into(),
-                sample: design.into(),
-            };
-            let path = ctx.input_file(&input, &format!("specification_{tag}.json"));
-            let bodies_path = ctx.input_file(&input, "bodies.json");
-            let bodies: serde_json::Value = serde_json::from_str(
-                &std::fs::read_to_string(&bodies_path)
-                    .with_context(|| bodies_path.display().to_string())?,
-            )
-            .with_context(|| bodies_path.display().to_string())?;
-            let body = bodies[tag]
-                .as_str()
-                .with_context(|| format!("{}: no body for {tag}", bodies_path.display()))?
-                .to_string();
-            let text =
-                std::fs::read_to_string(&path).with_context(|| path.display().to_string())?;
-            (
-                text,
-                format!("patterns/{design}/specification_{tag}.json"),
-                Err(body),
-            )
-        } else {
-            let f = self
-                .files
-                .iter()
-                .find(|f| f.id == sample.id)
-                .context("specification vanished from the plan")?;
-            let text =
-                std::fs::read_to_string(&f.path).with_context(|| f.path.display().to_string())?;
-            if let Some(Err(why)) = &f.body {
-                bail!("{}: {why}", f.path.display());
-            }
-            (text, f.path.display().to_string(), Ok(f))
-        };
-        let spec = Specification::from_json(&text)
+        let source = self.specification_of(sample, ctx)?;
+        let spec_path = &source.spec_path;
+        let spec = Specification::from_json(&source.text)
             .with_context(|| format!("{spec_path}: not a GarmentCode specification"))?;
         let mesh = box_mesh(&spec, &params).with_context(|| spec_path.clone())?;
         ctx.check_cancelled()?;
-        let in_dataset = |id: &str| -> anyhow::Result<(LabelledBody, String, serde_json::Value)> {
-            let obj = ctx.root.join("bodies").join(id).join("body.obj");
-            let seg = ctx
-                .root
-                .join("bodies")
-                .join(id)
-                .join("segmentation_ggg.json");
-            Ok((
-                load_body(&obj, Some(&seg))?,
-                format!("bodies/{id}"),
-                json!({"obj": format!("bodies/{id}/body.obj"), "segmentation": format!("bodies/{id}/segmentation_ggg.json"), "in_dataset": true}),
-            ))
-        };
-        let (body, body_name, body_json) = match body_source {
-            Err(id) => in_dataset(&id)?,
-            Ok(f) => match self.body_obj(f) {
-                Some(obj) => {
-                    let seg = self.segmentations[f.source].as_ref().map(|(p, _)| p);
-                    (
-                        load_body(obj, seg.map(PathBuf::as_path))?,
-                        obj.display().to_string(),
-                        json!({"obj": obj.display().to_string(), "segmentation": seg.map(|s| s.display().to_string()), "in_dataset": false}),
-                    )
-                }
-                None => in_dataset("mean")?,
-            },
-        };
-        let vparts = vertex_body_parts(&mesh, Some(&body));
-        let fparts = face_body_parts(&mesh, &vparts);
-        let mut vertex_labels: Vec<Vec<&str>> = vec![Vec::new(); mesh.positions.len()];
-        for (label, ids) in &mesh.labels {
-            for &v in ids {
-                vertex_labels[v as usize].push(label);
-            }
-        }
+        let body = self.garment_body(ctx, source.body)?;
         let names: Vec<&str> = mesh.panels.iter().map(|p| p.name.as_str()).collect();
-        let vrows: Vec<Row> = (0..mesh.positions.len())
-            .map(|v| {
-                let mut r = Row::new();
-                r.insert("vertex".into(), Value::I64(v as i64));
-                r.insert(
-                    "panel".into(),
-                    Value::Str(names[mesh.vertex_panel[v] as usize].to_string()),
-                );
-                r.insert("on_seam".into(), Value::Bool(mesh.vertex_on_seam[v]));
-                r.insert(
-                    "body_part".into(),
-                    Value::Str(BODY_PARTS[vparts[v] as usize].to_string()),
-                );
-                r.insert(
-                    "labels".into(),
-                    if vertex_labels[v].is_empty() {
-                        Value::Null
-                    } else {
-                        Value::Str(vertex_labels[v].join(","))
-                    },
-                );
-                r
-            })
-            .collect();
-        let frows: Vec<Row> = (0..mesh.faces.len())
-            .map(|i| {
-                let mut r = Row::new();
-                r.insert("face".into(), Value::I64(i as i64));
-                r.insert(
-                    "panel".into(),
-                    Value::Str(names[mesh.face_panel[i] as usize].to_string()),
-                );
-                r.insert(
-                    "body_part".into(),
-                    Value::Str(BODY_PARTS[fparts[i] as usize].to_string()),
-                );
-                r
-            })
-            .collect();
-        let erows: Vec<Row> = mesh
-            .rest_lengths
-            .iter()
-            .map(|&(a, b, l)| {
-                let mut r = Row::new();
-                r.insert("v0".into(), Value::I64(a as i64));
-                r.insert("v1".into(), Value::I64(b as i64));
-                r.insert("rest_length_cm".into(), Value::F64(l));
-                r
-            })
-            .collect();
         let header = vec![
             format!("garmentgen box mesh of {spec_path} (cm, y up)"),
             format!("{} panels: {}", names.len(), names.join(", ")),
@@ -709,68 +836,8 @@ impl Stage for MeshesStage {
             &mesh.face_uvs,
             &header,
         );
-        let topo =
-            garmentgen_core::TriMesh::new(mesh.positions.clone(), mesh.faces.clone()).topology();
-        let (edges, open, non_manifold) =
-            (topo.edges, topo.boundary_edges, topo.non_manifold_edges);
-        let label_count = |l: &str| {
-            mesh.labels
-                .iter()
-                .find(|(k, _)| k == l)
-                .map_or(0, |(_, v)| v.len()) as i64
-        };
-        let mut row = Row::new();
-        row.insert("sample_id".into(), Value::Str(sample.id.clone()));
-        row.insert("spec_file".into(), Value::Str(spec_path.clone()));
-        row.insert("body".into(), Value::Str(body_name));
-        row.insert("vertices".into(), Value::I64(mesh.positions.len() as i64));
-        row.insert("edges".into(), Value::I64(edges as i64));
-        row.insert("faces".into(), Value::I64(mesh.faces.len() as i64));
-        row.insert("open_edges".into(), Value::I64(open as i64));
-        row.insert("non_manifold_edges".into(), Value::I64(non_manifold as i64));
-        row.insert("components".into(), Value::I64(topo.components as i64));
-        row.insert("panels".into(), Value::I64(names.len() as i64));
-        row.insert("panel_names".into(), Value::Str(names.join(",")));
-        row.insert(
-            "panel_areas_cm2".into(),
-            Value::F64List(mesh.panels.iter().map(|p| p.flat_area).collect()),
-        );
-        row.insert(
-            "panel_mesh_areas_cm2".into(),
-            Value::F64List(mesh.panels.iter().map(|p| p.mesh_area).collect()),
-        );
-        row.insert(
-            "layered_panels".into(),
-            Value::Str(
-                mesh.layered
-                    .iter()
-                    .map(|o| format!("{}>{}", names[o.upper], names[o.lower]))
-                    .collect::<Vec<_>>()
-                    .join(","),
-            ),
-        );
-        row.insert(
-            "min_angle_deg".into(),
-            Value::F64(
-                mesh.panels
-                    .iter()
-                    .map(|p| p.min_angle_deg)
-                    .fold(180.0, f64::min),
-            ),
-        );
-        for l in ATTACHMENT_LABELS {
-            row.insert(format!("{l}_vertices"), Value::I64(label_count(l)));
-        }
-        row.insert(
-            "mesh_path".into(),
-            Value::Str(format!("meshes/{}/box_mesh.obj", sample.id)),
-        );
-        row.insert("resolution_cm".into(), Value::F64(params.resolution_cm));
-        row.insert(
-            "target_min_angle_deg".into(),
-            Value::F64(params.min_angle_deg),
-        );
-        row.insert("layer_gap_cm".into(), Value::F64(params.layer_gap_cm));
+        let (vrows, frows) = vertex_and_face_rows(&mesh, &body.mesh);
+        let row = mesh_row(&sample.id, spec_path, body.name, &mesh, &params);
         let svg = garmentgen_pattern::draw::svg(&spec)?;
         let png = garmentgen_pattern::draw::png(&spec, self.params.png_px_per_cm)?;
         Ok(SampleOutput {
@@ -789,7 +856,7 @@ impl Stage for MeshesStage {
                 },
                 OutputFile {
                     name: "edges.parquet".into(),
-                    bytes: parquet(&EDGE_COLUMNS(), &erows)?,
+                    bytes: parquet(&EDGE_COLUMNS(), &edge_rows(&mesh))?,
                 },
                 OutputFile {
                     name: "specification.json".into(),
@@ -797,7 +864,7 @@ impl Stage for MeshesStage {
                 },
                 OutputFile {
                     name: "body.json".into(),
-                    bytes: serde_json::to_vec_pretty(&body_json)?,
+                    bytes: serde_json::to_vec_pretty(&body.json)?,
                 },
                 OutputFile {
                     name: "pattern.svg".into(),
