@@ -108,8 +108,20 @@ fn counts(df: &DataFrame, keys: &[&str]) -> PolarsResult<DataFrame> {
 
 /// The report: a list of titled tables.
 pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
+    let mut out = ledger_tables(p)?;
+    let root = &p.root;
+    let design_type = design_tables(root, &mut out)?;
+    drape_tables(root, &design_type, &mut out)?;
+    qc_tables(root, &design_type, &mut out)?;
+    render_tables(root, &mut out)?;
+    measurement_tables(root, &mut out)?;
+    Ok(out)
+}
+
+/// Per stage what the ledgers say (as `status` does): samples ok, failed and pending, and the
+/// failures by kind.
+fn ledger_tables(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
     let mut out = Vec::new();
-    // per stage: what the ledgers say (as `status` does)
     let status = p.status()?;
     let mut stage_names = Vec::new();
     let mut up_to_date = Vec::new();
@@ -158,7 +170,14 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
         });
     }
 
-    let root = &p.root;
+    Ok(out)
+}
+
+/// The designs by garment type; returns each design's garment type, for the tables after.
+fn design_tables(
+    root: &Path,
+    out: &mut Vec<StatsTable>,
+) -> anyhow::Result<HashMap<String, String>> {
     let designs = read_if_present(&root.join("patterns/designs.parquet"))?;
     let mut design_type = HashMap::new();
     if let Some(d) = &designs {
@@ -174,9 +193,17 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
             df: counts(d, &["garment_type"])?,
         });
     }
+    Ok(design_type)
+}
 
+/// The drapes by garment type and material, and their times and frames by garment type.
+fn drape_tables(
+    root: &Path,
+    design_type: &HashMap<String, String>,
+    out: &mut Vec<StatsTable>,
+) -> anyhow::Result<()> {
     if let Some(mut drapes) = read_if_present(&root.join("drapes/drapes.parquet"))? {
-        let types = garment_types(&str_column(&drapes, "sample_id")?, &design_type);
+        let types = garment_types(&str_column(&drapes, "sample_id")?, design_type);
         drapes.with_column(Column::new("garment_type".into(), types))?;
         out.push(StatsTable {
             title: "drapes by garment type and material".into(),
@@ -207,9 +234,17 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
             df,
         });
     }
+    Ok(())
+}
 
+/// The qc's verdicts by garment type, and its rejections by reason.
+fn qc_tables(
+    root: &Path,
+    design_type: &HashMap<String, String>,
+    out: &mut Vec<StatsTable>,
+) -> anyhow::Result<()> {
     if let Some(mut qc) = read_if_present(&root.join("qc/qc.parquet"))? {
-        let types = garment_types(&str_column(&qc, "sample_id")?, &design_type);
+        let types = garment_types(&str_column(&qc, "sample_id")?, design_type);
         qc.with_column(Column::new("garment_type".into(), types))?;
         let accepted = qc.column("accepted")?.bool()?.clone();
         let types = str_column(&qc, "garment_type")?;
@@ -245,7 +280,11 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
             });
         }
     }
+    Ok(())
+}
 
+/// The renders: how many, their time and the garment's share of the front image.
+fn render_tables(root: &Path, out: &mut Vec<StatsTable>) -> anyhow::Result<()> {
     if let Some(r) = read_if_present(&root.join("renders/renders.parquet"))? {
         let rendered = r.column("rendered")?.bool()?.clone();
         let r = r.filter(&rendered)?;
@@ -292,7 +331,11 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
             });
         }
     }
+    Ok(())
+}
 
+/// The body measurements over the dataset's bodies.
+fn measurement_tables(root: &Path, out: &mut Vec<StatsTable>) -> anyhow::Result<()> {
     if let Some(m) = read_if_present(&root.join("measurements/measurements.parquet"))? {
         let mut keys = Vec::new();
         let mut cols: [Vec<f64>; 5] = Default::default();
@@ -319,7 +362,7 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
             )?,
         });
     }
-    Ok(out)
+    Ok(())
 }
 
 /// The report as text: each table under its title.
