@@ -1110,148 +1110,31 @@ pub fn measure_body_with(
     // ---- wrists: the thinnest section across the forearm, before the hand widens
     let vf = vertex_faces(&mesh);
     let neighbours = mesh.vertex_neighbours();
-    let wrist = |k: usize, side: Side| -> Result<(f64, [f64; 3], [f64; 3], u32), MeasureError> {
-        let s = shoulder[k];
-        // the arm: the part of the surface below the armpit cut that holds the arm's loop
-        let (seed_point, cut) = arm_seed[k];
-        let in_arm = arm_region(&mesh, &neighbours, seed_point, cut);
-        if in_arm
-            .iter()
-            .zip(&mesh.positions)
-            .any(|(&a, p)| a && p[1] < crotch_y - 0.15 * height)
-        {
-            return Err(MeasureError::Pose(format!(
-                "the {} arm touches the rest of the body below the armpit (hand on the thigh?)",
-                if side == Side::Left { "left" } else { "right" }
-            )));
-        }
-        let tip = *mesh
-            .positions
-            .iter()
-            .zip(&in_arm)
-            .filter(|(_, &a)| a)
-            .map(|(p, _)| p)
-            .max_by(|a, b| norm(sub(**a, s)).total_cmp(&norm(sub(**b, s))))
-            .ok_or_else(|| MeasureError::Landmark("no arm".into()))?;
-        let reach = norm(sub(tip, s));
-        let mut dir = sub(tip, s);
-        dir = [dir[0] / reach, dir[1] / reach, dir[2] / reach];
-        // the arm's faces binned along the arm, for each direction the sections take
-        let arm_faces: Vec<u32> = (0..mesh.faces.len() as u32)
-            .filter(|&f| mesh.faces[f as usize].iter().any(|&v| in_arm[v as usize]))
-            .collect();
-        let slabs_along = |d: [f64; 3]| Slabs::new(&mesh, arm_faces.iter().copied(), d, 0.005);
-        let along_dir = slabs_along(dir);
-        let section_at = |t: f64, slabs: &Slabs, dir: [f64; 3], origin: [f64; 3]| -> Option<Loop> {
-            let c = [
-                origin[0] + t * dir[0],
-                origin[1] + t * dir[1],
-                origin[2] + t * dir[2],
-            ];
-            body.index
-                .plane_in(slabs, c)
-                .into_iter()
-                .filter(|l| l.closed)
-                .min_by(|a, b| norm(sub(a.centroid(), c)).total_cmp(&norm(sub(b.centroid(), c))))
-                .filter(|l| norm(sub(l.centroid(), c)) < 0.06)
-        };
-        let girth_in = |l: &Loop, dir: [f64; 3]| -> f64 {
-            // convex hull in the section plane
-            let u = if dir[2].abs() < 0.9 {
-                [0.0, 0.0, 1.0]
-            } else {
-                [1.0, 0.0, 0.0]
-            };
-            let e1 = garmentgen_core::mesh::cross(dir, u);
-            let e1 = garmentgen_core::mesh::scale(e1, 1.0 / norm(e1));
-            let e2 = garmentgen_core::mesh::cross(dir, e1);
-            let pts: Vec<[f64; 2]> = l
-                .points
-                .iter()
-                .map(|p| {
-                    [
-                        garmentgen_core::mesh::dot(*p, e1),
-                        garmentgen_core::mesh::dot(*p, e2),
-                    ]
-                })
-                .collect();
-            crate::hull::perimeter(&convex_hull(&pts))
-        };
-        // coarse: along the shoulder-fingertip line; the wrist is the thinnest section between
-        // the forearm and the widest section of the hand
-        let mut profile: Vec<(f64, f64)> = Vec::new();
-        let mut t = 0.4 * reach;
-        while t < 0.97 * reach {
-            if let Some(l) = section_at(t, &along_dir, dir, s) {
-                profile.push((t, girth_in(&l, dir)));
-            }
-            t += step;
-        }
-        let hand = profile
-            .iter()
-            .filter(|p| p.0 > 0.7 * reach)
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|p| p.0)
-            .ok_or_else(|| MeasureError::Landmark("no hand sections".into()))?;
-        let (t0, _) = profile
-            .iter()
-            .filter(|p| p.0 > 0.45 * reach && p.0 < hand)
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .copied()
-            .ok_or_else(|| MeasureError::Landmark("no forearm sections".into()))?;
-        // refine the axis with the forearm's section centroids 4-10 cm above the wrist
-        let a = section_at(t0 - 0.10, &along_dir, dir, s).map(|l| l.centroid());
-        let b = section_at(t0 - 0.04, &along_dir, dir, s).map(|l| l.centroid());
-        let (origin, dir2) = match (a, b) {
-            (Some(a), Some(b)) => {
-                let d = sub(b, a);
-                let l = norm(d);
-                (b, [d[0] / l, d[1] / l, d[2] / l])
-            }
-            _ => (
-                [
-                    s[0] + (t0 - 0.04) * dir[0],
-                    s[1] + (t0 - 0.04) * dir[1],
-                    s[2] + (t0 - 0.04) * dir[2],
-                ],
-                dir,
-            ),
-        };
-        let along_dir2 = slabs_along(dir2);
-        let mut samples: Vec<(f64, f64)> = Vec::new();
-        let mut t = 0.0;
-        while t < 0.09 {
-            if let Some(l) = section_at(t, &along_dir2, dir2, origin) {
-                samples.push((t, girth_in(&l, dir2)));
-            }
-            t += 0.0025;
-        }
-        let &(t_min, _) = samples
-            .iter()
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-            .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
-        // the thinnest place between the samples: vertex of a parabola through +-1 cm
-        let window: Vec<(f64, f64)> = samples
-            .iter()
-            .copied()
-            .filter(|s| (s.0 - t_min).abs() <= 0.01 + 1e-9)
-            .collect();
-        let t_wrist = parabola_vertex(&window, false).unwrap_or(t_min);
-        let l = section_at(t_wrist, &along_dir2, dir2, origin)
-            .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
-        let g = girth_in(&l, dir2);
-        // the wrist landmark: the point of the wrist loop on the back of the hand side, highest
-        let top = *l
-            .points
-            .iter()
-            .max_by(|a, b| a[1].total_cmp(&b[1]))
-            .unwrap();
-        // face under the landmark for the geodesic
-        let face = nearest_face(&mesh, &vf, top);
-        Ok((g, top, l.centroid(), face))
+    let arm_start = |k: usize, side: Side| ArmStart {
+        shoulder: shoulder[k],
+        seed: arm_seed[k],
+        side,
+        lowest_y: crotch_y - 0.15 * height,
     };
-    let (wrist_l_g, wrist_l, wrist_l_c, _) = wrist(0, Side::Left)?;
-    let (wrist_r_g, wrist_r, wrist_r_c, wrist_r_face) = wrist(1, Side::Right)?;
+    let left = wrist(
+        &body,
+        &mesh,
+        &neighbours,
+        &vf,
+        arm_start(0, Side::Left),
+        step,
+    )?;
+    let right = wrist(
+        &body,
+        &mesh,
+        &neighbours,
+        &vf,
+        arm_start(1, Side::Right),
+        step,
+    )?;
+    let (wrist_l_g, wrist_l, wrist_l_c) = (left.girth, left.landmark, left.centroid);
+    let (wrist_r_g, wrist_r, wrist_r_c, wrist_r_face) =
+        (right.girth, right.landmark, right.centroid, right.face);
     let _ = (wrist_l_g, wrist_l_c, wrist_r_c);
 
     // ---- arm length: surface geodesic from the right shoulder to the right wrist
@@ -1387,6 +1270,183 @@ pub fn measure_body_with(
         planes,
         yaw_deg: frame.yaw.to_degrees(),
         chest_profile,
+    })
+}
+/// One arm as the wrist search needs it: its shoulder point, a point on it just below the armpit
+/// with the height of that cut, its side, and the height below which an arm region that reaches
+/// there touches the rest of the body (a hand on the thigh).
+struct ArmStart {
+    shoulder: [f64; 3],
+    seed: ([f64; 3], f64),
+    side: Side,
+    lowest_y: f64,
+}
+
+/// A wrist: its girth (m), its landmark (the highest point of the wrist loop), the loop's
+/// centroid, and the face under the landmark (for the arm's geodesic).
+struct Wrist {
+    girth: f64,
+    landmark: [f64; 3],
+    centroid: [f64; 3],
+    face: u32,
+}
+
+/// The wrist of `arm`: the thinnest section across the forearm, before the hand widens, first
+/// along the shoulder-to-fingertip line in `step` steps, then across the forearm's own axis.
+fn wrist(
+    body: &Body,
+    mesh: &TriMesh,
+    neighbours: &[Vec<u32>],
+    vf: &[Vec<u32>],
+    arm: ArmStart,
+    step: f64,
+) -> Result<Wrist, MeasureError> {
+    let s = arm.shoulder;
+    // the arm: the part of the surface below the armpit cut that holds the arm's loop
+    let (seed_point, cut) = arm.seed;
+    let in_arm = arm_region(mesh, neighbours, seed_point, cut);
+    if in_arm
+        .iter()
+        .zip(&mesh.positions)
+        .any(|(&a, p)| a && p[1] < arm.lowest_y)
+    {
+        return Err(MeasureError::Pose(format!(
+            "the {} arm touches the rest of the body below the armpit (hand on the thigh?)",
+            if arm.side == Side::Left {
+                "left"
+            } else {
+                "right"
+            }
+        )));
+    }
+    let tip = *mesh
+        .positions
+        .iter()
+        .zip(&in_arm)
+        .filter(|(_, &a)| a)
+        .map(|(p, _)| p)
+        .max_by(|a, b| norm(sub(**a, s)).total_cmp(&norm(sub(**b, s))))
+        .ok_or_else(|| MeasureError::Landmark("no arm".into()))?;
+    let reach = norm(sub(tip, s));
+    let mut dir = sub(tip, s);
+    dir = [dir[0] / reach, dir[1] / reach, dir[2] / reach];
+    // the arm's faces binned along the arm, for each direction the sections take
+    let arm_faces: Vec<u32> = (0..mesh.faces.len() as u32)
+        .filter(|&f| mesh.faces[f as usize].iter().any(|&v| in_arm[v as usize]))
+        .collect();
+    let slabs_along = |d: [f64; 3]| Slabs::new(mesh, arm_faces.iter().copied(), d, 0.005);
+    let along_dir = slabs_along(dir);
+    let section_at = |t: f64, slabs: &Slabs, dir: [f64; 3], origin: [f64; 3]| -> Option<Loop> {
+        let c = [
+            origin[0] + t * dir[0],
+            origin[1] + t * dir[1],
+            origin[2] + t * dir[2],
+        ];
+        body.index
+            .plane_in(slabs, c)
+            .into_iter()
+            .filter(|l| l.closed)
+            .min_by(|a, b| norm(sub(a.centroid(), c)).total_cmp(&norm(sub(b.centroid(), c))))
+            .filter(|l| norm(sub(l.centroid(), c)) < 0.06)
+    };
+    let girth_in = |l: &Loop, dir: [f64; 3]| -> f64 {
+        // convex hull in the section plane
+        let u = if dir[2].abs() < 0.9 {
+            [0.0, 0.0, 1.0]
+        } else {
+            [1.0, 0.0, 0.0]
+        };
+        let e1 = garmentgen_core::mesh::cross(dir, u);
+        let e1 = garmentgen_core::mesh::scale(e1, 1.0 / norm(e1));
+        let e2 = garmentgen_core::mesh::cross(dir, e1);
+        let pts: Vec<[f64; 2]> = l
+            .points
+            .iter()
+            .map(|p| {
+                [
+                    garmentgen_core::mesh::dot(*p, e1),
+                    garmentgen_core::mesh::dot(*p, e2),
+                ]
+            })
+            .collect();
+        crate::hull::perimeter(&convex_hull(&pts))
+    };
+    // coarse: along the shoulder-fingertip line; the wrist is the thinnest section between
+    // the forearm and the widest section of the hand
+    let mut profile: Vec<(f64, f64)> = Vec::new();
+    let mut t = 0.4 * reach;
+    while t < 0.97 * reach {
+        if let Some(l) = section_at(t, &along_dir, dir, s) {
+            profile.push((t, girth_in(&l, dir)));
+        }
+        t += step;
+    }
+    let hand = profile
+        .iter()
+        .filter(|p| p.0 > 0.7 * reach)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|p| p.0)
+        .ok_or_else(|| MeasureError::Landmark("no hand sections".into()))?;
+    let (t0, _) = profile
+        .iter()
+        .filter(|p| p.0 > 0.45 * reach && p.0 < hand)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .copied()
+        .ok_or_else(|| MeasureError::Landmark("no forearm sections".into()))?;
+    // refine the axis with the forearm's section centroids 4-10 cm above the wrist
+    let a = section_at(t0 - 0.10, &along_dir, dir, s).map(|l| l.centroid());
+    let b = section_at(t0 - 0.04, &along_dir, dir, s).map(|l| l.centroid());
+    let (origin, dir2) = match (a, b) {
+        (Some(a), Some(b)) => {
+            let d = sub(b, a);
+            let l = norm(d);
+            (b, [d[0] / l, d[1] / l, d[2] / l])
+        }
+        _ => (
+            [
+                s[0] + (t0 - 0.04) * dir[0],
+                s[1] + (t0 - 0.04) * dir[1],
+                s[2] + (t0 - 0.04) * dir[2],
+            ],
+            dir,
+        ),
+    };
+    let along_dir2 = slabs_along(dir2);
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    let mut t = 0.0;
+    while t < 0.09 {
+        if let Some(l) = section_at(t, &along_dir2, dir2, origin) {
+            samples.push((t, girth_in(&l, dir2)));
+        }
+        t += 0.0025;
+    }
+    let &(t_min, _) = samples
+        .iter()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
+    // the thinnest place between the samples: vertex of a parabola through +-1 cm
+    let window: Vec<(f64, f64)> = samples
+        .iter()
+        .copied()
+        .filter(|s| (s.0 - t_min).abs() <= 0.01 + 1e-9)
+        .collect();
+    let t_wrist = parabola_vertex(&window, false).unwrap_or(t_min);
+    let l = section_at(t_wrist, &along_dir2, dir2, origin)
+        .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
+    let g = girth_in(&l, dir2);
+    // the wrist landmark: the point of the wrist loop on the back of the hand side, highest
+    let top = *l
+        .points
+        .iter()
+        .max_by(|a, b| a[1].total_cmp(&b[1]))
+        .unwrap();
+    // face under the landmark for the geodesic
+    let face = nearest_face(mesh, vf, top);
+    Ok(Wrist {
+        girth: g,
+        landmark: top,
+        centroid: l.centroid(),
+        face,
     })
 }
 
