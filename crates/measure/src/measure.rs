@@ -605,84 +605,15 @@ pub fn measure_body_with(
     };
 
     // ---- underarms: where each arm loop joins the trunk loop
-    let arm_loop = |y: f64, side: Side| -> Option<Loop> {
-        let loops = body.loops(y);
-        let trunk = trunk_of(loops.clone(), body.axis)?;
-        let (tx0, tx1) = x_extent(&trunk);
-        loops
-            .into_iter()
-            .filter(|l| {
-                let cx = l.centroid()[0];
-                match side {
-                    Side::Left => cx > tx1,
-                    Side::Right => cx < tx0,
-                }
-            })
-            .max_by(|a, b| a.length().total_cmp(&b.length()))
-    };
     let mut underarm = [[0.0; 3]; 2];
     // a point on each arm just below the armpit, and the height of that cut
     let mut arm_seed = [([0.0; 3], 0.0); 2];
     let mut shoulder = [[0.0; 3]; 2];
     for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
-        let mut y = y_ref;
-        let mut seen = false;
-        let found = loop {
-            if y > y0 + 0.92 * height {
-                break None;
-            }
-            body.check_closed(y)?;
-            let present = arm_loop(y, side).is_some();
-            if present {
-                seen = true;
-            } else if seen {
-                break Some(bisect(y - step, y, |h| arm_loop(h, side).is_some()));
-            }
-            y += step;
-        };
-        let Some(yu) = found else {
-            return Err(MeasureError::Pose(format!(
-                "no {} arm separate from the trunk below the shoulder: not an A-pose",
-                if side == Side::Left { "left" } else { "right" }
-            )));
-        };
-        let (below, above) = yu;
-        let yu = 0.5 * (below + above);
-        let arm = arm_loop(below, side)
-            .ok_or_else(|| MeasureError::Landmark("the arm vanished below the armpit".into()))?;
-        arm_seed[k] = (arm.points[0], below);
-        let trunk = body
-            .trunk(below)
-            .ok_or_else(|| MeasureError::Landmark("no trunk section below the armpit".into()))?;
-        let (a, b) = closest_pair(&trunk, &arm);
-        let x_u = 0.5 * (a[0] + b[0]);
-        // the coronal plane through the arm's axis
-        let z_arm = arm.centroid()[2];
-        let coronal = body.index.plane([0.0, 0.0, z_arm], [0.0, 0.0, 1.0]);
-        let mut up: Vec<[f64; 3]> = coronal
-            .iter()
-            .flat_map(|l| crossings(l, 0, x_u))
-            .filter(|p| p[1] > yu - 0.005)
-            .collect();
-        up.sort_by(|p, q| p[1].total_cmp(&q[1]));
-        let vault = up
-            .first()
-            .copied()
-            .filter(|p| p[1] < yu + 0.05)
-            .unwrap_or([x_u, yu, z_arm]);
-        // the shoulder point: the top of the shoulder above the side of the chest wall just
-        // below the armpit (not above the gap, whose width follows the arm's angle)
-        let (tx0, tx1) = x_extent(&trunk);
-        let x_side = if side == Side::Left { tx1 } else { tx0 };
-        let top = coronal
-            .iter()
-            .flat_map(|l| crossings(l, 0, x_side))
-            .filter(|p| p[1] > vault[1] + 0.01 && p[1] < yu + 0.25 * height)
-            .max_by(|a, b| a[1].total_cmp(&b[1]));
-        underarm[k] = vault;
-        shoulder[k] = top.ok_or_else(|| {
-            MeasureError::Pose("no shoulder surface above the underarm: the arm is raised to the shoulder (T-pose?)".into())
-        })?;
+        let join = arm_join(&body, side, y_ref, y0, height, step)?;
+        underarm[k] = join.underarm;
+        arm_seed[k] = join.seed;
+        shoulder[k] = join.shoulder;
     }
     let underarm_y = underarm[0][1].min(underarm[1][1]);
     if underarm_y - crotch_y < 0.2 * height {
@@ -1272,6 +1203,110 @@ pub fn measure_body_with(
         chest_profile,
     })
 }
+/// The loop of arm `side` at height `y`: the longest loop beside the trunk on that side.
+fn arm_loop(body: &Body, y: f64, side: Side) -> Option<Loop> {
+    let loops = body.loops(y);
+    let trunk = trunk_of(loops.clone(), body.axis)?;
+    let (tx0, tx1) = x_extent(&trunk);
+    loops
+        .into_iter()
+        .filter(|l| {
+            let cx = l.centroid()[0];
+            match side {
+                Side::Left => cx > tx1,
+                Side::Right => cx < tx0,
+            }
+        })
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
+}
+
+/// Where an arm joins the trunk: the underarm point (the vault of the armpit), a point on the
+/// arm just below the armpit with the height of that cut, and the shoulder point above the
+/// side of the chest wall.
+struct ArmJoin {
+    underarm: [f64; 3],
+    seed: ([f64; 3], f64),
+    shoulder: [f64; 3],
+}
+
+/// Where arm `side` joins the trunk, searched upwards from `y_ref` in `step` steps on a body of
+/// `height` whose lowest point is at `y0`; an error when no arm is separate from the trunk
+/// below the shoulder (not an A-pose) or the arm is raised to the shoulder.
+fn arm_join(
+    body: &Body,
+    side: Side,
+    y_ref: f64,
+    y0: f64,
+    height: f64,
+    step: f64,
+) -> Result<ArmJoin, MeasureError> {
+    let mut y = y_ref;
+    let mut seen = false;
+    let found = loop {
+        if y > y0 + 0.92 * height {
+            break None;
+        }
+        body.check_closed(y)?;
+        let present = arm_loop(body, y, side).is_some();
+        if present {
+            seen = true;
+        } else if seen {
+            break Some(bisect(y - step, y, |h| arm_loop(body, h, side).is_some()));
+        }
+        y += step;
+    };
+    let Some(yu) = found else {
+        return Err(MeasureError::Pose(format!(
+            "no {} arm separate from the trunk below the shoulder: not an A-pose",
+            if side == Side::Left { "left" } else { "right" }
+        )));
+    };
+    let (below, above) = yu;
+    let yu = 0.5 * (below + above);
+    let arm = arm_loop(body, below, side)
+        .ok_or_else(|| MeasureError::Landmark("the arm vanished below the armpit".into()))?;
+    let seed = (arm.points[0], below);
+    let trunk = body
+        .trunk(below)
+        .ok_or_else(|| MeasureError::Landmark("no trunk section below the armpit".into()))?;
+    let (a, b) = closest_pair(&trunk, &arm);
+    let x_u = 0.5 * (a[0] + b[0]);
+    // the coronal plane through the arm's axis
+    let z_arm = arm.centroid()[2];
+    let coronal = body.index.plane([0.0, 0.0, z_arm], [0.0, 0.0, 1.0]);
+    let mut up: Vec<[f64; 3]> = coronal
+        .iter()
+        .flat_map(|l| crossings(l, 0, x_u))
+        .filter(|p| p[1] > yu - 0.005)
+        .collect();
+    up.sort_by(|p, q| p[1].total_cmp(&q[1]));
+    let vault = up
+        .first()
+        .copied()
+        .filter(|p| p[1] < yu + 0.05)
+        .unwrap_or([x_u, yu, z_arm]);
+    // the shoulder point: the top of the shoulder above the side of the chest wall just
+    // below the armpit (not above the gap, whose width follows the arm's angle)
+    let (tx0, tx1) = x_extent(&trunk);
+    let x_side = if side == Side::Left { tx1 } else { tx0 };
+    let top = coronal
+        .iter()
+        .flat_map(|l| crossings(l, 0, x_side))
+        .filter(|p| p[1] > vault[1] + 0.01 && p[1] < yu + 0.25 * height)
+        .max_by(|a, b| a[1].total_cmp(&b[1]));
+    let shoulder = top.ok_or_else(|| {
+        MeasureError::Pose(
+            "no shoulder surface above the underarm: the arm is raised to the shoulder (T-pose?)"
+                .into(),
+        )
+    })?;
+    Ok(ArmJoin {
+        underarm: vault,
+        seed,
+        shoulder,
+    })
+}
+
 /// One arm as the wrist search needs it: its shoulder point, a point on it just below the armpit
 /// with the height of that cut, its side, and the height below which an arm region that reaches
 /// there touches the rest of the body (a hand on the thigh).
