@@ -874,49 +874,15 @@ pub fn measure_body_with(
     let (bust_pt, bum_pt) = ([bl, br], [ml, mr]);
     // ---- underbust: where the front profile under the bust stops falling (the fold under the
     // breasts); flat chests fall back to the midpoint of bust and waist
-    let underbust_y = {
-        // front profile through the right bust point
-        let front_z = |l: &Loop| -> Option<f64> {
-            crossings(l, 0, bust_pt[1][0])
-                .into_iter()
-                .map(|p| p[2])
-                .max_by(|a, b| a.total_cmp(b))
-        };
-        let proportional = waist.y + UNDERBUST_FRACTION * (bust.y - waist.y);
-        // the profile downward from under the bust apex: the fold is where the breast's
-        // underside ends, a local minimum or, when the abdomen goes on receding below it, the
-        // sharpest concave corner (the lowest point of the range would be the waist's)
-        let range = ((waist.y + 0.01).max(bust.y - 0.25 * span), bust_r[1] - 0.01);
-        let profile: Vec<(f64, f64)> = levels
-            .iter()
-            .rev()
-            .filter(|(y, _)| *y >= range.0 && *y <= range.1)
-            .filter_map(|(y, l)| front_z(l).map(|z| (*y, z)))
-            .collect();
-        let fold = fold_under_bust(&profile);
-        // how far the breast stands in front of the fold: the profile's highest point above it
-        // (the bust point's own height can lie above the profile's apex)
-        let prominence = fold.and_then(|y| {
-            let at_fold = body.trunk(y).as_ref().and_then(front_z)?;
-            let at_apex = body
-                .trunk(bust_r[1])
-                .as_ref()
-                .and_then(front_z)
-                .into_iter()
-                .chain(
-                    levels
-                        .iter()
-                        .filter(|(ly, _)| *ly > y && *ly <= bust.y + 0.02)
-                        .filter_map(|(_, l)| front_z(l)),
-                )
-                .fold(f64::NEG_INFINITY, f64::max);
-            Some(at_apex - at_fold)
-        });
-        match (fold, prominence) {
-            (Some(y), Some(p)) if p >= FOLD_PROMINENCE_M => y,
-            _ => proportional,
-        }
-    };
+    let underbust_y = underbust_level(
+        &body,
+        &levels,
+        bust_pt[1][0],
+        waist.y,
+        bust.y,
+        bust_r[1],
+        span,
+    );
     let chest_profile: Vec<(f64, f64)> = levels
         .iter()
         .filter(|(y, _)| *y >= underbust_y && *y <= underarm_y - 0.01)
@@ -1203,6 +1169,63 @@ pub fn measure_body_with(
         chest_profile,
     })
 }
+/// The underbust level: where the front profile under the bust stops falling (the fold under
+/// the breasts), read through the bust point's x (`bust_x`) over the trunk's `levels` between
+/// the waist (`waist_y`) and the right bust apex (`apex_y`); a chest whose fold stands out less
+/// than FOLD_PROMINENCE_M (a flat chest) falls back to UNDERBUST_FRACTION of the way from the
+/// waist to the bust plane (`bust_y`). `span`: underarm height less crotch height.
+fn underbust_level(
+    body: &Body,
+    levels: &[(f64, Loop)],
+    bust_x: f64,
+    waist_y: f64,
+    bust_y: f64,
+    apex_y: f64,
+    span: f64,
+) -> f64 {
+    // front profile through the right bust point
+    let front_z = |l: &Loop| -> Option<f64> {
+        crossings(l, 0, bust_x)
+            .into_iter()
+            .map(|p| p[2])
+            .max_by(|a, b| a.total_cmp(b))
+    };
+    let proportional = waist_y + UNDERBUST_FRACTION * (bust_y - waist_y);
+    // the profile downward from under the bust apex: the fold is where the breast's
+    // underside ends, a local minimum or, when the abdomen goes on receding below it, the
+    // sharpest concave corner (the lowest point of the range would be the waist's)
+    let range = ((waist_y + 0.01).max(bust_y - 0.25 * span), apex_y - 0.01);
+    let profile: Vec<(f64, f64)> = levels
+        .iter()
+        .rev()
+        .filter(|(y, _)| *y >= range.0 && *y <= range.1)
+        .filter_map(|(y, l)| front_z(l).map(|z| (*y, z)))
+        .collect();
+    let fold = fold_under_bust(&profile);
+    // how far the breast stands in front of the fold: the profile's highest point above it
+    // (the bust point's own height can lie above the profile's apex)
+    let prominence = fold.and_then(|y| {
+        let at_fold = body.trunk(y).as_ref().and_then(front_z)?;
+        let at_apex = body
+            .trunk(apex_y)
+            .as_ref()
+            .and_then(front_z)
+            .into_iter()
+            .chain(
+                levels
+                    .iter()
+                    .filter(|(ly, _)| *ly > y && *ly <= bust_y + 0.02)
+                    .filter_map(|(_, l)| front_z(l)),
+            )
+            .fold(f64::NEG_INFINITY, f64::max);
+        Some(at_apex - at_fold)
+    });
+    match (fold, prominence) {
+        (Some(y), Some(p)) if p >= FOLD_PROMINENCE_M => y,
+        _ => proportional,
+    }
+}
+
 /// The loop of arm `side` at height `y`: the longest loop beside the trunk on that side.
 fn arm_loop(body: &Body, y: f64, side: Side) -> Option<Loop> {
     let loops = body.loops(y);
