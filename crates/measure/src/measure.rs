@@ -950,57 +950,19 @@ pub fn measure_body_with(
     let leg_circ_r = horizontal_girth(leg_r);
 
     // ---- vertical curves
-    let sagittal = |x: f64| -> Vec<Loop> { body.index.plane([x, 0.0, 0.0], [1.0, 0.0, 0.0]) };
-    // waist_line: nape to the back waist down the back midline, bridging the hollow
-    let waist_line = {
-        let loops = sagittal(body.axis[0]);
-        let l = loops
-            .iter()
-            .filter(|l| l.closed)
-            .max_by(|a, b| a.length().total_cmp(&b.length()))
-            .ok_or_else(|| MeasureError::Section("no closed midline section".into()))?;
-        let mut pts: Vec<[f64; 3]> = Vec::new();
-        for piece in clip(&l.points, true, nape, [0.0, -1.0, 0.0]) {
-            for p2 in clip(&piece, false, mid_waist_back, [0.0, 1.0, 0.0]) {
-                // the back only: behind the side line
-                for p3 in clip(&p2, false, [0.0, 0.0, waist_side_r[2]], [0.0, 0.0, -1.0]) {
-                    pts.extend(p3);
-                }
-            }
-        }
-        // (z, y) plane: counter-clockwise hull; keep edges facing back (-z)
-        let q: Vec<[f64; 2]> = pts.iter().map(|p| [p[2], p[1]]).collect();
-        partial_hull_length(&q, [-1.0, 0.0], 0.0)
-    };
+    let waist_line = waist_line_length(&body, nape, mid_waist_back, waist_side_r[2])?;
     // bust_line and waist_over_bust_line: the sagittal plane through the right bust point
-    let over_bust =
-        |y_bottom: f64, dominant: [f64; 2], min_cos: f64| -> Result<f64, MeasureError> {
-            let loops = sagittal(bust_pt[1][0]);
-            let l = loops
-                .iter()
-                .filter(|l| {
-                    l.closed
-                        && contains(
-                            &l.points.iter().map(|p| [p[2], p[1]]).collect::<Vec<_>>(),
-                            [bust_pt[1][2] - 0.02, bust_pt[1][1]],
-                        )
-                })
-                .max_by(|a, b| a.length().total_cmp(&b.length()))
-                .ok_or_else(|| {
-                    MeasureError::Section("no closed section through the bust point".into())
-                })?;
-            let mut pts: Vec<[f64; 3]> = Vec::new();
-            for piece in clip(&l.points, true, [0.0, y_bottom, 0.0], [0.0, 1.0, 0.0]) {
-                // in front of the shoulder point, below the neck base
-                for p2 in clip(&piece, false, shoulder[1], [0.0, 0.0, 1.0]) {
-                    for p3 in clip(&p2, false, [0.0, neck_y, 0.0], [0.0, -1.0, 0.0]) {
-                        pts.extend(p3);
-                    }
-                }
-            }
-            let q: Vec<[f64; 2]> = pts.iter().map(|p| [p[2], p[1]]).collect();
-            Ok(partial_hull_length(&q, dominant, min_cos))
-        };
+    let over_bust = |y_bottom: f64, dominant: [f64; 2], min_cos: f64| {
+        over_bust_length(
+            &body,
+            bust_pt[1],
+            shoulder[1],
+            neck_y,
+            y_bottom,
+            dominant,
+            min_cos,
+        )
+    };
     let bust_line = over_bust(bust.y, [1.0, 1.0], 0.0)?;
     let waist_over_bust_line = over_bust(waist.y, [1.0, 0.5], -0.4)?;
 
@@ -1169,6 +1131,76 @@ pub fn measure_body_with(
         chest_profile,
     })
 }
+/// The body's section in the sagittal plane at `x`.
+fn sagittal(body: &Body, x: f64) -> Vec<Loop> {
+    body.index.plane([x, 0.0, 0.0], [1.0, 0.0, 0.0])
+}
+
+/// waist_line: from the nape to the back waist (`mid_waist_back`) down the back midline,
+/// bridging the hollow, behind the side line at z = `side_z` (m).
+fn waist_line_length(
+    body: &Body,
+    nape: [f64; 3],
+    mid_waist_back: [f64; 3],
+    side_z: f64,
+) -> Result<f64, MeasureError> {
+    let loops = sagittal(body, body.axis[0]);
+    let l = loops
+        .iter()
+        .filter(|l| l.closed)
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
+        .ok_or_else(|| MeasureError::Section("no closed midline section".into()))?;
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    for piece in clip(&l.points, true, nape, [0.0, -1.0, 0.0]) {
+        for p2 in clip(&piece, false, mid_waist_back, [0.0, 1.0, 0.0]) {
+            // the back only: behind the side line
+            for p3 in clip(&p2, false, [0.0, 0.0, side_z], [0.0, 0.0, -1.0]) {
+                pts.extend(p3);
+            }
+        }
+    }
+    // (z, y) plane: counter-clockwise hull; keep edges facing back (-z)
+    let q: Vec<[f64; 2]> = pts.iter().map(|p| [p[2], p[1]]).collect();
+    Ok(partial_hull_length(&q, [-1.0, 0.0], 0.0))
+}
+
+/// A curve over the bust (bust_line, waist_over_bust_line): the sagittal section through the
+/// right bust point, in front of the right shoulder point, from the neck base (`neck_y`) down
+/// to `y_bottom`, its convex hull's edges facing `dominant` within `min_cos`.
+fn over_bust_length(
+    body: &Body,
+    bust_point: [f64; 3],
+    shoulder: [f64; 3],
+    neck_y: f64,
+    y_bottom: f64,
+    dominant: [f64; 2],
+    min_cos: f64,
+) -> Result<f64, MeasureError> {
+    let loops = sagittal(body, bust_point[0]);
+    let l = loops
+        .iter()
+        .filter(|l| {
+            l.closed
+                && contains(
+                    &l.points.iter().map(|p| [p[2], p[1]]).collect::<Vec<_>>(),
+                    [bust_point[2] - 0.02, bust_point[1]],
+                )
+        })
+        .max_by(|a, b| a.length().total_cmp(&b.length()))
+        .ok_or_else(|| MeasureError::Section("no closed section through the bust point".into()))?;
+    let mut pts: Vec<[f64; 3]> = Vec::new();
+    for piece in clip(&l.points, true, [0.0, y_bottom, 0.0], [0.0, 1.0, 0.0]) {
+        // in front of the shoulder point, below the neck base
+        for p2 in clip(&piece, false, shoulder, [0.0, 0.0, 1.0]) {
+            for p3 in clip(&p2, false, [0.0, neck_y, 0.0], [0.0, -1.0, 0.0]) {
+                pts.extend(p3);
+            }
+        }
+    }
+    let q: Vec<[f64; 2]> = pts.iter().map(|p| [p[2], p[1]]).collect();
+    Ok(partial_hull_length(&q, dominant, min_cos))
+}
+
 /// The underbust level: where the front profile under the bust stops falling (the fold under
 /// the breasts), read through the bust point's x (`bust_x`) over the trunk's `levels` between
 /// the waist (`waist_y`) and the right bust apex (`apex_y`); a chest whose fold stands out less
