@@ -582,27 +582,7 @@ pub fn measure_body_with(
     let step = SWEEP_STEP_M;
 
     // ---- crotch: where the two leg loops merge into the trunk
-    let mut y = y_ref;
-    let crotch_y = loop {
-        if y < y0 + 0.25 * height {
-            return Err(MeasureError::Landmark(
-                "the legs never separate below the pelvis: no crotch (legs touching?)".into(),
-            ));
-        }
-        body.check_closed(y)?;
-        if body.leg_loops(y).len() >= 2 {
-            break bisect(y, y + step, |h| body.leg_loops(h).len() >= 2);
-        }
-        y -= step;
-    };
-    let (legs_apart, legs_joined) = crotch_y;
-    let crotch_y = 0.5 * (legs_apart + legs_joined);
-    let crotch_point = {
-        let legs = body.leg_loops(legs_apart);
-        let (a, b) = closest_pair(&legs[0], &legs[1]);
-        let m = mid(a, b);
-        [m[0], crotch_y, m[2]]
-    };
+    let (crotch_y, crotch_point) = crotch(&body, y_ref, y0, height, step)?;
 
     // ---- underarms: where each arm loop joins the trunk loop
     let mut underarm = [[0.0; 3]; 2];
@@ -625,44 +605,13 @@ pub fn measure_body_with(
 
     // ---- neck base: where the narrowing above the shoulders turns into the neck
     let shoulder_y = shoulder[0][1].max(shoulder[1][1]);
-    let mut widths: Vec<(f64, f64, Loop)> = Vec::new();
-    let mut y = shoulder_y;
-    while y < shoulder_y + 0.1 * height {
-        if let Some(l) = body.trunk(y) {
-            let (a, b) = x_extent(&l);
-            widths.push((y, b - a, l));
-        }
-        y += 0.002;
-    }
-    let narrowest = widths
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
-        .map(|(i, _)| i)
-        .ok_or_else(|| MeasureError::Landmark("no neck above the shoulders".into()))?;
-    // knee of the width profile: the point farthest from the chord shoulder -> narrowest
-    let (ya, wa) = (widths[0].0, widths[0].1);
-    let (yb, wb) = (widths[narrowest].0, widths[narrowest].1);
-    let chord = ((yb - ya).powi(2) + (wb - wa).powi(2)).sqrt().max(1e-9);
-    let dist =
-        |k: usize| ((widths[k].0 - ya) * (wb - wa) - (widths[k].1 - wa) * (yb - ya)).abs() / chord;
-    let knee = (0..=narrowest)
-        .max_by(|&i, &j| dist(i).total_cmp(&dist(j)))
-        .unwrap_or(0);
-    // between the samples: the vertex of a parabola through the distances within +-6 mm
-    let window: Vec<(f64, f64)> = (0..=narrowest)
-        .filter(|&k| (widths[k].0 - widths[knee].0).abs() <= 0.006 + 1e-9)
-        .map(|k| (widths[k].0, dist(k)))
-        .collect();
-    let neck_y = parabola_vertex(&window, true).unwrap_or(widths[knee].0);
-    let neck_loop = body.trunk(neck_y).unwrap_or_else(|| widths[knee].2.clone());
-    let (neck_left, neck_right) = side_points(&neck_loop, "neck base")?;
-    let nape = crossings(&neck_loop, 0, body.axis[0])
-        .into_iter()
-        .min_by(|a, b| a[2].total_cmp(&b[2]))
-        .ok_or_else(|| {
-            MeasureError::Landmark("the neck section does not cross the midline".into())
-        })?;
+    let NeckBase {
+        y: neck_y,
+        loop_: neck_loop,
+        left: neck_left,
+        right: neck_right,
+        nape,
+    } = neck_base(&body, shoulder_y, height)?;
     // neck width: the back of the neck-base loop from side to side
     let neck_w = {
         let d = sub(neck_right, neck_left);
@@ -1131,6 +1080,96 @@ pub fn measure_body_with(
         chest_profile,
     })
 }
+/// The crotch: where the two leg loops merge into the trunk, searched down from `y_ref` in
+/// `step` steps (no lower than a quarter of the `height` above `y0`); its height and point.
+fn crotch(
+    body: &Body,
+    y_ref: f64,
+    y0: f64,
+    height: f64,
+    step: f64,
+) -> Result<(f64, [f64; 3]), MeasureError> {
+    let mut y = y_ref;
+    let crotch_y = loop {
+        if y < y0 + 0.25 * height {
+            return Err(MeasureError::Landmark(
+                "the legs never separate below the pelvis: no crotch (legs touching?)".into(),
+            ));
+        }
+        body.check_closed(y)?;
+        if body.leg_loops(y).len() >= 2 {
+            break bisect(y, y + step, |h| body.leg_loops(h).len() >= 2);
+        }
+        y -= step;
+    };
+    let (legs_apart, legs_joined) = crotch_y;
+    let crotch_y = 0.5 * (legs_apart + legs_joined);
+    let legs = body.leg_loops(legs_apart);
+    let (a, b) = closest_pair(&legs[0], &legs[1]);
+    let m = mid(a, b);
+    Ok((crotch_y, [m[0], crotch_y, m[2]]))
+}
+
+/// The neck base: its height, its loop, its side points and the nape (its back midline
+/// point).
+struct NeckBase {
+    y: f64,
+    loop_: Loop,
+    left: [f64; 3],
+    right: [f64; 3],
+    nape: [f64; 3],
+}
+
+/// The neck base: where the narrowing of the trunk above the shoulders (`shoulder_y`) turns
+/// into the neck, the knee of the width profile over the tenth of the `height` above them.
+fn neck_base(body: &Body, shoulder_y: f64, height: f64) -> Result<NeckBase, MeasureError> {
+    let mut widths: Vec<(f64, f64, Loop)> = Vec::new();
+    let mut y = shoulder_y;
+    while y < shoulder_y + 0.1 * height {
+        if let Some(l) = body.trunk(y) {
+            let (a, b) = x_extent(&l);
+            widths.push((y, b - a, l));
+        }
+        y += 0.002;
+    }
+    let narrowest = widths
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+        .map(|(i, _)| i)
+        .ok_or_else(|| MeasureError::Landmark("no neck above the shoulders".into()))?;
+    // knee of the width profile: the point farthest from the chord shoulder -> narrowest
+    let (ya, wa) = (widths[0].0, widths[0].1);
+    let (yb, wb) = (widths[narrowest].0, widths[narrowest].1);
+    let chord = ((yb - ya).powi(2) + (wb - wa).powi(2)).sqrt().max(1e-9);
+    let dist =
+        |k: usize| ((widths[k].0 - ya) * (wb - wa) - (widths[k].1 - wa) * (yb - ya)).abs() / chord;
+    let knee = (0..=narrowest)
+        .max_by(|&i, &j| dist(i).total_cmp(&dist(j)))
+        .unwrap_or(0);
+    // between the samples: the vertex of a parabola through the distances within +-6 mm
+    let window: Vec<(f64, f64)> = (0..=narrowest)
+        .filter(|&k| (widths[k].0 - widths[knee].0).abs() <= 0.006 + 1e-9)
+        .map(|k| (widths[k].0, dist(k)))
+        .collect();
+    let neck_y = parabola_vertex(&window, true).unwrap_or(widths[knee].0);
+    let neck_loop = body.trunk(neck_y).unwrap_or_else(|| widths[knee].2.clone());
+    let (neck_left, neck_right) = side_points(&neck_loop, "neck base")?;
+    let nape = crossings(&neck_loop, 0, body.axis[0])
+        .into_iter()
+        .min_by(|a, b| a[2].total_cmp(&b[2]))
+        .ok_or_else(|| {
+            MeasureError::Landmark("the neck section does not cross the midline".into())
+        })?;
+    Ok(NeckBase {
+        y: neck_y,
+        loop_: neck_loop,
+        left: neck_left,
+        right: neck_right,
+        nape,
+    })
+}
+
 /// The body's section in the sagittal plane at `x`.
 fn sagittal(body: &Body, x: f64) -> Vec<Loop> {
     body.index.plane([x, 0.0, 0.0], [1.0, 0.0, 0.0])
