@@ -946,19 +946,7 @@ pub fn measure_body_with(
     let _ = (wrist_l_g, wrist_l_c, wrist_r_c);
 
     // ---- arm length: surface geodesic from the right shoulder to the right wrist
-    let arm_length = {
-        let sf = nearest_face(&mesh, &vf, shoulder[1]);
-        let d = distances_from_point(&mesh, &vf, sf, shoulder[1], Some(wrist_r_face));
-        mesh.faces[wrist_r_face as usize]
-            .iter()
-            .map(|&v| d[v as usize] + norm(sub(mesh.positions[v as usize], wrist_r)))
-            .fold(f64::INFINITY, f64::min)
-    };
-    if !arm_length.is_finite() {
-        return Err(MeasureError::Landmark(
-            "the wrist is not connected to the shoulder on the surface".into(),
-        ));
-    }
+    let arm_length = geodesic_arm_length(&mesh, &vf, shoulder[1], wrist_r, wrist_r_face)?;
 
     let head_top = *mesh
         .positions
@@ -1025,19 +1013,7 @@ pub fn measure_body_with(
             inclination_deg([0.0, -1.0, 0.0], sub(wrist_l, shoulder[0])),
         ),
     ];
-    for (k, v) in &values {
-        if k.starts_with("arm_pose_angle")
-            && !(ARM_ANGLE_RANGE_DEG.0..=ARM_ANGLE_RANGE_DEG.1).contains(v)
-        {
-            return Err(MeasureError::Pose(format!(
-                "{k} is {v:.1} degrees; an A-pose has the arms {:.0}-{:.0} degrees below the horizontal",
-                ARM_ANGLE_RANGE_DEG.0, ARM_ANGLE_RANGE_DEG.1
-            )));
-        }
-    }
-    if let Some((k, v)) = values.iter().find(|(_, v)| !v.is_finite()) {
-        return Err(MeasureError::Landmark(format!("{k} came out as {v}")));
-    }
+    check_values(&values)?;
     let back = |p: [f64; 3]| frame.to_input(p);
     let landmarks = vec![
         ("crotch_point", back(crotch_point)),
@@ -1168,6 +1144,47 @@ fn neck_base(body: &Body, shoulder_y: f64, height: f64) -> Result<NeckBase, Meas
         right: neck_right,
         nape,
     })
+}
+
+/// The arm's length: the surface geodesic from the `shoulder` point to the `wrist` landmark on
+/// face `wrist_face`; an error when the surface does not connect them.
+fn geodesic_arm_length(
+    mesh: &TriMesh,
+    vf: &[Vec<u32>],
+    shoulder: [f64; 3],
+    wrist: [f64; 3],
+    wrist_face: u32,
+) -> Result<f64, MeasureError> {
+    let sf = nearest_face(mesh, vf, shoulder);
+    let d = distances_from_point(mesh, vf, sf, shoulder, Some(wrist_face));
+    let length = mesh.faces[wrist_face as usize]
+        .iter()
+        .map(|&v| d[v as usize] + norm(sub(mesh.positions[v as usize], wrist)))
+        .fold(f64::INFINITY, f64::min);
+    if !length.is_finite() {
+        return Err(MeasureError::Landmark(
+            "the wrist is not connected to the shoulder on the surface".into(),
+        ));
+    }
+    Ok(length)
+}
+
+/// The measurements are an A-pose's (the arm angles within ARM_ANGLE_RANGE_DEG) and finite.
+fn check_values(values: &[(&'static str, f64)]) -> Result<(), MeasureError> {
+    for (k, v) in values {
+        if k.starts_with("arm_pose_angle")
+            && !(ARM_ANGLE_RANGE_DEG.0..=ARM_ANGLE_RANGE_DEG.1).contains(v)
+        {
+            return Err(MeasureError::Pose(format!(
+                "{k} is {v:.1} degrees; an A-pose has the arms {:.0}-{:.0} degrees below the horizontal",
+                ARM_ANGLE_RANGE_DEG.0, ARM_ANGLE_RANGE_DEG.1
+            )));
+        }
+    }
+    if let Some((k, v)) = values.iter().find(|(_, v)| !v.is_finite()) {
+        return Err(MeasureError::Landmark(format!("{k} came out as {v}")));
+    }
+    Ok(())
 }
 
 /// The body's section in the sagittal plane at `x`.
