@@ -1418,6 +1418,30 @@ fn arm_join(
     })
 }
 
+/// The girth of a section `l` across direction `dir`: the perimeter of its convex hull in the
+/// section plane.
+fn girth_across(l: &Loop, dir: [f64; 3]) -> f64 {
+    let u = if dir[2].abs() < 0.9 {
+        [0.0, 0.0, 1.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    let e1 = garmentgen_core::mesh::cross(dir, u);
+    let e1 = garmentgen_core::mesh::scale(e1, 1.0 / norm(e1));
+    let e2 = garmentgen_core::mesh::cross(dir, e1);
+    let pts: Vec<[f64; 2]> = l
+        .points
+        .iter()
+        .map(|p| {
+            [
+                garmentgen_core::mesh::dot(*p, e1),
+                garmentgen_core::mesh::dot(*p, e2),
+            ]
+        })
+        .collect();
+    crate::hull::perimeter(&convex_hull(&pts))
+}
+
 /// One arm as the wrist search needs it: its shoulder point, a point on it just below the armpit
 /// with the height of that cut, its side, and the height below which an arm region that reaches
 /// there touches the rest of the body (a hand on the thigh).
@@ -1495,35 +1519,13 @@ fn wrist(
             .min_by(|a, b| norm(sub(a.centroid(), c)).total_cmp(&norm(sub(b.centroid(), c))))
             .filter(|l| norm(sub(l.centroid(), c)) < 0.06)
     };
-    let girth_in = |l: &Loop, dir: [f64; 3]| -> f64 {
-        // convex hull in the section plane
-        let u = if dir[2].abs() < 0.9 {
-            [0.0, 0.0, 1.0]
-        } else {
-            [1.0, 0.0, 0.0]
-        };
-        let e1 = garmentgen_core::mesh::cross(dir, u);
-        let e1 = garmentgen_core::mesh::scale(e1, 1.0 / norm(e1));
-        let e2 = garmentgen_core::mesh::cross(dir, e1);
-        let pts: Vec<[f64; 2]> = l
-            .points
-            .iter()
-            .map(|p| {
-                [
-                    garmentgen_core::mesh::dot(*p, e1),
-                    garmentgen_core::mesh::dot(*p, e2),
-                ]
-            })
-            .collect();
-        crate::hull::perimeter(&convex_hull(&pts))
-    };
     // coarse: along the shoulder-fingertip line; the wrist is the thinnest section between
     // the forearm and the widest section of the hand
     let mut profile: Vec<(f64, f64)> = Vec::new();
     let mut t = 0.4 * reach;
     while t < 0.97 * reach {
         if let Some(l) = section_at(t, &along_dir, dir, s) {
-            profile.push((t, girth_in(&l, dir)));
+            profile.push((t, girth_across(&l, dir)));
         }
         t += step;
     }
@@ -1562,7 +1564,7 @@ fn wrist(
     let mut t = 0.0;
     while t < 0.09 {
         if let Some(l) = section_at(t, &along_dir2, dir2, origin) {
-            samples.push((t, girth_in(&l, dir2)));
+            samples.push((t, girth_across(&l, dir2)));
         }
         t += 0.0025;
     }
@@ -1579,7 +1581,7 @@ fn wrist(
     let t_wrist = parabola_vertex(&window, false).unwrap_or(t_min);
     let l = section_at(t_wrist, &along_dir2, dir2, origin)
         .ok_or_else(|| MeasureError::Landmark("no wrist section".into()))?;
-    let g = girth_in(&l, dir2);
+    let g = girth_across(&l, dir2);
     // the wrist landmark: the point of the wrist loop on the back of the hand side, highest
     let top = *l
         .points
