@@ -623,19 +623,7 @@ pub fn measure_body_with(
     };
 
     // ---- trunk profiles between crotch and underarm
-    let mut levels: Vec<(f64, Loop)> = Vec::new();
-    let mut y = crotch_y + step;
-    while y < underarm_y - 1e-3 {
-        if let Some(l) = body.trunk(y) {
-            levels.push((y, l));
-        }
-        y += step;
-    }
-    if levels.len() < 10 {
-        return Err(MeasureError::Landmark(
-            "too little trunk between crotch and underarms".into(),
-        ));
-    }
+    let levels = trunk_levels(&body, crotch_y, underarm_y, step)?;
     // back midline profile: z of the back where the trunk crosses the midline
     let back_z = |l: &Loop| -> Option<f64> {
         crossings(l, 0, body.axis[0])
@@ -643,96 +631,13 @@ pub fn measure_body_with(
             .map(|p| p[2])
             .min_by(|a, b| a.total_cmp(b))
     };
-    // extremum of a profile over a height range, refined by a parabola over +-2 cm
-    let extremum =
-        |range: (f64, f64), f: &dyn Fn(&Loop) -> Option<f64>, maximum: bool| -> Option<f64> {
-            let samples: Vec<(f64, f64)> = levels
-                .iter()
-                .filter(|(y, _)| *y >= range.0 && *y <= range.1)
-                .filter_map(|(y, l)| f(l).map(|v| (*y, v)))
-                .collect();
-            let best = samples.iter().copied().max_by(|a, b| {
-                if maximum {
-                    a.1.total_cmp(&b.1)
-                } else {
-                    b.1.total_cmp(&a.1)
-                }
-            })?;
-            let window: Vec<(f64, f64)> = samples
-                .iter()
-                .copied()
-                .filter(|s| (s.0 - best.0).abs() <= 0.02 + 1e-9)
-                .collect();
-            Some(parabola_vertex(&window, maximum).unwrap_or(best.0))
-        };
     let span = underarm_y - crotch_y;
 
     // bust and buttock apexes: centroid of the cap within 5 mm of the most prominent point
-    let cap = |range: (f64, f64), side: Side, front: bool| -> Option<[f64; 3]> {
-        let s = if front { 1.0 } else { -1.0 };
-        let on_side = |p: &[f64; 3]| (p[0] - body.axis[0]) * side.sign() > 0.0;
-        let sel: Vec<&(f64, Loop)> = levels
-            .iter()
-            .filter(|(y, _)| *y >= range.0 && *y <= range.1)
-            .collect();
-        let peak = sel
-            .iter()
-            .flat_map(|(_, l)| l.points.iter())
-            .filter(|p| on_side(p))
-            .map(|p| s * p[2])
-            .fold(f64::NEG_INFINITY, f64::max);
-        let (mut w, mut acc) = (0.0, [0.0; 3]);
-        for (_, l) in sel {
-            let n = l.points.len();
-            for i in 0..n {
-                let (p, q) = (l.points[i], l.points[(i + 1) % n]);
-                let m = mid(p, q);
-                if on_side(&m) && s * m[2] >= peak - 0.005 {
-                    let len = norm(sub(q, p));
-                    w += len;
-                    for k in 0..3 {
-                        acc[k] += len * m[k];
-                    }
-                }
-            }
-        }
-        (w > 0.0).then(|| [acc[0] / w, acc[1] / w, acc[2] / w])
-    };
-    // the bust level: the first local maximum of the front profile below the underarms, in the
-    // upper quarter of the trunk (a flat chest has none there: then 11 % of the underarm-crotch
-    // span below the underarms). The profile runs on above the underarms (a peak close under
-    // them, where a heavy body's arms join its trunk, still has samples on both sides) and
-    // reads the chest only: within BUST_BAND_M of the midline, where an arm never is.
-    let bust_level = {
-        let above: Vec<(f64, Loop)> = (1..=BUST_PROFILE_ABOVE_UNDERARM)
-            .rev()
-            .filter_map(|k| {
-                let y = underarm_y + k as f64 * step;
-                body.trunk(y).map(|l| (y, l))
-            })
-            .collect();
-        let front: Vec<(f64, f64)> = above
-            .iter()
-            .chain(levels.iter().rev())
-            .filter(|(y, _)| *y > crotch_y + 0.75 * span)
-            .map(|(y, l)| {
-                (
-                    *y,
-                    l.points
-                        .iter()
-                        .filter(|p| p[0] < body.axis[0] && p[0] > body.axis[0] - BUST_BAND_M)
-                        .map(|p| p[2])
-                        .fold(f64::NEG_INFINITY, f64::max),
-                )
-            })
-            .collect();
-        let w = 3;
-        (w..front.len().saturating_sub(w))
-            .filter(|&i| front[i].0 < underarm_y && front[i].1.is_finite())
-            .find(|&i| (i - w..=i + w).all(|j| j == i || front[j].1 < front[i].1))
-            .map(|i| front[i].0)
-            .unwrap_or(underarm_y - 0.11 * span)
-    };
+    let cap =
+        |range: (f64, f64), side: Side, front: bool| apex_cap(&body, &levels, range, side, front);
+    // the bust level: the first local maximum of the front profile below the underarms
+    let bust_level = bust_level(&body, &levels, crotch_y, underarm_y, span, step);
     let bust_range = (bust_level - 0.03, bust_level + 0.03);
     let bum_range = (crotch_y + 0.02, crotch_y + 0.45 * span);
     let bust_apex = [
@@ -768,9 +673,10 @@ pub fn measure_body_with(
         "bust",
     )?;
     // ---- waist: start at the hollow of the back (lumbar), search the smallest girth
-    let lumbar = extremum((hips.y + 0.05, bust.y - 0.03), &back_z, true).ok_or_else(|| {
-        MeasureError::Landmark("no hollow of the back between hips and bust".into())
-    })?;
+    let lumbar = profile_extremum(&levels, (hips.y + 0.05, bust.y - 0.03), &back_z, true)
+        .ok_or_else(|| {
+            MeasureError::Landmark("no hollow of the back between hips and bust".into())
+        })?;
     let waist = search_girth(
         &body,
         lumbar,
@@ -1056,6 +962,141 @@ pub fn measure_body_with(
         chest_profile,
     })
 }
+/// The trunk's sections every `step` from the crotch to the underarms, with their heights; an
+/// error when there are fewer than ten.
+fn trunk_levels(
+    body: &Body,
+    crotch_y: f64,
+    underarm_y: f64,
+    step: f64,
+) -> Result<Vec<(f64, Loop)>, MeasureError> {
+    let mut levels: Vec<(f64, Loop)> = Vec::new();
+    let mut y = crotch_y + step;
+    while y < underarm_y - 1e-3 {
+        if let Some(l) = body.trunk(y) {
+            levels.push((y, l));
+        }
+        y += step;
+    }
+    if levels.len() < 10 {
+        return Err(MeasureError::Landmark(
+            "too little trunk between crotch and underarms".into(),
+        ));
+    }
+    Ok(levels)
+}
+
+/// The height of a profile's extremum over a height range of the trunk's `levels`, `f` the
+/// profile's value of a section (its maximum, or its minimum), refined by a parabola over +-2
+/// cm.
+fn profile_extremum(
+    levels: &[(f64, Loop)],
+    range: (f64, f64),
+    f: &dyn Fn(&Loop) -> Option<f64>,
+    maximum: bool,
+) -> Option<f64> {
+    let samples: Vec<(f64, f64)> = levels
+        .iter()
+        .filter(|(y, _)| *y >= range.0 && *y <= range.1)
+        .filter_map(|(y, l)| f(l).map(|v| (*y, v)))
+        .collect();
+    let best = samples.iter().copied().max_by(|a, b| {
+        if maximum {
+            a.1.total_cmp(&b.1)
+        } else {
+            b.1.total_cmp(&a.1)
+        }
+    })?;
+    let window: Vec<(f64, f64)> = samples
+        .iter()
+        .copied()
+        .filter(|s| (s.0 - best.0).abs() <= 0.02 + 1e-9)
+        .collect();
+    Some(parabola_vertex(&window, maximum).unwrap_or(best.0))
+}
+
+/// A bust (`front`) or buttock apex on `side`: the centroid of the cap of the trunk's `levels`
+/// within the height `range` that lies within 5 mm of the most prominent point.
+fn apex_cap(
+    body: &Body,
+    levels: &[(f64, Loop)],
+    range: (f64, f64),
+    side: Side,
+    front: bool,
+) -> Option<[f64; 3]> {
+    let s = if front { 1.0 } else { -1.0 };
+    let on_side = |p: &[f64; 3]| (p[0] - body.axis[0]) * side.sign() > 0.0;
+    let sel: Vec<&(f64, Loop)> = levels
+        .iter()
+        .filter(|(y, _)| *y >= range.0 && *y <= range.1)
+        .collect();
+    let peak = sel
+        .iter()
+        .flat_map(|(_, l)| l.points.iter())
+        .filter(|p| on_side(p))
+        .map(|p| s * p[2])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (mut w, mut acc) = (0.0, [0.0; 3]);
+    for (_, l) in sel {
+        let n = l.points.len();
+        for i in 0..n {
+            let (p, q) = (l.points[i], l.points[(i + 1) % n]);
+            let m = mid(p, q);
+            if on_side(&m) && s * m[2] >= peak - 0.005 {
+                let len = norm(sub(q, p));
+                w += len;
+                for k in 0..3 {
+                    acc[k] += len * m[k];
+                }
+            }
+        }
+    }
+    (w > 0.0).then(|| [acc[0] / w, acc[1] / w, acc[2] / w])
+}
+
+/// The bust level: the first local maximum of the front profile below the underarms, in the
+/// upper quarter of the trunk (a flat chest has none there: then 11 % of the underarm-crotch
+/// `span` below the underarms). The profile runs on above the underarms (a peak close under
+/// them, where a heavy body's arms join its trunk, still has samples on both sides) and reads
+/// the chest only: within BUST_BAND_M of the midline, where an arm never is.
+fn bust_level(
+    body: &Body,
+    levels: &[(f64, Loop)],
+    crotch_y: f64,
+    underarm_y: f64,
+    span: f64,
+    step: f64,
+) -> f64 {
+    let above: Vec<(f64, Loop)> = (1..=BUST_PROFILE_ABOVE_UNDERARM)
+        .rev()
+        .filter_map(|k| {
+            let y = underarm_y + k as f64 * step;
+            body.trunk(y).map(|l| (y, l))
+        })
+        .collect();
+    let front: Vec<(f64, f64)> = above
+        .iter()
+        .chain(levels.iter().rev())
+        .filter(|(y, _)| *y > crotch_y + 0.75 * span)
+        .map(|(y, l)| {
+            (
+                *y,
+                l.points
+                    .iter()
+                    .filter(|p| p[0] < body.axis[0] && p[0] > body.axis[0] - BUST_BAND_M)
+                    .map(|p| p[2])
+                    .fold(f64::NEG_INFINITY, f64::max),
+            )
+        })
+        .collect();
+    let w = 3;
+    (w..front.len().saturating_sub(w))
+        .filter(|&i| front[i].0 < underarm_y && front[i].1.is_finite())
+        .find(|&i| (i - w..=i + w).all(|j| j == i || front[j].1 < front[i].1))
+        .map(|i| front[i].0)
+        .unwrap_or(underarm_y - 0.11 * span)
+}
+
 /// The crotch: where the two leg loops merge into the trunk, searched down from `y_ref` in
 /// `step` steps (no lower than a quarter of the `height` above `y0`); its height and point.
 fn crotch(
