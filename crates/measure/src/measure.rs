@@ -688,24 +688,8 @@ pub fn measure_body_with(
     // ---- side points: the silhouette seen from the front
     let (hip_side_l, hip_side_r) = side_points(&hips.loop_, "hips")?;
     // the side seam (balance line) runs straight from each underarm point to the hip's side point
-    let seam = |l: &Loop, y: f64, what: &str| -> Result<([f64; 3], [f64; 3]), MeasureError> {
-        let at = |u: [f64; 3], h: [f64; 3], sign: f64| -> Option<[f64; 3]> {
-            let t = ((y - h[1]) / (u[1] - h[1])).clamp(0.0, 1.0);
-            let z = h[2] + t * (u[2] - h[2]);
-            crossings(l, 2, z)
-                .into_iter()
-                .max_by(|a, b| (sign * a[0]).total_cmp(&(sign * b[0])))
-        };
-        match (
-            at(underarm[0], hip_side_l, 1.0),
-            at(underarm[1], hip_side_r, -1.0),
-        ) {
-            (Some(a), Some(b)) if a[0] > b[0] => Ok((a, b)),
-            _ => Err(MeasureError::Landmark(format!(
-                "the {what} section does not reach the side seam"
-            ))),
-        }
-    };
+    let seam =
+        |l: &Loop, y: f64, what: &str| side_seam(l, y, underarm, (hip_side_l, hip_side_r), what);
     let (waist_side_l, waist_side_r) = seam(&waist.loop_, waist.y, "waist")?;
     let (bust_side_l, bust_side_r) = seam(&bust.loop_, bust.y, "bust")?;
     let mid_waist_back = crossings(&waist.loop_, 0, body.axis[0])
@@ -750,31 +734,16 @@ pub fn measure_body_with(
     // the fold, which no bust is. Its fullest part lies elsewhere between the fold and the
     // underarms: the bust is the largest girth there (the plane, its points and side points
     // with it; the waist and the underbust stay where they were found)
-    let (bust, bust_pt, (bust_side_l, bust_side_r)) = match chest_profile
-        .iter()
-        .filter(|_| bust.value < underbust)
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-    {
-        Some(&(widest_y, _)) => {
-            let fullest = search_girth(
-                &body,
-                widest_y,
-                (underbust_y + PLANE_STEP_M, underarm_y - 0.01),
-                true,
-                "bust",
-            )?;
-            let points = [
-                apex(&fullest.loop_, body.axis[0], Side::Left, true),
-                apex(&fullest.loop_, body.axis[0], Side::Right, true),
-            ];
-            let [Some(left), Some(right)] = points else {
-                return Err(MeasureError::Landmark(
-                    "no bust point on the fullest chest section".into(),
-                ));
-            };
-            let sides = seam(&fullest.loop_, fullest.y, "bust")?;
-            (fullest, [left, right], sides)
-        }
+    let (bust, bust_pt, (bust_side_l, bust_side_r)) = match fullest_chest(
+        &body,
+        &chest_profile,
+        bust.value,
+        underbust,
+        underbust_y,
+        underarm,
+        (hip_side_l, hip_side_r),
+    )? {
+        Some(c) => (c.girth, c.points, c.sides),
         None => (bust, bust_pt, (bust_side_l, bust_side_r)),
     };
 
@@ -1095,6 +1064,88 @@ fn bust_level(
         .find(|&i| (i - w..=i + w).all(|j| j == i || front[j].1 < front[i].1))
         .map(|i| front[i].0)
         .unwrap_or(underarm_y - 0.11 * span)
+}
+
+/// The side points of section `l` at height `y` on the side seam (the balance line), which
+/// runs straight from each `underarm` point to the hips' side point (`hip_sides`, left then
+/// right); an error naming `what` when the section does not reach it.
+fn side_seam(
+    l: &Loop,
+    y: f64,
+    underarm: [[f64; 3]; 2],
+    hip_sides: ([f64; 3], [f64; 3]),
+    what: &str,
+) -> Result<([f64; 3], [f64; 3]), MeasureError> {
+    let at = |u: [f64; 3], h: [f64; 3], sign: f64| -> Option<[f64; 3]> {
+        let t = ((y - h[1]) / (u[1] - h[1])).clamp(0.0, 1.0);
+        let z = h[2] + t * (u[2] - h[2]);
+        crossings(l, 2, z)
+            .into_iter()
+            .max_by(|a, b| (sign * a[0]).total_cmp(&(sign * b[0])))
+    };
+    match (
+        at(underarm[0], hip_sides.0, 1.0),
+        at(underarm[1], hip_sides.1, -1.0),
+    ) {
+        (Some(a), Some(b)) if a[0] > b[0] => Ok((a, b)),
+        _ => Err(MeasureError::Landmark(format!(
+            "the {what} section does not reach the side seam"
+        ))),
+    }
+}
+
+/// The bust of a chest that stands out less than the trunk widens below it: its girth plane,
+/// its bust points and its side points.
+struct FullestChest {
+    girth: Girth,
+    points: [[f64; 3]; 2],
+    sides: ([f64; 3], [f64; 3]),
+}
+
+/// A heavy soft body whose belly begins at the fold under a soft chest has a girth at the bust
+/// apex (`bust_girth`) below the girth at the fold (`underbust`), which no bust has. Its
+/// fullest part lies elsewhere between the fold (`underbust_y`) and the underarms: the largest
+/// girth there, searched from the widest section of the `chest_profile` (height m, girth cm).
+/// None when the bust is not below the underbust.
+fn fullest_chest(
+    body: &Body,
+    chest_profile: &[(f64, f64)],
+    bust_girth: f64,
+    underbust: f64,
+    underbust_y: f64,
+    underarm: [[f64; 3]; 2],
+    hip_sides: ([f64; 3], [f64; 3]),
+) -> Result<Option<FullestChest>, MeasureError> {
+    let underarm_y = underarm[0][1].min(underarm[1][1]);
+    let Some(&(widest_y, _)) = chest_profile
+        .iter()
+        .filter(|_| bust_girth < underbust)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+    else {
+        return Ok(None);
+    };
+    let fullest = search_girth(
+        body,
+        widest_y,
+        (underbust_y + PLANE_STEP_M, underarm_y - 0.01),
+        true,
+        "bust",
+    )?;
+    let points = [
+        apex(&fullest.loop_, body.axis[0], Side::Left, true),
+        apex(&fullest.loop_, body.axis[0], Side::Right, true),
+    ];
+    let [Some(left), Some(right)] = points else {
+        return Err(MeasureError::Landmark(
+            "no bust point on the fullest chest section".into(),
+        ));
+    };
+    let sides = side_seam(&fullest.loop_, fullest.y, underarm, hip_sides, "bust")?;
+    Ok(Some(FullestChest {
+        girth: fullest,
+        points: [left, right],
+        sides,
+    }))
 }
 
 /// The crotch: where the two leg loops merge into the trunk, searched down from `y_ref` in
