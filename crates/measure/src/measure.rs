@@ -585,16 +585,14 @@ pub fn measure_body_with(
     let (crotch_y, crotch_point) = crotch(&body, y_ref, y0, height, step)?;
 
     // ---- underarms: where each arm loop joins the trunk loop
-    let mut underarm = [[0.0; 3]; 2];
+    let joins = [
+        arm_join(&body, Side::Left, y_ref, y0, height, step)?,
+        arm_join(&body, Side::Right, y_ref, y0, height, step)?,
+    ];
+    let underarm = joins.map(|j| j.underarm);
     // a point on each arm just below the armpit, and the height of that cut
-    let mut arm_seed = [([0.0; 3], 0.0); 2];
-    let mut shoulder = [[0.0; 3]; 2];
-    for (k, side) in [Side::Left, Side::Right].into_iter().enumerate() {
-        let join = arm_join(&body, side, y_ref, y0, height, step)?;
-        underarm[k] = join.underarm;
-        arm_seed[k] = join.seed;
-        shoulder[k] = join.shoulder;
-    }
+    let arm_seed = joins.map(|j| j.seed);
+    let shoulder = joins.map(|j| j.shoulder);
     let underarm_y = underarm[0][1].min(underarm[1][1]);
     if underarm_y - crotch_y < 0.2 * height {
         return Err(MeasureError::Pose(format!(
@@ -799,29 +797,13 @@ pub fn measure_body_with(
         side,
         lowest_y: crotch_y - 0.15 * height,
     };
-    let left = wrist(
-        &body,
-        &mesh,
-        &neighbours,
-        &vf,
-        arm_start(0, Side::Left),
-        step,
-    )?;
-    let right = wrist(
-        &body,
-        &mesh,
-        &neighbours,
-        &vf,
-        arm_start(1, Side::Right),
-        step,
-    )?;
-    let (wrist_l_g, wrist_l, wrist_l_c) = (left.girth, left.landmark, left.centroid);
-    let (wrist_r_g, wrist_r, wrist_r_c, wrist_r_face) =
-        (right.girth, right.landmark, right.centroid, right.face);
-    let _ = (wrist_l_g, wrist_l_c, wrist_r_c);
+    let wrist_of =
+        |k: usize, side: Side| wrist(&body, &mesh, &neighbours, &vf, arm_start(k, side), step);
+    let (left, right) = (wrist_of(0, Side::Left)?, wrist_of(1, Side::Right)?);
+    let (wrist_l, wrist_r) = (left.landmark, right.landmark);
 
     // ---- arm length: surface geodesic from the right shoulder to the right wrist
-    let arm_length = geodesic_arm_length(&mesh, &vf, shoulder[1], wrist_r, wrist_r_face)?;
+    let arm_length = geodesic_arm_length(&mesh, &vf, shoulder[1], wrist_r, right.face)?;
 
     let head_top = *mesh
         .positions
@@ -880,7 +862,7 @@ pub fn measure_body_with(
         ),
         ("waist_line", waist_line * cm),
         ("waist_over_bust_line", waist_over_bust_line * cm),
-        ("wrist", wrist_r_g * cm),
+        ("wrist", right.girth * cm),
         ("leg_circ_left", leg_circ_l * cm),
         ("leg_circ_right", leg_circ_r * cm),
         (
@@ -1426,6 +1408,7 @@ fn arm_loop(body: &Body, y: f64, side: Side) -> Option<Loop> {
 /// Where an arm joins the trunk: the underarm point (the vault of the armpit), a point on the
 /// arm just below the armpit with the height of that cut, and the shoulder point above the
 /// side of the chest wall.
+#[derive(Clone, Copy)]
 struct ArmJoin {
     underarm: [f64; 3],
     seed: ([f64; 3], f64),
@@ -1544,12 +1527,11 @@ struct ArmStart {
     lowest_y: f64,
 }
 
-/// A wrist: its girth (m), its landmark (the highest point of the wrist loop), the loop's
-/// centroid, and the face under the landmark (for the arm's geodesic).
+/// A wrist: its girth (m), its landmark (the highest point of the wrist loop), and the face
+/// under the landmark (for the arm's geodesic).
 struct Wrist {
     girth: f64,
     landmark: [f64; 3],
-    centroid: [f64; 3],
     face: u32,
 }
 
@@ -1685,7 +1667,6 @@ fn wrist(
     Ok(Wrist {
         girth: g,
         landmark: top,
-        centroid: l.centroid(),
         face,
     })
 }

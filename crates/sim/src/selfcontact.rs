@@ -811,7 +811,14 @@ pub fn find_around(
     let pairs =
         topo.tree
             .candidate_pairs(faces, &motion.boxes, &motion.normals, hot_faces.as_deref());
-    let finds = merge_finds(topo, narrow_phase(topo, x, &motion, &pairs, s), around);
+    let narrow = NarrowPhase {
+        topo,
+        x,
+        m: &motion,
+        s,
+        keep: s.thickness + s.margin,
+    };
+    let finds = merge_finds(topo, narrow.finds(&pairs), around);
     let marks = CrossingMarks::of(topo, n, &finds, parts, exempt);
     let mut made = contacts_of(topo, x, &finds, &marks.tangled, s);
     let untangling = untangle(topo, x, &finds, &marks.crossing, s, &mut made);
@@ -920,147 +927,143 @@ impl SelfTopology {
     }
 }
 
-/// The finds among the candidate pairs of faces, in the parts rayon's fold made: for each pair
-/// not wholly apart, each face's own vertices and edges against the other and their own edges
-/// against each other.
-fn narrow_phase(
-    topo: &SelfTopology,
-    x: &[V3],
-    m: &FrameMotion,
-    pairs: &[(u32, u32)],
+/// The narrow phase of a search: the finds among the candidate pairs of faces at positions
+/// `x`, with the frame's motion bounds and the search's settings.
+struct NarrowPhase<'a> {
+    topo: &'a SelfTopology,
+    x: &'a [V3],
+    m: &'a FrameMotion<'a>,
     s: SelfSettings,
-) -> Vec<RawFinds> {
-    let keep = s.thickness + s.margin;
-    let faces = &topo.faces;
-    pairs
-        .par_iter()
-        .with_min_len(1024)
-        .fold(RawFinds::default, |mut acc, &(t, u)| {
-            let (t, u) = (t as usize, u as usize);
-            // one triangle wholly on one side of the other's plane, beyond reach: nothing to
-            // find (boxes of long slivers, as the box mesh's seams start, overlap far too much)
-            let reach = keep + m.face_speed[t] + m.face_speed[u];
-            let apart = |a: usize, b: usize| {
-                let n = m.normals[a];
-                let o = x[faces[a][0] as usize];
-                let d = faces[b].map(|k| dot(n, sub(x[k as usize], o)));
-                d.iter().all(|&d| d > reach) || d.iter().all(|&d| d < -reach)
-            };
-            if apart(t, u) || apart(u, t) {
-                return acc;
-            }
-            one_way_finds(&mut acc, topo, x, m, s, t, u);
-            one_way_finds(&mut acc, topo, x, m, s, u, t);
-            edge_pair_finds(&mut acc, topo, x, m, s, t, u);
-            acc
-        })
-        .collect()
+    /// Pairs are kept when they may come within this (thickness + margin).
+    keep: f32,
 }
 
-/// Face `t`'s own vertices and edges against face `u`: point–triangle pairs and edges through
-/// the triangle.
-fn one_way_finds(
-    acc: &mut RawFinds,
-    topo: &SelfTopology,
-    x: &[V3],
-    m: &FrameMotion,
-    s: SelfSettings,
-    t: usize,
-    u: usize,
-) {
-    let keep = s.thickness + s.margin;
-    let fu = topo.faces[u];
-    let [pa, pb, pc] = fu.map(|k| x[k as usize]);
-    let (ulo, uhi) = m.boxes[u];
-    for e in topo.own_edges(t) {
-        let [a, b] = topo.edges[e as usize];
-        if fu.contains(&a) || fu.contains(&b) {
-            continue;
-        }
-        let (xa, xb) = (x[a as usize], x[b as usize]);
-        let (elo, ehi) = bounds(&[xa, xb]);
-        if (0..3).any(|k| elo[k] > uhi[k] || ehi[k] < ulo[k]) {
-            continue;
-        }
-        if segment_hits_triangle(xa, xb, pa, pb, pc) {
-            acc.crossing.push((e, u as u32));
-        }
-    }
-    for i in topo.own_vertices(t) {
-        let p = x[i as usize];
-        let reach = 0.5 * keep + m.deviation[i as usize];
-        if (0..3).any(|k| p[k] < ulo[k] - reach || p[k] > uhi[k] + reach) {
-            continue;
-        }
-        let (q, _) = closest_on_triangle(p, pa, pb, pc);
-        let closing = fu.iter().map(|&k| m.approach(i, k)).fold(0.0, f32::max);
-        if norm(sub(p, q)) - closing >= keep {
-            continue;
-        }
-        let nrm = cross(sub(pb, pa), sub(pc, pa));
-        if dot(nrm, nrm) < 1e-12 {
-            continue;
-        }
-        let side = if dot(nrm, sub(p, pa)) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
-        acc.points.push(SelfRecord {
-            kind: KIND_POINT_TRIANGLE,
-            own: i,
-            a: fu[0],
-            b: fu[1],
-            c: fu[2],
-            f: [side, if s.both_sides { 0.0 } else { 1.0 }, 0.0],
-        });
-    }
-}
-
-/// The edges face `t` owns against those face `u` owns (each pair once): edge–edge pairs.
-fn edge_pair_finds(
-    acc: &mut RawFinds,
-    topo: &SelfTopology,
-    x: &[V3],
-    m: &FrameMotion,
-    s: SelfSettings,
-    t: usize,
-    u: usize,
-) {
-    let keep = s.thickness + s.margin;
-    for e in topo.own_edges(t) {
-        let [a, b] = topo.edges[e as usize];
-        let (xa, xb) = (x[a as usize], x[b as usize]);
-        let reach = keep + m.deviation[a as usize].max(m.deviation[b as usize]);
-        let (elo, ehi) = grow(bounds(&[xa, xb]), reach);
-        for g in topo.own_edges(u) {
-            let [c, d] = topo.edges[g as usize];
-            let (xc, xd) = (x[c as usize], x[d as usize]);
-            let dev = m.deviation[c as usize].max(m.deviation[d as usize]);
-            let (glo, ghi) = grow(bounds(&[xc, xd]), dev);
-            if (0..3).any(|k| glo[k] > ehi[k] || ghi[k] < elo[k]) {
-                continue;
-            }
-            let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
-            if !s.keep_end_pairs && (at_edge_end(s_ab) || at_edge_end(t_cd)) {
-                continue;
-            }
-            let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
-            let dist = norm(l);
-            let closing = m
-                .approach(a, c)
-                .max(m.approach(a, d))
-                .max(m.approach(b, c))
-                .max(m.approach(b, d));
-            if dist > 1e-6 && dist - closing < keep {
-                let (e, g, l) = if e < g {
-                    (e, g, l)
-                } else {
-                    (g, e, scale(l, -1.0))
+impl NarrowPhase<'_> {
+    /// The finds of `pairs`, in the parts rayon's fold made: for each pair not wholly apart,
+    /// each face's own vertices and edges against the other and their own edges against each
+    /// other.
+    fn finds(&self, pairs: &[(u32, u32)]) -> Vec<RawFinds> {
+        let (x, m, faces) = (self.x, self.m, &self.topo.faces);
+        pairs
+            .par_iter()
+            .with_min_len(1024)
+            .fold(RawFinds::default, |mut acc, &(t, u)| {
+                let (t, u) = (t as usize, u as usize);
+                // one triangle wholly on one side of the other's plane, beyond reach: nothing
+                // to find (boxes of long slivers, as the box mesh's seams start, overlap far
+                // too much)
+                let reach = self.keep + m.face_speed[t] + m.face_speed[u];
+                let apart = |a: usize, b: usize| {
+                    let n = m.normals[a];
+                    let o = x[faces[a][0] as usize];
+                    let d = faces[b].map(|k| dot(n, sub(x[k as usize], o)));
+                    d.iter().all(|&d| d > reach) || d.iter().all(|&d| d < -reach)
                 };
-                acc.pairs.push((e, g, scale(l, 1.0 / dist)));
+                if apart(t, u) || apart(u, t) {
+                    return acc;
+                }
+                self.one_way(&mut acc, t, u);
+                self.one_way(&mut acc, u, t);
+                self.edge_pairs(&mut acc, t, u);
+                acc
+            })
+            .collect()
+    }
+    /// Face `t`'s own vertices and edges against face `u`: point–triangle pairs and edges through
+    /// the triangle.
+    fn one_way(&self, acc: &mut RawFinds, t: usize, u: usize) {
+        let (topo, x, m, keep) = (self.topo, self.x, self.m, self.keep);
+        let fu = topo.faces[u];
+        let [pa, pb, pc] = fu.map(|k| x[k as usize]);
+        let (ulo, uhi) = m.boxes[u];
+        for e in topo.own_edges(t) {
+            let [a, b] = topo.edges[e as usize];
+            if fu.contains(&a) || fu.contains(&b) {
+                continue;
+            }
+            let (xa, xb) = (x[a as usize], x[b as usize]);
+            let (elo, ehi) = bounds(&[xa, xb]);
+            if (0..3).any(|k| elo[k] > uhi[k] || ehi[k] < ulo[k]) {
+                continue;
+            }
+            if segment_hits_triangle(xa, xb, pa, pb, pc) {
+                acc.crossing.push((e, u as u32));
             }
         }
+        for i in topo.own_vertices(t) {
+            let p = x[i as usize];
+            let reach = 0.5 * keep + m.deviation[i as usize];
+            if (0..3).any(|k| p[k] < ulo[k] - reach || p[k] > uhi[k] + reach) {
+                continue;
+            }
+            let (q, _) = closest_on_triangle(p, pa, pb, pc);
+            let closing = fu.iter().map(|&k| m.approach(i, k)).fold(0.0, f32::max);
+            if norm(sub(p, q)) - closing >= keep {
+                continue;
+            }
+            let nrm = cross(sub(pb, pa), sub(pc, pa));
+            if dot(nrm, nrm) < 1e-12 {
+                continue;
+            }
+            let side = side_of(nrm, pa, p);
+            acc.points.push(SelfRecord {
+                kind: KIND_POINT_TRIANGLE,
+                own: i,
+                a: fu[0],
+                b: fu[1],
+                c: fu[2],
+                f: [side, if self.s.both_sides { 0.0 } else { 1.0 }, 0.0],
+            });
+        }
+    }
+
+    /// The edges face `t` owns against those face `u` owns (each pair once): edge–edge pairs.
+    fn edge_pairs(&self, acc: &mut RawFinds, t: usize, u: usize) {
+        let (topo, x, m, keep) = (self.topo, self.x, self.m, self.keep);
+        for e in topo.own_edges(t) {
+            let [a, b] = topo.edges[e as usize];
+            let (xa, xb) = (x[a as usize], x[b as usize]);
+            let reach = keep + m.deviation[a as usize].max(m.deviation[b as usize]);
+            let (elo, ehi) = grow(bounds(&[xa, xb]), reach);
+            for g in topo.own_edges(u) {
+                let [c, d] = topo.edges[g as usize];
+                let (xc, xd) = (x[c as usize], x[d as usize]);
+                let dev = m.deviation[c as usize].max(m.deviation[d as usize]);
+                let (glo, ghi) = grow(bounds(&[xc, xd]), dev);
+                if (0..3).any(|k| glo[k] > ehi[k] || ghi[k] < elo[k]) {
+                    continue;
+                }
+                let (s_ab, t_cd) = closest_segments(xa, xb, xc, xd);
+                if !self.s.keep_end_pairs && (at_edge_end(s_ab) || at_edge_end(t_cd)) {
+                    continue;
+                }
+                let l = sub(lerp(xc, xd, t_cd), lerp(xa, xb, s_ab));
+                let dist = norm(l);
+                let closing = m
+                    .approach(a, c)
+                    .max(m.approach(a, d))
+                    .max(m.approach(b, c))
+                    .max(m.approach(b, d));
+                if dist > 1e-6 && dist - closing < keep {
+                    let (e, g, l) = if e < g {
+                        (e, g, l)
+                    } else {
+                        (g, e, scale(l, -1.0))
+                    };
+                    acc.pairs.push((e, g, scale(l, 1.0 / dist)));
+                }
+            }
+        }
+    }
+}
+
+/// The side of the plane through `on_plane` with normal `normal` that `p` is on: -1 or 1 (1 on
+/// the plane).
+fn side_of(normal: V3, on_plane: V3, p: V3) -> f32 {
+    if dot(normal, sub(p, on_plane)) < 0.0 {
+        -1.0
+    } else {
+        1.0
     }
 }
 
@@ -1246,11 +1249,7 @@ fn untangle(
         if dot(nrm, nrm) < 1e-12 {
             continue;
         }
-        let side = if dot(nrm, sub(x[w as usize], pa)) < 0.0 {
-            -1.0
-        } else {
-            1.0
-        };
+        let side = side_of(nrm, pa, x[w as usize]);
         made.records.push(SelfRecord {
             kind: KIND_POINT_TRIANGLE,
             own: v,
