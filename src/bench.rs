@@ -341,8 +341,8 @@ pub fn bench_scene_with(
             .as_str()
             .with_context(|| format!("garments.{size}.mesh"))?,
     );
-    let body = garmentgen_core::obj::read_obj_file(&body_path)?;
-    let cloth = garmentgen_core::obj::read_obj_file(&cloth_path)?;
+    let body = garmentgen_mesh::obj::read_obj_file(&body_path)?;
+    let cloth = garmentgen_mesh::obj::read_obj_file(&cloth_path)?;
     let bvh = BodyBvh::new(
         body.positions
             .iter()

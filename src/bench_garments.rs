@@ -13,13 +13,13 @@ use garmentgen_body::part::garmentcode_segmentation_json;
 use garmentgen_body::sample::{mean_body, posed_body};
 use garmentgen_body::BodyModel;
 use garmentgen_boxmesh::{box_mesh, BoxMeshParams};
-use garmentgen_core::obj::{parse_obj, write_obj};
 use garmentgen_core::table::{
     dataframe_to_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use garmentgen_drape::{
     drape, held_slide, prepare, DrapeBody, DrapeControl, DrapeError, DrapeSettings,
 };
+use garmentgen_mesh::obj::{parse_obj, write_obj};
 use garmentgen_quality::{judge, DrapeMeasures, Thresholds};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -182,7 +182,7 @@ fn through_text(x: f64, digits: usize) -> f64 {
 fn set_body(
     model: &BodyModel,
     body: &SetBody,
-) -> anyhow::Result<(garmentgen_core::TriMesh, String)> {
+) -> anyhow::Result<(garmentgen_mesh::TriMesh, String)> {
     let mesh = if body.id == "mean" {
         mean_body(model).mesh
     } else {
@@ -279,7 +279,7 @@ pub struct PreparedGarment {
     pub setup: garmentgen_drape::DrapeSetup,
     pub vertices: usize,
     pub faces: usize,
-    pub body_mesh: garmentgen_core::TriMesh,
+    pub body_mesh: garmentgen_mesh::TriMesh,
     pub measurements: garmentgen_measure::BodyMeasurements,
     /// The box mesh's vertex heights and labels, for the slide check.
     pub start_heights: Vec<f64>,

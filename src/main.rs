@@ -723,7 +723,7 @@ fn measure(objs: &[PathBuf], leg_circ: LegCirc, landmarks: bool) -> anyhow::Resu
     };
     let mut failed = 0;
     for obj in objs {
-        let result = garmentgen_core::obj::read_obj_file(obj)
+        let result = garmentgen_mesh::obj::read_obj_file(obj)
             .map_err(anyhow::Error::from)
             .and_then(|mesh| Ok(garmentgen_measure::measure_body_with(&mesh, &options)?));
         match result {
@@ -762,8 +762,8 @@ fn preview(
     height: usize,
 ) -> anyhow::Result<()> {
     use garmentgen_render::{png_bytes, render, side_by_side, Drawable, View};
-    let g = garmentgen_core::obj::read_obj_file(garment)?;
-    let b = garmentgen_core::obj::read_obj_file(body)?;
+    let g = garmentgen_mesh::obj::read_obj_file(garment)?;
+    let b = garmentgen_mesh::obj::read_obj_file(body)?;
     let gp: Vec<[f32; 3]> = g.positions.iter().map(|p| p.map(|c| c as f32)).collect();
     let bp: Vec<[f32; 3]> = b
         .positions

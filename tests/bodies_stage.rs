@@ -53,8 +53,8 @@ fn sampled_bodies_never_cross_themselves_and_a_crossing_import_is_flagged() {
     let mean = sampled.root.join("bodies/mean");
     let seg_text = std::fs::read_to_string(mean.join("segmentation_ggg.json")).unwrap();
     let seg: BTreeMap<String, Vec<u32>> = serde_json::from_str(&seg_text).unwrap();
-    let mut mesh = garmentgen_core::obj::read_obj_file(&mean.join("body.obj")).unwrap();
-    let centre = |ids: &[u32], m: &garmentgen_core::TriMesh| {
+    let mut mesh = garmentgen_mesh::obj::read_obj_file(&mean.join("body.obj")).unwrap();
+    let centre = |ids: &[u32], m: &garmentgen_mesh::TriMesh| {
         ids.iter().map(|&i| m.positions[i as usize][0]).sum::<f64>() / ids.len() as f64
     };
     let (left, right) = (&seg["left_leg"], &seg["right_leg"]);
@@ -69,7 +69,7 @@ fn sampled_bodies_never_cross_themselves_and_a_crossing_import_is_flagged() {
     let crossed = dir.path().join("crossed.obj");
     garmentgen_core::artifact::write_atomic(
         &crossed,
-        garmentgen_core::obj::write_obj(&mesh, &[]).as_bytes(),
+        garmentgen_mesh::obj::write_obj(&mesh, &[]).as_bytes(),
     )
     .unwrap();
     std::fs::write(dir.path().join("crossed_seg.json"), &seg_text).unwrap();
@@ -119,11 +119,11 @@ fn an_upside_down_import_fails_at_import_and_one_without_segmentation_is_segment
     let made = pipeline(dir.path(), 0, "");
     run(&made);
     let mesh =
-        garmentgen_core::obj::read_obj_file(&made.root.join("bodies/mean/body.obj")).unwrap();
-    let write = |name: &str, m: &garmentgen_core::TriMesh| {
+        garmentgen_mesh::obj::read_obj_file(&made.root.join("bodies/mean/body.obj")).unwrap();
+    let write = |name: &str, m: &garmentgen_mesh::TriMesh| {
         std::fs::write(
             dir.path().join(name),
-            garmentgen_core::obj::write_obj(m, &[]),
+            garmentgen_mesh::obj::write_obj(m, &[]),
         )
         .unwrap();
     };
@@ -155,7 +155,7 @@ fn an_upside_down_import_fails_at_import_and_one_without_segmentation_is_segment
         [1, 3, 5],
         [3, 7, 5],
     ];
-    write("box.obj", &garmentgen_core::TriMesh::new(corners, faces));
+    write("box.obj", &garmentgen_mesh::TriMesh::new(corners, faces));
     let p = pipeline(
         dir.path(),
         0,

@@ -214,11 +214,11 @@ proptest! {
         let text = mutate(OBJ, &m);
         no_panic("OBJ", &text, || {
             let path = Path::new("fuzz.obj");
-            if let Ok(mesh) = garmentgen_core::obj::parse_obj(&text, path) {
+            if let Ok(mesh) = garmentgen_mesh::obj::parse_obj(&text, path) {
                 let _ = mesh.topology();
                 let _ = garmentgen_body::import::check_body_units("fuzz.obj", &mesh);
             }
-            let _ = garmentgen_core::obj::parse_obj_uvs(&text, path);
+            let _ = garmentgen_mesh::obj::parse_obj_uvs(&text, path);
         })?;
     }
 }

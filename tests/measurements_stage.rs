@@ -30,7 +30,7 @@ fn every_body_is_measured_and_a_t_pose_fails_alone() {
     let tpose = dir.path().join("tpose.obj");
     std::fs::write(
         &tpose,
-        garmentgen_core::obj::write_obj(&model.mesh(vertices), &[]),
+        garmentgen_mesh::obj::write_obj(&model.mesh(vertices), &[]),
     )
     .unwrap();
     let gc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode/bodies");

@@ -101,7 +101,7 @@ fn sample_patterns_become_labelled_box_meshes() {
         .find(|l| l.starts_with("f "))
         .unwrap()
         .contains('/'));
-    let mesh = garmentgen_core::obj::read_obj_file(&p.root.join("meshes/shirt_mean/box_mesh.obj"))
+    let mesh = garmentgen_mesh::obj::read_obj_file(&p.root.join("meshes/shirt_mean/box_mesh.obj"))
         .unwrap();
     assert_eq!(mesh.topology().non_manifold_edges, 0);
     // per-vertex labels: one row per vertex; sleeves on the arms, the torso on the body

@@ -6,8 +6,8 @@
 use garmentgen::config::load_config;
 use garmentgen::registry::build_pipeline;
 use garmentgen::runner::RunOptions;
-use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::table::{read_parquet, str_column};
+use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::Image;
 use garmentgen_render::PANEL_PALETTE;

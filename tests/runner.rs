@@ -807,7 +807,7 @@ fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
     )
     .unwrap();
     assert!(seg["left_arm"].as_array().unwrap().len() >= 3094);
-    let mesh = garmentgen_core::obj::read_obj_file(&p.root.join("bodies/mean/body.obj")).unwrap();
+    let mesh = garmentgen_mesh::obj::read_obj_file(&p.root.join("bodies/mean/body.obj")).unwrap();
     assert_eq!(mesh.bounds().0[1], 0.0, "feet on the floor");
 }
 

@@ -4,8 +4,8 @@
 use crate::part::{part_from_label, BodyPart};
 use crate::sample::align_to_floor;
 use crate::BodyError;
-use garmentgen_core::mesh::Topology;
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::Topology;
+use garmentgen_mesh::TriMesh;
 use std::collections::BTreeMap;
 
 /// An imported body, floor-aligned, with its segmentation.

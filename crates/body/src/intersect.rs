@@ -3,8 +3,8 @@
 //! tests over a cell grid.
 
 use crate::part::BodyPart;
-use garmentgen_core::mesh::{cross, dot, sub};
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
+use garmentgen_mesh::{cross, dot, sub};
 use std::collections::HashMap;
 
 /// The regions of a body that a self-intersection report names.

@@ -3,8 +3,8 @@
 use crate::model_file::{self, ModelMeta};
 use crate::part::BodyPart;
 use crate::BodyError;
-use garmentgen_core::mesh::{add, cross, dot, norm, scale, sub};
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
+use garmentgen_mesh::{add, cross, dot, norm, scale, sub};
 
 /// Left (+x) or right (−x) side of the body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

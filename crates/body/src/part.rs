@@ -101,7 +101,7 @@ pub fn segmentation_json(parts: &[BodyPart]) -> BTreeMap<&'static str, Vec<u32>>
 /// right_leg, face_internal), so GarmentCode's simulator reads our bodies unchanged.
 pub fn garmentcode_segmentation_json(parts: &[BodyPart]) -> BTreeMap<&'static str, Vec<u32>> {
     let mut map: BTreeMap<&'static str, Vec<u32>> = BTreeMap::new();
-    for label in garmentgen_core::labels::GARMENTCODE_BODY_PARTS {
+    for label in garmentgen_mesh::labels::GARMENTCODE_BODY_PARTS {
         map.insert(label, Vec::new());
     }
     for (i, p) in parts.iter().enumerate() {

@@ -9,7 +9,7 @@ pub const SELF_INTERSECTION_CELL_M: f64 = 0.02;
 use crate::model::{BodyModel, Side};
 use crate::part::BodyPart;
 use crate::BodyError;
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};

@@ -6,7 +6,7 @@ use garmentgen_body::sample::{
     arm_intersections, mean_body, posed_body, sample_body, SamplerConfig, ShapeDistribution,
 };
 use garmentgen_body::{BodyError, BodyModel, BodyPart, Side};
-use garmentgen_core::obj::{parse_obj, read_obj_file, write_obj};
+use garmentgen_mesh::obj::{parse_obj, read_obj_file, write_obj};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

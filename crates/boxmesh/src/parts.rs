@@ -4,7 +4,7 @@
 use crate::BoxMesh;
 
 /// GarmentCode's coarse body parts (the indices the functions below return).
-pub use garmentgen_core::labels::GARMENTCODE_BODY_PARTS as BODY_PARTS;
+pub use garmentgen_mesh::labels::GARMENTCODE_BODY_PARTS as BODY_PARTS;
 
 /// A body to label against: vertex positions in cm and their part (index into BODY_PARTS).
 pub struct LabelledBody {

@@ -1,21 +1,14 @@
-//! Shared types of garmentgen.
+//! Shared types of garmentgen's runner and stages.
 //!
-//! - [`mesh`]: indexed triangle meshes and their topology checks;
-//! - [`obj`]: Wavefront OBJ reading and writing;
 //! - [`artifact`]: content hashes and atomic file writes;
-//! - [`labels`]: label vocabularies shared by stages (GarmentCode's body parts);
 //! - [`table`]: rows of stage tables and their Parquet files;
 //! - [`params`]: range checks of configuration values;
 //! - [`stage`]: the contract between a stage and the runner.
 //!
-//! Nothing here knows about a particular stage.
+//! Nothing here knows about a particular stage. Meshes, OBJ files and body-part labels are in
+//! garmentgen-mesh, which the domain crates use without this crate's Parquet stack.
 
 pub mod artifact;
-pub mod labels;
-pub mod mesh;
-pub mod obj;
 pub mod params;
 pub mod stage;
 pub mod table;
-
-pub use mesh::TriMesh;

@@ -103,9 +103,16 @@ impl DrapeSettings {
                 return bad(format!("stages.drapes.materials: unknown material {m:?} (soft, mid_bending, minimal_bending)"));
             }
         }
+        // the wording of the configuration loader's range checks (garmentgen-core's params)
         let range = |key: &str, v: f64, r: std::ops::RangeInclusive<f64>, what: &str| {
-            garmentgen_core::params::check_range(&format!("stages.drapes.{key}"), v, r, what)
-                .map_err(|e| DrapeError::Settings(e.to_string()))
+            if v.is_nan() || !r.contains(&v) {
+                return bad(format!(
+                    "stages.drapes.{key}: {v} is outside {}-{} ({what})",
+                    r.start(),
+                    r.end()
+                ));
+            }
+            Ok(())
         };
         range(
             "substeps",

@@ -2,8 +2,8 @@
 //! and part meshes (from the body's segmentation), the attachments (from the body's
 //! measurements), the material.
 
-use garmentgen_core::TriMesh;
 use garmentgen_measure::BodyMeasurements;
+use garmentgen_mesh::TriMesh;
 use garmentgen_sim::selfcontact::{BODY_PARTS, NO_PART};
 use garmentgen_sim::{Attachment, BodyBvh, ClothScene, PartMeshes, SimParams, Solver, MATERIALS};
 

@@ -22,7 +22,7 @@ fn panel_through_the_arm() -> ClothScene {
 /// y = 86.5 cm) when the arms are filtered out, and stays caught on the arm when they are not.
 #[test]
 fn a_skirt_started_through_the_arms_falls_free() {
-    let m = garmentgen_core::obj::read_obj_file(&shared().join("mean_all.obj")).unwrap();
+    let m = garmentgen_mesh::obj::read_obj_file(&shared().join("mean_all.obj")).unwrap();
     let seg = std::fs::read_to_string(shared().join("ggg_body_segmentation.json")).unwrap();
     let cm: Vec<[f32; 3]> = m
         .positions

@@ -232,7 +232,7 @@ mod tests {
         assert_eq!(pieces.len(), 1);
         let len: f64 = pieces[0]
             .windows(2)
-            .map(|w| garmentgen_core::mesh::norm(garmentgen_core::mesh::sub(w[1], w[0])))
+            .map(|w| garmentgen_mesh::norm(garmentgen_mesh::sub(w[1], w[0])))
             .sum();
         assert!((len - 2.0).abs() < 1e-12, "{len}");
         // starting outside

@@ -4,8 +4,8 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use garmentgen_core::mesh::{dot, norm, sub};
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
+use garmentgen_mesh::{dot, norm, sub};
 
 /// Rings of vertices around the source that start from their straight-line distance.
 pub const SEED_RINGS: usize = 2;

@@ -1,8 +1,8 @@
 //! The measurement procedure: landmarks found geometrically on cross-section sweeps, then
 //! every measurement GarmentCode's garment programs read.
 
-use garmentgen_core::mesh::{norm, sub};
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
+use garmentgen_mesh::{norm, sub};
 
 use crate::curve::{clip, crossings, horizontal_girth, parabola_vertex, partial_hull_length, xz};
 use crate::frame::body_frame;
@@ -1501,18 +1501,13 @@ fn girth_across(l: &Loop, dir: [f64; 3]) -> f64 {
     } else {
         [1.0, 0.0, 0.0]
     };
-    let e1 = garmentgen_core::mesh::cross(dir, u);
-    let e1 = garmentgen_core::mesh::scale(e1, 1.0 / norm(e1));
-    let e2 = garmentgen_core::mesh::cross(dir, e1);
+    let e1 = garmentgen_mesh::cross(dir, u);
+    let e1 = garmentgen_mesh::scale(e1, 1.0 / norm(e1));
+    let e2 = garmentgen_mesh::cross(dir, e1);
     let pts: Vec<[f64; 2]> = l
         .points
         .iter()
-        .map(|p| {
-            [
-                garmentgen_core::mesh::dot(*p, e1),
-                garmentgen_core::mesh::dot(*p, e2),
-            ]
-        })
+        .map(|p| [garmentgen_mesh::dot(*p, e1), garmentgen_mesh::dot(*p, e2)])
         .collect();
     crate::hull::perimeter(&convex_hull(&pts))
 }

@@ -7,8 +7,8 @@
 
 use std::cell::RefCell;
 
-use garmentgen_core::mesh::{dot, sub};
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
+use garmentgen_mesh::{dot, sub};
 
 /// A polyline cut from the surface by a plane; `closed` when it returns to its start.
 #[derive(Clone, Debug, Default)]
@@ -27,10 +27,10 @@ impl Loop {
         let mut sum: f64 = self
             .points
             .windows(2)
-            .map(|w| garmentgen_core::mesh::norm(sub(w[1], w[0])))
+            .map(|w| garmentgen_mesh::norm(sub(w[1], w[0])))
             .sum();
         if self.closed {
-            sum += garmentgen_core::mesh::norm(sub(self.points[0], self.points[n - 1]));
+            sum += garmentgen_mesh::norm(sub(self.points[0], self.points[n - 1]));
         }
         sum
     }

@@ -15,8 +15,8 @@
 use crate::measure::{measure_body, BodyMeasurements};
 use crate::section::SectionIndex;
 use crate::MeasureError;
-use garmentgen_core::mesh::{dot, norm, scale, sub};
-use garmentgen_core::TriMesh;
+use garmentgen_mesh::TriMesh;
+use garmentgen_mesh::{dot, norm, scale, sub};
 
 /// The parts, named as the body crate's `BodyPart` names them.
 pub const SEGMENT_NAMES: [&str; 10] = [

@@ -10,9 +10,9 @@
 
 use garmentgen_body::sample::posed_body;
 use garmentgen_body::BodyModel;
-use garmentgen_core::TriMesh;
 use garmentgen_measure::section::SectionIndex;
 use garmentgen_measure::BodyMeasurements;
+use garmentgen_mesh::TriMesh;
 
 fn model() -> BodyModel {
     let path = concat!(

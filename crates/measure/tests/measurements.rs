@@ -2,13 +2,13 @@
 //! their shipped YAML, on the embedded body model, under remeshing and rotation, and on bodies
 //! that cannot be measured.
 
-use garmentgen_core::obj::read_obj_file;
-use garmentgen_core::TriMesh;
 use garmentgen_measure::curve::horizontal_girth;
 use garmentgen_measure::section::SectionIndex;
 use garmentgen_measure::{
     measure_body, BodyMeasurements, MeasureError, Unit, EXTRA_KEYS, GARMENTCODE_KEYS,
 };
+use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::TriMesh;
 use std::path::{Path, PathBuf};
 
 fn shared() -> PathBuf {
@@ -262,7 +262,7 @@ fn rotation_about_the_vertical_changes_nothing() {
         let p = base.landmark("bust_right").unwrap();
         let q = rotate_y(&TriMesh::new(vec![p], vec![]), deg).positions[0];
         let r = m.landmark("bust_right").unwrap();
-        assert!(garmentgen_core::mesh::norm(garmentgen_core::mesh::sub(q, r)) < 0.002);
+        assert!(garmentgen_mesh::norm(garmentgen_mesh::sub(q, r)) < 0.002);
     }
 }
 
@@ -299,12 +299,7 @@ fn remeshing_moves_results_by_less_than_two_millimetres() {
     // 1.5 mm (girths shrink by about 2 mm), moves the armpit vault by 2.4 mm (armscye_depth)
     // and rounds the shoulder the arm's geodesic runs over (arm_length, 54 cm, by 2.4 mm)
     let sub = mesh.loop_subdivide();
-    assert!(
-        garmentgen_core::mesh::norm(garmentgen_core::mesh::sub(
-            sub.positions[0],
-            mesh.positions[0]
-        )) > 0.0
-    );
+    assert!(garmentgen_mesh::norm(garmentgen_mesh::sub(sub.positions[0], mesh.positions[0])) > 0.0);
     let smooth = measure_body(&sub).unwrap();
     assert_close(
         &base,

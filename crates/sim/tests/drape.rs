@@ -10,7 +10,7 @@ fn shared() -> PathBuf {
 }
 
 fn body() -> BodyBvh {
-    let m = garmentgen_core::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
+    let m = garmentgen_mesh::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
     BodyBvh::new(
         m.positions
             .iter()
@@ -156,7 +156,7 @@ fn stiff_fabric_large_steps_and_extreme_bodies_stay_finite() {
     );
     // an extreme body: mean_all widened by 30 % and flattened front to back, so that the
     // shirt starts deep inside it
-    let m = garmentgen_core::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
+    let m = garmentgen_mesh::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
     let wide = BodyBvh::new(
         m.positions
             .iter()

@@ -34,7 +34,7 @@ fn gpu_and_cpu_backends_agree() {
 }
 
 fn backends_agree(iterations: u32) {
-    let m = garmentgen_core::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
+    let m = garmentgen_mesh::obj::read_obj_file(&shared().join("bodies/mean_all.obj")).unwrap();
     let body = BodyBvh::new(
         m.positions
             .iter()

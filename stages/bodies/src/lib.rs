@@ -11,12 +11,12 @@ use garmentgen_body::sample::{
 };
 use garmentgen_body::{BodyModel, BodyPart};
 use garmentgen_core::artifact::hash_bytes;
-use garmentgen_core::obj::{read_obj_file, write_obj};
 use garmentgen_core::stage::{
     is_valid_sample_id, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext,
     SampleOutput, SamplePlan, Stage, TableSpec,
 };
 use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
+use garmentgen_mesh::obj::{read_obj_file, write_obj};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -254,7 +254,7 @@ impl BodiesStage {
 
     fn outputs(
         &self,
-        mesh: &garmentgen_core::TriMesh,
+        mesh: &garmentgen_mesh::TriMesh,
         parts: &[BodyPart],
         header: Vec<String>,
         meta: serde_json::Value,
@@ -591,7 +591,7 @@ pub const GEOMETRIC_SEGMENTATION: &str =
 
 /// The body parts of a body without a segmentation, cut at its measurement's landmarks; why
 /// not, where the body cannot be measured.
-fn geometric_parts(mesh: &garmentgen_core::TriMesh) -> Result<Vec<BodyPart>, String> {
+fn geometric_parts(mesh: &garmentgen_mesh::TriMesh) -> Result<Vec<BodyPart>, String> {
     use garmentgen_measure::segment::{segment_body, SEGMENT_NAMES};
     let labels = segment_body(mesh).map_err(|e| e.to_string())?;
     labels

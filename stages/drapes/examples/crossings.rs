@@ -5,8 +5,8 @@
 //! cargo run --release -p garmentgen-stage-drapes --example crossings -- <dataset> <sample>...
 
 use anyhow::Context;
-use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::table::read_parquet;
+use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_sim::BodyBvh;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

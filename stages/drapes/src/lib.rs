@@ -4,7 +4,6 @@
 //! writes the drape, its table row and its frames.
 
 use anyhow::{bail, Context};
-use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::stage::{
     box_mesh_body_files, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext,
     SampleOutput, SamplePlan, SampleRef, Stage, TableSpec,
@@ -17,6 +16,7 @@ use garmentgen_drape::{
     coarse_cloth, drape, prepare, BoxMeshCloth, Drape, DrapeBody, DrapeControl, DrapeError,
 };
 pub use garmentgen_drape::{DrapeSettings as DrapesParams, DrapeSetup};
+use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_sim::Outcome;
 use serde_json::json;
 use std::time::Duration;

@@ -9,7 +9,6 @@
 //! bodies; a garment from a specification folder goes to `custom_body/<garment>/`.
 
 use anyhow::{bail, Context};
-use garmentgen_core::obj::{parse_obj, parse_obj_uvs};
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
@@ -17,6 +16,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{
     bool_column, read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value,
 };
+use garmentgen_mesh::obj::{parse_obj, parse_obj_uvs};
 use garmentgen_render::panel_colours;
 use garmentgen_render::texture::uv_texture;
 use serde::{Deserialize, Serialize};
@@ -119,7 +119,7 @@ pub fn box_mesh_texture(
     path: &std::path::Path,
 ) -> anyhow::Result<Vec<u8>> {
     let mesh = parse_obj(obj, path)?;
-    let garmentgen_core::obj::ObjUvs { uvs, face_uvs } = parse_obj_uvs(obj, path)?;
+    let garmentgen_mesh::obj::ObjUvs { uvs, face_uvs } = parse_obj_uvs(obj, path)?;
     if face_uvs.len() != mesh.faces.len() || face_panels.len() != mesh.faces.len() {
         bail!(
             "{}: {} faces, {} with UVs, {} panel labels",

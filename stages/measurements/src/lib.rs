@@ -3,7 +3,6 @@
 //! per body and one row per body in measurements.parquet.
 
 use anyhow::{bail, Context};
-use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
@@ -13,6 +12,7 @@ use garmentgen_measure::docs::{measurement_doc, LANDMARK_DOCS};
 use garmentgen_measure::{
     measure_body_with, LegCircRule, MeasureOptions, EXTRA_KEYS, GARMENTCODE_KEYS,
 };
+use garmentgen_mesh::obj::read_obj_file;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 

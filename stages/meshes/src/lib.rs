@@ -6,7 +6,6 @@ use anyhow::{bail, Context};
 use garmentgen_boxmesh::parts::{face_body_parts, vertex_body_parts, LabelledBody, BODY_PARTS};
 use garmentgen_boxmesh::{box_mesh, BoxMesh, BoxMeshParams};
 use garmentgen_core::artifact::hash_bytes;
-use garmentgen_core::obj::{read_obj_file, write_obj_with_uvs};
 use garmentgen_core::stage::{
     is_valid_sample_id, FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan,
     SampleRef, Stage, TableSpec,
@@ -15,6 +14,7 @@ use garmentgen_core::table::{
     dataframe_to_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use garmentgen_design::BodyParams;
+use garmentgen_mesh::obj::{read_obj_file, write_obj_with_uvs};
 use garmentgen_pattern::Specification;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -640,7 +640,7 @@ fn mesh_row(
     params: &BoxMeshParams,
 ) -> Row {
     let names: Vec<&str> = mesh.panels.iter().map(|p| p.name.as_str()).collect();
-    let topo = garmentgen_core::TriMesh::new(mesh.positions.clone(), mesh.faces.clone()).topology();
+    let topo = garmentgen_mesh::TriMesh::new(mesh.positions.clone(), mesh.faces.clone()).topology();
     let (edges, open, non_manifold) = (topo.edges, topo.boundary_edges, topo.non_manifold_edges);
     let label_count = |l: &str| {
         mesh.labels

@@ -5,7 +5,6 @@
 //! rejected drapes stay in drapes/ for inspection.
 
 use anyhow::{bail, Context};
-use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::stage::box_mesh_body_files;
 use garmentgen_core::stage::{
     FileSpec, InputRecord, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
@@ -14,6 +13,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_drape::{held_slide, labelled, HOLDING_LABELS};
 use garmentgen_measure::BodyMeasurements;
+use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_quality::{judge, DrapeMeasures, Reason, Thresholds};
 use serde::{Deserialize, Serialize};
 use serde_json::json;

@@ -5,13 +5,13 @@
 //! them out either way).
 
 use anyhow::{bail, Context};
-use garmentgen_core::obj::read_obj_file;
 use garmentgen_core::stage::box_mesh_body_files;
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
 };
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
+use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::{garmentcode_lights, Colours, Mesh, Renderer};
 use garmentgen_render::panel_colours;
@@ -208,7 +208,7 @@ pub fn image_file(side: Side) -> String {
     format!("render_{}.png", side.name())
 }
 
-fn f32s(m: &garmentgen_core::mesh::TriMesh, scale: f64) -> Vec<[f32; 3]> {
+fn f32s(m: &garmentgen_mesh::TriMesh, scale: f64) -> Vec<[f32; 3]> {
     m.positions
         .iter()
         .map(|p| p.map(|x| (x * scale) as f32))

@@ -4,7 +4,7 @@
 //! the rest (`vt`, `vn`, `o`, `g`, `s`, `usemtl`, comments). A face with more than three vertices
 //! is an error that names the line: garmentgen's bodies and garments are triangle meshes.
 
-use crate::mesh::TriMesh;
+use crate::TriMesh;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

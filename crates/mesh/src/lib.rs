@@ -1,0 +1,12 @@
+//! Triangle meshes as garmentgen's domain crates share them, with nothing else: no tables, no
+//! stage contract, no hashing (those are in garmentgen-core).
+//!
+//! - [`TriMesh`] and its [`Topology`] checks, with small vector helpers on `[f64; 3]`;
+//! - [`obj`]: Wavefront OBJ reading and writing (positions, faces, UVs);
+//! - [`labels`]: label vocabularies shared by stages (GarmentCode's body parts).
+
+pub mod labels;
+pub mod obj;
+mod trimesh;
+
+pub use trimesh::{add, cross, dot, norm, scale, sub, Topology, TriMesh};
