@@ -24,6 +24,12 @@ pub enum ObjError {
     },
     #[error("{path}: no triangles")]
     Empty { path: PathBuf },
+    #[error("{path}: {vertices} vertices, but {positions} positions to write into them")]
+    VertexCount {
+        path: PathBuf,
+        vertices: usize,
+        positions: usize,
+    },
 }
 
 /// Reads an OBJ file into a triangle mesh.
@@ -50,20 +56,9 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
         let mut it = line.split_ascii_whitespace();
         match it.next() {
             Some("v") => {
-                let mut p = [0.0f64; 3];
-                for (k, slot) in p.iter_mut().enumerate() {
-                    let tok = it.next().ok_or_else(|| {
-                        err(line_no, format!("vertex has {k} coordinates, expected 3"))
-                    })?;
-                    *slot = tok
-                        .parse()
-                        .map_err(|_| err(line_no, format!("bad vertex coordinate {tok:?}")))?;
-                    if !slot.is_finite() {
-                        return Err(err(
-                            line_no,
-                            format!("vertex coordinate {tok:?} is not finite"),
-                        ));
-                    }
+                let p = parse_vertex(&mut it).map_err(|m| err(line_no, m))?;
+                if let Some(c) = p.iter().find(|c| !c.is_finite()) {
+                    return Err(err(line_no, format!("vertex coordinate {c} is not finite")));
                 }
                 positions.push(p);
             }
@@ -102,6 +97,91 @@ pub fn parse_obj(text: &str, path: &Path) -> Result<TriMesh, ObjError> {
         });
     }
     Ok(TriMesh::new(positions, faces))
+}
+
+/// The three coordinates of a `v` record (after the `v`); non-finite values are the caller's
+/// to judge.
+fn parse_vertex<'a>(tokens: &mut impl Iterator<Item = &'a str>) -> Result<[f64; 3], String> {
+    let mut p = [0.0f64; 3];
+    for (k, slot) in p.iter_mut().enumerate() {
+        let tok = tokens
+            .next()
+            .ok_or_else(|| format!("vertex has {k} coordinates, expected 3"))?;
+        *slot = tok
+            .parse()
+            .map_err(|_| format!("bad vertex coordinate {tok:?}"))?;
+    }
+    Ok(p)
+}
+
+/// The `v` records of an OBJ, non-finite coordinates allowed: what a check of a finished drape
+/// reads (faces are not read).
+#[derive(Clone, Debug)]
+pub struct ObjPositions {
+    pub positions: Vec<[f64; 3]>,
+    /// Vertices with a non-finite coordinate (`NaN`, `inf`).
+    pub non_finite: usize,
+}
+
+/// Reads the [`ObjPositions`] of an OBJ file. A coordinate that is not a number is an error that
+/// names the line; one that is NaN or infinite is counted.
+pub fn read_obj_positions(path: &Path) -> Result<ObjPositions, ObjError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ObjError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut out = ObjPositions {
+        positions: Vec::new(),
+        non_finite: 0,
+    };
+    for (ln, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        let mut it = line.split_ascii_whitespace();
+        if it.next() == Some("v") {
+            let p = parse_vertex(&mut it).map_err(|message| ObjError::Parse {
+                path: path.to_path_buf(),
+                line: ln + 1,
+                message,
+            })?;
+            out.non_finite += usize::from(p.iter().any(|c| !c.is_finite()));
+            out.positions.push(p);
+        }
+    }
+    Ok(out)
+}
+
+/// OBJ text with its `v` records replaced by `positions`, in order, and a comment line first;
+/// every other record (texture coordinates, faces, comments) is kept as it is. Coordinates keep
+/// 5 digits after the point (0.1 µm at the centimetre scale of garments). The positions must be
+/// as many as the `v` records; `path` only names the source in errors.
+pub fn replace_obj_positions(
+    text: &str,
+    positions: &[[f32; 3]],
+    comment: &str,
+    path: &Path,
+) -> Result<String, ObjError> {
+    let is_vertex = |line: &str| line.starts_with("v ");
+    let vertices = text.lines().filter(|l| is_vertex(l)).count();
+    if vertices != positions.len() {
+        return Err(ObjError::VertexCount {
+            path: path.to_path_buf(),
+            vertices,
+            positions: positions.len(),
+        });
+    }
+    let mut out = String::with_capacity(text.len() + comment.len() + 3);
+    let _ = writeln!(out, "# {comment}");
+    let mut next = positions.iter();
+    for line in text.lines() {
+        if !is_vertex(line) {
+            out.push_str(line);
+            out.push('\n');
+        } else if let Some(p) = next.next() {
+            // as many positions as vertices: checked above
+            let _ = writeln!(out, "v {:.5} {:.5} {:.5}", p[0], p[1], p[2]);
+        }
+    }
+    Ok(out)
 }
 
 /// The texture coordinates of an OBJ: its `vt` records (u, v) and, per face, the `vt` index of
@@ -245,6 +325,41 @@ mod tests {
         assert_eq!(m.faces, vec![[0, 1, 2]]);
         let again = parse_obj(&write_obj(&m, &["hello".into()]), Path::new("t.obj")).unwrap();
         assert_eq!(again, m);
+    }
+
+    #[test]
+    fn positions_are_replaced_in_place_and_counted() {
+        let text = "# box\nv 0 0 0\nvt 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n";
+        let x = [[1.0f32, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.5]];
+        let out = replace_obj_positions(text, &x, "drape", Path::new("d.obj")).unwrap();
+        assert_eq!(
+            out,
+            "# drape\n# box\nv 1.00000 2.00000 3.00000\nvt 0 0\nv 4.00000 5.00000 6.00000\n\
+             v 7.00000 8.00000 9.50000\nf 1/1 2/1 3/1\n"
+        );
+        let e = replace_obj_positions(text, &x[..2], "drape", Path::new("d.obj"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("d.obj: 3 vertices, but 2 positions"), "{e}");
+    }
+
+    #[test]
+    fn positions_count_non_finite_vertices_and_reject_garbage() {
+        let dir = std::env::temp_dir().join(format!("garmentgen-obj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("p.obj");
+        std::fs::write(&path, "v 0 1 2\nv NaN 0 0\nv 0 inf 0\nf 1 2 3\n").unwrap();
+        let p = read_obj_positions(&path).unwrap();
+        assert_eq!(p.positions.len(), 3);
+        assert_eq!(p.positions[0], [0.0, 1.0, 2.0]);
+        assert_eq!(p.non_finite, 2);
+        std::fs::write(&path, "v 0 1 2\nv 0 x 0\n").unwrap();
+        let e = read_obj_positions(&path).unwrap_err().to_string();
+        assert!(e.contains("p.obj:2") && e.contains("\"x\""), "{e}");
+        std::fs::write(&path, "v 0 1\n").unwrap();
+        let e = read_obj_positions(&path).unwrap_err().to_string();
+        assert!(e.contains("p.obj:1") && e.contains("2 coordinates"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

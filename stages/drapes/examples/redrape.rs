@@ -112,7 +112,7 @@ fn main() -> anyhow::Result<()> {
     if let Some(path) = obj {
         std::fs::write(
             &path,
-            loaded.drape_obj(&solver.x, &format!("redrape of {id}")),
+            loaded.drape_obj(&solver.x, &format!("redrape of {id}"))?,
         )?;
     }
     Ok(())

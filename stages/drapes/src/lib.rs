@@ -16,7 +16,7 @@ use garmentgen_drape::{
     coarse_cloth, drape, prepare, BoxMeshCloth, Drape, DrapeBody, DrapeControl, DrapeError,
 };
 pub use garmentgen_drape::{DrapeSettings as DrapesParams, DrapeSetup};
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::obj::{parse_obj, read_obj_file, replace_obj_positions};
 use garmentgen_sim::Outcome;
 use serde_json::json;
 use std::time::Duration;
@@ -46,6 +46,7 @@ impl DrapeControl for RunnerControl<'_> {
 
 /// A drape ready to run, with the box mesh's OBJ text its result is written with.
 pub struct LoadedDrape {
+    pub obj_path: std::path::PathBuf,
     pub obj_text: String,
     pub setup: DrapeSetup,
 }
@@ -53,21 +54,13 @@ pub struct LoadedDrape {
 impl LoadedDrape {
     /// The drape as OBJ: the box mesh's OBJ with its `v` records replaced by `x` (cm), after a
     /// comment line.
-    pub fn drape_obj(&self, x: &[[f32; 3]], comment: &str) -> String {
-        let mut out = String::with_capacity(self.obj_text.len());
-        out.push_str(&format!("# {comment}\n"));
-        let mut k = 0;
-        for line in self.obj_text.lines() {
-            if line.starts_with("v ") {
-                let p = x[k];
-                out.push_str(&format!("v {:.5} {:.5} {:.5}\n", p[0], p[1], p[2]));
-                k += 1;
-            } else {
-                out.push_str(line);
-                out.push('\n');
-            }
-        }
-        out
+    pub fn drape_obj(&self, x: &[[f32; 3]], comment: &str) -> anyhow::Result<String> {
+        Ok(replace_obj_positions(
+            &self.obj_text,
+            x,
+            comment,
+            &self.obj_path,
+        )?)
     }
 }
 
@@ -80,7 +73,7 @@ impl DrapesStage {
         let obj_path = ctx.input_file(input, "box_mesh.obj");
         let obj_text =
             std::fs::read_to_string(&obj_path).with_context(|| obj_path.display().to_string())?;
-        let mesh = read_obj_file(&obj_path)?;
+        let mesh = parse_obj(&obj_text, &obj_path)?;
         let edges_path = ctx.input_file(input, "edges.parquet");
         let edges = read_parquet(&edges_path)?;
         let column = |name: &str| {
@@ -144,7 +137,11 @@ impl DrapesStage {
         };
         let setup = prepare(&self.params, cloth, &body, &material, coarse)
             .with_context(|| format!("{}", obj_path.display()))?;
-        Ok(LoadedDrape { obj_text, setup })
+        Ok(LoadedDrape {
+            obj_path,
+            obj_text,
+            setup,
+        })
     }
 }
 
@@ -234,7 +231,7 @@ impl Stage for DrapesStage {
                 "garmentgen drape of {} ({}, {} frames, {:?}, speed limit {} cm/s)",
                 input.sample, loaded.setup.material, a.frames, a.outcome, a.max_velocity
             ),
-        );
+        )?;
         let frames = frames_parquet(&a.history)?;
         let row = DrapeRow::of(&sample.id, self.params.substeps, &loaded.setup, drape).into_row();
         Ok(SampleOutput {

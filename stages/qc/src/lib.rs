@@ -13,7 +13,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_drape::{held_slide, labelled, HOLDING_LABELS};
 use garmentgen_measure::BodyMeasurements;
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::obj::{read_obj_file, read_obj_positions};
 use garmentgen_quality::{judge, DrapeMeasures, Reason, Thresholds};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -160,27 +160,10 @@ impl QcStage {
     }
 }
 
-/// The heights (y, cm) of an OBJ's vertices and how many have a non-finite coordinate (the
-/// OBJ reader rejects those; this one counts them).
+/// The heights (y, cm) of an OBJ's vertices and how many have a non-finite coordinate.
 fn vertex_heights(path: &std::path::Path) -> anyhow::Result<(Vec<f64>, usize)> {
-    let text = std::fs::read_to_string(path).with_context(|| path.display().to_string())?;
-    let mut heights = Vec::new();
-    let mut non_finite = 0;
-    for (k, line) in text.lines().filter(|l| l.starts_with("v ")).enumerate() {
-        let c: Vec<f64> = line[2..]
-            .split_whitespace()
-            .map(|t| t.parse::<f64>().unwrap_or(f64::NAN))
-            .collect();
-        if c.len() < 3 {
-            bail!(
-                "{}: vertex {k} has fewer than 3 coordinates",
-                path.display()
-            );
-        }
-        non_finite += usize::from(c[..3].iter().any(|x| !x.is_finite()));
-        heights.push(c[1]);
-    }
-    Ok((heights, non_finite))
+    let v = read_obj_positions(path)?;
+    Ok((v.positions.iter().map(|p| p[1]).collect(), v.non_finite))
 }
 
 impl Stage for QcStage {
