@@ -32,7 +32,7 @@ struct Params {
     gravity: f32,
     damping: f32,
     damping_velocity: f32,
-    max_velocity: f32,
+    max_velocity_cm_s: f32,
     spring_alpha: f32,
     spring_gamma: f32,
     bend_alpha: f32,
@@ -100,7 +100,7 @@ fn integrate(@builtin(global_invocation_id) gid: vec3<u32>) {
     let s = length(vel);
     if (P.damping > 0.0 && s > P.damping_velocity) { vel = vel * exp(-P.damping * s * P.dt); }
     if (P.linear_factor != 1.0) { vel = vel * P.linear_factor; }
-    if (P.max_velocity > 0.0 && s > P.max_velocity) { vel = vel * (P.max_velocity / s); }
+    if (P.max_velocity_cm_s > 0.0 && s > P.max_velocity_cm_s) { vel = vel * (P.max_velocity_cm_s / s); }
     st(VP(), i, vel);
     st(X(), i, x + vel * P.dt);
 }
@@ -473,8 +473,8 @@ fn gather(@builtin(global_invocation_id) gid: vec3<u32>) {
     let vp = ld(VP(), i);
     var vel = vp + (xn - (xp + vp * P.dt)) / P.dt;
     let s = length(vel);
-    if (P.max_velocity > 0.0 && s > P.max_velocity) {
-        vel = vel * (P.max_velocity / s);
+    if (P.max_velocity_cm_s > 0.0 && s > P.max_velocity_cm_s) {
+        vel = vel * (P.max_velocity_cm_s / s);
         xn = xp + vel * P.dt;
     }
     if (P.self_first == 1u) { vel = inelastic(vel, c); }

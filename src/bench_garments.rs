@@ -31,7 +31,7 @@ pub struct SetGarment {
     pub name: String,
     pub why: String,
     pub garment_type: String,
-    pub material: String,
+    pub material: garmentgen_drape::Material,
     pub body: SetBody,
     pub box_mesh: SetCounts,
     pub specification: serde_json::Value,
@@ -257,7 +257,7 @@ fn apply_overrides(p: &mut garmentgen_sim::SimParams) -> anyhow::Result<()> {
             "self_slack" => p.self_slack = f()?,
             "self_margin" => p.self_margin = f()?,
             "self_thickness" => p.self_thickness = f()?,
-            "max_velocity" => p.max_velocity = f()?,
+            "max_velocity" | "max_velocity_cm_s" => p.max_velocity_cm_s = f()?,
             "linear_damping" => p.linear_damping = f()?,
             // stiffer materials: the stretch and bending stiffness times this
             "spring_ke_scale" => p.spring_ke *= f()?,
@@ -328,7 +328,7 @@ pub fn prepare_garment(
     } else {
         None
     };
-    let mut setup = prepare(&opts.drapes, cloth, &body, &g.material, coarse)?;
+    let mut setup = prepare(&opts.drapes, cloth, &body, g.material, coarse)?;
     apply_overrides(&mut setup.sim)?;
     Ok(PreparedGarment {
         vertices: mesh.positions.len(),
@@ -364,7 +364,7 @@ pub fn run_garment(
     let mut run = GarmentRun {
         name: g.name.clone(),
         garment_type: g.garment_type.clone(),
-        material: g.material.clone(),
+        material: g.material.name().to_string(),
         vertices,
         faces,
         box_mesh_as_recorded: vertices == g.box_mesh.vertices && faces == g.box_mesh.faces,

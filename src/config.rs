@@ -408,6 +408,38 @@ mod tests {
     }
 
     #[test]
+    fn backend_and_material_names_are_checked_at_load() {
+        let parse = |drapes: &str| {
+            parse_config(
+                &format!("[dataset]\nsize = 1\nseed = 1\n[stages.drapes]\n{drapes}\n"),
+                "p.toml",
+            )
+        };
+        let e = parse("backend = \"tpu\"").unwrap_err().to_string();
+        assert!(
+            e.contains("p.toml:5") && e.contains("stages.drapes.backend") && e.contains("`gpu`"),
+            "{e}"
+        );
+        let e = parse("materials = [\"soft\", \"silk\"]")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("p.toml:5") && e.contains("stages.drapes.materials") && e.contains("silk"),
+            "{e}"
+        );
+        // an empty list parses; the stage's settings check refuses it
+        let c = parse("materials = []").unwrap();
+        let e = c.stages.drapes.validate().unwrap_err().to_string();
+        assert!(e.contains("stages.drapes.materials"), "{e}");
+        let c = parse("backend = \"gpu\"\nmaterials = [\"minimal_bending\"]").unwrap();
+        assert_eq!(c.stages.drapes.backend, garmentgen_drape::Backend::Gpu);
+        assert_eq!(
+            c.stages.drapes.materials,
+            vec![garmentgen_drape::Material::MinimalBending]
+        );
+    }
+
+    #[test]
     fn wrong_type_names_path_and_line() {
         let text = "[dataset]\nsize = \"ten\"\nseed = 1\n";
         let e = parse_config(text, "p.toml").unwrap_err().to_string();

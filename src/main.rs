@@ -283,11 +283,11 @@ enum BenchBackend {
 }
 
 impl BenchBackend {
-    /// The name `[stages.drapes] backend` takes.
-    fn name(self) -> &'static str {
+    /// The `[stages.drapes] backend` it drapes on.
+    fn drape_backend(self) -> garmentgen_drape::Backend {
         match self {
-            BenchBackend::Cpu => "cpu",
-            BenchBackend::Gpu => "gpu",
+            BenchBackend::Cpu => garmentgen_drape::Backend::Cpu,
+            BenchBackend::Gpu => garmentgen_drape::Backend::Gpu,
         }
     }
 }
@@ -839,7 +839,7 @@ fn bench_garments(
         out,
         worker,
     } = args;
-    let backend = backend.name();
+    let backend = backend.drape_backend();
     let c = &cfg.config;
     if let Some(t) = time_limit_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
         anyhow::bail!("--time-limit-s {t}: give seconds, more than 0 and finite");
@@ -857,7 +857,7 @@ fn bench_garments(
             threads: *threads,
             time_limit_s,
             drapes: garmentgen_drape::DrapeSettings {
-                backend: backend.to_string(),
+                backend,
                 ..c.stages.drapes.clone()
             },
             meshes: garmentgen_boxmesh::BoxMeshParams {

@@ -52,7 +52,7 @@ fn short(frames: u32) -> DrapeOptions {
         threads: 1,
         time_limit_s: 600.0,
         drapes: DrapeSettings {
-            backend: "cpu".into(),
+            backend: garmentgen_drape::Backend::Cpu,
             max_frames: frames,
             ..DrapeSettings::default()
         },

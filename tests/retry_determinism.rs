@@ -21,7 +21,7 @@ fn options() -> DrapeOptions {
         threads: 1,
         time_limit_s: 600.0,
         drapes: DrapeSettings {
-            backend: "cpu".into(),
+            backend: garmentgen_drape::Backend::Cpu,
             max_frames: 90,
             attachment_frames: 40,
             ..DrapeSettings::default()
@@ -61,7 +61,7 @@ fn a_retried_drape_is_the_same_every_time_and_alone() {
             let again = drape(settings, &mut g.setup, &Unlimited).unwrap();
             // the second attempt's conditions from the start, in a setup of its own
             let mut fresh = prepare_garment(&model(), &set, "design_00252_random", &opts).unwrap();
-            fresh.setup.sim.max_velocity = settings.retry_max_velocity_cm_s;
+            fresh.setup.sim.max_velocity_cm_s = settings.retry_max_velocity_cm_s;
             let alone = attempt(settings, &fresh.setup, &Unlimited).unwrap();
             (retried, again, alone)
         });
@@ -76,8 +76,8 @@ fn a_retried_drape_is_the_same_every_time_and_alone() {
         );
         let second = retried.other.as_ref().expect("the attempt not kept");
         // neither settles in 90 frames: the first is kept, the second is the other
-        assert_eq!(retried.kept.max_velocity, 25.0);
-        assert_eq!(second.max_velocity, 15.0);
+        assert_eq!(retried.kept.max_velocity_cm_s, 25.0);
+        assert_eq!(second.max_velocity_cm_s, 15.0);
         assert_eq!(bits(&retried.kept), bits(&again.kept), "{threads} threads");
         assert_eq!(
             bits(second),
@@ -145,7 +145,7 @@ fn a_retry_out_of_time_keeps_the_first_attempt() {
     assert_eq!(d.attempts(), 2);
     assert!(d.first_attempt.is_none() && d.other.is_none());
     assert_eq!(bits(&d.kept), bits(&first), "the first attempt, unchanged");
-    assert_eq!(d.kept.max_velocity, 25.0);
+    assert_eq!(d.kept.max_velocity_cm_s, 25.0);
     // the speed limit of the setup is restored for whoever drapes it next
-    assert_eq!(g.setup.sim.max_velocity, 25.0);
+    assert_eq!(g.setup.sim.max_velocity_cm_s, 25.0);
 }

@@ -15,7 +15,7 @@ mod setup;
 pub use coarse::{cloth_of, coarse_cloth, labelled_body};
 pub use held::{held_slide, HOLDING_LABELS};
 pub use run::{attempt, drape, passes, Attempt, Drape, DrapeControl, Unlimited};
-pub use settings::DrapeSettings;
+pub use settings::{Backend, DrapeSettings, Material};
 pub use setup::{
     attachment_plane, colliders, labelled, part_meshes, prepare, AttachmentPlane, BoxMeshCloth,
     CoarseCloth, DrapeBody, DrapeSetup, ATTACHMENT_LABELS,
@@ -32,6 +32,6 @@ pub enum DrapeError {
     Backend(String),
     #[error("the drape was cancelled")]
     Cancelled,
-    #[error("the simulation diverged (a position or velocity is not finite) at frame {frame} (speed limit {max_velocity} cm/s)")]
-    Diverged { frame: u32, max_velocity: f32 },
+    #[error("the simulation diverged (a position or velocity is not finite) at frame {frame} (speed limit {max_velocity_cm_s} cm/s)")]
+    Diverged { frame: u32, max_velocity_cm_s: f32 },
 }

@@ -6,7 +6,7 @@ use garmentgen_sim::gpu::GpuSolver;
 use garmentgen_sim::{FrameStats, Outcome, Solver};
 use std::time::{Duration, Instant};
 
-use crate::{DrapeError, DrapeSettings, DrapeSetup};
+use crate::{Backend, DrapeError, DrapeSettings, DrapeSetup};
 
 /// What a drape may ask of whoever runs it: whether to stop now, and how much time is left
 /// under its time limit (None: no limit).
@@ -40,7 +40,7 @@ pub struct Attempt {
     /// Wall time of the simulations (both attempts, for a kept drape that had two).
     pub time_s: f64,
     pub backend: String,
-    pub max_velocity: f32,
+    pub max_velocity_cm_s: f32,
     pub stretch_residual: (f32, f32),
     pub clearance: f32,
     pub inside: usize,
@@ -74,7 +74,7 @@ impl Attempt {
             self.frames,
             self.body_crossings,
             self.self_crossings,
-            self.max_velocity,
+            self.max_velocity_cm_s,
             self.time_s
         )
     }
@@ -175,12 +175,12 @@ pub fn drape(
             retry_error: None,
         });
     }
-    let first_speed = setup.sim.max_velocity;
-    setup.sim.max_velocity = retry;
+    let first_speed = setup.sim.max_velocity_cm_s;
+    setup.sim.max_velocity_cm_s = retry;
     let retry_control = RetryControl::new(control);
     let started = Instant::now();
     let second = attempt_numbered(settings, setup, &retry_control, 2);
-    setup.sim.max_velocity = first_speed;
+    setup.sim.max_velocity_cm_s = first_speed;
     let retry_error = match &second {
         Err(DrapeError::Cancelled) if !control.is_cancelled() && retry_control.out_of_time() => {
             Some(format!(
@@ -279,7 +279,7 @@ fn attempt_numbered(
         coarse_frames: coarse_end.as_ref().map(|c| c.0),
         time_s,
         backend: phase.backend,
-        max_velocity: setup.sim.max_velocity,
+        max_velocity_cm_s: setup.sim.max_velocity_cm_s,
         stretch_residual,
         clearance,
         inside,
@@ -320,15 +320,15 @@ fn run_phase<'a>(
         control.is_cancelled()
     };
     let t = Instant::now();
-    let (solver, outcome, history, backend) = match settings.backend.as_str() {
-        "cpu" => run_cpu(make(), stop),
-        want => match GpuSolver::with_adapter_choice(make(), want == "gpu") {
+    let (solver, outcome, history, backend) = match settings.backend {
+        Backend::Cpu => run_cpu(make(), stop),
+        want => match GpuSolver::with_adapter_choice(make(), want == Backend::Gpu) {
             Ok(mut gpu) => {
                 let (outcome, history) = gpu.run(stop);
                 let backend = format!("gpu: {}", gpu.adapter);
                 (gpu.host, outcome, history, backend)
             }
-            Err(e) if want == "auto" => {
+            Err(e) if want == Backend::Auto => {
                 static SAID: std::sync::Once = std::sync::Once::new();
                 SAID.call_once(|| eprintln!("drapes: {e}; using the CPU backend"));
                 // the solver went into the failed GPU setup: a fresh one
@@ -347,7 +347,7 @@ fn run_phase<'a>(
     if !solver.all_finite() {
         return Err(DrapeError::Diverged {
             frame: solver.frame + offset,
-            max_velocity: setup.sim.max_velocity,
+            max_velocity_cm_s: setup.sim.max_velocity_cm_s,
         });
     }
     Ok(Phase {

@@ -1,18 +1,88 @@
 //! How garments are draped: the settings of `[stages.drapes]` (GarmentCodeData's defaults).
 
-use garmentgen_sim::{SimParams, MATERIALS};
+use garmentgen_sim::SimParams;
 use serde::{Deserialize, Serialize};
 
 use crate::DrapeError;
+
+/// Where garments drape: `[stages.drapes] backend`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// rayon, all cores.
+    Cpu,
+    /// wgpu: Vulkan, Metal, DX12, software adapters included; an error without one.
+    Gpu,
+    /// A hardware GPU when there is one, else the CPU, said once per drape.
+    Auto,
+}
+
+impl Backend {
+    /// The name in pipeline.toml.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+            Backend::Auto => "auto",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A fabric, by its bending stiffness: GarmentCodeData's three property files. The name is the
+/// one in pipeline.toml and drapes.parquet.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Material {
+    Soft,
+    MidBending,
+    MinimalBending,
+}
+
+impl Material {
+    pub const ALL: [Material; 3] = [
+        Material::Soft,
+        Material::MidBending,
+        Material::MinimalBending,
+    ];
+
+    /// The name in pipeline.toml and drapes.parquet.
+    pub fn name(self) -> &'static str {
+        match self {
+            Material::Soft => "soft",
+            Material::MidBending => "mid_bending",
+            Material::MinimalBending => "minimal_bending",
+        }
+    }
+
+    /// The solver's bending stiffness `bend_ke` (GarmentCodeData's values: the names are its
+    /// own, "minimal_bending" the stiffest).
+    pub fn bending_stiffness(self) -> f32 {
+        match self {
+            Material::Soft => 1.0,
+            Material::MidBending => 100.0,
+            Material::MinimalBending => 500.0,
+        }
+    }
+}
+
+impl std::fmt::Display for Material {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// `[stages.drapes]` in pipeline.toml.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrapeSettings {
-    /// "cpu" (rayon, all cores), "gpu" (wgpu: Vulkan, Metal, DX12, software adapters included;
-    /// an error without one) or "auto" (a hardware GPU when there is one, else the CPU, said
-    /// once per drape).
-    pub backend: String,
+    /// "cpu", "gpu" or "auto" (see [`Backend`]).
+    pub backend: Backend,
     /// Frame limit (1/60 s each).
     pub max_frames: u32,
     /// Frames before gravity switches on.
@@ -28,8 +98,8 @@ pub struct DrapeSettings {
     /// `static_threshold_cm` in a frame.
     pub static_threshold_cm: f32,
     pub static_fraction: f32,
-    /// Materials drawn in equal thirds: names from soft, mid_bending, minimal_bending.
-    pub materials: Vec<String>,
+    /// Materials drawn in equal shares: names from soft, mid_bending, minimal_bending.
+    pub materials: Vec<Material>,
     /// Garment–garment collisions (point–triangle, edge–edge), the intersection filter and the
     /// drag of tangled panels towards their body part.
     pub self_collision: bool,
@@ -62,7 +132,7 @@ pub struct DrapeSettings {
 impl Default for DrapeSettings {
     fn default() -> Self {
         Self {
-            backend: "auto".into(),
+            backend: Backend::Auto,
             max_frames: 2400,
             zero_gravity_frames: 10,
             attachment_frames: 400,
@@ -70,10 +140,10 @@ impl Default for DrapeSettings {
             substeps: 10,
             static_threshold_cm: 0.04,
             static_fraction: 0.015,
-            materials: MATERIALS.iter().map(|m| m.0.to_string()).collect(),
+            materials: Material::ALL.to_vec(),
             self_collision: true,
             untangle_share: SimParams::default().untangle_share,
-            max_velocity_cm_s: SimParams::default().max_velocity,
+            max_velocity_cm_s: SimParams::default().max_velocity_cm_s,
             retry_max_velocity_cm_s: 15.0,
             retry_max_body_intersections: 35,
             retry_max_self_intersections: 300,
@@ -86,22 +156,11 @@ impl DrapeSettings {
     /// Checks every field; the message names the key under `[stages.drapes]`.
     pub fn validate(&self) -> Result<(), DrapeError> {
         let bad = |m: String| Err(DrapeError::Settings(m));
-        if !["cpu", "gpu", "auto"].contains(&self.backend.as_str()) {
-            return bad(format!(
-                "stages.drapes.backend: {:?} is not one of \"cpu\", \"gpu\", \"auto\"",
-                self.backend
-            ));
-        }
         if self.materials.is_empty() {
             return bad(
                 "stages.drapes.materials: give at least one of soft, mid_bending, minimal_bending"
                     .into(),
             );
-        }
-        for m in &self.materials {
-            if !MATERIALS.iter().any(|x| x.0 == m) {
-                return bad(format!("stages.drapes.materials: unknown material {m:?} (soft, mid_bending, minimal_bending)"));
-            }
         }
         // the wording of the configuration loader's range checks (garmentgen-core's params)
         let range = |key: &str, v: f64, r: std::ops::RangeInclusive<f64>, what: &str| {
@@ -183,8 +242,11 @@ impl DrapeSettings {
     }
 
     /// The material a garment drapes in: drawn by its seed, in equal shares of `materials`.
-    pub fn material_of(&self, seed: u64) -> &str {
-        &self.materials[(seed % self.materials.len().max(1) as u64) as usize]
+    pub fn material_of(&self, seed: u64) -> Result<Material, DrapeError> {
+        let n = self.materials.len() as u64;
+        (n > 0)
+            .then(|| self.materials[(seed % n) as usize])
+            .ok_or_else(|| DrapeError::Settings("stages.drapes.materials: none given".into()))
     }
 
     /// The solver's parameters for a garment of bending stiffness `bend_ke`.
@@ -200,7 +262,7 @@ impl DrapeSettings {
             static_fraction: self.static_fraction,
             self_collision: self.self_collision,
             untangle_share: self.untangle_share,
-            max_velocity: self.max_velocity_cm_s,
+            max_velocity_cm_s: self.max_velocity_cm_s,
             ..SimParams::default()
         }
     }

@@ -5,9 +5,9 @@
 use garmentgen_measure::BodyMeasurements;
 use garmentgen_mesh::TriMesh;
 use garmentgen_sim::selfcontact::{BODY_PARTS, NO_PART};
-use garmentgen_sim::{Attachment, BodyBvh, ClothScene, PartMeshes, SimParams, Solver, MATERIALS};
+use garmentgen_sim::{Attachment, BodyBvh, ClothScene, PartMeshes, SimParams, Solver};
 
-use crate::{DrapeError, DrapeSettings};
+use crate::{DrapeError, DrapeSettings, Material};
 
 /// The edge labels a garment is attached by while it settles (GarmentCodeData's).
 pub const ATTACHMENT_LABELS: [&str; 4] = [
@@ -119,7 +119,7 @@ pub struct DrapeSetup {
     pub meshes: PartMeshes,
     pub vertex_parts: Vec<u8>,
     pub sim: SimParams,
-    pub material: String,
+    pub material: Material,
     /// The attachment labels used.
     pub attachments: Vec<&'static str>,
     /// The coarse cloth draped first, when the settings ask for one.
@@ -211,13 +211,13 @@ fn check_counts(cloth: &BoxMeshCloth, what: &str) -> Result<(), DrapeError> {
     Ok(())
 }
 
-/// Everything the drape of `cloth` on `body` needs, with `material` (soft, mid_bending or
-/// minimal_bending) and the solver settings of `settings`.
+/// Everything the drape of `cloth` on `body` needs, in `material`, with the solver settings of
+/// `settings`.
 pub fn prepare(
     settings: &DrapeSettings,
     cloth: BoxMeshCloth,
     body: &DrapeBody,
-    material: &str,
+    material: Material,
     coarse: Option<(BoxMeshCloth, Vec<garmentgen_boxmesh::embed::Embedding>)>,
 ) -> Result<DrapeSetup, DrapeError> {
     check_counts(&cloth, "the box mesh")?;
@@ -267,15 +267,7 @@ pub fn prepare(
     let meshes = part_meshes(&body_cm, &body.mesh.faces, body.segmentation, &all_parts)?;
     let (body_bvh, no_arms) =
         colliders(body_cm, &body.mesh.faces, body.segmentation, need_no_arms)?;
-    let bend_ke = MATERIALS
-        .iter()
-        .find(|x| x.0 == material)
-        .map(|x| x.1)
-        .ok_or_else(|| {
-            DrapeError::Input(format!(
-                "unknown material {material:?} (soft, mid_bending, minimal_bending)"
-            ))
-        })?;
+
     let scene = ClothScene {
         positions: cloth.positions,
         faces: cloth.faces,
@@ -290,8 +282,8 @@ pub fn prepare(
         no_arms,
         meshes,
         vertex_parts,
-        sim: settings.sim_params(bend_ke),
-        material: material.to_string(),
+        sim: settings.sim_params(material.bending_stiffness()),
+        material,
         attachments: used,
         coarse,
     })

@@ -173,7 +173,7 @@ pub(crate) struct Integration {
     pub damping_velocity: f32,
     /// Every velocity's factor for the linear damping (1: none).
     pub linear_factor: f32,
-    pub max_velocity: f32,
+    pub max_velocity_cm_s: f32,
 }
 
 lanes_kernel!(
@@ -218,9 +218,9 @@ fn integrate_lanes<L: Lanes>(
         if k.linear_factor != 1.0 {
             vel = vel.scale(L::splat(k.linear_factor));
         }
-        if k.max_velocity > 0.0 {
-            let fast = s.gt(k.max_velocity);
-            vel = vel.scale(L::select(fast, L::splat(k.max_velocity) / s, one));
+        if k.max_velocity_cm_s > 0.0 {
+            let fast = s.gt(k.max_velocity_cm_s);
+            vel = vel.scale(L::select(fast, L::splat(k.max_velocity_cm_s) / s, one));
         }
         let [vx, vy, vz] = vel.0;
         L::store4(vp, [vx, vy, vz, L::splat(0.0)]);
@@ -242,7 +242,7 @@ lanes_kernel!(
         accs: &[&[P4]],
         finish: Option<(&[P4], &[P4], &mut [P4])>,
         dt: f32,
-        max_velocity: f32,
+        max_velocity_cm_s: f32,
     )
 );
 
@@ -252,7 +252,7 @@ fn apply_lanes<L: Lanes>(
     accs: &[&[P4]],
     finish: Option<(&[P4], &[P4], &mut [P4])>,
     dt: f32,
-    max_velocity: f32,
+    max_velocity_cm_s: f32,
 ) {
     assert!(accs.iter().all(|a| a.len() == xw.len()));
     let one = L::splat(1.0);
@@ -279,10 +279,10 @@ fn apply_lanes<L: Lanes>(
             let predicted_x = prev.add(predicted_v.scale(L::splat(dt)));
             let corrections = V8([x, y, z]).sub(predicted_x);
             let mut vel = predicted_v.add(corrections.scale(L::splat(1.0 / dt)));
-            if max_velocity > 0.0 {
+            if max_velocity_cm_s > 0.0 {
                 let s = vel.norm();
-                let fast = s.gt(max_velocity);
-                vel = vel.scale(L::select(fast, L::splat(max_velocity) / s, one));
+                let fast = s.gt(max_velocity_cm_s);
+                vel = vel.scale(L::select(fast, L::splat(max_velocity_cm_s) / s, one));
                 let back = prev.add(vel.scale(L::splat(dt)));
                 x = L::select(fast, back.0[0], x);
                 y = L::select(fast, back.0[1], y);
@@ -532,7 +532,7 @@ mod tests {
             damping: 0.25,
             damping_velocity: 0.0,
             linear_factor: 0.999,
-            max_velocity: 0.2,
+            max_velocity_cm_s: 0.2,
         };
         let step = |avx2: bool| {
             let (mut x, mut vp, mut prev) = (
@@ -556,7 +556,7 @@ mod tests {
                     &[acc],
                     Some((prev, vp, v)),
                     k.dt,
-                    k.max_velocity,
+                    k.max_velocity_cm_s,
                 );
             }
             fn both_plain(
@@ -568,7 +568,7 @@ mod tests {
                 k: Integration,
             ) {
                 integrate_lanes::<Portable>(x, v, vp, prev, k);
-                apply_lanes::<Portable>(x, &[acc], Some((prev, vp, v)), k.dt, k.max_velocity);
+                apply_lanes::<Portable>(x, &[acc], Some((prev, vp, v)), k.dt, k.max_velocity_cm_s);
             }
             if avx2 {
                 // SAFETY: the CPU has AVX2

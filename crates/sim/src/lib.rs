@@ -15,6 +15,4 @@ pub mod solver;
 pub mod vec;
 
 pub use bvh::BodyBvh;
-pub use solver::{
-    Attachment, ClothScene, FrameStats, Outcome, PartMeshes, SimParams, Solver, MATERIALS,
-};
+pub use solver::{Attachment, ClothScene, FrameStats, Outcome, PartMeshes, SimParams, Solver};

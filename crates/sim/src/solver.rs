@@ -38,7 +38,7 @@ pub struct SimParams {
     /// the static state. 0: none, as GarmentCodeData. An experiment switch, off by default.
     pub linear_damping: f32,
     /// Speed limit (cm/s): the main stabiliser while seams close.
-    pub max_velocity: f32,
+    pub max_velocity_cm_s: f32,
     pub body_thickness: f32,
     pub particle_radius: f32,
     pub contact_margin: f32,
@@ -117,7 +117,7 @@ impl Default for SimParams {
             damping: 0.25,
             damping_velocity: 0.0,
             linear_damping: 0.0,
-            max_velocity: 25.0,
+            max_velocity_cm_s: 25.0,
             body_thickness: 0.25,
             particle_radius: 0.1,
             contact_margin: 0.2,
@@ -143,13 +143,6 @@ impl Default for SimParams {
         }
     }
 }
-
-/// Fabrics of increasing bending stiffness (GarmentCodeData's three property files).
-pub const MATERIALS: [(&str, f32); 3] = [
-    ("soft", 1.0),
-    ("mid_bending", 100.0),
-    ("minimal_bending", 500.0),
-];
 
 /// A one-sided half-space: `(x - point) . normal >= 0` is pulled towards, as a soft spring.
 #[derive(Clone, Debug)]
@@ -834,7 +827,7 @@ impl<'a> Solver<'a> {
             damping: p.damping,
             damping_velocity: p.damping_velocity,
             linear_factor: p.linear_damping_factor(dt),
-            max_velocity: p.max_velocity,
+            max_velocity_cm_s: p.max_velocity_cm_s,
         };
         self.xw
             .par_chunks_mut(CHUNK)
@@ -961,7 +954,7 @@ impl<'a> Solver<'a> {
         };
         // every particle moves by the sum of its corrections
         let accs: Vec<&[P4]> = self.acc.iter().map(|a| &a[..]).collect();
-        let max_v = p.max_velocity;
+        let max_v = p.max_velocity_cm_s;
         let moves = self.xw.par_chunks_mut(CHUNK).enumerate();
         if last {
             moves
@@ -1385,7 +1378,7 @@ mod tests {
         let params = SimParams {
             zero_gravity_frames: 0,
             gravity: -981.0,
-            max_velocity: 200.0,
+            max_velocity_cm_s: 200.0,
             ..SimParams::default()
         };
         let mut solver = Solver::new(&scene, &body, None, params.clone());

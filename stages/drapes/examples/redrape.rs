@@ -32,7 +32,7 @@ fn main() -> anyhow::Result<()> {
         }
     }
     let stage = DrapesStage::new(DrapesParams {
-        backend: "cpu".into(),
+        backend: garmentgen_drape::Backend::Cpu,
         ..DrapesParams::default()
     })?;
     let plan = SamplePlan {
@@ -61,7 +61,7 @@ fn main() -> anyhow::Result<()> {
             "self_slack" => p.self_slack = value()?,
             "drag_margin" => p.drag_margin = value()?,
             "untangle_share" => p.untangle_share = value()?,
-            "max_velocity" => p.max_velocity = value()?,
+            "max_velocity" | "max_velocity_cm_s" => p.max_velocity_cm_s = value()?,
             "body_thickness" => p.body_thickness = value()?,
             "bend_ke" => p.bend_ke = value()?,
             "damping" => p.damping = value()?,

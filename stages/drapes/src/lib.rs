@@ -114,7 +114,7 @@ impl DrapesStage {
         let seed = sample.params["seed"]
             .as_u64()
             .context("the sample has no seed")?;
-        let material = self.params.material_of(seed).to_string();
+        let material = self.params.material_of(seed)?;
         let coarse = if self.params.coarse_first() {
             let spec_path = ctx.input_file(input, "specification.json");
             let text = std::fs::read_to_string(&spec_path)
@@ -135,7 +135,7 @@ impl DrapesStage {
         } else {
             None
         };
-        let setup = prepare(&self.params, cloth, &body, &material, coarse)
+        let setup = prepare(&self.params, cloth, &body, material, coarse)
             .with_context(|| format!("{}", obj_path.display()))?;
         Ok(LoadedDrape {
             obj_path,
@@ -229,7 +229,7 @@ impl Stage for DrapesStage {
             &a.x,
             &format!(
                 "garmentgen drape of {} ({}, {} frames, {:?}, speed limit {} cm/s)",
-                input.sample, loaded.setup.material, a.frames, a.outcome, a.max_velocity
+                input.sample, loaded.setup.material, a.frames, a.outcome, a.max_velocity_cm_s
             ),
         )?;
         let frames = frames_parquet(&a.history)?;
@@ -441,7 +441,7 @@ impl DrapeRow {
             time_s: a.time_s,
             backend: a.backend.clone(),
             threads: rayon_threads(),
-            material: setup.material.clone(),
+            material: setup.material.name().to_string(),
             bend_ke: setup.sim.bend_ke,
             stretch_residual_rms: a.stretch_residual.0,
             stretch_residual_max: a.stretch_residual.1,
@@ -452,7 +452,7 @@ impl DrapeRow {
             start_self_intersections: a.start_self_crossings,
             moving_fraction: a.history.last().map_or(1.0, |h| h.moving_fraction),
             attachments: (!setup.attachments.is_empty()).then(|| setup.attachments.join(",")),
-            max_velocity_cm_s: a.max_velocity,
+            max_velocity_cm_s: a.max_velocity_cm_s,
             coarse_frames: a.coarse_frames,
             attachments_released_frame: a.released_at,
             attempts,
