@@ -106,6 +106,7 @@ impl FlushDenormals {
             const DAZ: u32 = 1 << 6;
             // SAFETY: reads and sets this thread's SSE control flags, nothing else
             let saved = unsafe { _mm_getcsr() };
+            // SAFETY: as above: this thread's flags only, restored on drop
             unsafe { _mm_setcsr(saved | FTZ | DAZ) };
             Self { saved }
         }
@@ -315,9 +316,11 @@ fn project_lanes<L: Lanes>(
     let dt = k.dt;
     for (b, lambda) in springs.zip(lambda_s.iter_mut()) {
         let (bi, bj) = (&blocks.spring_i[b], &blocks.spring_j[b]);
+        // SAFETY: the blocks' indices are below `particles`, which the slices hold (above)
         let ((xi, wi), (xj, wj)) =
             unsafe { (V8::<L>::gather(s.xw, bi), V8::<L>::gather(s.xw, bj)) };
         let d = xi.sub(xj);
+        // SAFETY: the blocks' indices are below `particles`, which the slices hold (above)
         let dv = unsafe { V8::<L>::gather(s.v, bi).0.sub(V8::<L>::gather(s.v, bj).0) };
         let l = d.norm();
         let live = l.gt(0.0);
@@ -328,6 +331,7 @@ fn project_lanes<L: Lanes>(
         let lam = L::load(lambda);
         let dl = (-(c + lam * k.alpha_s + damp) / den).and(live);
         (lam + dl).store(lambda);
+        // SAFETY: the blocks' indices are below `particles`, which the slices hold (above)
         unsafe {
             n.scale(wi * dl).scatter_add(acc, bi);
             n.scale(-(wj * dl)).scatter_add(acc, bj);
@@ -338,6 +342,7 @@ fn project_lanes<L: Lanes>(
         // (loops, not closures: a closure would not inherit the kernel's target features)
         let (mut xs, mut ww) = ([V8([L::splat(0.0); 3]); 4], [L::splat(0.0); 4]);
         for q in 0..4 {
+            // SAFETY: the blocks' indices are below `particles`, which the slices hold (above)
             (xs[q], ww[q]) = unsafe { V8::<L>::gather(s.xw, &idx[q]) };
         }
         let [x1, x2, x3, x4] = xs;
@@ -365,6 +370,7 @@ fn project_lanes<L: Lanes>(
         let mut vdot = L::splat(0.0);
         for q in 0..4 {
             den = den + ww[q] * g[q].dot(g[q]);
+            // SAFETY: the blocks' indices are below `particles`, which the slices hold (above)
             vdot = vdot + g[q].dot(unsafe { V8::<L>::gather(s.v, &idx[q]) }.0);
         }
         let den = den * (1.0 + k.gamma_b) + k.alpha_b;
@@ -373,6 +379,7 @@ fn project_lanes<L: Lanes>(
         let dl = -(theta + lam * k.alpha_b + vdot * (k.gamma_b * dt)) * den.recip_where(live);
         (lam + dl).store(lambda);
         for q in 0..4 {
+            // SAFETY: the blocks' indices are below `particles`, which the slices hold (above)
             unsafe { g[q].scale(ww[q] * dl).scatter_add(acc, &idx[q]) };
         }
     }

@@ -160,6 +160,7 @@ impl<L: Lanes> V8<L> {
     /// As [`Lanes::gather`].
     #[inline(always)]
     pub unsafe fn gather(p: &[P4], idx: &[u32; LANES]) -> (Self, L) {
+        // SAFETY: the caller keeps the indices in bounds (this function's contract)
         let [x, y, z, w] = unsafe { L::gather(p, idx) };
         (V8([x, y, z]), w)
     }
@@ -167,6 +168,7 @@ impl<L: Lanes> V8<L> {
     /// As [`Lanes::scatter_add`].
     #[inline(always)]
     pub unsafe fn scatter_add(self, acc: &mut [P4], idx: &[u32; LANES]) {
+        // SAFETY: the caller keeps the indices in bounds (this function's contract)
         unsafe { L::scatter_add(acc, idx, self.0) }
     }
 }
@@ -376,6 +378,10 @@ mod avx2 {
     //! compiled with `#[target_feature(enable = "avx2")]` that is entered only after
     //! `is_x86_feature_detected!("avx2")`; gathers and scatters rely on their callers' index
     //! checks, as their contracts say.
+    #![allow(
+        clippy::undocumented_unsafe_blocks,
+        reason = "the module's SAFETY note covers every block"
+    )]
     use super::{Lanes, F8, LANES, P4};
     use std::arch::x86_64::*;
     use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -643,6 +649,7 @@ pub(crate) mod tests {
             }
         }
         let mut acc = vec![[0.0f32; 4]; 5];
+        // SAFETY: every index is below 5
         unsafe { L::scatter_add(&mut acc, &idx, [g[0], g[1], g[2]]) };
         for (i, q) in acc.iter().enumerate() {
             let times = idx.iter().filter(|&&k| k as usize == i).count() as f32;
