@@ -20,9 +20,25 @@ pub enum GpuError {
     Device(String),
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Params {
+/// Defines `Params` and `PARAMS_LAYOUT`, each field's name, offset and size (bytes), which a
+/// test compares with xpbd.wgsl's `Params` as naga lays it out.
+macro_rules! gpu_params {
+    ($($(#[$doc:meta])* $field:ident: $ty:ty,)*) => {
+        /// The uniform of xpbd.wgsl (`struct Params` there, field for field).
+        #[repr(C)]
+        #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+        struct Params {
+            $($(#[$doc])* $field: $ty,)*
+        }
+
+        #[cfg(test)]
+        const PARAMS_LAYOUT: &[(&str, usize, usize)] = &[
+            $((stringify!($field), std::mem::offset_of!(Params, $field), std::mem::size_of::<$ty>()),)*
+        ];
+    };
+}
+
+gpu_params! {
     n: u32,
     n_springs: u32,
     n_bends: u32,
@@ -53,7 +69,9 @@ struct Params {
     /// Every velocity's factor for the linear damping (1: none).
     linear_factor: f32,
     /// A uniform's size is a multiple of 16 bytes.
-    pad: [u32; 3],
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 /// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
@@ -365,7 +383,9 @@ impl<'a> GpuSolver<'a> {
             self_offset,
             self_first: h.tangled_start() as u32,
             linear_factor: p.linear_damping_factor(dt),
-            pad: [0; 3],
+            pad0: 0,
+            pad1: 0,
+            pad2: 0,
         };
         self.queue
             .write_buffer(&self.params, 0, bytemuck::bytes_of(&params));
@@ -538,4 +558,40 @@ fn constraint_slots(
         fill[v as usize] += 1;
     }
     (start, slots)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The uniform is written twice, in Rust and in WGSL: the two must agree field for field
+    /// (names, offsets, sizes) and in total size, or the kernels read the wrong values.
+    #[test]
+    fn the_params_uniform_has_the_shaders_layout() {
+        let module = naga::front::wgsl::parse_str(SHADER).expect("xpbd.wgsl parses");
+        let (members, span) = module
+            .types
+            .iter()
+            .find_map(|(_, t)| match (&t.name, &t.inner) {
+                (Some(name), naga::TypeInner::Struct { members, span }) if name == "Params" => {
+                    Some((members.clone(), *span))
+                }
+                _ => None,
+            })
+            .expect("xpbd.wgsl has a struct Params");
+        let wgsl: Vec<(String, usize, usize)> = members
+            .iter()
+            .map(|m| {
+                let size = module.types[m.ty].inner.size(module.to_ctx()) as usize;
+                (m.name.clone().unwrap_or_default(), m.offset as usize, size)
+            })
+            .collect();
+        let rust: Vec<(String, usize, usize)> = PARAMS_LAYOUT
+            .iter()
+            .map(|(n, o, s)| (n.to_string(), *o, *s))
+            .collect();
+        assert_eq!(rust, wgsl);
+        assert_eq!(std::mem::size_of::<Params>(), span as usize);
+        assert_eq!(span % 16, 0, "a uniform's size is a multiple of 16 bytes");
+    }
 }
