@@ -229,6 +229,36 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         Some("slid_down")
     );
 
+    // a drape that passes the runner's time limit: GarmentCodeData's timeout, told by the
+    // failure's kind in the ledger
+    let p = write_config("substeps = 1000", "");
+    let s = p
+        .run(&RunOptions {
+            sample_timeout: Duration::from_secs(1),
+            ..opts.clone()
+        })
+        .unwrap();
+    let failed = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap().failed;
+    assert_eq!(failed("drapes"), 1);
+    let (df, dress, broken) = read();
+    let st = |c: &str, i: usize| {
+        df.column(c)
+            .unwrap()
+            .str()
+            .unwrap()
+            .get(i)
+            .map(str::to_string)
+    };
+    assert_eq!(st("reason", dress).as_deref(), Some("simulation_timeout"));
+    assert!(
+        st("detail", dress)
+            .unwrap()
+            .starts_with("time limit passed"),
+        "{:?}",
+        st("detail", dress)
+    );
+    assert_eq!(st("reason", broken).as_deref(), Some("mesh_generation"));
+
     // an unknown key is an error that names it
     std::fs::write(
         dir.path().join("pipeline.toml"),

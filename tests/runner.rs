@@ -6,8 +6,8 @@ use garmentgen::registry::{build_pipeline, build_stages};
 use garmentgen::runner::ledger::{Ledger, Status};
 use garmentgen::runner::{Pipeline, RunOptions, StageSummary};
 use garmentgen_core::stage::{
-    FileSpec, InputRecord, OutputFile, PlanContext, SampleContext, SamplePlan, SampleRef, Stage,
-    TableSpec,
+    FailureKind, FileSpec, InputRecord, OutputFile, PlanContext, SampleContext, SampleFailure,
+    SamplePlan, SampleRef, Stage, TableSpec,
 };
 use garmentgen_core::table::{read_parquet, ColumnSpec, ColumnType, Row, Value};
 use std::path::{Path, PathBuf};
@@ -46,6 +46,8 @@ struct CountVertices {
     hang: Vec<String>,
     /// These samples meet a full disk (ENOSPC) while they work.
     disk_full: Vec<String>,
+    /// These samples say they diverged (a failure of kind non_finite).
+    diverge: Vec<String>,
 }
 
 impl Stage for CountVertices {
@@ -97,6 +99,13 @@ impl Stage for CountVertices {
         if self.panic.contains(&s.id) {
             panic!("asked to panic");
         }
+        if self.diverge.contains(&s.id) {
+            let e = SampleFailure {
+                kind: FailureKind::NonFinite,
+                message: "asked to diverge".into(),
+            };
+            return Err(anyhow::Error::new(e).context("counting"));
+        }
         if self.disk_full.contains(&s.id) {
             let e = std::io::Error::from(std::io::ErrorKind::StorageFull);
             return Err(anyhow::Error::new(e).context("writing /the/dataset/scratch.bin"));
@@ -141,6 +150,7 @@ fn counts(offset: i64) -> CountVertices {
         panic: vec![],
         hang: vec![],
         disk_full: vec![],
+        diverge: vec![],
     }
 }
 
@@ -245,6 +255,7 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
         panic: vec!["00003".into()],
         hang: vec!["00004".into()],
         disk_full: vec![],
+        diverge: vec!["00000".into()],
     };
     let p = pipeline(&cfg, bad);
     let o = RunOptions {
@@ -252,8 +263,8 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
         ..opts()
     };
     let s = p.run(&o).unwrap();
-    assert_eq!(get(&s, "counts").done, 3);
-    assert_eq!(get(&s, "counts").failed, 3);
+    assert_eq!(get(&s, "counts").done, 2);
+    assert_eq!(get(&s, "counts").failed, 4);
     let ledger = Ledger::load(&p.root, "counts").unwrap();
     let reason = |id: &str| ledger.entries[id].reason.clone().unwrap_or_default();
     assert_eq!(ledger.entries["00001"].status, Status::Failed);
@@ -268,25 +279,47 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
         "{}",
         reason("00004")
     );
-    // the ledger Parquet file says the same to any reader
+    assert_eq!(reason("00000"), "counting: asked to diverge");
+    // each failure's kind, from what happened, not from its message
+    let kinds = [
+        ("00001", FailureKind::Error),
+        ("00003", FailureKind::Panic),
+        ("00004", FailureKind::TimeLimit),
+        ("00000", FailureKind::NonFinite),
+    ];
+    for (id, kind) in kinds {
+        assert_eq!(ledger.entries[id].failure_kind, Some(kind), "{id}");
+    }
+    assert_eq!(ledger.entries["00002"].failure_kind, None);
+    // the ledger Parquet file says the same to any reader, and reads back the same
     let df = read_parquet(&Ledger::paths(&p.root, "counts").0).unwrap();
     let status = df.column("status").unwrap().str().unwrap().clone();
     assert_eq!(
         (0..status.len())
             .filter(|&i| status.get(i) == Some("failed"))
             .count(),
-        3
+        4
     );
+    let ids = df.column("sample_id").unwrap().str().unwrap().clone();
+    let kind_column = df.column("failure_kind").unwrap().str().unwrap().clone();
+    for (id, kind) in kinds {
+        let i = (0..df.height()).find(|&i| ids.get(i) == Some(id)).unwrap();
+        assert_eq!(kind_column.get(i), Some(kind.key()), "{id}");
+    }
     assert_eq!(
         read_parquet(&p.root.join("counts/counts.parquet"))
             .unwrap()
             .height(),
-        3
+        2
     );
 
     // a plain rerun keeps failures; --retry-failed reruns exactly them
     let s = p.run(&o).unwrap();
-    assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (0, 3));
+    assert_eq!((get(&s, "counts").done, get(&s, "counts").failed), (0, 4));
+    let reloaded = Ledger::load(&p.root, "counts").unwrap();
+    for (id, kind) in kinds {
+        assert_eq!(reloaded.entries[id].failure_kind, Some(kind), "{id}");
+    }
     let p = pipeline(&cfg, counts(0));
     let s = p
         .run(&RunOptions {
@@ -294,7 +327,7 @@ fn failures_panics_and_time_limits_are_recorded_and_retried() {
             ..o.clone()
         })
         .unwrap();
-    assert_eq!(get(&s, "counts").done, 3);
+    assert_eq!(get(&s, "counts").done, 4);
     assert_eq!(get(&s, "counts").failed, 0);
     assert_eq!(get(&s, "bodies").done, 0);
     assert_eq!(
@@ -362,7 +395,7 @@ impl Stage for Verdicts {
                 Value::I64(n) => format!("ok {n}"),
                 v => anyhow::bail!("count is {v:?}"),
             },
-            Some(InputRecord::Failed(why)) => format!("failed: {why}"),
+            Some(InputRecord::Failed(why)) => format!("failed ({}): {why}", why.kind.key()),
             None => anyhow::bail!("no record"),
         };
         let mut row = Row::new();
@@ -436,7 +469,7 @@ fn a_stage_that_reads_failures_sees_them_and_follows_their_retry() {
     let v = verdicts(&p);
     assert_eq!(v.len(), 4);
     let failed = &v.iter().find(|(id, _)| id == "00001").unwrap().1;
-    assert_eq!(failed, "failed: asked to fail");
+    assert_eq!(failed, "failed (error): asked to fail");
     // the rows it read are the upstream table's
     let counts_df = read_parquet(&p.root.join("counts/counts.parquet")).unwrap();
     let ids = counts_df

@@ -8,6 +8,7 @@
 
 use anyhow::Context;
 use garmentgen_core::artifact::write_atomic;
+use garmentgen_core::stage::{Failure, FailureKind};
 use garmentgen_core::table::{
     dataframe_to_parquet, read_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
@@ -49,12 +50,42 @@ pub struct LedgerEntry {
     pub sample_id: String,
     pub status: Status,
     pub reason: Option<String>,
+    /// The kind of a failure (`None` for a sample that succeeded, and for failures recorded
+    /// before kinds were: see [`LedgerEntry::failure`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub failure_kind: Option<FailureKind>,
     pub fingerprint: String,
     pub duration_s: f64,
     pub attempts: u32,
     pub finished_unix: f64,
     pub outputs: Vec<OutputRecord>,
     pub row: Row,
+}
+
+impl LedgerEntry {
+    /// Why a failed sample failed, with its kind. A failure recorded before the ledger kept kinds
+    /// has its kind read from the fixed wording the code of that time gave it (the runner's
+    /// "time limit passed" and "panic", the drapes stage's "the simulation diverged"), so that
+    /// verdicts made from it stay as they were; any other is an error.
+    pub fn failure(&self) -> Option<Failure> {
+        if self.status != Status::Failed {
+            return None;
+        }
+        let reason = self.reason.clone().unwrap_or_default();
+        let legacy_kind = || {
+            if reason.starts_with("time limit passed") {
+                FailureKind::TimeLimit
+            } else if reason.starts_with("panic") {
+                FailureKind::Panic
+            } else if reason.contains("the simulation diverged") {
+                FailureKind::NonFinite
+            } else {
+                FailureKind::Error
+            }
+        };
+        let kind = self.failure_kind.unwrap_or_else(legacy_kind);
+        Some(Failure { kind, reason })
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -82,6 +113,12 @@ pub const LEDGER_COLUMNS: &[ColumnSpec] = &[
         T::Str,
         "",
         "why it failed (error, panic or time limit), or why it is pending",
+    ),
+    ColumnSpec::new(
+        "failure_kind",
+        T::Str,
+        "",
+        "of a failure: error, panic, time_limit or non_finite",
     ),
     ColumnSpec::new(
         "fingerprint",
@@ -356,6 +393,9 @@ impl Ledger {
                     if let Some(reason) = &e.reason {
                         r.insert("reason".into(), Value::Str(reason.clone()));
                     }
+                    if let Some(kind) = e.failure_kind {
+                        r.insert("failure_kind".into(), Value::Str(kind.key().into()));
+                    }
                     r.insert("fingerprint".into(), Value::Str(e.fingerprint.clone()));
                     r.insert("duration_s".into(), Value::F64(e.duration_s));
                     r.insert("attempts".into(), Value::I64(e.attempts as i64));
@@ -494,6 +534,11 @@ fn load_parquet(path: &Path, loaded: &mut LoadedFiles) -> anyhow::Result<()> {
         s("row")?,
     );
     let (dur, fin) = (f("duration_s")?, f("finished_unix")?);
+    // a ledger written before failure kinds has no such column
+    let kinds = match df.column("failure_kind") {
+        Ok(_) => Some(s("failure_kind")?),
+        Err(_) => None,
+    };
     let attempts = df
         .column("attempts")
         .and_then(|c| c.i64().cloned())
@@ -543,10 +588,18 @@ fn load_parquet(path: &Path, loaded: &mut LoadedFiles) -> anyhow::Result<()> {
                     .map_err(|e| format!("`outputs` is not a list of {{path, hash}}: {e}"))?;
             let row: Row = serde_json::from_value(json("row", rows.get(i))?)
                 .map_err(|e| format!("`row` is not a table row: {e}"))?;
+            let failure_kind = match kinds.as_ref().and_then(|k| k.get(i)) {
+                Some(key) => Some(
+                    FailureKind::from_key(key)
+                        .ok_or_else(|| format!("`failure_kind` {key:?} is not a failure kind"))?,
+                ),
+                None => None,
+            };
             let entry = LedgerEntry {
                 sample_id: id.clone(),
                 status: st,
                 reason: reason.get(i).map(str::to_string),
+                failure_kind,
                 fingerprint: fp.get(i).ok_or("`fingerprint` is missing")?.to_string(),
                 duration_s: dur.get(i).unwrap_or(0.0), // a timing only: never decides a rerun
                 attempts: attempts.get(i).unwrap_or(1).clamp(0, u32::MAX as i64) as u32,
@@ -638,4 +691,48 @@ fn truncate_torn_tail(path: &Path) -> std::io::Result<()> {
         .map(|i| i + 1)
         .unwrap_or(0);
     write_atomic(path, &bytes[..keep])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A journal line written before the ledger kept failure kinds still loads, and its kind
+    /// comes from the fixed wording of that time; anything else is an error.
+    #[test]
+    fn failures_recorded_before_kinds_get_theirs_from_the_runners_wording() {
+        let old = |reason: &str| -> LedgerEntry {
+            let line = serde_json::json!({
+                "sample_id": "s", "status": "failed", "reason": reason, "fingerprint": "f",
+                "duration_s": 1.0, "attempts": 1, "finished_unix": 0.0, "outputs": [], "row": {}
+            });
+            serde_json::from_value(line).expect("an entry of an older ledger")
+        };
+        let kind = |reason: &str| old(reason).failure().map(|f| f.kind);
+        assert_eq!(
+            kind("time limit passed (2.0 s > runner.sample_timeout_s = 1.5 s)"),
+            Some(FailureKind::TimeLimit)
+        );
+        assert_eq!(kind("panic at a.rs:1: boom"), Some(FailureKind::Panic));
+        assert_eq!(
+            kind("drape of d: the simulation diverged (a position or velocity is not finite)"),
+            Some(FailureKind::NonFinite)
+        );
+        assert_eq!(
+            kind("meshes/d failed: no box mesh"),
+            Some(FailureKind::Error)
+        );
+        // a recorded kind wins over the wording
+        let mut e = old("panic at a.rs:1: boom");
+        e.failure_kind = Some(FailureKind::NonFinite);
+        assert_eq!(e.failure().unwrap().kind, FailureKind::NonFinite);
+        // a sample that succeeded has no failure
+        e.status = Status::Ok;
+        assert_eq!(e.failure(), None);
+        // and a new entry's kind is written only where there is one
+        let text = serde_json::to_string(&e).unwrap();
+        assert!(text.contains("\"failure_kind\":\"non_finite\""), "{text}");
+        e.failure_kind = None;
+        assert!(!serde_json::to_string(&e).unwrap().contains("failure_kind"));
+    }
 }

@@ -14,7 +14,7 @@ pub mod shard;
 use anyhow::{bail, Context};
 use garmentgen_core::artifact::{hash_bytes, hash_file, write_atomic};
 use garmentgen_core::stage::{
-    is_valid_sample_id, InputRecord, InputRecords, PlanContext, SamplePlan, Stage,
+    is_valid_sample_id, Failure, InputRecord, InputRecords, PlanContext, SamplePlan, Stage,
 };
 use garmentgen_core::table::{dataframe_to_parquet, rows_to_dataframe, Row};
 use ledger::{Ledger, LedgerEntry, OutputRecord, Status};
@@ -190,8 +190,8 @@ fn canonical_json(v: &serde_json::Value) -> String {
     serde_json::to_string(v).unwrap_or_default()
 }
 
-/// Upstream samples that failed with their planned fingerprint: id → (fingerprint, reason).
-type FailedSamples = BTreeMap<String, (String, String)>;
+/// Upstream samples that failed with their planned fingerprint: id → (fingerprint, failure).
+type FailedSamples = BTreeMap<String, (String, Failure)>;
 
 /// The failures of a planned stage, as its ledger records them.
 fn failures_of(planned: &[PlannedSample], ledger: &Ledger) -> FailedSamples {
@@ -199,12 +199,8 @@ fn failures_of(planned: &[PlannedSample], ledger: &Ledger) -> FailedSamples {
         .iter()
         .filter_map(|s| {
             let e = ledger.entries.get(&s.plan.id)?;
-            (e.status == Status::Failed && e.fingerprint == s.fingerprint).then(|| {
-                (
-                    s.plan.id.clone(),
-                    (s.fingerprint.clone(), e.reason.clone().unwrap_or_default()),
-                )
-            })
+            let failure = e.failure().filter(|_| e.fingerprint == s.fingerprint)?;
+            Some((s.plan.id.clone(), (s.fingerprint.clone(), failure)))
         })
         .collect()
 }
@@ -218,7 +214,7 @@ fn stage_records(
 ) -> BTreeMap<String, InputRecord> {
     let mut out: BTreeMap<String, InputRecord> = failed
         .iter()
-        .map(|(id, (_, reason))| (id.clone(), InputRecord::Failed(reason.clone())))
+        .map(|(id, (_, failure))| (id.clone(), InputRecord::Failed(failure.clone())))
         .collect();
     for id in available.keys() {
         if let Some(e) = ledger.entries.get(id) {
@@ -235,21 +231,27 @@ fn finished_entry(
     sample_id: String,
     fingerprint: String,
     duration: Duration,
-    result: Result<(Vec<OutputRecord>, Row), String>,
+    result: Result<(Vec<OutputRecord>, Row), Failure>,
 ) -> LedgerEntry {
     let attempts = ledger.attempts(&sample_id, &fingerprint) + 1;
     let finished_unix = SystemTime::now()
         .duration_since(SystemTime::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
-    let (status, reason, outputs, row) = match result {
+    let (status, failure, outputs, row) = match result {
         Ok((outputs, row)) => (Status::Ok, None, outputs, row),
-        Err(reason) => (Status::Failed, Some(reason), Vec::new(), Default::default()),
+        Err(failure) => (
+            Status::Failed,
+            Some(failure),
+            Vec::new(),
+            Default::default(),
+        ),
     };
     LedgerEntry {
         sample_id,
         status,
-        reason,
+        failure_kind: failure.as_ref().map(|f| f.kind),
+        reason: failure.map(|f| f.reason),
         fingerprint,
         duration_s: duration.as_secs_f64(),
         attempts,
@@ -548,7 +550,7 @@ impl Pipeline {
                 .get(name)
                 .map(|m| {
                     m.iter()
-                        .map(|(id, (_, reason))| (id.clone(), reason.clone()))
+                        .map(|(id, (_, failure))| (id.clone(), failure.reason.clone()))
                         .collect()
                 })
                 .unwrap_or_default()
@@ -579,9 +581,12 @@ impl Pipeline {
                 match (ok, failure()) {
                     (Some(fp), _) => input_fps.push(fp.clone()),
                     // a failure is an input too: retried upstream, it changes the fingerprint
-                    (None, Some((fp, reason))) => {
-                        input_fps.push(format!("failed:{fp}:{}", hash_bytes(reason.as_bytes())))
-                    }
+                    // (its message, not its kind: the kind follows from the code that wrote
+                    // the message, and fingerprints made before kinds were stay as they are)
+                    (None, Some((fp, failure))) => input_fps.push(format!(
+                        "failed:{fp}:{}",
+                        hash_bytes(failure.reason.as_bytes())
+                    )),
                     (None, None) => {
                         waiting = true;
                         input_fps.push(String::new());
@@ -869,7 +874,7 @@ impl Pipeline {
                             }
                             // the pool stops the stage on these before they get here
                             Outcome::DatasetIo { reason } => anyhow::bail!(reason),
-                            Outcome::Failed { reason } => {
+                            Outcome::Failed { kind, reason } => {
                                 summary.failed += 1;
                                 bar.finished(false, &sample_id, Some(&reason));
                                 finished_entry(
@@ -877,7 +882,7 @@ impl Pipeline {
                                     sample_id,
                                     fingerprint,
                                     duration,
-                                    Err(reason),
+                                    Err(Failure { kind, reason }),
                                 )
                             }
                         };

@@ -7,7 +7,7 @@
 
 use super::ledger::OutputRecord;
 use garmentgen_core::artifact::{hash_bytes, write_atomic};
-use garmentgen_core::stage::{InputRecords, SampleContext, SamplePlan, Stage};
+use garmentgen_core::stage::{FailureKind, InputRecords, SampleContext, SamplePlan, Stage};
 use garmentgen_core::table::Row;
 use std::cell::RefCell;
 use std::collections::VecDeque;
@@ -28,6 +28,7 @@ pub enum Outcome {
         row: Row,
     },
     Failed {
+        kind: FailureKind,
         reason: String,
     },
     /// The dataset itself could not be written or read (no space, read-only, permission): not
@@ -143,6 +144,7 @@ fn run_one(
         Ok(Ok(out)) => {
             if cancel.load(Ordering::Relaxed) {
                 return Outcome::Failed {
+                    kind: FailureKind::TimeLimit,
                     reason: "time limit passed".into(),
                 };
             }
@@ -175,6 +177,7 @@ fn run_one(
             reason: format!("sample {}: {e:#}", plan.id),
         },
         Ok(Err(e)) => Outcome::Failed {
+            kind: FailureKind::of_error(&e),
             reason: format!("{e:#}"),
         },
         Err(payload) => {
@@ -183,6 +186,7 @@ fn run_one(
                 .map(|l| format!(" at {l}"))
                 .unwrap_or_default();
             Outcome::Failed {
+                kind: FailureKind::Panic,
                 reason: format!("panic{loc}: {}", panic_message(payload.as_ref())),
             }
         }
@@ -391,7 +395,10 @@ pub fn execute(
                 sample_id,
                 fingerprint,
                 duration,
-                outcome: Outcome::Failed { reason },
+                outcome: Outcome::Failed {
+                    kind: FailureKind::TimeLimit,
+                    reason,
+                },
             })?;
             if !queue.lock().expect("queue").is_empty() {
                 spawn(&slots, &retired)?;

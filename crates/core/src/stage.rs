@@ -79,12 +79,80 @@ pub struct PlanContext<'a> {
     pub upstream_planned: &'a dyn Fn(&str) -> Vec<String>,
 }
 
+/// The kind of a sample's failure, recorded in the ledger beside its message
+/// (`failure_kind`), so that downstream stages tell them apart without reading the message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FailureKind {
+    /// The stage returned an error.
+    Error,
+    /// The stage panicked.
+    Panic,
+    /// The sample passed the runner's time limit (`runner.sample_timeout_s`).
+    TimeLimit,
+    /// A simulation diverged: a position or velocity became NaN or infinite.
+    NonFinite,
+}
+
+impl FailureKind {
+    pub const ALL: [FailureKind; 4] = [
+        FailureKind::Error,
+        FailureKind::Panic,
+        FailureKind::TimeLimit,
+        FailureKind::NonFinite,
+    ];
+
+    /// The name in the ledger.
+    pub fn key(self) -> &'static str {
+        match self {
+            FailureKind::Error => "error",
+            FailureKind::Panic => "panic",
+            FailureKind::TimeLimit => "time_limit",
+            FailureKind::NonFinite => "non_finite",
+        }
+    }
+
+    pub fn from_key(key: &str) -> Option<FailureKind> {
+        FailureKind::ALL.into_iter().find(|k| k.key() == key)
+    }
+
+    /// The kind of a failure a stage returned: the [`SampleFailure`] in its chain, else
+    /// [`FailureKind::Error`].
+    pub fn of_error(e: &anyhow::Error) -> FailureKind {
+        e.chain()
+            .find_map(|c| c.downcast_ref::<SampleFailure>())
+            .map_or(FailureKind::Error, |f| f.kind)
+    }
+}
+
+/// An error by which a stage says what kind of failure its sample's is (any other error is a
+/// [`FailureKind::Error`]). Context added around it keeps the kind.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct SampleFailure {
+    pub kind: FailureKind,
+    pub message: String,
+}
+
+/// Why an upstream sample failed: its kind and the message.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Failure {
+    pub kind: FailureKind,
+    pub reason: String,
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.reason)
+    }
+}
+
 /// What a running sample knows of one of its upstream samples: its row in the upstream stage
 /// table, or why it failed (only for stages that read failed inputs).
 #[derive(Clone, Debug, PartialEq)]
 pub enum InputRecord {
     Ok(Row),
-    Failed(String),
+    Failed(Failure),
 }
 
 /// The records of upstream samples: stage name → sample id → record.
@@ -291,6 +359,27 @@ mod tests {
         assert_eq!(past.time_left(), Some(Duration::ZERO));
     }
 
+    /// A stage's failure keeps its kind through the context added around it; any other error
+    /// is an error; every kind reads back from its ledger key.
+    #[test]
+    fn failure_kinds_come_from_the_error_chain() {
+        use anyhow::Context;
+        let diverged: anyhow::Result<()> = Err(SampleFailure {
+            kind: FailureKind::NonFinite,
+            message: "diverged at frame 3".into(),
+        }
+        .into());
+        let e = diverged.context("drape of design_1").unwrap_err();
+        assert_eq!(FailureKind::of_error(&e), FailureKind::NonFinite);
+        assert_eq!(format!("{e:#}"), "drape of design_1: diverged at frame 3");
+        let plain = anyhow::anyhow!("no box mesh");
+        assert_eq!(FailureKind::of_error(&plain), FailureKind::Error);
+        for k in FailureKind::ALL {
+            assert_eq!(FailureKind::from_key(k.key()), Some(k));
+        }
+        assert_eq!(FailureKind::from_key("diverged"), None);
+    }
+
     /// An upstream row's value, null included; a column the row lacks is an error naming the
     /// sample and the column, and so is a failed upstream sample.
     #[test]
@@ -302,7 +391,13 @@ mod tests {
         .into();
         let qc: BTreeMap<String, InputRecord> = [
             ("a".to_string(), InputRecord::Ok(row)),
-            ("b".to_string(), InputRecord::Failed("no drape".into())),
+            (
+                "b".to_string(),
+                InputRecord::Failed(Failure {
+                    kind: FailureKind::Error,
+                    reason: "no drape".into(),
+                }),
+            ),
         ]
         .into();
         let records: InputRecords = [("qc".to_string(), Arc::new(qc))].into();

@@ -80,19 +80,6 @@ impl Reason {
             }
         }
     }
-
-    /// The reason of a failed drape, from the failure's message (the drapes stage's or the
-    /// runner's).
-    pub fn of_drape_failure(message: &str) -> Reason {
-        let m = message.to_ascii_lowercase();
-        if m.contains("time limit") {
-            Reason::SimulationTimeout
-        } else if m.contains("diverged") || m.contains("not finite") {
-            Reason::NonFinite
-        } else {
-            Reason::Crashes
-        }
-    }
 }
 
 /// The limits of a drape that is kept. Defaults: GarmentCodeData's, and a slide of 20 cm (about
@@ -265,23 +252,10 @@ mod tests {
     }
 
     #[test]
-    fn drape_failures_map_to_their_reason() {
-        let r = Reason::of_drape_failure;
-        assert_eq!(
-            r("time limit passed (401.0 s > runner.sample_timeout_s = 400.0 s)"),
-            Reason::SimulationTimeout
-        );
-        assert_eq!(r("cancelled: time limit passed"), Reason::SimulationTimeout);
-        assert_eq!(
-            r("the simulation diverged (a position or velocity is not finite) at frame 12"),
-            Reason::NonFinite
-        );
-        assert_eq!(
-            r("panic at src/x.rs:1: index out of bounds"),
-            Reason::Crashes
-        );
+    fn every_reason_reads_back_from_its_key() {
         for reason in Reason::ALL {
             assert_eq!(Reason::from_key(reason.key()), Some(reason));
         }
+        assert_eq!(Reason::from_key("diverged"), None);
     }
 }

@@ -5,8 +5,8 @@
 
 use anyhow::{bail, Context};
 use garmentgen_core::stage::{
-    box_mesh_body_files, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext,
-    SampleOutput, SamplePlan, SampleRef, Stage, TableSpec,
+    box_mesh_body_files, sample_seed, FailureKind, FileSpec, OutputFile, PlanContext,
+    SampleContext, SampleFailure, SampleOutput, SamplePlan, SampleRef, Stage, TableSpec,
 };
 use garmentgen_core::table::{
     dataframe_to_parquet, read_parquet, rows_to_dataframe, str_column, ColumnSpec, ColumnType as T,
@@ -220,6 +220,14 @@ impl Stage for DrapesStage {
             Err(DrapeError::Cancelled) => {
                 ctx.check_cancelled()?;
                 bail!("the drape was cancelled")
+            }
+            // qc tells a drape that diverged from one that crashed by the failure's kind
+            Err(e @ DrapeError::Diverged { .. }) => {
+                return Err(SampleFailure {
+                    kind: FailureKind::NonFinite,
+                    message: e.to_string(),
+                }
+                .into())
             }
             other => other?,
         };
@@ -541,7 +549,7 @@ fn rayon_threads() -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use garmentgen_core::stage::{InputRecord, InputRecords};
+    use garmentgen_core::stage::{Failure, FailureKind, InputRecord, InputRecords};
     use std::collections::BTreeMap;
     use std::sync::atomic::AtomicBool;
     use std::sync::Arc;
@@ -560,7 +568,10 @@ mod tests {
             "meshes".into(),
             Arc::new(BTreeMap::from([(
                 "m1".to_string(),
-                InputRecord::Failed("no box mesh".into()),
+                InputRecord::Failed(Failure {
+                    kind: FailureKind::Error,
+                    reason: "no box mesh".into(),
+                }),
             )])),
         );
         let ctx = SampleContext::new(root, &cancel).with_records(&records);

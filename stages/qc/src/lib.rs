@@ -7,8 +7,8 @@
 use anyhow::{bail, Context};
 use garmentgen_core::stage::box_mesh_body_files;
 use garmentgen_core::stage::{
-    FileSpec, InputRecord, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
-    TableSpec,
+    FailureKind, FileSpec, InputRecord, PlanContext, SampleContext, SampleOutput, SamplePlan,
+    SampleRef, Stage, TableSpec,
 };
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_drape::{held_slide, labelled, HOLDING_LABELS};
@@ -160,6 +160,15 @@ impl QcStage {
     }
 }
 
+/// The reason of a drape that failed, in GarmentCodeData's terms, from its kind.
+fn reason_of_drape_failure(kind: FailureKind) -> Reason {
+    match kind {
+        FailureKind::TimeLimit => Reason::SimulationTimeout,
+        FailureKind::NonFinite => Reason::NonFinite,
+        FailureKind::Error | FailureKind::Panic => Reason::Crashes,
+    }
+}
+
 /// The heights (y, cm) of an OBJ's vertices and how many have a non-finite coordinate.
 fn vertex_heights(path: &std::path::Path) -> anyhow::Result<(Vec<f64>, usize)> {
     let v = read_obj_positions(path)?;
@@ -249,14 +258,14 @@ impl Stage for QcStage {
         match ctx.input_record(mesh) {
             Some(InputRecord::Failed(why)) => {
                 reasons.push(Reason::MeshGeneration);
-                detail = Some(why.clone());
+                detail = Some(why.reason.clone());
             }
             Some(InputRecord::Ok(_)) => {
                 let drape = sample.inputs.get(1).context("qc sample without a drape")?;
                 match ctx.input_record(drape) {
                     Some(InputRecord::Failed(why)) => {
-                        reasons.push(Reason::of_drape_failure(why));
-                        detail = Some(why.clone());
+                        reasons.push(reason_of_drape_failure(why.kind));
+                        detail = Some(why.reason.clone());
                     }
                     Some(InputRecord::Ok(drow)) => {
                         let (m, label) = self.measure(ctx, mesh, drape, drow)?;
