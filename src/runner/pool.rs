@@ -12,7 +12,7 @@ use garmentgen_core::table::Row;
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
 use std::sync::{Arc, Mutex, Once};
 use std::time::{Duration, Instant};
@@ -193,6 +193,154 @@ fn run_one(
     }
 }
 
+/// What the workers of one stage share with each other and with the thread that runs them.
+#[derive(Clone)]
+struct Shared {
+    stage: Arc<dyn Stage>,
+    root: PathBuf,
+    records: Arc<InputRecords>,
+    queue: Arc<Mutex<VecDeque<Job>>>,
+    tx: mpsc::Sender<Msg>,
+    /// The sample each worker runs, by worker id.
+    slots: Arc<Mutex<Vec<Option<Running>>>>,
+    /// A worker whose sample timed out is retired: it must not take another job.
+    retired: Arc<Mutex<Vec<bool>>>,
+    timeout: Duration,
+    /// Threads of the sample's own data parallelism (rayon) on each worker.
+    threads_per_sample: usize,
+}
+
+/// The cores samples may use: inside a Slurm task, the CPUs it was given (the node may have
+/// more); else the machine's.
+fn available_cores() -> usize {
+    std::env::var("SLURM_CPUS_PER_TASK")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+impl Shared {
+    /// Starts worker number `id` on a thread of its own.
+    fn spawn(&self, id: usize) -> anyhow::Result<()> {
+        self.slots.lock().expect("slots").push(None);
+        self.retired.lock().expect("retired").push(false);
+        let shared = self.clone();
+        std::thread::Builder::new()
+            .name(format!("gg-worker-{id}"))
+            .spawn(move || shared.work(id))?;
+        Ok(())
+    }
+
+    /// A worker's life: jobs from the queue until it is empty, the worker is retired or the
+    /// stage no longer listens.
+    fn work(self, id: usize) {
+        // the sample's own data parallelism (rayon) runs on this worker's share of the cores:
+        // one thread each when the workers fill the machine, so that concurrent samples do not
+        // contend for one pool
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads_per_sample)
+            .thread_name(move |k| format!("gg-worker-{id}-{k}"))
+            .build()
+            .ok();
+        loop {
+            if self.retired.lock().map(|r| r[id]).unwrap_or(true) {
+                return;
+            }
+            let Some(job) = self.queue.lock().ok().and_then(|mut q| q.pop_front()) else {
+                return;
+            };
+            if !self.run_job(id, job, pool.as_ref()) {
+                return;
+            }
+        }
+    }
+
+    /// Runs one job on worker `id` and reports its start and end; false when the stage no
+    /// longer listens.
+    fn run_job(&self, id: usize, job: Job, pool: Option<&rayon::ThreadPool>) -> bool {
+        let cancel = Arc::new(AtomicBool::new(false));
+        if let Ok(mut s) = self.slots.lock() {
+            s[id] = Some(Running {
+                sample_id: job.plan.id.clone(),
+                fingerprint: job.fingerprint.clone(),
+                started: Instant::now(),
+                cancel: cancel.clone(),
+            });
+        }
+        let _ = self.tx.send(Msg::Started {
+            worker: id,
+            sample_id: job.plan.id.clone(),
+            fingerprint: job.fingerprint.clone(),
+        });
+        let t0 = Instant::now();
+        // no limit ("none") is a duration no instant can add
+        let deadline = t0.checked_add(self.timeout);
+        let run = || {
+            run_one(
+                self.stage.as_ref(),
+                &self.root,
+                &job.plan,
+                &cancel,
+                &self.records,
+                deadline,
+            )
+        };
+        let outcome = match pool {
+            Some(pool) => pool.install(run),
+            None => run(),
+        };
+        let duration = t0.elapsed();
+        if let Ok(mut s) = self.slots.lock() {
+            s[id] = None;
+        }
+        self.tx
+            .send(Msg::Done {
+                worker: id,
+                sample_id: job.plan.id,
+                fingerprint: job.fingerprint,
+                duration,
+                outcome,
+            })
+            .is_ok()
+    }
+
+    fn is_retired(&self, worker: usize) -> bool {
+        self.retired.lock().expect("retired")[worker]
+    }
+
+    /// The samples past their time limit, each cancelled and its worker retired: (sample id,
+    /// fingerprint, time it ran).
+    fn expire_overdue(&self) -> Vec<(String, String, Duration)> {
+        let mut expired = Vec::new();
+        let mut s = self.slots.lock().expect("slots");
+        let mut r = self.retired.lock().expect("retired");
+        for (id, slot) in s.iter_mut().enumerate() {
+            if let Some(run) = slot {
+                if !r[id] && run.started.elapsed() > self.timeout {
+                    run.cancel.store(true, Ordering::Relaxed);
+                    r[id] = true;
+                    expired.push((
+                        run.sample_id.clone(),
+                        run.fingerprint.clone(),
+                        run.started.elapsed(),
+                    ));
+                    *slot = None;
+                }
+            }
+        }
+        expired
+    }
+
+    /// No new sample starts, and the running ones are cancelled.
+    fn stop(&self) {
+        self.queue.lock().expect("queue").clear();
+        for run in self.slots.lock().expect("slots").iter().flatten() {
+            run.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
 /// Runs `jobs` on `workers` threads; `on_event` sees every start and finish, in the calling thread.
 /// `records` are the upstream samples' rows and failures the samples may read.
 pub fn execute(
@@ -209,107 +357,25 @@ pub fn execute(
     if total == 0 {
         return Ok(());
     }
-    let queue = Arc::new(Mutex::new(jobs.into_iter().collect::<VecDeque<Job>>()));
     let (tx, rx) = mpsc::channel::<Msg>();
-    let slots: Arc<Mutex<Vec<Option<Running>>>> = Arc::new(Mutex::new(Vec::new()));
-    // a worker whose sample timed out is retired: it must not take another job
-    let retired: Arc<Mutex<Vec<bool>>> = Arc::new(Mutex::new(Vec::new()));
-    let next_worker = AtomicU64::new(0);
-    // inside a Slurm task, the CPUs it was given (the node may have more)
-    let cores = std::env::var("SLURM_CPUS_PER_TASK")
-        .ok()
-        .and_then(|v| v.parse::<usize>().ok())
-        .filter(|&n| n > 0)
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let threads_per_sample = (cores / workers.max(1)).max(1);
-
-    let spawn = |slots: &Arc<Mutex<Vec<Option<Running>>>>,
-                 retired: &Arc<Mutex<Vec<bool>>>|
-     -> anyhow::Result<()> {
-        let id = next_worker.fetch_add(1, Ordering::Relaxed) as usize;
-        slots.lock().expect("slots").push(None);
-        retired.lock().expect("retired").push(false);
-        let (queue, tx, slots, retired, stage, root, records) = (
-            queue.clone(),
-            tx.clone(),
-            slots.clone(),
-            retired.clone(),
-            stage.clone(),
-            root.clone(),
-            records.clone(),
-        );
-        std::thread::Builder::new()
-            .name(format!("gg-worker-{id}"))
-            .spawn(move || {
-                // the sample's own data parallelism (rayon) runs on this worker's share of
-                // the cores: one thread each when the workers fill the machine, so that
-                // concurrent samples do not contend for one pool
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(threads_per_sample)
-                    .thread_name(move |k| format!("gg-worker-{id}-{k}"))
-                    .build()
-                    .ok();
-                loop {
-                    if retired.lock().map(|r| r[id]).unwrap_or(true) {
-                        return;
-                    }
-                    let Some(job) = queue.lock().ok().and_then(|mut q| q.pop_front()) else {
-                        return;
-                    };
-                    let cancel = Arc::new(AtomicBool::new(false));
-                    if let Ok(mut s) = slots.lock() {
-                        s[id] = Some(Running {
-                            sample_id: job.plan.id.clone(),
-                            fingerprint: job.fingerprint.clone(),
-                            started: Instant::now(),
-                            cancel: cancel.clone(),
-                        });
-                    }
-                    let _ = tx.send(Msg::Started {
-                        worker: id,
-                        sample_id: job.plan.id.clone(),
-                        fingerprint: job.fingerprint.clone(),
-                    });
-                    let t0 = Instant::now();
-                    // no limit ("none") is a duration no instant can add
-                    let deadline = t0.checked_add(timeout);
-                    let run = || {
-                        run_one(
-                            stage.as_ref(),
-                            &root,
-                            &job.plan,
-                            &cancel,
-                            &records,
-                            deadline,
-                        )
-                    };
-                    let outcome = match &pool {
-                        Some(pool) => pool.install(run),
-                        None => run(),
-                    };
-                    let duration = t0.elapsed();
-                    if let Ok(mut s) = slots.lock() {
-                        s[id] = None;
-                    }
-                    if tx
-                        .send(Msg::Done {
-                            worker: id,
-                            sample_id: job.plan.id,
-                            fingerprint: job.fingerprint,
-                            duration,
-                            outcome,
-                        })
-                        .is_err()
-                    {
-                        return;
-                    }
-                }
-            })?;
-        Ok(())
+    let shared = Shared {
+        stage,
+        root,
+        records,
+        queue: Arc::new(Mutex::new(jobs.into_iter().collect())),
+        tx,
+        slots: Arc::new(Mutex::new(Vec::new())),
+        retired: Arc::new(Mutex::new(Vec::new())),
+        timeout,
+        threads_per_sample: (available_cores() / workers.max(1)).max(1),
     };
-
+    let mut spawned = 0usize;
+    let mut spawn = |shared: &Shared| {
+        spawned += 1;
+        shared.spawn(spawned - 1)
+    };
     for _ in 0..workers.max(1).min(total) {
-        spawn(&slots, &retired)?;
+        spawn(&shared)?;
     }
     let mut finished = 0usize;
     while finished < total {
@@ -319,7 +385,7 @@ pub fn execute(
                 sample_id,
                 fingerprint,
             }) => {
-                if !retired.lock().expect("retired")[worker] {
+                if !shared.is_retired(worker) {
                     on_event(Event::Started {
                         sample_id,
                         fingerprint,
@@ -330,12 +396,9 @@ pub fn execute(
                 outcome: Outcome::DatasetIo { reason },
                 ..
             }) => {
-                // stop: no new sample starts, the running ones are cancelled; their starts are
-                // in the ledger without an end, so they rerun next time
-                queue.lock().expect("queue").clear();
-                for run in slots.lock().expect("slots").iter().flatten() {
-                    run.cancel.store(true, Ordering::Relaxed);
-                }
+                // stop: the running samples' starts are in the ledger without an end, so they
+                // rerun next time
+                shared.stop();
                 anyhow::bail!(
                     "{reason}\nThe run stops here: an error of the dataset's disk or permissions \
                      is not a sample's failure. Samples not finished stay pending; fix the cause \
@@ -349,7 +412,7 @@ pub fn execute(
                 duration,
                 outcome,
             }) => {
-                if !retired.lock().expect("retired")[worker] {
+                if !shared.is_retired(worker) {
                     finished += 1;
                     on_event(Event::Finished {
                         sample_id,
@@ -364,27 +427,7 @@ pub fn execute(
                 anyhow::bail!("all workers ended with samples left")
             }
         }
-        // time limits
-        let mut expired = Vec::new();
-        {
-            let mut s = slots.lock().expect("slots");
-            let mut r = retired.lock().expect("retired");
-            for (id, slot) in s.iter_mut().enumerate() {
-                if let Some(run) = slot {
-                    if !r[id] && run.started.elapsed() > timeout {
-                        run.cancel.store(true, Ordering::Relaxed);
-                        r[id] = true;
-                        expired.push((
-                            run.sample_id.clone(),
-                            run.fingerprint.clone(),
-                            run.started.elapsed(),
-                        ));
-                        *slot = None;
-                    }
-                }
-            }
-        }
-        for (sample_id, fingerprint, duration) in expired {
+        for (sample_id, fingerprint, duration) in shared.expire_overdue() {
             finished += 1;
             let reason = format!(
                 "time limit passed ({:.1} s > runner.sample_timeout_s = {:.1} s)",
@@ -400,8 +443,9 @@ pub fn execute(
                     reason,
                 },
             })?;
-            if !queue.lock().expect("queue").is_empty() {
-                spawn(&slots, &retired)?;
+            // a fresh worker takes the retired one's place
+            if !shared.queue.lock().expect("queue").is_empty() {
+                spawn(&shared)?;
             }
         }
     }
