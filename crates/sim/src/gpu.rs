@@ -108,40 +108,123 @@ struct Kernels {
     self_apply: [wgpu::ComputePipeline; 2],
 }
 
-impl<'a> GpuSolver<'a> {
-    /// Sets up the device and uploads the scene prepared by `host`; any adapter will do,
-    /// software ones (Mesa's lavapipe) included.
-    pub fn new(host: Solver<'a>) -> Result<Self, GpuError> {
-        Self::with_adapter_choice(host, true)
-    }
-
-    /// As [`GpuSolver::new`]; with `allow_software` false an adapter that runs on the CPU
-    /// counts as none (the CPU backend is faster than a CPU pretending to be a GPU).
-    pub fn with_adapter_choice(host: Solver<'a>, allow_software: bool) -> Result<Self, GpuError> {
-        // Vulkan, Metal or DX12 (WGPU_BACKEND overrides); no GL, whose probing only makes noise
-        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
-        desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
-        let instance = wgpu::Instance::new(desc);
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            force_fallback_adapter: false,
-            compatible_surface: None,
-            ..Default::default()
-        }))
-        .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
-        let info = adapter.get_info();
-        if !allow_software && info.device_type == wgpu::DeviceType::Cpu {
-            return Err(GpuError::NoAdapter(format!(
-                "only the software adapter {} ({:?})",
-                info.name, info.backend
-            )));
+impl Kernels {
+    /// Every entry point of xpbd.wgsl as a pipeline on `layout`.
+    fn new(device: &wgpu::Device, layout: &wgpu::BindGroupLayout) -> Kernels {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("xpbd.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("xpbd"),
+            bind_group_layouts: &[Some(layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Kernels {
+            integrate: pipeline("integrate"),
+            springs: [pipeline("springs_first"), pipeline("springs_more")],
+            bends: [pipeline("bends_first"), pipeline("bends_more")],
+            apply: pipeline("apply"),
+            gather: pipeline("gather"),
+            self_contacts: pipeline("self_contacts"),
+            self_apply: [pipeline("self_apply"), pipeline("self_apply_last")],
         }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("garmentgen xpbd"),
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }))
-        .map_err(|e| GpuError::Device(e.to_string()))?;
+    }
+}
+
+/// A device on the most capable adapter (Vulkan, Metal or DX12; `WGPU_BACKEND` overrides), and
+/// the adapter's name; with `allow_software` false a CPU adapter counts as none.
+fn open_device(allow_software: bool) -> Result<(wgpu::Device, wgpu::Queue, String), GpuError> {
+    // no GL, whose probing only makes noise
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY);
+    let instance = wgpu::Instance::new(desc);
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        force_fallback_adapter: false,
+        compatible_surface: None,
+        ..Default::default()
+    }))
+    .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
+    let info = adapter.get_info();
+    if !allow_software && info.device_type == wgpu::DeviceType::Cpu {
+        return Err(GpuError::NoAdapter(format!(
+            "only the software adapter {} ({:?})",
+            info.name, info.backend
+        )));
+    }
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("garmentgen xpbd"),
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }))
+    .map_err(|e| GpuError::Device(e.to_string()))?;
+    Ok((device, queue, format!("{} ({:?})", info.name, info.backend)))
+}
+
+/// The bindings of xpbd.wgsl: 0 the uniform, 1-9 the storage buffers (read-write where the
+/// kernels write them).
+fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let ro = wgpu::BufferBindingType::Storage { read_only: true };
+    let rw = wgpu::BufferBindingType::Storage { read_only: false };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("xpbd"),
+        entries: &[
+            entry(0, wgpu::BufferBindingType::Uniform),
+            entry(1, rw),
+            entry(2, ro),
+            entry(3, ro),
+            entry(4, rw),
+            entry(5, ro),
+            entry(6, ro),
+            entry(7, rw),
+            entry(8, ro),
+            entry(9, rw),
+        ],
+    })
+}
+
+/// The scene in the flat arrays the kernels read (the layouts at the top of xpbd.wgsl).
+struct PackedScene {
+    /// Positions, velocities, 6 words of scratch and the inverse mass, per particle.
+    state: Vec<f32>,
+    /// Springs (i, j), then bends (four particles each).
+    topo: Vec<u32>,
+    /// Rest lengths of the springs.
+    rest: Vec<f32>,
+    /// Per particle its constraint slots (start offsets, then slots), then its attachments'
+    /// start offsets.
+    csr: Vec<u32>,
+    /// Contacts (7 words per particle), then attachments (8 words each).
+    aux: Vec<f32>,
+    total_slots: usize,
+    slots_offset: u32,
+    attach_start_offset: u32,
+    attach_offset: u32,
+}
+
+impl PackedScene {
+    fn of(host: &Solver) -> PackedScene {
         let n = host.x.len();
         let flat = |v: &[V3]| -> Vec<f32> { v.iter().flat_map(|p| p.iter().copied()).collect() };
         let mut state = flat(&host.x);
@@ -180,6 +263,33 @@ impl<'a> GpuSolver<'a> {
         let attach_offset = (7 * n) as u32;
         let mut aux = vec![0.0f32; 7 * n];
         aux.extend(attach);
+        PackedScene {
+            state,
+            topo,
+            rest,
+            csr,
+            aux,
+            total_slots,
+            slots_offset,
+            attach_start_offset,
+            attach_offset,
+        }
+    }
+}
+
+impl<'a> GpuSolver<'a> {
+    /// Sets up the device and uploads the scene prepared by `host`; any adapter will do,
+    /// software ones (Mesa's lavapipe) included.
+    pub fn new(host: Solver<'a>) -> Result<Self, GpuError> {
+        Self::with_adapter_choice(host, true)
+    }
+
+    /// As [`GpuSolver::new`]; with `allow_software` false an adapter that runs on the CPU
+    /// counts as none (the CPU backend is faster than a CPU pretending to be a GPU).
+    pub fn with_adapter_choice(host: Solver<'a>, allow_software: bool) -> Result<Self, GpuError> {
+        let (device, queue, adapter) = open_device(allow_software)?;
+        let n = host.x.len();
+        let packed = PackedScene::of(&host);
         let storage = |label: &str, bytes: &[u8], extra: wgpu::BufferUsages| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -187,41 +297,12 @@ impl<'a> GpuSolver<'a> {
                 usage: wgpu::BufferUsages::STORAGE | extra,
             })
         };
-        let state_buf = storage(
-            "state",
-            bytemuck::cast_slice(&state),
-            wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-        );
-        let topo_buf = storage(
-            "topo",
-            bytemuck::cast_slice(&topo),
-            wgpu::BufferUsages::empty(),
-        );
-        let rest_buf = storage(
-            "rest",
-            bytemuck::cast_slice(&rest),
-            wgpu::BufferUsages::empty(),
-        );
-        let deltas = vec![0.0f32; 3 * total_slots.max(1)];
-        let deltas_buf = storage(
-            "deltas",
-            bytemuck::cast_slice(&deltas),
-            wgpu::BufferUsages::empty(),
-        );
-        let lambda = vec![0.0f32; (host.springs.len() + host.bends.len()).max(1)];
-        let lambda_buf = storage(
-            "lambda",
-            bytemuck::cast_slice(&lambda),
-            wgpu::BufferUsages::empty(),
-        );
-        let csr_buf = storage(
-            "csr",
-            bytemuck::cast_slice(&csr),
-            wgpu::BufferUsages::empty(),
-        );
-        let aux_buf = storage(
+        let copy = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let none = wgpu::BufferUsages::empty();
+        let state = storage("state", bytemuck::cast_slice(&packed.state), copy);
+        let aux = storage(
             "aux",
-            bytemuck::cast_slice(&aux),
+            bytemuck::cast_slice(&packed.aux),
             wgpu::BufferUsages::COPY_DST,
         );
         let params = device.create_buffer(&wgpu::BufferDescriptor {
@@ -236,95 +317,48 @@ impl<'a> GpuSolver<'a> {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("xpbd.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(SHADER.into()),
-        });
-        let entry = |binding: u32, ty: wgpu::BufferBindingType| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::COMPUTE,
-            ty: wgpu::BindingType::Buffer {
-                ty,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let ro = wgpu::BufferBindingType::Storage { read_only: true };
-        let rw = wgpu::BufferBindingType::Storage { read_only: false };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("xpbd"),
-            entries: &[
-                entry(0, wgpu::BufferBindingType::Uniform),
-                entry(1, rw),
-                entry(2, ro),
-                entry(3, ro),
-                entry(4, rw),
-                entry(5, ro),
-                entry(6, ro),
-                entry(7, rw),
-                entry(8, ro),
-                entry(9, rw),
-            ],
-        });
-        let selfc = self_buffer(&device, 4 * (n + 1) + 32 * 1024);
+        let zeros = |len: usize| vec![0.0f32; len];
+        // in the order of the bind group layout's bindings 0-7 and 9 (8 is `selfc`)
         let bound = vec![
             params.clone(),
-            state_buf.clone(),
-            topo_buf,
-            rest_buf,
-            deltas_buf,
-            csr_buf,
-            aux_buf.clone(),
-            lambda_buf,
+            state.clone(),
+            storage("topo", bytemuck::cast_slice(&packed.topo), none),
+            storage("rest", bytemuck::cast_slice(&packed.rest), none),
             storage(
-                "selfd",
-                bytemuck::cast_slice(&vec![0.0f32; 3 * n.max(1)]),
-                wgpu::BufferUsages::empty(),
+                "deltas",
+                bytemuck::cast_slice(&zeros(3 * packed.total_slots.max(1))),
+                none,
             ),
+            storage("csr", bytemuck::cast_slice(&packed.csr), none),
+            aux.clone(),
+            storage(
+                "lambda",
+                bytemuck::cast_slice(&zeros((host.springs.len() + host.bends.len()).max(1))),
+                none,
+            ),
+            storage("selfd", bytemuck::cast_slice(&zeros(3 * n.max(1))), none),
         ];
+        let layout = bind_group_layout(&device);
+        let selfc = self_buffer(&device, 4 * (n + 1) + 32 * 1024);
         let bind_group = bind(&device, &layout, &bound, &selfc);
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("xpbd"),
-            bind_group_layouts: &[Some(&layout)],
-            immediate_size: 0,
-        });
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            })
-        };
-        let pipelines = Kernels {
-            integrate: pipeline("integrate"),
-            springs: [pipeline("springs_first"), pipeline("springs_more")],
-            bends: [pipeline("bends_first"), pipeline("bends_more")],
-            apply: pipeline("apply"),
-            gather: pipeline("gather"),
-            self_contacts: pipeline("self_contacts"),
-            self_apply: [pipeline("self_apply"), pipeline("self_apply_last")],
-        };
+        let pipelines = Kernels::new(&device, &layout);
         Ok(Self {
-            adapter: format!("{} ({:?})", info.name, info.backend),
+            adapter,
             host,
             device,
             queue,
             pipelines,
             bind_group,
             params,
-            state: state_buf,
-            aux: aux_buf,
+            state,
+            aux,
             staging,
             selfc,
             layout,
             bound,
-            attach_offset,
-            slots_offset,
-            attach_start_offset,
+            attach_offset: packed.attach_offset,
+            slots_offset: packed.slots_offset,
+            attach_start_offset: packed.attach_start_offset,
         })
     }
 
