@@ -235,6 +235,180 @@ struct SceneUniform {
     counts: [f32; 4],
 }
 
+impl SceneUniform {
+    fn new(camera: &Camera, lights: &[Light], ambient: f32, aspect: f32) -> SceneUniform {
+        let mut uniform = SceneUniform {
+            view_proj: camera.view_proj(aspect),
+            eye: [camera.eye[0], camera.eye[1], camera.eye[2], 1.0],
+            lights: [[0.0; 4]; MAX_LIGHTS],
+            counts: [lights.len().min(MAX_LIGHTS) as f32, ambient, 0.0, 0.0],
+        };
+        for (slot, l) in uniform.lights.iter_mut().zip(lights) {
+            *slot = [l.position[0], l.position[1], l.position[2], l.intensity];
+        }
+        uniform
+    }
+}
+
+/// What one image is drawn into and read back from: the colour target (and its multisampled
+/// twin), the depth buffer and the buffer it is copied to.
+struct Targets {
+    size: wgpu::Extent3d,
+    target: wgpu::Texture,
+    target_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    /// Bytes per row of `readback` (rows are aligned for the copy).
+    row: u32,
+}
+
+impl Targets {
+    fn new(dev: &wgpu::Device, width: u32, height: u32, samples: u32) -> Targets {
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = |label, format, samples, usage| {
+            dev.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let target = texture(
+            "target",
+            COLOUR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let target_view = target.create_view(&Default::default());
+        let msaa_view = (samples > 1).then(|| {
+            texture(
+                "msaa",
+                COLOUR_FORMAT,
+                samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
+        let depth_view = texture(
+            "depth",
+            DEPTH_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&Default::default());
+        let row = (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = dev.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: row as u64 * height as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Targets {
+            size,
+            target,
+            target_view,
+            msaa_view,
+            depth_view,
+            readback,
+            row,
+        }
+    }
+
+    /// The render pass: white and transparent where nothing is drawn, depth cleared, resolved
+    /// into the target when multisampled.
+    fn begin_pass<'e>(&'e self, enc: &'e mut wgpu::CommandEncoder) -> wgpu::RenderPass<'e> {
+        let (view, resolve) = match &self.msaa_view {
+            Some(m) => (m, Some(&self.target_view)),
+            None => (&self.target_view, None),
+        };
+        enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("render"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 1.0,
+                        g: 1.0,
+                        b: 1.0,
+                        a: 0.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+    }
+
+    fn copy_to_readback(&self, enc: &mut wgpu::CommandEncoder) {
+        enc.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.target,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.row),
+                    rows_per_image: Some(self.size.height),
+                },
+            },
+            self.size,
+        );
+    }
+
+    /// The image's RGBA bytes, rows packed, once the submitted copy is done.
+    fn read_back(&self, dev: &wgpu::Device) -> Result<Vec<u8>, RenderError> {
+        let (width, height) = (self.size.width as usize, self.size.height as usize);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        dev.poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| RenderError::Readback(e.to_string()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let mut rgba = Vec::with_capacity(4 * width * height);
+        {
+            let data = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for r in 0..height {
+                let start = r * self.row as usize;
+                rgba.extend_from_slice(&data[start..start + 4 * width]);
+            }
+        }
+        self.readback.unmap();
+        Ok(rgba)
+    }
+}
+
 const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -387,16 +561,8 @@ impl Renderer {
             )));
         }
         let vertices = vertices(meshes);
-        let mut uniform = SceneUniform {
-            view_proj: camera.view_proj(width as f32 / height as f32),
-            eye: [camera.eye[0], camera.eye[1], camera.eye[2], 1.0],
-            lights: [[0.0; 4]; MAX_LIGHTS],
-            counts: [lights.len().min(MAX_LIGHTS) as f32, ambient, 0.0, 0.0],
-        };
-        for (slot, l) in uniform.lights.iter_mut().zip(lights) {
-            *slot = [l.position[0], l.position[1], l.position[2], l.intensity];
-        }
         let dev = &self.device;
+        let uniform = SceneUniform::new(camera, lights, ambient, width as f32 / height as f32);
         let scene = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("scene"),
             contents: bytemuck::bytes_of(&uniform),
@@ -410,54 +576,7 @@ impl Renderer {
                 resource: scene.as_entire_binding(),
             }],
         });
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let texture = |label, format, samples, usage| {
-            dev.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let target = texture(
-            "target",
-            COLOUR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
-        let target_view = target.create_view(&Default::default());
-        let msaa = (self.samples > 1).then(|| {
-            texture(
-                "msaa",
-                COLOUR_FORMAT,
-                self.samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            )
-        });
-        let msaa_view = msaa.as_ref().map(|t| t.create_view(&Default::default()));
-        let depth = texture(
-            "depth",
-            DEPTH_FORMAT,
-            self.samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
-        let depth_view = depth.create_view(&Default::default());
-        let row = (4 * width).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = dev.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: row as u64 * height as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
+        let targets = Targets::new(dev, width, height, self.samples);
         let vbuf = (!vertices.is_empty()).then(|| {
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
@@ -467,38 +586,7 @@ impl Renderer {
         });
         let mut enc = dev.create_command_encoder(&Default::default());
         {
-            let (view, resolve) = match &msaa_view {
-                Some(m) => (m, Some(&target_view)),
-                None => (&target_view, None),
-            };
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("render"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: resolve,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: 1.0,
-                            g: 1.0,
-                            b: 1.0,
-                            a: 0.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = targets.begin_pass(&mut enc);
             if let Some(vbuf) = &vbuf {
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &bind, &[]);
@@ -506,45 +594,9 @@ impl Renderer {
                 pass.draw(0..vertices.len() as u32, 0..1);
             }
         }
-        enc.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &target,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(row),
-                    rows_per_image: Some(height),
-                },
-            },
-            size,
-        );
+        targets.copy_to_readback(&mut enc);
         self.queue.submit([enc.finish()]);
-        let slice = readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let mut rgba = Vec::with_capacity(4 * width as usize * height as usize);
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-            for r in 0..height as usize {
-                let start = r * row as usize;
-                rgba.extend_from_slice(&data[start..start + 4 * width as usize]);
-            }
-        }
-        readback.unmap();
+        let rgba = targets.read_back(dev)?;
         Ok(Image {
             width,
             height,
