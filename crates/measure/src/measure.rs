@@ -5,7 +5,7 @@ use garmentgen_mesh::TriMesh;
 use garmentgen_mesh::{norm, sub};
 
 use crate::curve::{clip, crossings, horizontal_girth, parabola_vertex, partial_hull_length, xz};
-use crate::frame::body_frame;
+use crate::frame::{body_frame, BodyFrame};
 use crate::geodesic::{distances_from_point, vertex_faces};
 use crate::hull::{area_centroid, contains, convex_hull};
 use crate::section::{Loop, SectionIndex, Slabs};
@@ -158,7 +158,6 @@ fn six_significant(v: f64) -> String {
 /// The body in its canonical frame, with what the sweeps found so far.
 struct Body<'a> {
     index: SectionIndex<'a>,
-    y0: f64,
     /// Vertical axis of the trunk: (x, z) of the pelvis section's centroid.
     axis: [f64; 2],
     /// x-extent of the pelvis section.
@@ -560,10 +559,56 @@ pub fn measure_body_with(
             .collect(),
         input.faces.clone(),
     );
+    let (body, extent) = body_axis(&mesh, input_index.neighbours().to_vec())?;
+    let joints = joints(&body, &extent)?;
+    let neck = neck_base(&body, joints.shoulder_y(), extent.height)?;
+    let trunk = trunk_girths(&body, &joints)?;
+    let thighs = thighs(&body, joints.crotch_y)?;
+    let lines = vertical_lines(&body, &joints, &neck, &trunk)?;
+    let arms = arms(&body, &mesh, &joints, &extent)?;
+    let found = Found {
+        extent: &extent,
+        joints: &joints,
+        neck: &neck,
+        trunk: &trunk,
+        thighs: &thighs,
+        lines: &lines,
+        arms: &arms,
+    };
+    let values = found.values(options);
+    check_values(&values)?;
+    Ok(BodyMeasurements {
+        values,
+        landmarks: found.landmarks(&frame),
+        planes: found.planes(),
+        yaw_deg: frame.yaw.to_degrees(),
+        chest_profile: trunk.chest_profile,
+    })
+}
+
+/// The body's vertical extent in its canonical frame (m).
+struct Extent {
+    /// The lowest point's height.
+    y0: f64,
+    /// The highest point's height.
+    top_y: f64,
+    /// The highest vertex.
+    head_top: [f64; 3],
+    height: f64,
+    /// The height of the reference section the trunk axis comes from (55 % of the height).
+    y_ref: f64,
+}
+
+/// The body of `mesh` (canonical frame, `neighbours` its faces' neighbours) with its trunk axis,
+/// from the largest closed section at 55 % of the height, and its extent.
+fn body_axis(
+    mesh: &TriMesh,
+    neighbours: Vec<[u32; 3]>,
+) -> Result<(Body<'_>, Extent), MeasureError> {
     let (lo, hi) = mesh.bounds();
     let height = hi[1] - lo[1];
     let y0 = lo[1];
-    let index = SectionIndex::with_neighbours(&mesh, input_index.neighbours().to_vec());
+    let index = SectionIndex::with_neighbours(mesh, neighbours);
     let y_ref = y0 + 0.55 * height;
     let reference = index
         .horizontal(y_ref)
@@ -575,53 +620,132 @@ pub fn measure_body_with(
     let (_, c) = area_centroid(&hull);
     let body = Body {
         index,
-        y0,
         axis: c,
         pelvis_x: x_extent(&reference),
     };
+    let head_top = mesh
+        .positions
+        .iter()
+        .copied()
+        .max_by(|a, b| a[1].total_cmp(&b[1]))
+        .ok_or_else(|| MeasureError::NotABody("no vertices".into()))?;
+    let extent = Extent {
+        y0,
+        top_y: hi[1],
+        head_top,
+        height,
+        y_ref,
+    };
+    Ok((body, extent))
+}
+
+/// Where the legs and the arms join the trunk.
+struct Joints {
+    crotch_y: f64,
+    crotch_point: [f64; 3],
+    /// Left, right.
+    underarm: [[f64; 3]; 2],
+    /// A point on each arm just below the armpit, and the height of that cut.
+    arm_seed: [([f64; 3], f64); 2],
+    shoulder: [[f64; 3]; 2],
+    /// The lower underarm.
+    underarm_y: f64,
+}
+
+impl Joints {
+    /// The higher shoulder point's height.
+    fn shoulder_y(&self) -> f64 {
+        self.shoulder[0][1].max(self.shoulder[1][1])
+    }
+}
+
+/// The crotch (where the two leg loops merge into the trunk) and the underarms (where each arm
+/// loop joins the trunk loop); an error when the arms join too low for an A-pose.
+fn joints(body: &Body, e: &Extent) -> Result<Joints, MeasureError> {
     let step = SWEEP_STEP_M;
-
-    // ---- crotch: where the two leg loops merge into the trunk
-    let (crotch_y, crotch_point) = crotch(&body, y_ref, y0, height, step)?;
-
-    // ---- underarms: where each arm loop joins the trunk loop
+    let (crotch_y, crotch_point) = crotch(body, e.y_ref, e.y0, e.height, step)?;
     let joins = [
-        arm_join(&body, Side::Left, y_ref, y0, height, step)?,
-        arm_join(&body, Side::Right, y_ref, y0, height, step)?,
+        arm_join(body, Side::Left, e.y_ref, e.y0, e.height, step)?,
+        arm_join(body, Side::Right, e.y_ref, e.y0, e.height, step)?,
     ];
     let underarm = joins.map(|j| j.underarm);
-    // a point on each arm just below the armpit, and the height of that cut
-    let arm_seed = joins.map(|j| j.seed);
-    let shoulder = joins.map(|j| j.shoulder);
     let underarm_y = underarm[0][1].min(underarm[1][1]);
-    if underarm_y - crotch_y < 0.2 * height {
+    if underarm_y - crotch_y < 0.2 * e.height {
         return Err(MeasureError::Pose(format!(
             "the arms join the trunk {:.3} m above the crotch: arms down or touching the trunk, not an A-pose",
             underarm_y - crotch_y
         )));
     }
+    Ok(Joints {
+        crotch_y,
+        crotch_point,
+        underarm,
+        arm_seed: joins.map(|j| j.seed),
+        shoulder: joins.map(|j| j.shoulder),
+        underarm_y,
+    })
+}
 
-    // ---- neck base: where the narrowing above the shoulders turns into the neck
-    let shoulder_y = shoulder[0][1].max(shoulder[1][1]);
-    let NeckBase {
-        y: neck_y,
-        loop_: neck_loop,
-        left: neck_left,
-        right: neck_right,
-        nape,
-    } = neck_base(&body, shoulder_y, height)?;
-    // neck width: the back of the neck-base loop from side to side
-    let neck_w = {
-        let d = sub(neck_right, neck_left);
-        let normal = [-d[2], 0.0, d[0]];
-        clip(&neck_loop.points, true, neck_left, normal)
-            .iter()
-            .map(|piece| piece.windows(2).map(|w| norm(sub(w[1], w[0]))).sum::<f64>())
-            .fold(0.0, f64::max)
+/// The neck width: the back of the neck-base loop from side to side.
+fn neck_width(neck: &NeckBase) -> f64 {
+    let d = sub(neck.right, neck.left);
+    let normal = [-d[2], 0.0, d[0]];
+    clip(&neck.loop_.points, true, neck.left, normal)
+        .iter()
+        .map(|piece| piece.windows(2).map(|w| norm(sub(w[1], w[0]))).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The three girth planes of the trunk, from the apexes of the bust and the buttocks.
+struct GirthPlanes {
+    hips: Girth,
+    bust: Girth,
+    waist: Girth,
+    /// The right bust apex (the cap's centroid), where the underbust search starts.
+    bust_apex_right: [f64; 3],
+}
+
+/// Hips and bust: the largest girth searched from the buttock and bust apexes (the centroid of
+/// the cap within 5 mm of the most prominent point); the waist: the smallest, searched from
+/// the hollow of the back. `levels` are the trunk's sections from the crotch to the underarms.
+fn girth_planes(
+    body: &Body,
+    j: &Joints,
+    levels: &[(f64, Loop)],
+) -> Result<GirthPlanes, MeasureError> {
+    let (crotch_y, underarm_y) = (j.crotch_y, j.underarm_y);
+    let span = underarm_y - crotch_y;
+    let cap =
+        |range: (f64, f64), side: Side, front: bool| apex_cap(body, levels, range, side, front);
+    // the bust level: the first local maximum of the front profile below the underarms
+    let bust_level = bust_level(body, levels, crotch_y, underarm_y, span, SWEEP_STEP_M);
+    let bust_range = (bust_level - 0.03, bust_level + 0.03);
+    let bum_range = (crotch_y + 0.02, crotch_y + 0.45 * span);
+    let apexes = (
+        cap(bust_range, Side::Left, true),
+        cap(bust_range, Side::Right, true),
+        cap(bum_range, Side::Left, false),
+        cap(bum_range, Side::Right, false),
+    );
+    let (Some(bust_l), Some(bust_r), Some(bum_l), Some(bum_r)) = apexes else {
+        return Err(MeasureError::Landmark(
+            "no bust or buttock apex found".into(),
+        ));
     };
-
-    // ---- trunk profiles between crotch and underarm
-    let levels = trunk_levels(&body, crotch_y, underarm_y, step)?;
+    let hips = search_girth(
+        body,
+        0.5 * (bum_l[1] + bum_r[1]),
+        (crotch_y + 0.02, underarm_y - 0.1 * span),
+        true,
+        "hips",
+    )?;
+    let bust = search_girth(
+        body,
+        0.5 * (bust_l[1] + bust_r[1]),
+        (hips.y + 0.1 * span, underarm_y - 0.01),
+        true,
+        "bust",
+    )?;
     // back midline profile: z of the back where the trunk crosses the midline
     let back_z = |l: &Loop| -> Option<f64> {
         crossings(l, 0, body.axis[0])
@@ -629,290 +753,358 @@ pub fn measure_body_with(
             .map(|p| p[2])
             .min_by(|a, b| a.total_cmp(b))
     };
-    let span = underarm_y - crotch_y;
-
-    // bust and buttock apexes: centroid of the cap within 5 mm of the most prominent point
-    let cap =
-        |range: (f64, f64), side: Side, front: bool| apex_cap(&body, &levels, range, side, front);
-    // the bust level: the first local maximum of the front profile below the underarms
-    let bust_level = bust_level(&body, &levels, crotch_y, underarm_y, span, step);
-    let bust_range = (bust_level - 0.03, bust_level + 0.03);
-    let bum_range = (crotch_y + 0.02, crotch_y + 0.45 * span);
-    let bust_apex = [
-        cap(bust_range, Side::Left, true),
-        cap(bust_range, Side::Right, true),
-    ];
-    let bum_apex = [
-        cap(bum_range, Side::Left, false),
-        cap(bum_range, Side::Right, false),
-    ];
-    let (Some(bust_l), Some(bust_r), Some(bum_l), Some(bum_r)) =
-        (bust_apex[0], bust_apex[1], bum_apex[0], bum_apex[1])
-    else {
-        return Err(MeasureError::Landmark(
-            "no bust or buttock apex found".into(),
-        ));
-    };
-
-    // ---- hips: start at the buttock apexes, search the largest girth
-    let hips = search_girth(
-        &body,
-        0.5 * (bum_l[1] + bum_r[1]),
-        (crotch_y + 0.02, underarm_y - 0.1 * span),
-        true,
-        "hips",
-    )?;
-    // ---- bust: start at the bust apexes, search the largest girth
-    let bust = search_girth(
-        &body,
-        0.5 * (bust_l[1] + bust_r[1]),
-        (hips.y + 0.1 * span, underarm_y - 0.01),
-        true,
-        "bust",
-    )?;
-    // ---- waist: start at the hollow of the back (lumbar), search the smallest girth
-    let lumbar = profile_extremum(&levels, (hips.y + 0.05, bust.y - 0.03), &back_z, true)
+    let lumbar = profile_extremum(levels, (hips.y + 0.05, bust.y - 0.03), &back_z, true)
         .ok_or_else(|| {
             MeasureError::Landmark("no hollow of the back between hips and bust".into())
         })?;
-    let waist = search_girth(
-        &body,
-        lumbar,
-        (hips.y + 0.03, bust.y - 0.03),
-        false,
-        "waist",
-    )?;
+    let waist = search_girth(body, lumbar, (hips.y + 0.03, bust.y - 0.03), false, "waist")?;
+    Ok(GirthPlanes {
+        hips,
+        bust,
+        waist,
+        bust_apex_right: bust_r,
+    })
+}
 
-    // ---- side points: the silhouette seen from the front
-    let (hip_side_l, hip_side_r) = side_points(&hips.loop_, "hips")?;
+/// What the trunk's sections give: its girths with their points and side points, the
+/// underbust, and the chest's girths between the underbust and the underarms.
+struct TrunkGirths {
+    hips: Girth,
+    bust: Girth,
+    waist: Girth,
+    underbust_y: f64,
+    /// m.
+    underbust: f64,
+    /// Left, right.
+    bust_points: [[f64; 3]; 2],
+    bum_points: [[f64; 3]; 2],
+    hip_sides: ([f64; 3], [f64; 3]),
+    waist_sides: ([f64; 3], [f64; 3]),
+    bust_sides: ([f64; 3], [f64; 3]),
+    mid_waist_back: [f64; 3],
+    /// (height m, girth cm) every sweep step from the underbust to 1 cm under the underarms.
+    chest_profile: Vec<(f64, f64)>,
+}
+
+/// The trunk's girths between the crotch and the underarms, their landmarks, and the underbust
+/// (where the front profile under the bust stops falling: the fold under the breasts; flat
+/// chests fall back to the midpoint of bust and waist).
+fn trunk_girths(body: &Body, j: &Joints) -> Result<TrunkGirths, MeasureError> {
+    let levels = trunk_levels(body, j.crotch_y, j.underarm_y, SWEEP_STEP_M)?;
+    let span = j.underarm_y - j.crotch_y;
+    let GirthPlanes {
+        hips,
+        bust,
+        waist,
+        bust_apex_right,
+    } = girth_planes(body, j, &levels)?;
+    // side points: the silhouette seen from the front
+    let hip_sides = side_points(&hips.loop_, "hips")?;
     // the side seam (balance line) runs straight from each underarm point to the hip's side point
-    let seam =
-        |l: &Loop, y: f64, what: &str| side_seam(l, y, underarm, (hip_side_l, hip_side_r), what);
-    let (waist_side_l, waist_side_r) = seam(&waist.loop_, waist.y, "waist")?;
-    let (bust_side_l, bust_side_r) = seam(&bust.loop_, bust.y, "bust")?;
+    let seam = |l: &Loop, y: f64, what: &str| side_seam(l, y, j.underarm, hip_sides, what);
+    let waist_sides = seam(&waist.loop_, waist.y, "waist")?;
+    let bust_sides = seam(&bust.loop_, bust.y, "bust")?;
     let mid_waist_back = crossings(&waist.loop_, 0, body.axis[0])
         .into_iter()
         .min_by(|a, b| a[2].total_cmp(&b[2]))
         .ok_or_else(|| MeasureError::Landmark("the waist does not cross the midline".into()))?;
-    let bust_pt = [
-        apex(&bust.loop_, body.axis[0], Side::Left, true),
-        apex(&bust.loop_, body.axis[0], Side::Right, true),
-    ];
-    let bum_pt = [
-        apex(&hips.loop_, body.axis[0], Side::Left, false),
-        apex(&hips.loop_, body.axis[0], Side::Right, false),
-    ];
-    let (Some(bl), Some(br), Some(ml), Some(mr)) = (bust_pt[0], bust_pt[1], bum_pt[0], bum_pt[1])
-    else {
+    let x_mid = body.axis[0];
+    let points = (
+        apex(&bust.loop_, x_mid, Side::Left, true),
+        apex(&bust.loop_, x_mid, Side::Right, true),
+        apex(&hips.loop_, x_mid, Side::Left, false),
+        apex(&hips.loop_, x_mid, Side::Right, false),
+    );
+    let (Some(bl), Some(br), Some(ml), Some(mr)) = points else {
         return Err(MeasureError::Landmark(
             "no bust or buttock point on the bust or hip section".into(),
         ));
     };
-    let (bust_pt, bum_pt) = ([bl, br], [ml, mr]);
-    // ---- underbust: where the front profile under the bust stops falling (the fold under the
-    // breasts); flat chests fall back to the midpoint of bust and waist
+    let (bust_points, bum_points) = ([bl, br], [ml, mr]);
     let underbust_y = underbust_level(
-        &body,
+        body,
         &levels,
-        bust_pt[1][0],
+        bust_points[1][0],
         waist.y,
         bust.y,
-        bust_r[1],
+        bust_apex_right[1],
         span,
     );
     let chest_profile: Vec<(f64, f64)> = levels
         .iter()
-        .filter(|(y, _)| *y >= underbust_y && *y <= underarm_y - 0.01)
+        .filter(|(y, _)| *y >= underbust_y && *y <= j.underarm_y - 0.01)
         .map(|(y, l)| (*y, 100.0 * horizontal_girth(l)))
         .collect();
-    let underbust_loop = body.trunk_or_err(underbust_y, "underbust")?;
-    let underbust = horizontal_girth(&underbust_loop);
-    // ---- a chest that stands out less than the trunk widens below it (a heavy soft body whose
+    let underbust = horizontal_girth(&body.trunk_or_err(underbust_y, "underbust")?);
+    // a chest that stands out less than the trunk widens below it (a heavy soft body whose
     // belly begins at the fold under a soft chest): the girth at the apex is below the girth at
     // the fold, which no bust is. Its fullest part lies elsewhere between the fold and the
     // underarms: the bust is the largest girth there (the plane, its points and side points
     // with it; the waist and the underbust stay where they were found)
-    let (bust, bust_pt, (bust_side_l, bust_side_r)) = match fullest_chest(
-        &body,
+    let (bust, bust_points, bust_sides) = match fullest_chest(
+        body,
         &chest_profile,
         bust.value,
         underbust,
         underbust_y,
-        underarm,
-        (hip_side_l, hip_side_r),
+        j.underarm,
+        hip_sides,
     )? {
         Some(c) => (c.girth, c.points, c.sides),
-        None => (bust, bust_pt, (bust_side_l, bust_side_r)),
+        None => (bust, bust_points, bust_sides),
     };
+    Ok(TrunkGirths {
+        hips,
+        bust,
+        waist,
+        underbust_y,
+        underbust,
+        bust_points,
+        bum_points,
+        hip_sides,
+        waist_sides,
+        bust_sides,
+        mid_waist_back,
+        chest_profile,
+    })
+}
 
-    // ---- thigh: the right and left leg loops 1 cm below the crotch, lower while they touch
+/// The thighs: the right and left leg loops' girths (m) and their height.
+struct Thighs {
+    y: f64,
+    left: f64,
+    right: f64,
+}
+
+/// The leg loops 1 cm below the crotch, lower while they touch; an error when they do not
+/// separate within 10 cm.
+fn thighs(body: &Body, crotch_y: f64) -> Result<Thighs, MeasureError> {
     let mut y = crotch_y - 0.01;
-    let legs = loop {
+    loop {
         let legs = body.leg_loops(y);
-        if legs.len() >= 2 {
-            break legs;
+        let by_x = |a: &&Loop, b: &&Loop| a.centroid()[0].total_cmp(&b.centroid()[0]);
+        if let (Some(left), Some(right), true) = (
+            legs.iter().max_by(by_x),
+            legs.iter().min_by(by_x),
+            legs.len() >= 2,
+        ) {
+            return Ok(Thighs {
+                y,
+                left: horizontal_girth(left),
+                right: horizontal_girth(right),
+            });
         }
-        y -= step;
+        y -= SWEEP_STEP_M;
         if y < crotch_y - 0.1 {
             return Err(MeasureError::Landmark(
                 "the thighs do not separate within 10 cm below the crotch".into(),
             ));
         }
-    };
-    let thigh_y = y;
-    let leg_l = legs
-        .iter()
-        .max_by(|a, b| a.centroid()[0].total_cmp(&b.centroid()[0]))
-        .unwrap();
-    let leg_r = legs
-        .iter()
-        .min_by(|a, b| a.centroid()[0].total_cmp(&b.centroid()[0]))
-        .unwrap();
-    let leg_circ_l = horizontal_girth(leg_l);
-    let leg_circ_r = horizontal_girth(leg_r);
+    }
+}
 
-    // ---- vertical curves
-    let waist_line = waist_line_length(&body, nape, mid_waist_back, waist_side_r[2])?;
+/// The vertical curves over the body (m).
+struct VerticalLines {
+    /// From the nape down the back to the waist.
+    waist_line: f64,
+    /// From the right shoulder over the right bust point to the bust plane.
+    bust_line: f64,
+    /// The same, on to the waist plane.
+    waist_over_bust_line: f64,
+}
+
+fn vertical_lines(
+    body: &Body,
+    j: &Joints,
+    neck: &NeckBase,
+    t: &TrunkGirths,
+) -> Result<VerticalLines, MeasureError> {
+    let waist_line = waist_line_length(body, neck.nape, t.mid_waist_back, t.waist_sides.1[2])?;
     // bust_line and waist_over_bust_line: the sagittal plane through the right bust point
     let over_bust = |y_bottom: f64, dominant: [f64; 2], min_cos: f64| {
         over_bust_length(
-            &body,
-            bust_pt[1],
-            shoulder[1],
-            neck_y,
+            body,
+            t.bust_points[1],
+            j.shoulder[1],
+            neck.y,
             y_bottom,
             dominant,
             min_cos,
         )
     };
-    let bust_line = over_bust(bust.y, [1.0, 1.0], 0.0)?;
-    let waist_over_bust_line = over_bust(waist.y, [1.0, 0.5], -0.4)?;
-
-    // ---- wrists: the thinnest section across the forearm, before the hand widens
-    let vf = vertex_faces(&mesh);
-    let neighbours = mesh.vertex_neighbours();
-    let arm_start = |k: usize, side: Side| ArmStart {
-        shoulder: shoulder[k],
-        seed: arm_seed[k],
-        side,
-        lowest_y: crotch_y - 0.15 * height,
-    };
-    let wrist_of =
-        |k: usize, side: Side| wrist(&body, &mesh, &neighbours, &vf, arm_start(k, side), step);
-    let (left, right) = (wrist_of(0, Side::Left)?, wrist_of(1, Side::Right)?);
-    let (wrist_l, wrist_r) = (left.landmark, right.landmark);
-
-    // ---- arm length: surface geodesic from the right shoulder to the right wrist
-    let arm_length = geodesic_arm_length(&mesh, &vf, shoulder[1], wrist_r, right.face)?;
-
-    let head_top = *mesh
-        .positions
-        .iter()
-        .max_by(|a, b| a[1].total_cmp(&b[1]))
-        .unwrap();
-    let cm = 100.0;
-    let values: Vec<(&'static str, f64)> = vec![
-        ("arm_length", arm_length * cm),
-        (
-            "arm_pose_angle",
-            inclination_deg([0.0, -1.0, 0.0], sub(wrist_r, shoulder[1])),
-        ),
-        ("armscye_depth", norm(sub(shoulder[1], underarm[1])) * cm),
-        (
-            "back_width",
-            back_width(&bust.loop_, bust_side_l, bust_side_r) * cm,
-        ),
-        ("bum_points", norm(sub(bum_pt[0], bum_pt[1])) * cm),
-        ("bust", bust.value * cm),
-        ("bust_line", bust_line * cm),
-        ("bust_points", norm(sub(bust_pt[0], bust_pt[1])) * cm),
-        ("crotch_hip_diff", (hips.y - crotch_y).abs() * cm),
-        ("head_l", (hi[1] - nape[1]) * cm),
-        ("height", height * cm),
-        (
-            "hip_back_width",
-            back_width(&hips.loop_, hip_side_l, hip_side_r) * cm,
-        ),
-        (
-            "hip_inclination",
-            inclination_deg([1.0, 0.0, 0.0], sub(waist_side_r, hip_side_r)),
-        ),
-        ("hips", hips.value * cm),
-        ("hips_line", (waist.y - hips.y).abs() * cm),
-        (
-            "leg_circ",
-            match options.leg_circ {
-                LegCircRule::Right => leg_circ_r,
-                LegCircRule::Min => leg_circ_r.min(leg_circ_l),
-                LegCircRule::Max => leg_circ_r.max(leg_circ_l),
-            } * cm,
-        ),
-        ("neck_w", neck_w * cm),
-        (
-            "shoulder_incl",
-            inclination_deg([0.0, -1.0, 0.0], sub(shoulder[1], neck_right)),
-        ),
-        ("shoulder_w", norm(sub(shoulder[0], shoulder[1])) * cm),
-        ("underbust", underbust * cm),
-        ("vert_bust_line", (nape[1] - bust.y).abs() * cm),
-        ("waist", waist.value * cm),
-        (
-            "waist_back_width",
-            back_width(&waist.loop_, waist_side_l, waist_side_r) * cm,
-        ),
-        ("waist_line", waist_line * cm),
-        ("waist_over_bust_line", waist_over_bust_line * cm),
-        ("wrist", right.girth * cm),
-        ("leg_circ_left", leg_circ_l * cm),
-        ("leg_circ_right", leg_circ_r * cm),
-        (
-            "arm_pose_angle_left",
-            inclination_deg([0.0, -1.0, 0.0], sub(wrist_l, shoulder[0])),
-        ),
-    ];
-    check_values(&values)?;
-    let back = |p: [f64; 3]| frame.to_input(p);
-    let landmarks = vec![
-        ("crotch_point", back(crotch_point)),
-        ("underarm_left", back(underarm[0])),
-        ("underarm_right", back(underarm[1])),
-        ("shoulder_left", back(shoulder[0])),
-        ("shoulder_right", back(shoulder[1])),
-        ("neck_left", back(neck_left)),
-        ("neck_right", back(neck_right)),
-        ("nape_of_neck", back(nape)),
-        ("bust_left", back(bust_pt[0])),
-        ("bust_right", back(bust_pt[1])),
-        ("bust_side_left", back(bust_side_l)),
-        ("bust_side_right", back(bust_side_r)),
-        ("waist_side_left", back(waist_side_l)),
-        ("waist_side_right", back(waist_side_r)),
-        ("mid_waist_back", back(mid_waist_back)),
-        ("hips_side_left", back(hip_side_l)),
-        ("hips_side_right", back(hip_side_r)),
-        ("bum_left", back(bum_pt[0])),
-        ("bum_right", back(bum_pt[1])),
-        ("wrist_left", back(wrist_l)),
-        ("wrist_right", back(wrist_r)),
-        ("head_top", back(head_top)),
-    ];
-    let planes = vec![
-        ("waist", waist.y),
-        ("bust", bust.y),
-        ("underbust", underbust_y),
-        ("hips", hips.y),
-        ("thigh", thigh_y),
-        ("neck_base", neck_y),
-    ];
-    let _ = body.y0;
-    Ok(BodyMeasurements {
-        values,
-        landmarks,
-        planes,
-        yaw_deg: frame.yaw.to_degrees(),
-        chest_profile,
+    Ok(VerticalLines {
+        waist_line,
+        bust_line: over_bust(t.bust.y, [1.0, 1.0], 0.0)?,
+        waist_over_bust_line: over_bust(t.waist.y, [1.0, 0.5], -0.4)?,
     })
 }
+
+/// The wrists (the thinnest section across each forearm, before the hand widens) and the arm
+/// length (m): the surface geodesic from the right shoulder to the right wrist.
+struct Arms {
+    left: Wrist,
+    right: Wrist,
+    length: f64,
+}
+
+fn arms(body: &Body, mesh: &TriMesh, j: &Joints, e: &Extent) -> Result<Arms, MeasureError> {
+    let vf = vertex_faces(mesh);
+    let neighbours = mesh.vertex_neighbours();
+    let arm_start = |k: usize, side: Side| ArmStart {
+        shoulder: j.shoulder[k],
+        seed: j.arm_seed[k],
+        side,
+        lowest_y: j.crotch_y - 0.15 * e.height,
+    };
+    let wrist_of = |k: usize, side: Side| {
+        wrist(
+            body,
+            mesh,
+            &neighbours,
+            &vf,
+            arm_start(k, side),
+            SWEEP_STEP_M,
+        )
+    };
+    let (left, right) = (wrist_of(0, Side::Left)?, wrist_of(1, Side::Right)?);
+    let length = geodesic_arm_length(mesh, &vf, j.shoulder[1], right.landmark, right.face)?;
+    Ok(Arms {
+        left,
+        right,
+        length,
+    })
+}
+
+/// Everything the measurement procedure found on a body, in its canonical frame.
+struct Found<'a> {
+    extent: &'a Extent,
+    joints: &'a Joints,
+    neck: &'a NeckBase,
+    trunk: &'a TrunkGirths,
+    thighs: &'a Thighs,
+    lines: &'a VerticalLines,
+    arms: &'a Arms,
+}
+
+impl Found<'_> {
+    /// The measurements (cm and degrees), GarmentCode's in its order, then the extras.
+    fn values(&self, options: &MeasureOptions) -> Vec<(&'static str, f64)> {
+        let (j, t, n) = (self.joints, self.trunk, self.neck);
+        let (shoulder, underarm) = (j.shoulder, j.underarm);
+        let (wrist_l, wrist_r) = (self.arms.left.landmark, self.arms.right.landmark);
+        let (leg_circ_l, leg_circ_r) = (self.thighs.left, self.thighs.right);
+        let cm = 100.0;
+        vec![
+            ("arm_length", self.arms.length * cm),
+            (
+                "arm_pose_angle",
+                inclination_deg([0.0, -1.0, 0.0], sub(wrist_r, shoulder[1])),
+            ),
+            ("armscye_depth", norm(sub(shoulder[1], underarm[1])) * cm),
+            (
+                "back_width",
+                back_width(&t.bust.loop_, t.bust_sides.0, t.bust_sides.1) * cm,
+            ),
+            (
+                "bum_points",
+                norm(sub(t.bum_points[0], t.bum_points[1])) * cm,
+            ),
+            ("bust", t.bust.value * cm),
+            ("bust_line", self.lines.bust_line * cm),
+            (
+                "bust_points",
+                norm(sub(t.bust_points[0], t.bust_points[1])) * cm,
+            ),
+            ("crotch_hip_diff", (t.hips.y - j.crotch_y).abs() * cm),
+            ("head_l", (self.extent.top_y - n.nape[1]) * cm),
+            ("height", self.extent.height * cm),
+            (
+                "hip_back_width",
+                back_width(&t.hips.loop_, t.hip_sides.0, t.hip_sides.1) * cm,
+            ),
+            (
+                "hip_inclination",
+                inclination_deg([1.0, 0.0, 0.0], sub(t.waist_sides.1, t.hip_sides.1)),
+            ),
+            ("hips", t.hips.value * cm),
+            ("hips_line", (t.waist.y - t.hips.y).abs() * cm),
+            (
+                "leg_circ",
+                match options.leg_circ {
+                    LegCircRule::Right => leg_circ_r,
+                    LegCircRule::Min => leg_circ_r.min(leg_circ_l),
+                    LegCircRule::Max => leg_circ_r.max(leg_circ_l),
+                } * cm,
+            ),
+            ("neck_w", neck_width(n) * cm),
+            (
+                "shoulder_incl",
+                inclination_deg([0.0, -1.0, 0.0], sub(shoulder[1], n.right)),
+            ),
+            ("shoulder_w", norm(sub(shoulder[0], shoulder[1])) * cm),
+            ("underbust", t.underbust * cm),
+            ("vert_bust_line", (n.nape[1] - t.bust.y).abs() * cm),
+            ("waist", t.waist.value * cm),
+            (
+                "waist_back_width",
+                back_width(&t.waist.loop_, t.waist_sides.0, t.waist_sides.1) * cm,
+            ),
+            ("waist_line", self.lines.waist_line * cm),
+            ("waist_over_bust_line", self.lines.waist_over_bust_line * cm),
+            ("wrist", self.arms.right.girth * cm),
+            ("leg_circ_left", leg_circ_l * cm),
+            ("leg_circ_right", leg_circ_r * cm),
+            (
+                "arm_pose_angle_left",
+                inclination_deg([0.0, -1.0, 0.0], sub(wrist_l, shoulder[0])),
+            ),
+        ]
+    }
+
+    /// The landmarks, in the input's frame (`frame` turns them back).
+    fn landmarks(&self, frame: &BodyFrame) -> Vec<(&'static str, [f64; 3])> {
+        let (j, t, n) = (self.joints, self.trunk, self.neck);
+        let back = |p: [f64; 3]| frame.to_input(p);
+        vec![
+            ("crotch_point", back(j.crotch_point)),
+            ("underarm_left", back(j.underarm[0])),
+            ("underarm_right", back(j.underarm[1])),
+            ("shoulder_left", back(j.shoulder[0])),
+            ("shoulder_right", back(j.shoulder[1])),
+            ("neck_left", back(n.left)),
+            ("neck_right", back(n.right)),
+            ("nape_of_neck", back(n.nape)),
+            ("bust_left", back(t.bust_points[0])),
+            ("bust_right", back(t.bust_points[1])),
+            ("bust_side_left", back(t.bust_sides.0)),
+            ("bust_side_right", back(t.bust_sides.1)),
+            ("waist_side_left", back(t.waist_sides.0)),
+            ("waist_side_right", back(t.waist_sides.1)),
+            ("mid_waist_back", back(t.mid_waist_back)),
+            ("hips_side_left", back(t.hip_sides.0)),
+            ("hips_side_right", back(t.hip_sides.1)),
+            ("bum_left", back(t.bum_points[0])),
+            ("bum_right", back(t.bum_points[1])),
+            ("wrist_left", back(self.arms.left.landmark)),
+            ("wrist_right", back(self.arms.right.landmark)),
+            ("head_top", back(self.extent.head_top)),
+        ]
+    }
+
+    /// The heights (m, canonical frame) of the girths' planes.
+    fn planes(&self) -> Vec<(&'static str, f64)> {
+        let t = self.trunk;
+        vec![
+            ("waist", t.waist.y),
+            ("bust", t.bust.y),
+            ("underbust", t.underbust_y),
+            ("hips", t.hips.y),
+            ("thigh", self.thighs.y),
+            ("neck_base", self.neck.y),
+        ]
+    }
+}
+
 /// The trunk's sections every `step` from the crotch to the underarms, with their heights; an
 /// error when there are fewer than ten.
 fn trunk_levels(
