@@ -850,6 +850,46 @@ impl<'a> Solver<'a> {
     /// attachments add theirs; then every particle moves by the sum. `last`: the substep's
     /// last projection, which also sets the velocities.
     fn project(&mut self, dt: f32, attach: bool, p: &SimParams, last: bool) {
+        self.project_blocks(dt, p);
+        self.add_contact_corrections(dt, attach, p);
+        let legacy = self.tangled_start();
+        let legacy_moves = if legacy {
+            let moves = self.self_contact_moves();
+            for (&i, contact) in self.self_contacts.owners.iter().zip(&moves) {
+                add_to(&mut self.acc[0][i as usize], *contact);
+            }
+            moves
+        } else {
+            Vec::new()
+        };
+        self.apply_corrections(dt, p.max_velocity_cm_s, last);
+        // self contacts, on the positions the other corrections reached: the springs' pull,
+        // large while seams close, would otherwise outweigh them under the speed limit (a
+        // garment that started tangled had them with the other corrections, above)
+        if !legacy {
+            let moves = self.self_contact_moves();
+            for (&i, contact) in self.self_contacts.owners.iter().zip(&moves) {
+                add_to(&mut self.xw[i as usize], *contact);
+                if last {
+                    let v = &mut self.v4[i as usize];
+                    let moved = add(xyz(*v), scale(*contact, 1.0 / dt));
+                    let u = crate::selfcontact::inelastic(moved, *contact, dt);
+                    *v = [u[0], u[1], u[2], 0.0];
+                }
+            }
+        } else if last {
+            for (&i, contact) in self.self_contacts.owners.iter().zip(&legacy_moves) {
+                let v = &mut self.v4[i as usize];
+                let u = crate::selfcontact::inelastic(xyz(*v), *contact, dt);
+                *v = [u[0], u[1], u[2], 0.0];
+            }
+        }
+        self.lift_out_of_body(dt, p, last);
+    }
+
+    /// The springs and bends: every worker projects its contiguous share of the blocks into its
+    /// own accumulator, with its share of the multipliers.
+    fn project_blocks(&mut self, dt: f32, p: &SimParams) {
         let n = self.xw.len();
         let (nsb, nbb) = (self.blocks.spring_blocks(), self.blocks.bend_blocks());
         let workers = rayon::current_num_threads().clamp(1, nsb.max(nbb).max(1));
@@ -896,7 +936,12 @@ impl<'a> Solver<'a> {
             acc.resize(n, [0.0; 4]);
             crate::kernels::project(blocks, sr, br, state, k, a, b, acc);
         });
-        // body contacts and attachments, from the same predicted positions
+    }
+
+    /// Body contacts (with friction), attachments (when they hold) and the drags of tangled
+    /// particles towards their own body part, from the same predicted positions, into the first
+    /// accumulator.
+    fn add_contact_corrections(&mut self, dt: f32, attach: bool, p: &SimParams) {
         let (xw, vp, w) = (&self.xw, &self.v_pred, &self.w);
         let acc0 = &mut self.acc[0];
         let (mu, r, relax) = (p.friction, p.particle_radius, p.contact_relax);
@@ -942,19 +987,12 @@ impl<'a> Solver<'a> {
                 }
             }
         }
-        let legacy = self.tangled_start();
-        let legacy_moves = if legacy {
-            let moves = self.self_contact_moves();
-            for (&i, contact) in self.self_contacts.owners.iter().zip(&moves) {
-                add_to(&mut self.acc[0][i as usize], *contact);
-            }
-            moves
-        } else {
-            Vec::new()
-        };
-        // every particle moves by the sum of its corrections
+    }
+
+    /// Every particle moves by the sum of its corrections, under the speed limit `max_v`
+    /// (cm/s); on the `last` projection of the substep the velocities are set too.
+    fn apply_corrections(&mut self, dt: f32, max_v: f32, last: bool) {
         let accs: Vec<&[P4]> = self.acc.iter().map(|a| &a[..]).collect();
-        let max_v = p.max_velocity_cm_s;
         let moves = self.xw.par_chunks_mut(CHUNK).enumerate();
         if last {
             moves
@@ -972,32 +1010,14 @@ impl<'a> Solver<'a> {
                 crate::kernels::apply(xw, &part, None, dt, max_v);
             });
         }
-        // self contacts, on the positions the other corrections reached: the springs' pull,
-        // large while seams close, would otherwise outweigh them under the speed limit (a
-        // garment that started tangled had them with the other corrections, above)
-        if !legacy {
-            let moves = self.self_contact_moves();
-            for (&i, contact) in self.self_contacts.owners.iter().zip(&moves) {
-                add_to(&mut self.xw[i as usize], *contact);
-                if last {
-                    let v = &mut self.v4[i as usize];
-                    let moved = add(xyz(*v), scale(*contact, 1.0 / dt));
-                    let u = crate::selfcontact::inelastic(moved, *contact, dt);
-                    *v = [u[0], u[1], u[2], 0.0];
-                }
-            }
-        } else if last {
-            for (&i, contact) in self.self_contacts.owners.iter().zip(&legacy_moves) {
-                let v = &mut self.v4[i as usize];
-                let u = crate::selfcontact::inelastic(xyz(*v), *contact, dt);
-                *v = [u[0], u[1], u[2], 0.0];
-            }
-        }
-        // a particle that the summed corrections left closer to the body surface itself than
-        // its radius (a stretched spring pulling it into the body outweighs the relaxed push;
-        // or it started inside) is projected out to that radius; particles resting in the
-        // thickness band, as everywhere in GarmentCodeData, are left alone
-        let floor = r - p.body_thickness;
+    }
+
+    /// A particle that the summed corrections left closer to the body surface itself than its
+    /// radius (a stretched spring pulling it into the body outweighs the relaxed push; or it
+    /// started inside) is projected out to that radius; particles resting in the thickness
+    /// band, as everywhere in GarmentCodeData, are left alone.
+    fn lift_out_of_body(&mut self, dt: f32, p: &SimParams, last: bool) {
+        let floor = p.particle_radius - p.body_thickness;
         for &(i, b, n) in &self.contact_list {
             let i = i as usize;
             let c = dot(n, sub(xyz(self.xw[i]), b)) - floor;
