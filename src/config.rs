@@ -148,7 +148,7 @@ pub struct StagesConfig {
 #[derive(Clone, Debug)]
 pub struct LoadedConfig {
     pub config: PipelineConfig,
-    /// The file, or "<embedded pipeline.toml>".
+    /// The file, or `"<embedded pipeline.toml>"`.
     pub source: String,
     /// Relative paths in the config resolve against this folder.
     pub base_dir: PathBuf,

@@ -155,8 +155,8 @@ pub fn passes(settings: &DrapeSettings, a: &Attempt) -> bool {
 /// Drapes `setup` with the retry policy of `settings`: a drape that fails GarmentCodeData's
 /// checks is draped again from the start under `retry_max_velocity_cm_s`, when the time left is
 /// at least what the first took; the second is kept when it passes, else the first. A retry
-/// that runs into the time reserve ([`RETRY_RESERVE_SHARE`]) or diverges stops, and the first
-/// attempt is kept, with the reason in `retry_error`.
+/// that runs into the time reserve (`RETRY_RESERVE_SHARE`, 5 % of the time left at its start)
+/// or diverges stops, and the first attempt is kept, with the reason in `retry_error`.
 pub fn drape(
     settings: &DrapeSettings,
     setup: &mut DrapeSetup,

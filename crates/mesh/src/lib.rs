@@ -5,6 +5,8 @@
 //! - [`obj`]: Wavefront OBJ reading and writing (positions, faces, UVs);
 //! - [`labels`]: label vocabularies shared by stages (GarmentCode's body parts).
 
+#![warn(missing_docs)]
+
 pub mod labels;
 pub mod obj;
 mod trimesh;

@@ -8,26 +8,43 @@ use crate::TriMesh;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Why an OBJ could not be read or written; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ObjError {
+    /// The file could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// What the system said.
         #[source]
         source: std::io::Error,
     },
+    /// A record that does not parse, or a face that is not a triangle or points past the
+    /// vertices.
     #[error("{path}:{line}: {message}")]
     Parse {
+        /// The file.
         path: PathBuf,
+        /// The line (1-based).
         line: usize,
+        /// What is wrong with it.
         message: String,
     },
+    /// A mesh without faces.
     #[error("{path}: no triangles")]
-    Empty { path: PathBuf },
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Positions to write into an OBJ that has a different number of vertices.
     #[error("{path}: {vertices} vertices, but {positions} positions to write into them")]
     VertexCount {
+        /// The OBJ written into.
         path: PathBuf,
+        /// Its `v` records.
         vertices: usize,
+        /// The positions given.
         positions: usize,
     },
 }
@@ -118,6 +135,7 @@ fn parse_vertex<'a>(tokens: &mut impl Iterator<Item = &'a str>) -> Result<[f64; 
 /// reads (faces are not read).
 #[derive(Clone, Debug)]
 pub struct ObjPositions {
+    /// The `v` records' coordinates, in order.
     pub positions: Vec<[f64; 3]>,
     /// Vertices with a non-finite coordinate (`NaN`, `inf`).
     pub non_finite: usize,
@@ -187,7 +205,9 @@ pub fn replace_obj_positions(
 /// The texture coordinates of an OBJ: its `vt` records (u, v) and, per face, the `vt` index of
 /// each corner (0-based).
 pub struct ObjUvs {
+    /// The `vt` records (u, v), in order.
     pub uvs: Vec<[f64; 2]>,
+    /// Per face, the index into `uvs` of each corner.
     pub face_uvs: Vec<[u32; 3]>,
 }
 

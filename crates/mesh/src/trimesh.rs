@@ -5,15 +5,20 @@ use std::collections::HashMap;
 /// An indexed triangle mesh.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TriMesh {
+    /// Vertex positions.
     pub positions: Vec<[f64; 3]>,
+    /// Triangles as three indices into `positions`, counter-clockwise seen from outside.
     pub faces: Vec<[u32; 3]>,
 }
 
 /// Edge and component counts of a triangle mesh.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Topology {
+    /// Vertices, referenced or not.
     pub vertices: usize,
+    /// Distinct undirected edges of the faces.
     pub edges: usize,
+    /// Faces, degenerate ones included.
     pub faces: usize,
     /// Edges with exactly one incident face.
     pub boundary_edges: usize,
@@ -50,6 +55,7 @@ impl Topology {
 }
 
 impl TriMesh {
+    /// A mesh of these positions and faces (not checked: see [`TriMesh::topology`]).
     pub fn new(positions: Vec<[f64; 3]>, faces: Vec<[u32; 3]>) -> Self {
         Self { positions, faces }
     }
@@ -289,22 +295,27 @@ impl TriMesh {
     }
 }
 
+/// a − b.
 #[inline]
 pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+/// a + b.
 #[inline]
 pub fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
+/// a · s.
 #[inline]
 pub fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
+/// The dot product a · b.
 #[inline]
 pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// The cross product a × b.
 #[inline]
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
@@ -313,6 +324,7 @@ pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         a[0] * b[1] - a[1] * b[0],
     ]
 }
+/// The Euclidean length of a.
 #[inline]
 pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()

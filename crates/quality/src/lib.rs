@@ -9,6 +9,8 @@
 //!
 //! Nothing here reads files: the caller measures, this crate judges.
 
+#![warn(missing_docs)]
+
 /// Why a data point is rejected. The keys are GarmentCodeData's fail keys where it has one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Reason {
@@ -57,6 +59,7 @@ impl Reason {
         }
     }
 
+    /// The reason whose [`Reason::key`] is `key`.
     pub fn from_key(key: &str) -> Option<Reason> {
         Reason::ALL.into_iter().find(|r| r.key() == key)
     }
@@ -86,8 +89,11 @@ impl Reason {
 /// the waist-to-hip distance: a skirt resting on the hips is kept, one that fell past them is not).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Thresholds {
+    /// A drape not static at its frame limit is rejected.
     pub require_static: bool,
+    /// At most this many garment edges through the body.
     pub max_body_intersections: u64,
+    /// At most this many garment edges through the garment.
     pub max_self_intersections: u64,
     /// cm; infinite: no slide check (GarmentCodeData's behaviour).
     pub max_slide_cm: f64,
