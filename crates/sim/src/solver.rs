@@ -500,7 +500,7 @@ impl<'a> Solver<'a> {
     /// targets of tangled particles: the closest point of their own body part, for those
     /// outside the body and farther from that part than the drag margin. Returns the search's
     /// wall time and the particles it was made around.
-    pub(crate) fn collide_self(&mut self) -> (f32, usize) {
+    pub fn collide_self(&mut self) -> (f32, usize) {
         let t0 = std::time::Instant::now();
         let n = self.x.len();
         let p = &self.params;
@@ -659,7 +659,7 @@ impl<'a> Solver<'a> {
     /// moved since, still exceeds the contact band (it cannot have reached the band, nor
     /// crossed the surface) is not searched: it cannot be in contact, and skipping it changes
     /// nothing.
-    pub(crate) fn collide(&mut self) -> (usize, f32) {
+    pub fn collide(&mut self) -> (usize, f32) {
         let t0 = std::time::Instant::now();
         let p = &self.params;
         // a first search this far; a particle outside it is then searched up to its last
