@@ -12,18 +12,21 @@ use std::time::Duration;
 /// again under the lower speed limit; neither passes, so the first is kept and the second is on
 /// record.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn a_shirt_is_draped_and_recorded() {
     drape_shirt("auto", true);
 }
 
 /// The same through the GPU backend (on a machine without a GPU: Mesa's lavapipe).
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn a_shirt_is_draped_on_the_gpu_backend() {
     drape_shirt("gpu", true);
 }
 
 /// With `retry_max_velocity_cm_s = 0` a failed drape is kept as it is.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn no_second_attempt_when_the_retry_is_off() {
     drape_shirt("cpu", false);
 }

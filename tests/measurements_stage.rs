@@ -19,6 +19,7 @@ fn opts() -> RunOptions {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn every_body_is_measured_and_a_t_pose_fails_alone() {
     let dir = tempfile::tempdir().unwrap();
     // a body in a T-pose: valid for the bodies stage, not measurable

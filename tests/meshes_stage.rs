@@ -30,6 +30,7 @@ fn meshes_only() -> RunOptions {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn sample_patterns_become_labelled_box_meshes() {
     let dir = tempfile::tempdir().unwrap();
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");
@@ -152,6 +153,7 @@ fn sample_patterns_become_labelled_box_meshes() {
 /// on the neutral body and on a random body, in default_body/ and random_body/), each with its
 /// specification and body measurements, whose body_sample names the body mesh.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn a_garmentcodedata_folder_is_meshed_on_each_data_points_own_body() {
     let dir = tempfile::tempdir().unwrap();
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");

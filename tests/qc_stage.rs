@@ -12,6 +12,7 @@ use common::headless_images_loaded;
 use std::time::Duration;
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn every_garment_gets_a_verdict_with_its_reason() {
     let dir = tempfile::tempdir().unwrap();
     let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");

@@ -803,6 +803,7 @@ fn cli_reports_bad_configuration_and_inputs() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
     let shared =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode/bodies");

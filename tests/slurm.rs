@@ -5,8 +5,8 @@
 //! machine: every file byte for byte, every table cell apart from timing columns. It stops the
 //! daemons it started.
 //!
-//! Runs where GARMENTGEN_SLURM_TEST=1 (.ci/run installs slurm-wlm and munge and sets it); it
-//! needs root, as slurmd does.
+//! Ignored unless asked for (`--include-ignored`), and then it needs GARMENTGEN_SLURM_TEST=1
+//! (.ci/run installs slurm-wlm and munge and sets it) and root, as slurmd does.
 
 mod common;
 use common::dataset_files;
@@ -163,13 +163,15 @@ fn same_table(a: &Path, b: &Path) -> Result<(), String> {
 }
 
 #[test]
+#[ignore = "needs root, Debian's slurm-wlm and munge, and GARMENTGEN_SLURM_TEST=1 (.ci/run sets it): cargo test -- --include-ignored"]
 fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
-    if std::env::var("GARMENTGEN_SLURM_TEST").as_deref() != Ok("1") {
-        eprintln!(
-            "skipped: set GARMENTGEN_SLURM_TEST=1 (as .ci/run does) to run it on a local Slurm"
-        );
-        return;
-    }
+    // asked for (--include-ignored) where it cannot run: a failure that says so, not a pass
+    assert_eq!(
+        std::env::var("GARMENTGEN_SLURM_TEST").as_deref(),
+        Ok("1"),
+        "set GARMENTGEN_SLURM_TEST=1 (as .ci/run does, as root with slurm-wlm and munge) to run \
+         this test on a local Slurm, or leave out --include-ignored"
+    );
     // under /var/tmp: slurmd's tasks run as root on this machine and read the same paths
     let dir = tempfile::Builder::new()
         .prefix("gg-slurm-")

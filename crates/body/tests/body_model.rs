@@ -271,6 +271,7 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn garmentcode_bodies_import_with_their_segmentation() {
     let dir = shared();
     let seg_text = std::fs::read_to_string(dir.join("ggg_body_segmentation.json")).unwrap();
@@ -299,6 +300,7 @@ fn garmentcode_bodies_import_with_their_segmentation() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn bad_bodies_get_clear_errors() {
     let dir = shared();
     let mesh = read_obj_file(&dir.join("mean_all.obj")).unwrap();

@@ -118,6 +118,7 @@ fn assert_good(name: &str, m: &BoxMesh) {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn sample_patterns_mesh_into_one_connected_manifold() {
     for (name, spec) in specs("reference/garmentcode/patterns") {
         let t = std::time::Instant::now();
@@ -140,6 +141,7 @@ fn sample_patterns_mesh_into_one_connected_manifold() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn golden_patterns_all_mesh() {
     let all = specs("golden");
     assert_eq!(all.len(), 48);
@@ -173,6 +175,7 @@ fn components(m: &BoxMesh) -> usize {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn seams_close_and_only_unstitched_edges_stay_open() {
     let mut all = specs("reference/garmentcode/patterns");
     all.extend(specs("golden"));
@@ -231,6 +234,7 @@ fn seams_close_and_only_unstitched_edges_stay_open() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn bad_patterns_get_errors_naming_panel_and_edge() {
     let (_, good) = specs("reference/garmentcode/patterns").remove(3);
     let panel = good.pattern.panels.keys().next().unwrap().clone();
@@ -285,6 +289,7 @@ fn bad_patterns_get_errors_naming_panel_and_edge() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn every_specification_round_trips() {
     let mut all = specs("reference/garmentcode/patterns");
     all.extend(specs("golden"));
@@ -341,6 +346,7 @@ fn every_specification_round_trips() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn drawings_show_every_panel() {
     let (_, spec) = specs("reference/garmentcode/patterns").remove(3);
     let svg = garmentgen_pattern::draw::svg(&spec).unwrap();

@@ -45,6 +45,7 @@ fn tiered_skirt() -> garmentgen_pattern::Specification {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn overlapping_tiers_start_in_layers_with_the_pattern_unchanged() {
     let spec = tiered_skirt();
     let flat = box_mesh(

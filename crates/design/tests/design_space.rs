@@ -31,6 +31,7 @@ fn ours() -> DesignSpace {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn garmentcode_files_load_and_ours_is_the_same_space() {
     let default = garmentcode_space("default.yaml");
     let tshirt = garmentcode_space("t-shirt.yaml");
@@ -96,6 +97,7 @@ fn bad_files_are_named_with_the_parameter() {
 /// Every golden design of ../shared/golden (made by GarmentCode) has a value for exactly the
 /// parameters of the space, each within its range.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn golden_designs_fit_the_space() {
     let space = garmentcode_space("default.yaml");
     let mut n = 0;
@@ -154,6 +156,7 @@ fn share(designs: &[Design], path: &str, value: &Value) -> f64 {
 /// 20,000 draws: the top-level marginals of the notes (§4.2), defaults with their
 /// probability, non-default draws uniform over the range without the default.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn sampling_follows_garmentcodedatas_rule() {
     let d = draws(20_000, 11);
     let s = |v: &str| Value::Str(v.into());
@@ -225,6 +228,7 @@ fn sampling_follows_garmentcodedatas_rule() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn same_seed_same_designs() {
     assert_eq!(draws(50, 3), draws(50, 3));
     assert_ne!(draws(50, 3), draws(50, 4));
@@ -233,6 +237,7 @@ fn same_seed_same_designs() {
 /// The rejection rules on 20,000 draws, against their probabilities under the sampler
 /// (independent parameters): empty or belt-only = P(no upper) P(no bottom) = 0.09.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn combination_rules_reject_what_garmentcodedata_rejects() {
     let d = draws(20_000, 12);
     let mut count: HashMap<Option<Rejection>, usize> = HashMap::new();
@@ -285,6 +290,7 @@ fn combination_rules_reject_what_garmentcodedata_rejects() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn body_parameters_of_mean_all() {
     let path = shared().join("reference/garmentcode/bodies/mean_all.yaml");
     let b =

@@ -21,6 +21,7 @@ fn panel_through_the_arm() -> ClothScene {
 /// Started through the forearm, the panel falls past the hand (lowest point of the arm at
 /// y = 86.5 cm) when the arms are filtered out, and stays caught on the arm when they are not.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn a_skirt_started_through_the_arms_falls_free() {
     let m = garmentgen_mesh::obj::read_obj_file(&shared().join("mean_all.obj")).unwrap();
     let seg = std::fs::read_to_string(shared().join("ggg_body_segmentation.json")).unwrap();

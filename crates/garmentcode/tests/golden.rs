@@ -42,6 +42,7 @@ fn curve_kinds_tell_curves_apart() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn ported_programs_match_garmentcode() {
     let body_text =
         std::fs::read_to_string(shared().join("reference/garmentcode/bodies/mean_all.yaml"))

@@ -24,6 +24,7 @@ fn default_space() -> DesignSpace {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn accepted_designs_can_be_meshed() {
     let space = default_space();
     let (neutral, other) = (body("mean_all.yaml"), body("mean_male.yaml"));
@@ -49,6 +50,7 @@ fn accepted_designs_can_be_meshed() {
 /// The caller's check of both fitted patterns (the patterns stage's: the box mesh can be made)
 /// rejects designs as `invalid_pattern` and they are drawn again.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn a_further_pattern_check_rejects_and_redraws() {
     use garmentgen_garmentcode::sampling::sample_valid_checked;
     let space = default_space();

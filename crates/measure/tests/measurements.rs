@@ -191,16 +191,19 @@ fn check_against_yaml(name: &str) -> BodyMeasurements {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn mean_all_matches_garmentcode() {
     check_against_yaml("mean_all");
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn mean_female_matches_garmentcode() {
     check_against_yaml("mean_female");
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn mean_male_matches_garmentcode() {
     check_against_yaml("mean_male");
 }
@@ -245,6 +248,7 @@ fn assert_close(
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn rotation_about_the_vertical_changes_nothing() {
     let mesh = gc_body("mean_all");
     let base = measure_body(&mesh).unwrap();
@@ -289,6 +293,7 @@ fn midpoint_subdivide(mesh: &TriMesh) -> TriMesh {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn remeshing_moves_results_by_less_than_two_millimetres() {
     let mesh = gc_body("mean_all");
     let base = measure_body(&mesh).unwrap();
@@ -379,6 +384,7 @@ fn scaled(m: &TriMesh, s: f64) -> TriMesh {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn bodies_that_cannot_be_measured_get_a_clear_error() {
     let mesh = gc_body("mean_all");
     // centimetres

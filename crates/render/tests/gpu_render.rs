@@ -97,6 +97,7 @@ fn silhouette(pos: &[[f32; 3]], faces: &[[u32; 3]], cam: &Camera, w: u32, h: u32
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn the_bodys_silhouette_matches_its_projected_triangles_front_and_back() {
     let r = renderer();
     let (pos, faces) = body();
@@ -124,6 +125,7 @@ fn the_bodys_silhouette_matches_its_projected_triangles_front_and_back() {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn a_garment_around_the_body_hides_it_and_is_shaded_in_its_colour() {
     let r = renderer();
     let (pos, faces) = body();
@@ -173,6 +175,7 @@ fn a_garment_around_the_body_hides_it_and_is_shaded_in_its_colour() {
 /// renderer on lavapipe; regenerate with GARMENTGEN_BLESS=1 after a deliberate change of the
 /// shading): silhouettes agree and colours differ little on average.
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn the_shaded_body_matches_its_reference_image() {
     let r = renderer();
     let (pos, faces) = body();

@@ -72,6 +72,7 @@ fn scene(name: &str) -> ClothScene {
 /// All four sample patterns reach static equilibrium on mean_all with every vertex outside the
 /// body, at least 0.1 cm off it (the jumpsuit starts with 33 vertices inside the hands).
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn sample_patterns_drape_to_static_equilibrium() {
     let body = body();
     for name in ["shirt_mean", "dress_pencil", "hoody_mean", "js_mean_all"] {
@@ -114,6 +115,7 @@ fn short_drape(params: SimParams, frames: u32) -> (bool, f32) {
 }
 
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn stiff_fabric_large_steps_and_extreme_bodies_stay_finite() {
     let base = SimParams::default();
     // stretch stiffness x100

@@ -27,6 +27,7 @@ fn largest_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
 /// form and layers meet, the drape is chaotic: self contacts switch on and off at a distance
 /// and keep their sides, and by frame 30 the two CPU drapes differ by a centimetre.)
 #[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn gpu_and_cpu_backends_agree() {
     for iterations in [1, 3] {
         backends_agree(iterations);
