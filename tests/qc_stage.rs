@@ -11,6 +11,16 @@ mod common;
 use common::headless_images_loaded;
 use std::time::Duration;
 
+/// Row `i` of the string column `c`.
+fn str_at(df: &polars::prelude::DataFrame, c: &str, i: usize) -> Option<String> {
+    df.column(c)
+        .unwrap()
+        .str()
+        .unwrap()
+        .get(i)
+        .map(str::to_string)
+}
+
 #[test]
 #[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn every_garment_gets_a_verdict_with_its_reason() {
@@ -72,14 +82,7 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         (df.clone(), row("dress"), row("broken"))
     };
     let (df, dress, broken) = read();
-    let st = |c: &str, i: usize| {
-        df.column(c)
-            .unwrap()
-            .str()
-            .unwrap()
-            .get(i)
-            .map(str::to_string)
-    };
+    let st = |c: &str, i: usize| str_at(&df, c, i);
     let b = |c: &str, i: usize| df.column(c).unwrap().bool().unwrap().get(i).unwrap();
     let f = |c: &str, i: usize| df.column(c).unwrap().f64().unwrap().get(i);
     let int = |c: &str, i: usize| df.column(c).unwrap().i64().unwrap().get(i);
@@ -242,14 +245,7 @@ fn every_garment_gets_a_verdict_with_its_reason() {
     let failed = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap().failed;
     assert_eq!(failed("drapes"), 1);
     let (df, dress, broken) = read();
-    let st = |c: &str, i: usize| {
-        df.column(c)
-            .unwrap()
-            .str()
-            .unwrap()
-            .get(i)
-            .map(str::to_string)
-    };
+    let st = |c: &str, i: usize| str_at(&df, c, i);
     assert_eq!(st("reason", dress).as_deref(), Some("simulation_timeout"));
     assert!(
         st("detail", dress)

@@ -221,9 +221,13 @@ fn available_cores() -> usize {
 }
 
 impl Shared {
-    /// Starts worker number `id` on a thread of its own.
-    fn spawn(&self, id: usize) -> anyhow::Result<()> {
-        self.slots.lock().expect("slots").push(None);
+    /// Starts a worker on a thread of its own; its id is its slot's index.
+    fn spawn(&self) -> anyhow::Result<()> {
+        let id = {
+            let mut slots = self.slots.lock().expect("slots");
+            slots.push(None);
+            slots.len() - 1
+        };
         self.retired.lock().expect("retired").push(false);
         let shared = self.clone();
         std::thread::Builder::new()
@@ -369,13 +373,8 @@ pub fn execute(
         timeout,
         threads_per_sample: (available_cores() / workers.max(1)).max(1),
     };
-    let mut spawned = 0usize;
-    let mut spawn = |shared: &Shared| {
-        spawned += 1;
-        shared.spawn(spawned - 1)
-    };
     for _ in 0..workers.max(1).min(total) {
-        spawn(&shared)?;
+        shared.spawn()?;
     }
     let mut finished = 0usize;
     while finished < total {
@@ -445,7 +444,7 @@ pub fn execute(
             })?;
             // a fresh worker takes the retired one's place
             if !shared.queue.lock().expect("queue").is_empty() {
-                spawn(&shared)?;
+                shared.spawn()?;
             }
         }
     }
