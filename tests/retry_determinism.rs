@@ -24,6 +24,7 @@ fn options() -> DrapeOptions {
             backend: garmentgen_drape::Backend::Cpu,
             max_frames: 90,
             attachment_frames: 40,
+            coarse_max_frames: 40,
             ..DrapeSettings::default()
         },
         meshes: garmentgen_boxmesh::BoxMeshParams::default(),

@@ -238,12 +238,13 @@ fn attempt_numbered(
     // a coarse drape first: the garment starts from its shape, released, with gravity on
     let mut coarse_end = None;
     if let Some(c) = &setup.coarse {
-        // the coarse drape ends static or where GarmentCodeData releases the attachments
+        // the coarse drape ends static, settled or at its frame limit
         let make = || {
             let mut solver = setup.coarse_solver().expect("a coarse cloth");
             // (and leaves the garment's own drape a frame at least, within max_frames)
             let limit = settings.max_frames.saturating_sub(1).max(1);
-            solver.params.max_frames = limit.min(settings.attachment_frames);
+            solver.params.max_frames = limit.min(settings.coarse_max_frames);
+            solver.params.settled_fraction = settings.coarse_settled_fraction;
             solver
         };
         let phase = run_phase(settings, setup, &make, control, number, 0)?;

@@ -124,9 +124,21 @@ pub struct DrapeSettings {
     /// Drape a box mesh of the same pattern this many times coarser first (edges this many
     /// times longer, about its square fewer vertices), then the garment itself from the coarse
     /// drape's shape (1: no coarse drape). The coarse drape closes the seams, falls onto the
-    /// body and settles, under its attachments for at most `attachment_frames`; the garment
-    /// only has to settle its finer folds, released, within what is left of `max_frames`.
+    /// body and finds its place (see `coarse_max_frames` and `coarse_settled_fraction`); the
+    /// garment only has to settle its finer folds, released, within what is left of
+    /// `max_frames`.
     pub coarse_resolution_factor: f64,
+    /// The coarse drape ends after this many frames at the latest (within `max_frames`,
+    /// leaving the garment's own drape a frame at least). Past `attachment_frames` it goes on
+    /// released: a coarse frame costs a quarter to an eighth of a fine one, so a garment that
+    /// slides or creeps into place for hundreds of frames after its release does so on the
+    /// coarse mesh.
+    pub coarse_max_frames: u32,
+    /// Released, the coarse drape ends as soon as fewer than this share of its vertices move
+    /// more than `static_threshold_cm` in a frame: the garment has found its place, and what
+    /// is left (the finer folds, and the coarse mesh's own jitter) is the garment's own drape
+    /// to settle. 0: only static or at `coarse_max_frames`.
+    pub coarse_settled_fraction: f32,
 }
 
 impl Default for DrapeSettings {
@@ -148,6 +160,8 @@ impl Default for DrapeSettings {
             retry_max_body_intersections: 35,
             retry_max_self_intersections: 300,
             coarse_resolution_factor: 2.0,
+            coarse_max_frames: 1200,
+            coarse_settled_fraction: 0.0,
         }
     }
 }
@@ -227,6 +241,18 @@ impl DrapeSettings {
                 self.coarse_resolution_factor
             ));
         }
+        range(
+            "coarse_max_frames",
+            self.coarse_max_frames as f64,
+            1.0..=1e6,
+            "frames of the coarse drape",
+        )?;
+        range(
+            "coarse_settled_fraction",
+            self.coarse_settled_fraction as f64,
+            0.0..=1.0,
+            "a share of the vertices",
+        )?;
         if !(0.0..=0.5).contains(&self.untangle_share) {
             return bad(format!(
                 "stages.drapes.untangle_share: {} is outside 0-0.5",

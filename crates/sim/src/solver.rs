@@ -57,6 +57,10 @@ pub struct SimParams {
     pub static_threshold: f32,
     /// ...and the drape is static when fewer than this fraction of vertices move.
     pub static_fraction: f32,
+    /// A drape released (or without attachments) also ends, [`Outcome::Settled`], when fewer
+    /// than this fraction of its vertices move (0: never; a coarse drape's end, where the
+    /// garment itself settles the rest).
+    pub settled_fraction: f32,
     pub max_frames: u32,
     /// Garment–garment contacts (point–triangle and edge–edge) with the intersection filter.
     pub self_collision: bool,
@@ -129,6 +133,7 @@ impl Default for SimParams {
             release_when_static: false,
             static_threshold: 0.04,
             static_fraction: 0.015,
+            settled_fraction: 0.0,
             max_frames: 2400,
             self_collision: true,
             untangle_share: 0.05,
@@ -229,6 +234,8 @@ impl PartMeshes {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
     Static,
+    /// Not static, but fewer than `settled_fraction` of the vertices move.
+    Settled,
     NotStatic,
 }
 
@@ -1203,7 +1210,8 @@ fn add_to(p: &mut P4, d: V3) {
 /// The frame loop of both backends. `step(release)` releases the attachments first when asked,
 /// runs one frame and says whether every position is still finite, whether the attachments
 /// still hold, and the frame they were released at early (None: not early). The drape ends
-/// static, at the frame limit, on a non-finite position or when `stop` says so.
+/// static, settled (`settled_fraction`), at the frame limit, on a non-finite position or when
+/// `stop` says so.
 ///
 /// Static counts from 5 frames after gravity comes on or, for a garment with attachments, from
 /// 5 frames after their release: at `attachment_frames` (GarmentCodeData), or with
@@ -1238,8 +1246,13 @@ pub(crate) fn drive(
             } else {
                 free_after
             };
-            if frame >= from.max(free_after) && still {
-                return (Outcome::Static, history);
+            if frame >= from.max(free_after) {
+                if still {
+                    return (Outcome::Static, history);
+                }
+                if st.moving_fraction < params.settled_fraction {
+                    return (Outcome::Settled, history);
+                }
             }
         }
         if stop(&st) {

@@ -150,7 +150,7 @@ impl Stage for DrapesStage {
         "drapes"
     }
     fn code_version(&self) -> &'static str {
-        "drapes-13"
+        "drapes-14"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes"]
