@@ -11,11 +11,15 @@ use std::collections::BTreeMap;
 /// An imported body, floor-aligned, with its segmentation.
 #[derive(Clone, Debug)]
 pub struct ImportedBody {
+    /// The mesh (m, y up), standing on y = 0.
     pub mesh: TriMesh,
+    /// The body part of each vertex.
     pub parts: Vec<BodyPart>,
+    /// Its height (m).
     pub height_m: f64,
     /// How far the mesh was moved up to stand on y = 0 (metres).
     pub floor_shift_m: f64,
+    /// Its edge and component counts.
     pub topology: Topology,
     /// Vertices the segmentation did not label, labelled from their neighbours.
     pub unlabelled_vertices: usize,

@@ -10,15 +10,25 @@ use std::collections::HashMap;
 /// The regions of a body that a self-intersection report names.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Region {
+    /// The trunk.
     Trunk,
+    /// The head.
     Head,
+    /// The left arm (+x).
     LeftArm,
+    /// The right arm (−x).
     RightArm,
+    /// The left hand.
     LeftHand,
+    /// The right hand.
     RightHand,
+    /// The left leg.
     LeftLeg,
+    /// The right leg.
     RightLeg,
+    /// The left foot.
     LeftFoot,
+    /// The right foot.
     RightFoot,
 }
 
@@ -60,6 +70,7 @@ impl Region {
         }
     }
 
+    /// The name in bodies.parquet ("left_leg", ...).
     pub fn name(self) -> &'static str {
         match self {
             Region::Trunk => "trunk",
@@ -79,7 +90,9 @@ impl Region {
 /// Crossing faces between two regions (or within one: `a == b`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RegionCrossing {
+    /// One region.
     pub a: Region,
+    /// The other (the same for a crossing within one region).
     pub b: Region,
     /// Face pairs that cross.
     pub face_pairs: usize,

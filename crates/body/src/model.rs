@@ -9,17 +9,21 @@ use garmentgen_mesh::{add, cross, dot, norm, scale, sub};
 /// Left (+x) or right (−x) side of the body.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
+    /// +x.
     Left = 0,
+    /// −x.
     Right = 1,
 }
 
 impl Side {
+    /// Both sides, left first (their index order).
     pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
 }
 
 /// A body shape in the model's rest pose (MakeHuman's A-pose), before floor alignment.
 #[derive(Clone, Debug)]
 pub struct BodyShape {
+    /// Vertex positions (m, y up), in the model's vertex order.
     pub vertices: Vec<[f64; 3]>,
     /// Shoulder, elbow and wrist joint per side (index `Side as usize`).
     pub joints: [[[f64; 3]; 3]; 2],
@@ -28,10 +32,12 @@ pub struct BodyShape {
 /// Vertices a landmark is the centroid of.
 #[derive(Clone, Debug)]
 pub struct Landmark {
+    /// Indices into the model's vertices.
     pub vertices: Vec<u32>,
 }
 
 impl Landmark {
+    /// The landmark on a body of the model: the centroid of its vertices in `vertices`.
     pub fn position(&self, vertices: &[[f64; 3]]) -> [f64; 3] {
         let mut p = [0.0; 3];
         for &v in &self.vertices {
@@ -43,6 +49,7 @@ impl Landmark {
 
 /// The statistical body model. Construct with [`BodyModel::from_bytes`].
 pub struct BodyModel {
+    /// Where the model comes from and how it was made.
     pub meta: ModelMeta,
     faces: Vec<[u32; 3]>,
     n_vertices: usize,
@@ -145,15 +152,19 @@ impl BodyModel {
         Ok(model)
     }
 
+    /// The number of shape components (coefficients of a body).
     pub fn components(&self) -> usize {
         self.std.len()
     }
+    /// The number of vertices of every body of the model.
     pub fn vertex_count(&self) -> usize {
         self.n_vertices
     }
+    /// The triangles every body of the model shares.
     pub fn faces(&self) -> &[[u32; 3]] {
         &self.faces
     }
+    /// The body part of each vertex.
     pub fn parts(&self) -> &[BodyPart] {
         &self.parts
     }
@@ -161,6 +172,7 @@ impl BodyModel {
     pub fn training_coefficients(&self) -> impl Iterator<Item = &[f32]> {
         self.training.chunks_exact(self.components())
     }
+    /// The number of training bodies.
     pub fn training_count(&self) -> usize {
         self.training.len() / self.components().max(1)
     }
@@ -169,9 +181,11 @@ impl BodyModel {
     pub fn default_arm_angle_deg(&self) -> f64 {
         self.default_arm_angle_deg
     }
+    /// The top of the shoulder on `side` (GarmentCode's `shoulder_*`).
     pub fn shoulder_landmark(&self, side: Side) -> &Landmark {
         &self.shoulder[side as usize]
     }
+    /// The wrist on `side`: the ring where the arm meets the hand.
     pub fn wrist_landmark(&self, side: Side) -> &Landmark {
         &self.wrist[side as usize]
     }

@@ -7,20 +7,32 @@ use std::collections::BTreeMap;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[repr(u8)]
 pub enum BodyPart {
+    /// The trunk.
     Trunk = 0,
+    /// The head.
     Head = 1,
+    /// The left arm (+x).
     LeftArm = 2,
+    /// The right arm (−x).
     RightArm = 3,
+    /// The left hand.
     LeftHand = 4,
+    /// The right hand.
     RightHand = 5,
+    /// The left leg.
     LeftLeg = 6,
+    /// The right leg.
     RightLeg = 7,
+    /// The left foot.
     LeftFoot = 8,
+    /// The right foot.
     RightFoot = 9,
+    /// Cavities (mouth, eye sockets) no garment can reach.
     Internal = 10,
 }
 
 impl BodyPart {
+    /// Every part, in index order.
     pub const ALL: [BodyPart; 11] = [
         BodyPart::Trunk,
         BodyPart::Head,
@@ -35,10 +47,12 @@ impl BodyPart {
         BodyPart::Internal,
     ];
 
+    /// The part of index `i` (its `repr(u8)` value; None past the last).
     pub fn from_index(i: u8) -> Option<Self> {
         Self::ALL.get(i as usize).copied()
     }
 
+    /// The name in files and tables ("left_arm", ...).
     pub fn name(self) -> &'static str {
         match self {
             BodyPart::Trunk => "trunk",
@@ -67,6 +81,7 @@ impl BodyPart {
         }
     }
 
+    /// An arm or a hand.
     pub fn is_arm(self) -> bool {
         matches!(
             self,
@@ -74,6 +89,7 @@ impl BodyPart {
         )
     }
 
+    /// A leg or a foot.
     pub fn is_leg(self) -> bool {
         matches!(
             self,

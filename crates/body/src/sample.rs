@@ -22,14 +22,21 @@ pub enum ShapeDistribution {
     /// Anny's own phenotype distribution: a training body picked uniformly, plus Gaussian jitter
     /// of `bandwidth` standard deviations per component (a kernel density estimate). Keeps the
     /// two sexes and the height–weight correlation of the calibrated distribution.
-    Empirical { bandwidth: f64 },
+    Empirical {
+        /// The jitter (standard deviations of each component).
+        bandwidth: f64,
+    },
     /// GarmentCodeData's rule: every coefficient ~ N(0, sigma²) in standard deviations.
-    Gaussian { sigma: f64 },
+    Gaussian {
+        /// The spread (standard deviations of each component).
+        sigma: f64,
+    },
 }
 
 /// How bodies are sampled.
 #[derive(Clone, Debug)]
 pub struct SamplerConfig {
+    /// Where the shape coefficients come from.
     pub distribution: ShapeDistribution,
     /// Arm angles are uniform in default ± this, degrees.
     pub arm_angle_range_deg: f64,
@@ -42,6 +49,7 @@ pub struct SamplerConfig {
 /// A posed, floor-aligned sampled body.
 #[derive(Clone, Debug)]
 pub struct SampledBody {
+    /// Its shape coefficients (standard deviations of each component).
     pub coefficients: Vec<f64>,
     /// GarmentCode `arm_pose_angle` of the posed mesh (right side), degrees.
     pub arm_angle_deg: f64,
@@ -51,7 +59,9 @@ pub struct SampledBody {
     pub arm_offset_deg: f64,
     /// Rotation applied at each shoulder (left, right), degrees.
     pub shoulder_rotation_deg: [f64; 2],
+    /// The posed mesh (m, y up), standing on y = 0.
     pub mesh: TriMesh,
+    /// Its height (m).
     pub height_m: f64,
     /// Draws rejected before this one, with their reasons.
     pub rejected: Vec<String>,

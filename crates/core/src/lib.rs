@@ -7,6 +7,7 @@
 //!
 //! Nothing here knows about a particular stage. Meshes, OBJ files and body-part labels are in
 //! garmentgen-mesh, which the domain crates use without this crate's Parquet stack.
+#![warn(missing_docs)]
 
 pub mod artifact;
 pub mod params;

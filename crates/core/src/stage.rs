@@ -15,7 +15,9 @@ use std::time::{Duration, Instant};
 /// A reference to one sample of one stage.
 #[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct SampleRef {
+    /// The stage's name.
     pub stage: String,
+    /// The sample's id in that stage.
     pub sample: String,
 }
 
@@ -34,7 +36,9 @@ pub struct SamplePlan {
 /// One file a sample produces, relative to the sample's folder.
 #[derive(Clone, Debug)]
 pub struct OutputFile {
+    /// The file's name in the sample's folder.
     pub name: String,
+    /// Its contents, written atomically by the runner.
     pub bytes: Vec<u8>,
 }
 
@@ -42,14 +46,18 @@ pub struct OutputFile {
 /// the table (a stage that filters, such as an index of accepted data points).
 #[derive(Clone, Debug, Default)]
 pub struct SampleOutput {
+    /// The sample's files.
     pub files: Vec<OutputFile>,
+    /// The sample's row in the stage table (empty: no row).
     pub row: Row,
 }
 
 /// A file a stage writes per sample, for the documentation.
 #[derive(Clone, Debug)]
 pub struct FileSpec {
+    /// The file's name in the sample's folder.
     pub name: &'static str,
+    /// What it holds, for docs/dataset.md.
     pub doc: &'static str,
 }
 
@@ -57,7 +65,9 @@ pub struct FileSpec {
 /// columns of its own; a stage lists `sample_id` itself.
 #[derive(Clone, Debug)]
 pub struct TableSpec {
+    /// The table's file name under the stage folder.
     pub file: &'static str,
+    /// Its columns, in order.
     pub columns: Vec<ColumnSpec>,
 }
 
@@ -95,6 +105,7 @@ pub enum FailureKind {
 }
 
 impl FailureKind {
+    /// Every kind.
     pub const ALL: [FailureKind; 4] = [
         FailureKind::Error,
         FailureKind::Panic,
@@ -112,6 +123,7 @@ impl FailureKind {
         }
     }
 
+    /// The kind of a ledger name (None: no kind has it).
     pub fn from_key(key: &str) -> Option<FailureKind> {
         FailureKind::ALL.into_iter().find(|k| k.key() == key)
     }
@@ -130,14 +142,18 @@ impl FailureKind {
 #[derive(Debug, thiserror::Error)]
 #[error("{message}")]
 pub struct SampleFailure {
+    /// The kind the ledger records.
     pub kind: FailureKind,
+    /// What went wrong.
     pub message: String,
 }
 
 /// Why an upstream sample failed: its kind and the message.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Failure {
+    /// Its kind.
     pub kind: FailureKind,
+    /// Its message, as the ledger has it.
     pub reason: String,
 }
 
@@ -151,7 +167,9 @@ impl std::fmt::Display for Failure {
 /// table, or why it failed (only for stages that read failed inputs).
 #[derive(Clone, Debug, PartialEq)]
 pub enum InputRecord {
+    /// Finished: its row in the upstream stage table.
     Ok(Row),
+    /// Failed, and why.
     Failed(Failure),
 }
 
@@ -247,6 +265,7 @@ impl<'a> SampleContext<'a> {
         self.cancel.load(Ordering::Relaxed)
     }
 
+    /// An error when the sample was cancelled (its time limit passed), to return with `?`.
     pub fn check_cancelled(&self) -> anyhow::Result<()> {
         if self.is_cancelled() {
             anyhow::bail!("cancelled: time limit passed")

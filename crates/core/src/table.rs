@@ -13,15 +13,20 @@ use std::path::Path;
 /// The type of a table column.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ColumnType {
+    /// UTF-8 text.
     Str,
+    /// A 64-bit integer.
     I64,
+    /// A 64-bit float.
     F64,
+    /// A boolean.
     Bool,
     /// A list of f64 per row.
     F64List,
 }
 
 impl ColumnType {
+    /// The type's name in docs/dataset.md and in errors (Parquet's logical type).
     pub fn parquet_name(self) -> &'static str {
         match self {
             ColumnType::Str => "string",
@@ -36,14 +41,18 @@ impl ColumnType {
 /// One column of a stage table: name, type, unit and meaning.
 #[derive(Clone, Debug)]
 pub struct ColumnSpec {
+    /// The column's name.
     pub name: &'static str,
+    /// Its type.
     pub dtype: ColumnType,
     /// Unit ("m", "deg", "s", "" for none).
     pub unit: &'static str,
+    /// What it holds, for docs/dataset.md.
     pub doc: &'static str,
 }
 
 impl ColumnSpec {
+    /// A column of this name, type, unit and meaning.
     pub const fn new(
         name: &'static str,
         dtype: ColumnType,
@@ -63,36 +72,58 @@ impl ColumnSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Value {
+    /// A boolean cell.
     Bool(bool),
+    /// An integer cell.
     I64(i64),
+    /// A float cell.
     F64(f64),
+    /// A text cell.
     Str(String),
+    /// A list-of-floats cell.
     F64List(Vec<f64>),
+    /// A missing value.
     Null,
 }
 
 /// One row of a stage table: column name to value.
 pub type Row = BTreeMap<String, Value>;
 
+/// Why a table could not be built, written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum TableError {
+    /// A row's value is not of its column's declared type.
     #[error("column `{column}`: expected {expected}, got {got:?}")]
     Type {
+        /// The column.
         column: String,
+        /// Its declared type.
         expected: &'static str,
+        /// The value the row has.
         got: Value,
     },
+    /// A row has a column the table does not declare.
     #[error("row has column `{0}` that the table does not declare")]
     Undeclared(String),
+    /// polars failed on a frame in memory.
     #[error(transparent)]
     Polars(#[from] PolarsError),
+    /// The file could not be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: String,
+        /// The IO error.
         source: std::io::Error,
     },
+    /// The file is not a readable Parquet file.
     #[error("{path}: not a readable Parquet file (damaged or cut off; remove it, and the run that made it makes it again): {source}")]
-    Decode { path: String, source: PolarsError },
+    Decode {
+        /// The file.
+        path: String,
+        /// polars' error.
+        source: PolarsError,
+    },
 }
 
 /// Builds a DataFrame with exactly the declared columns, in their order. Missing values are null.

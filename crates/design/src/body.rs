@@ -38,13 +38,18 @@ pub const MEASUREMENTS: [&str; 25] = [
     "arm_pose_angle",
 ];
 
+/// Why body parameters could not be read or a parameter is not there.
 #[derive(Debug, thiserror::Error)]
 pub enum BodyError {
+    /// The body file is not what it should be.
     #[error("{source_name}: {message}")]
     Invalid {
+        /// The file (or other source) as the caller named it.
         source_name: String,
+        /// What is wrong with it.
         message: String,
     },
+    /// A garment program asked for a measurement the body does not have.
     #[error("body parameter {0} is missing")]
     Missing(String),
 }
@@ -154,6 +159,8 @@ impl BodyParams {
         }
     }
 
+    /// The measurement or derived quantity `name` (cm, or degrees for angles); an error
+    /// naming it when the body has none.
     pub fn get(&self, name: &str) -> Result<f64, BodyError> {
         self.values
             .get(name)
@@ -168,6 +175,7 @@ impl BodyParams {
         self.derive();
     }
 
+    /// Every (name, value), derived quantities included.
     pub fn iter(&self) -> impl Iterator<Item = (&str, f64)> {
         self.values.iter().map(|(k, v)| (k.as_str(), *v))
     }

@@ -4,6 +4,7 @@
 //! parameter combinations before anything is built, and the body parameters the garment
 //! programs read (GarmentCode's body YAML plus its derived quantities). Lengths in centimetres,
 //! angles in degrees.
+#![warn(missing_docs)]
 
 pub mod body;
 pub mod design;

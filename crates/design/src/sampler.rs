@@ -15,6 +15,9 @@ use crate::value::Value;
 /// default).
 const MAX_REDRAWS: usize = 1000;
 
+/// One design drawn from `space` as GarmentCode's sampler draws it: a parameter with a
+/// `default_prob` keeps its default with that probability and is otherwise drawn uniformly from
+/// its range without the default; one without is drawn uniformly from its whole range.
 pub fn sample(space: &DesignSpace, rng: &mut impl Rng) -> Design {
     Design::new(
         space

@@ -18,6 +18,7 @@ pub enum Kind {
     Float,
     /// Uniform over lo..=hi.
     Int,
+    /// true or false.
     Bool,
     /// One of the listed options.
     Select,
@@ -38,6 +39,7 @@ impl Kind {
             _ => return None,
         })
     }
+    /// GarmentCode's name of the type.
     pub fn name(self) -> &'static str {
         match self {
             Kind::Float => "float",
@@ -47,6 +49,7 @@ impl Kind {
             Kind::SelectNull => "select_null",
         }
     }
+    /// Whether the values are a list of options (bool, select, select_null).
     pub fn is_discrete(self) -> bool {
         matches!(self, Kind::Bool | Kind::Select | Kind::SelectNull)
     }
@@ -57,9 +60,11 @@ impl Kind {
 pub struct Leaf {
     /// Dotted path below `design`, e.g. `shirt.length`.
     pub path: String,
+    /// The value GarmentCode's file gives it (`v`).
     pub default: Value,
     /// [lo, hi] for floats and ints, the options otherwise.
     pub range: Vec<Value>,
+    /// How it is drawn.
     pub kind: Kind,
     /// Probability of keeping the default; None: uniform over the whole range.
     pub default_prob: Option<f64>,
@@ -75,11 +80,15 @@ impl Leaf {
     }
 }
 
+/// Why a design-parameter file could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum SpaceError {
+    /// The file is not a design space.
     #[error("{source_name}: {message}")]
     Invalid {
+        /// The file as the caller named it.
         source_name: String,
+        /// What is wrong with it.
         message: String,
     },
 }
@@ -87,6 +96,7 @@ pub enum SpaceError {
 /// The parameters of a design space, in file order.
 #[derive(Clone, Debug)]
 pub struct DesignSpace {
+    /// Every parameter.
     pub leaves: Vec<Leaf>,
     index: HashMap<String, usize>,
 }
@@ -119,6 +129,7 @@ impl DesignSpace {
         Ok(Self { leaves, index })
     }
 
+    /// The parameter at `path` (None: no such parameter).
     pub fn leaf(&self, path: &str) -> Option<&Leaf> {
         self.index.get(path).map(|&i| &self.leaves[i])
     }

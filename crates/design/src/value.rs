@@ -6,10 +6,15 @@ use std::fmt;
 /// class names.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
+    /// No value (a select_null parameter's "none").
     Null,
+    /// A boolean.
     Bool(bool),
+    /// An integer.
     Int(i64),
+    /// A float.
     Float(f64),
+    /// A class name or other string option.
     Str(String),
 }
 
@@ -40,6 +45,7 @@ impl Value {
             _ => None,
         }
     }
+    /// The boolean, for booleans.
     pub fn as_bool(&self) -> Option<bool> {
         match self {
             Value::Bool(b) => Some(*b),
@@ -53,6 +59,7 @@ impl Value {
             _ => None,
         }
     }
+    /// Whether it is null.
     pub fn is_null(&self) -> bool {
         matches!(self, Value::Null)
     }

@@ -60,6 +60,8 @@ pub const LANDMARK_DOCS: [(&str, &str); 22] = [
     ("head_top", "the highest vertex"),
 ];
 
+/// What measurement or landmark `key` is and where it is taken, in a line (the empty string
+/// for a key that is neither).
 pub fn measurement_doc(key: &str) -> &'static str {
     MEASUREMENT_DOCS
         .iter()

@@ -17,10 +17,12 @@ pub struct BodyFrame {
 }
 
 impl BodyFrame {
+    /// A point of the input mesh in the canonical frame (facing +z).
     pub fn to_canonical(&self, p: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.yaw.sin_cos();
         [c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]]
     }
+    /// A point of the canonical frame back in the input mesh's frame.
     pub fn to_input(&self, p: [f64; 3]) -> [f64; 3] {
         let (s, c) = self.yaw.sin_cos();
         [c * p[0] - s * p[2], p[1], s * p[0] + c * p[2]]

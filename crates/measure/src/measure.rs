@@ -13,8 +13,9 @@ use crate::MeasureError;
 
 /// Step of the landmark sweeps (metres).
 pub const SWEEP_STEP_M: f64 = 0.005;
-/// Half-width of the window a girth plane is shifted within, and its step (metres).
+/// Half-width of the window a girth plane is shifted within (metres).
 pub const PLANE_SEARCH_M: f64 = 0.02;
+/// The step of that shift (metres).
 pub const PLANE_STEP_M: f64 = 0.005;
 /// The bust level's front profile runs this many sweep steps above the underarms.
 const BUST_PROFILE_ABOVE_UNDERARM: usize = 12;
@@ -59,13 +60,17 @@ pub const EXTRA_KEYS: [(&str, Unit); 3] = [
     ("arm_pose_angle_left", Unit::Deg),
 ];
 
+/// The unit of a measurement.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Unit {
+    /// Centimetres (lengths and girths).
     Cm,
+    /// Degrees (the arms' pose angles).
     Deg,
 }
 
 impl Unit {
+    /// The unit's name in tables and YAML ("cm", "deg").
     pub fn name(self) -> &'static str {
         match self {
             Unit::Cm => "cm",
@@ -104,7 +109,9 @@ pub const LANDMARK_NAMES: [&str; 22] = [
 /// (metres).
 #[derive(Clone, Debug)]
 pub struct BodyMeasurements {
+    /// Each measurement by its key (GARMENTCODE_KEYS, then EXTRA_KEYS), in cm or degrees.
     pub values: Vec<(&'static str, f64)>,
+    /// Each landmark by its name (LANDMARK_NAMES), in the input mesh's frame (m).
     pub landmarks: Vec<(&'static str, [f64; 3])>,
     /// Heights (m, input frame) of the planes of the girths: waist, bust, underbust, hips, thigh.
     pub planes: Vec<(&'static str, f64)>,
@@ -117,9 +124,11 @@ pub struct BodyMeasurements {
 }
 
 impl BodyMeasurements {
+    /// The measurement `key` (None: no such key).
     pub fn get(&self, key: &str) -> Option<f64> {
         self.values.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
     }
+    /// The landmark `key` (None: no such landmark).
     pub fn landmark(&self, key: &str) -> Option<[f64; 3]> {
         self.landmarks
             .iter()
@@ -463,6 +472,7 @@ pub const FOLD_PROMINENCE_M: f64 = 0.01;
 
 /// Breasts point this far outward from straight ahead, buttocks from straight back (degrees).
 pub const BUST_OUTWARD_DEG: f64 = 12.5;
+/// Buttocks point this far outward from straight back (degrees).
 pub const BUM_OUTWARD_DEG: f64 = 15.0;
 /// Depth of the cap whose centre is the apex (metres).
 pub const APEX_CAP_M: f64 = 0.01;
@@ -522,6 +532,7 @@ pub enum LegCircRule {
 }
 
 impl LegCircRule {
+    /// The rule named `s` ("right", "min", "max"; None for any other name).
     pub fn parse(s: &str) -> Option<Self> {
         match s {
             "right" => Some(Self::Right),
@@ -535,6 +546,7 @@ impl LegCircRule {
 /// Options of the measurement procedure.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct MeasureOptions {
+    /// Which thigh `leg_circ` is taken on.
     pub leg_circ: LegCircRule,
 }
 

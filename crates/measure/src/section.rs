@@ -13,7 +13,9 @@ use garmentgen_mesh::{dot, sub};
 /// A polyline cut from the surface by a plane; `closed` when it returns to its start.
 #[derive(Clone, Debug, Default)]
 pub struct Loop {
+    /// The cut's points in order along the surface (m).
     pub points: Vec<[f64; 3]>,
+    /// Whether the last point joins the first.
     pub closed: bool,
 }
 
@@ -166,6 +168,7 @@ pub struct SectionIndex<'a> {
 const NONE: u32 = u32::MAX;
 
 impl<'a> SectionIndex<'a> {
+    /// An index over `mesh`: its face adjacency and its faces by height.
     pub fn new(mesh: &'a TriMesh) -> Self {
         Self::with_neighbours(mesh, face_neighbours(mesh))
     }
@@ -186,6 +189,7 @@ impl<'a> SectionIndex<'a> {
         &self.neighbours
     }
 
+    /// The mesh it indexes.
     pub fn mesh(&self) -> &TriMesh {
         self.mesh
     }

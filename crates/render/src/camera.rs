@@ -6,22 +6,29 @@ use nalgebra::{Matrix4, Point3, Rotation3, Vector3};
 /// view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
+    /// Where the camera is (m).
     pub eye: [f32; 3],
+    /// Camera to world: the camera's axes in world coordinates.
     pub rotation: Rotation3<f32>,
+    /// Vertical field of view (degrees).
     pub yfov_deg: f32,
-    /// Near and far clipping distances (m).
+    /// Near clipping distance (m).
     pub near: f32,
+    /// Far clipping distance (m).
     pub far: f32,
 }
 
 /// Which side of the body a render shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
+    /// Facing the body's front (+z), GarmentCode's front camera.
     Front,
+    /// Facing its back: the front camera turned 180° about the vertical axis.
     Back,
 }
 
 impl Side {
+    /// The name in file names and tables ("front", "back").
     pub fn name(self) -> &'static str {
         match self {
             Side::Front => "front",

@@ -5,7 +5,9 @@
 /// One bar: its label and value (drawn to scale from zero).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Bar {
+    /// Written under the bar.
     pub label: String,
+    /// The bar's length, to scale from zero, written beside it.
     pub value: f64,
 }
 
@@ -17,8 +19,9 @@ struct Canvas {
 }
 
 const SCALE: usize = 2;
-/// Pixels per character cell.
+/// Pixels per character cell, across.
 pub const CHAR_W: usize = 8 * SCALE;
+/// Pixels per character cell, down.
 pub const CHAR_H: usize = 8 * SCALE;
 const INK: [u8; 3] = [30, 30, 30];
 const GRID: [u8; 3] = [215, 215, 215];

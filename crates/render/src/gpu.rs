@@ -20,13 +20,17 @@ pub const MAX_LIGHTS: usize = 8;
 
 /// A triangle mesh and its colours (linear RGB in 0..1).
 pub struct Mesh<'a> {
+    /// Vertex positions (m, world coordinates, as the camera's).
     pub positions: &'a [[f32; 3]],
+    /// Triangles, as indices into `positions`.
     pub faces: &'a [[u32; 3]],
+    /// Its colours.
     pub colours: Colours<'a>,
 }
 
 /// How a mesh is coloured.
 pub enum Colours<'a> {
+    /// One colour for the whole mesh (the body).
     Uniform([f32; 3]),
     /// One colour per face (the garment by panel).
     PerFace(&'a [[f32; 3]]),
@@ -35,7 +39,9 @@ pub enum Colours<'a> {
 /// A point light: position (m) and intensity (the most it adds to a surface facing it).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Light {
+    /// Where the light is (m).
     pub position: [f32; 3],
+    /// The most it adds to the shade of a surface facing it (a factor on the surface's colour).
     pub intensity: f32,
 }
 
@@ -59,8 +65,12 @@ pub fn garmentcode_lights(intensity: f32) -> Vec<Light> {
 /// An RGBA image, rows top to bottom.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
+    /// Pixels across.
     pub width: u32,
+    /// Pixels down.
     pub height: u32,
+    /// 8-bit RGB as the shader writes it (no sRGB conversion) and alpha, four bytes a pixel,
+    /// rows top to bottom.
     pub rgba: Vec<u8>,
 }
 
@@ -195,10 +205,13 @@ mod tests {
 /// Why a render could not be made.
 #[derive(Debug)]
 pub enum RenderError {
+    /// wgpu found no adapter (no Vulkan, Metal or DX12 driver).
     NoAdapter(String),
+    /// The adapter gave no device.
     Device(String),
     /// The adapter refused the image size.
     Size(String),
+    /// The rendered image could not be read back from the device.
     Readback(String),
 }
 

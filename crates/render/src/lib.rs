@@ -3,6 +3,7 @@
 //! [`chart`]: bar charts and histograms with text, for dataset reports. [`gpu`]: perspective
 //! rendering through wgpu with GarmentCode's [`camera`], for the renders stage. [`texture`]: UV
 //! texture images of the panels.
+#![warn(missing_docs)]
 
 pub mod camera;
 pub mod chart;
@@ -43,8 +44,11 @@ pub fn panel_colours(face_panels: &[Option<String>]) -> Vec<[f32; 3]> {
 
 /// A mesh to draw, with its colour.
 pub struct Drawable<'a> {
+    /// Vertex positions, in the unit the meshes of one image share.
     pub positions: &'a [[f32; 3]],
+    /// Triangles, as indices into `positions`.
     pub faces: &'a [[u32; 3]],
+    /// Linear RGB in 0–1, shaded by the light.
     pub colour: [f32; 3],
 }
 
@@ -196,9 +200,13 @@ pub fn side_by_side(images: &[(usize, usize, Vec<u8>)]) -> (usize, usize, Vec<u8
 
 /// A point of a scatter plot: x, y (both > 0, drawn on log axes), colour, radius in pixels.
 pub struct PlotPoint {
+    /// Horizontal value (> 0, log axis).
     pub x: f64,
+    /// Vertical value (> 0, log axis).
     pub y: f64,
+    /// sRGB colour of the dot.
     pub colour: [u8; 3],
+    /// Dot radius in pixels.
     pub radius: f64,
 }
 
