@@ -214,11 +214,15 @@ pub struct GarmentDrape {
 }
 
 fn frames_csv(frames: &[(u32, garmentgen_sim::FrameStats)]) -> String {
-    let mut s = String::from("attempt,frame,moving_fraction,contacts,searched,contact_search_ms,self_search_ms,self_searched,frame_ms,crossing_edges,point_triangle,edge_edge,dragged,untangling\n");
+    let mut s = String::from("attempt,frame,moving_fraction,contacts,searched,contact_search_ms,self_search_ms,self_searched,frame_ms,crossing_edges,point_triangle,edge_edge,dragged,untangling,window_moving_fraction\n");
     {
         for (a, f) in frames {
+            // empty but at a rest window's end
+            let window = f
+                .window_moving_fraction
+                .map_or(String::new(), |w| w.to_string());
             s.push_str(&format!(
-                "{a},{},{},{},{},{:.3},{:.3},{},{:.3},{},{},{},{},{}\n",
+                "{a},{},{},{},{},{:.3},{:.3},{},{:.3},{},{},{},{},{},{window}\n",
                 f.frame,
                 f.moving_fraction,
                 f.contacts,
@@ -517,6 +521,9 @@ pub fn worker(
 pub struct Build {
     pub label: String,
     pub binary: PathBuf,
+    /// The configuration its workers get (an absolute path; None: the build's embedded
+    /// default, as the workers run where there is no pipeline.toml).
+    pub config: Option<PathBuf>,
 }
 
 /// How the parent runs the set.
@@ -527,9 +534,7 @@ pub struct BatchOptions {
     /// Processes at once.
     pub jobs: usize,
     pub out: PathBuf,
-    /// Arguments every worker gets before `bench garments` (the configuration) and after it
-    /// (threads, time limit, backend).
-    pub global_args: Vec<String>,
+    /// Arguments every worker gets after `bench garments` (threads, time limit, backend).
     pub worker_args: Vec<String>,
 }
 
@@ -559,11 +564,12 @@ pub fn run_batch(opts: &BatchOptions) -> anyhow::Result<Vec<Vec<Option<GarmentRu
             let name = &opts.names[g];
             let log = std::fs::File::create(dir.join(format!("{name}.log")))?;
             let _ = std::fs::remove_file(dir.join(format!("{name}.json")));
-            // without a configuration named, each build reads its own embedded default (run
-            // where there is no pipeline.toml)
-            let child = std::process::Command::new(&build.binary)
-                .current_dir(&dir)
-                .args(&opts.global_args)
+            let mut command = std::process::Command::new(&build.binary);
+            command.current_dir(&dir);
+            if let Some(config) = &build.config {
+                command.arg("--config").arg(config);
+            }
+            let child = command
                 .args(["bench", "garments", "--worker"])
                 .args(&opts.worker_args)
                 .arg("--set")

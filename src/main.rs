@@ -214,6 +214,10 @@ struct GarmentsArgs {
     /// Another build of garmentgen to drape the same set with, side by side.
     #[arg(long)]
     baseline: Option<PathBuf>,
+    /// The baseline's configuration (default: --config, else its embedded default). Without
+    /// --baseline, this build drapes the set a second time with it: two settings side by side.
+    #[arg(long)]
+    baseline_config: Option<PathBuf>,
     /// Labels of this build and of the baseline in the table.
     #[arg(long, default_value = "current")]
     label: String,
@@ -834,6 +838,7 @@ fn bench_garments(
         time_limit_s,
         backend,
         baseline,
+        baseline_config,
         label,
         baseline_label,
         out,
@@ -887,26 +892,33 @@ fn bench_garments(
         }
         only.clone()
     };
-    let mut builds = vec![bg::Build {
-        label: label.clone(),
-        binary: std::env::current_exe()?,
-    }];
-    if let Some(b) = baseline {
-        builds.push(bg::Build {
-            label: baseline_label.clone(),
-            binary: b.clone(),
-        });
-    }
-    if builds.len() > 1 && builds[0].label == builds[1].label {
-        anyhow::bail!("--label and --baseline-label must differ");
-    }
     // the workers run in their output folders: every path they get is absolute
     let absolute = |p: &std::path::Path| -> anyhow::Result<PathBuf> {
         std::fs::canonicalize(p).with_context(|| p.display().to_string())
     };
-    let mut global_args = Vec::new();
-    if let Some(p) = &cli.config {
-        global_args.extend(["--config".to_string(), absolute(p)?.display().to_string()]);
+    let config = cli.config.as_deref().map(absolute).transpose()?;
+    let mut builds = vec![bg::Build {
+        label: label.clone(),
+        binary: std::env::current_exe()?,
+        config: config.clone(),
+    }];
+    if baseline.is_some() || baseline_config.is_some() {
+        let binary = match baseline {
+            Some(b) => b.clone(),
+            None => std::env::current_exe()?,
+        };
+        let config = match baseline_config {
+            Some(p) => Some(absolute(p)?),
+            None => config.clone(),
+        };
+        builds.push(bg::Build {
+            label: baseline_label.clone(),
+            binary,
+            config,
+        });
+    }
+    if builds.len() > 1 && builds[0].label == builds[1].label {
+        anyhow::bail!("--label and --baseline-label must differ");
     }
     std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
     let (set, out) = (&absolute(set)?, &absolute(out)?);
@@ -925,7 +937,6 @@ fn bench_garments(
         worker_args
     };
     let opts = bg::BatchOptions {
-        global_args,
         set: set.clone(),
         names,
         builds,
@@ -936,7 +947,7 @@ fn bench_garments(
     let t = Instant::now();
     let runs = bg::run_batch(&opts)?;
     let header = format!(
-        "# Drapes of real garments\n\n`garmentgen bench garments{}` on {} garments of {}: {} thread(s) per drape, {} drapes at once, backend {}, time limit {} s, configuration {}; {:.0} s in all. CPU times in seconds; a timeout counts with the time it ran.",
+        "# Drapes of real garments\n\n`garmentgen bench garments{}` on {} garments of {}: {} thread(s) per drape, {} drapes at once, backend {}, time limit {} s, configurations {}; {:.0} s in all. CPU times in seconds; a timeout counts with the time it ran.",
         opts.builds.get(1).map_or(String::new(), |b| format!(" --baseline {}", b.binary.display())),
         opts.names.len(),
         set.display(),
@@ -944,10 +955,17 @@ fn bench_garments(
         jobs,
         backend,
         time_limit_s,
-        match &cli.config {
-            Some(p) => p.display().to_string(),
-            None => "each build's embedded default".to_string(),
-        },
+        opts.builds
+            .iter()
+            .map(|b| format!(
+                "{}: {}",
+                b.label,
+                b.config.as_ref().map_or("its embedded default".to_string(), |p| p
+                    .display()
+                    .to_string())
+            ))
+            .collect::<Vec<_>>()
+            .join(", "),
         t.elapsed().as_secs_f64()
     );
     let (parquet, summary) = bg::report(&opts, &runs, &header)?;

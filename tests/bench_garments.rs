@@ -160,3 +160,54 @@ fn a_batch_of_two_builds_compares_them() {
     let outcome = df.column("outcome").unwrap().str().unwrap();
     assert!((0..4).all(|i| outcome.get(i) == Some("not_static")));
 }
+
+/// Two settings side by side with one build: `--baseline-config` alone drapes the set a second
+/// time with the other configuration, and the rows and the summary say which ran what.
+#[test]
+fn a_baseline_configuration_alone_compares_two_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, frames: &str| {
+        let path = dir.path().join(name);
+        let text = garmentgen::config::DEFAULT_PIPELINE_TOML
+            .replace("max_frames = 2400 ", &format!("max_frames = {frames:<5}"));
+        assert!(text.contains(&format!("max_frames = {frames} ")));
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let (twelve, eight) = (write("twelve.toml", "12"), write("eight.toml", "8"));
+    let out = dir.path().join("out");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_garmentgen"))
+        .arg("--config")
+        .arg(&twelve)
+        .args(["bench", "garments", "--only", "design_00252_random"])
+        .arg("--set")
+        .arg(set())
+        .arg("--baseline-config")
+        .arg(&eight)
+        .args(["--label", "frames12", "--baseline-label", "frames8"])
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(summary.contains("frames12 against frames8"), "{summary}");
+    assert!(
+        summary.contains("twelve.toml") && summary.contains("eight.toml"),
+        "{summary}"
+    );
+    let df = garmentgen_core::table::read_parquet(&out.join("garments.parquet")).unwrap();
+    let build = df.column("build").unwrap().str().unwrap();
+    let frames = df.column("frames").unwrap().i64().unwrap();
+    let rows: std::collections::BTreeSet<(String, i64)> = (0..df.height())
+        .map(|i| (build.get(i).unwrap().to_string(), frames.get(i).unwrap()))
+        .collect();
+    assert_eq!(
+        rows,
+        [("frames12".to_string(), 12), ("frames8".to_string(), 8)].into()
+    );
+}

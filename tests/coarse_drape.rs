@@ -1,5 +1,5 @@
 //! The coarse drape's end: it goes on past the attachments' release, released, until it is
-//! static, settled (fewer than `coarse_settled_fraction` of its vertices moving) or at
+//! static, at rest over a window (`coarse_rest_window_frames`, `coarse_rest_cm`) or at
 //! `coarse_max_frames`, and the garment's own drape takes over from there within `max_frames`.
 
 use garmentgen::bench_garments::{prepare_garment, DrapeOptions};
@@ -15,7 +15,8 @@ const MAX_FRAMES: u32 = 90;
 
 /// A small skirt of the real-garment set (992 vertices) that is not static within 90 frames:
 /// attachments released at frame 40 at the latest.
-fn drape(coarse_max_frames: u32, coarse_settled_fraction: f32) -> Attempt {
+fn drape(coarse_max_frames: u32, rest: Option<(u32, f32)>) -> Attempt {
+    let (coarse_rest_window_frames, coarse_rest_cm) = rest.unwrap_or((0, 0.5));
     let opts = DrapeOptions {
         threads: 1,
         time_limit_s: 600.0,
@@ -24,7 +25,8 @@ fn drape(coarse_max_frames: u32, coarse_settled_fraction: f32) -> Attempt {
             max_frames: MAX_FRAMES,
             attachment_frames: ATTACHMENT_FRAMES,
             coarse_max_frames,
-            coarse_settled_fraction,
+            coarse_rest_window_frames,
+            coarse_rest_cm,
             retry_max_velocity_cm_s: 0.0,
             ..DrapeSettings::default()
         },
@@ -52,7 +54,7 @@ fn coarse_part(a: &Attempt) -> (u32, u32) {
 fn the_coarse_drape_goes_on_released_up_to_its_own_limit() {
     let mut ends = Vec::new();
     for limit in [40, 70, 200] {
-        let a = drape(limit, 0.0);
+        let a = drape(limit, None);
         let (coarse, _) = coarse_part(&a);
         // not static within 90 frames: the coarse drape runs to its limit, released past 40,
         // and leaves the garment's own drape a frame at least
@@ -62,26 +64,51 @@ fn the_coarse_drape_goes_on_released_up_to_its_own_limit() {
     assert_eq!(ends, [40, 70, 89]);
 }
 
+/// The frame the first rest window opens at: the first frame's end with the attachments
+/// released (released early at frame r: they hold no more from frame r + 1; else at
+/// `attachment_frames`).
+fn first_free_frame(a: &Attempt) -> u32 {
+    a.released_at.map_or(ATTACHMENT_FRAMES, |r| r + 1)
+}
+
 #[test]
-fn a_released_coarse_drape_ends_at_its_first_settled_frame() {
-    let mut settled_early = 0;
-    for fraction in [0.3, 0.6, 0.9] {
-        let a = drape(80, fraction);
-        let (coarse, from) = coarse_part(&a);
-        // the coarse frames, numbered from 1, are the history's first ones
-        let moving = |frame: u32| a.history[frame as usize - 1].moving_fraction;
-        assert_eq!(a.history[coarse as usize - 1].frame, coarse);
-        let first_settled = (from..=coarse).find(|&f| moving(f) < fraction);
-        match first_settled {
-            Some(f) => {
-                assert_eq!(coarse, f, "fraction {fraction}: ends where it settles");
-                settled_early += 1;
-            }
-            None => assert_eq!(coarse, 80, "fraction {fraction}: never settled, runs on"),
-        }
-    }
-    assert!(
-        settled_early > 0,
-        "no coarse drape settled: the test shows nothing"
+fn a_released_coarse_drape_ends_at_the_first_window_at_rest() {
+    const WINDOW: u32 = 10;
+    const LIMIT: u32 = 85;
+    // every vertex within 100 cm of where it was: at rest at the first window's end
+    let a = drape(LIMIT, Some((WINDOW, 100.0)));
+    let (coarse, _) = coarse_part(&a);
+    let first_end = first_free_frame(&a) + WINDOW;
+    assert!(first_end < LIMIT, "the window ends within the limit");
+    assert_eq!(coarse, first_end, "at rest at the first window's end");
+    // no vertex at rest (1e-6 cm): the drape runs to its limit
+    let a = drape(LIMIT, Some((WINDOW, 1e-6)));
+    assert_eq!(coarse_part(&a).0, LIMIT);
+    // in between, it ends at a window's end, the first one with fewer than static_fraction of
+    // its vertices farther than 0.3 cm from where they were at the window's start
+    let a = drape(LIMIT, Some((WINDOW, 0.3)));
+    let (coarse, _) = coarse_part(&a);
+    let static_fraction = DrapeSettings::default().static_fraction;
+    let windows: Vec<_> = a.history[..coarse as usize]
+        .iter()
+        .filter_map(|h| h.window_moving_fraction.map(|f| (h.frame, f)))
+        .collect();
+    let free = first_free_frame(&a);
+    let expected: Vec<u32> = (1..)
+        .map(|k| free + k * WINDOW)
+        .take_while(|&f| f <= coarse)
+        .collect();
+    assert_eq!(
+        windows.iter().map(|w| w.0).collect::<Vec<_>>(),
+        expected,
+        "a window every {WINDOW} frames from the release"
     );
+    let at_rest = windows.iter().position(|w| w.1 < static_fraction);
+    match at_rest {
+        Some(i) => {
+            assert_eq!(i, windows.len() - 1, "ends at the first window at rest");
+            assert_eq!(windows[i].0, coarse);
+        }
+        None => assert_eq!(coarse, LIMIT, "never at rest: runs to the limit"),
+    }
 }

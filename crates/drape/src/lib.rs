@@ -6,6 +6,8 @@
 //! same on its fixed set of garments.
 //! Units: centimetres for the cloth, metres for body meshes (as their files).
 
+#![warn(missing_docs)]
+
 mod coarse;
 mod held;
 mod run;
@@ -24,14 +26,24 @@ pub use setup::{
 /// Why a drape could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum DrapeError {
+    /// A setting of `[stages.drapes]` out of its range (the message names the key).
     #[error("{0}")]
     Settings(String),
+    /// The box mesh or the body cannot be draped (the message says which and why).
     #[error("{0}")]
     Input(String),
+    /// The backend asked for is not there (no GPU adapter) or failed.
     #[error("{0}")]
     Backend(String),
+    /// Its control asked it to stop.
     #[error("the drape was cancelled")]
     Cancelled,
+    /// A position or velocity became non-finite.
     #[error("the simulation diverged (a position or velocity is not finite) at frame {frame} (speed limit {max_velocity_cm_s} cm/s)")]
-    Diverged { frame: u32, max_velocity_cm_s: f32 },
+    Diverged {
+        /// The frame it diverged at.
+        frame: u32,
+        /// The speed limit it ran under (cm/s).
+        max_velocity_cm_s: f32,
+    },
 }

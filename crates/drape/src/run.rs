@@ -11,7 +11,9 @@ use crate::{Backend, DrapeError, DrapeSettings, DrapeSetup};
 /// What a drape may ask of whoever runs it: whether to stop now, and how much time is left
 /// under its time limit (None: no limit).
 pub trait DrapeControl: Sync {
+    /// Whether to stop now (the drape ends with [`crate::DrapeError::Cancelled`]).
     fn is_cancelled(&self) -> bool;
+    /// The time left under the drape's time limit (None: no limit).
     fn time_left(&self) -> Option<Duration>;
     /// Sees every frame as it ends (attempt 1 or 2), also of a drape that is then cancelled.
     fn frame(&self, _attempt: u32, _stats: &FrameStats) {}
@@ -31,21 +33,36 @@ impl DrapeControl for Unlimited {
 
 /// One drape from the start, with what the tables report of it.
 pub struct Attempt {
+    /// The drape's vertex positions at its end (cm).
     pub x: Vec<[f32; 3]>,
+    /// How the garment's own drape ended (static, or not by its frame limit).
     pub outcome: Outcome,
+    /// Every frame's numbers, the coarse drape's first.
     pub history: Vec<FrameStats>,
+    /// Frames in all, the coarse drape's included.
     pub frames: u32,
     /// Frames of the coarse drape among them (None without one).
     pub coarse_frames: Option<u32>,
     /// Wall time of the simulations (both attempts, for a kept drape that had two).
     pub time_s: f64,
+    /// The backend that ran it, as drapes.parquet names it.
     pub backend: String,
+    /// The speed limit it ran under (cm/s).
     pub max_velocity_cm_s: f32,
+    /// The springs' relative stretch at the end: (rms, max) of (length - rest) / rest.
     pub stretch_residual: (f32, f32),
+    /// The smallest signed distance of a vertex to the body surface at the end (cm), and how
+    /// many vertices are inside the body.
     pub clearance: f32,
+    /// Vertices inside the body at the end.
     pub inside: usize,
+    /// GarmentCodeData's counts at the end: garment edges through the body, and through a
+    /// garment triangle not their own.
     pub body_crossings: usize,
+    /// Garment edges through a garment triangle not their own.
     pub self_crossings: usize,
+    /// Garment edges through the garment at the first self-contact search (the box mesh's own
+    /// tangles; None without self-collision).
     pub start_self_crossings: Option<usize>,
     /// The frame the attachments were released at because the garment was static under them
     /// (None: held to their frame limit, or none).
@@ -83,7 +100,9 @@ impl Attempt {
 /// A finished drape: the attempt kept and, when there were two, the first one's summary and
 /// the attempt not kept.
 pub struct Drape {
+    /// The attempt kept: the retry when it passed GarmentCodeData's checks, else the first.
     pub kept: Attempt,
+    /// With a retry: the first attempt's summary ([`Attempt::summary`]).
     pub first_attempt: Option<String>,
     /// The attempt not kept, when there were two.
     pub other: Option<Attempt>,
@@ -93,6 +112,7 @@ pub struct Drape {
 }
 
 impl Drape {
+    /// 1, or 2 when a retry was started.
     pub fn attempts(&self) -> u32 {
         1 + (self.first_attempt.is_some() || self.retry_error.is_some()) as u32
     }
@@ -102,6 +122,7 @@ impl Drape {
 /// (at least [`RETRY_RESERVE_MIN_S`]): a retry still running then stops, and the first attempt
 /// is kept, so that a retry never costs the drape already made.
 pub const RETRY_RESERVE_SHARE: f64 = 0.05;
+/// The least time a retry leaves for writing the drape kept (s).
 pub const RETRY_RESERVE_MIN_S: f64 = 1.0;
 
 /// The control of a retry: its caller's, and stopped once only the reserve is left of the
@@ -238,13 +259,14 @@ fn attempt_numbered(
     // a coarse drape first: the garment starts from its shape, released, with gravity on
     let mut coarse_end = None;
     if let Some(c) = &setup.coarse {
-        // the coarse drape ends static, settled or at its frame limit
+        // the coarse drape ends static, at rest over a window or at its frame limit
         let make = || {
             let mut solver = setup.coarse_solver().expect("a coarse cloth");
             // (and leaves the garment's own drape a frame at least, within max_frames)
             let limit = settings.max_frames.saturating_sub(1).max(1);
             solver.params.max_frames = limit.min(settings.coarse_max_frames);
-            solver.params.settled_fraction = settings.coarse_settled_fraction;
+            solver.params.rest_window_frames = settings.coarse_rest_window_frames;
+            solver.params.rest_cm = settings.coarse_rest_cm;
             solver
         };
         let phase = run_phase(settings, setup, &make, control, number, 0)?;

@@ -39,12 +39,16 @@ impl std::fmt::Display for Backend {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Material {
+    /// Bending stiffness 1.
     Soft,
+    /// Bending stiffness 100.
     MidBending,
+    /// Bending stiffness 500.
     MinimalBending,
 }
 
 impl Material {
+    /// The three, in GarmentCodeData's order.
     pub const ALL: [Material; 3] = [
         Material::Soft,
         Material::MidBending,
@@ -93,10 +97,12 @@ pub struct DrapeSettings {
     /// gravity-free frames) instead of at `attachment_frames` (GarmentCodeData's schedule:
     /// always there); the drape is then static no sooner than 5 frames after the release.
     pub release_attachments_when_static: bool,
+    /// XPBD substeps per frame of 1/60 s.
     pub substeps: u32,
     /// Static when fewer than `static_fraction` of the vertices move more than
     /// `static_threshold_cm` in a frame.
     pub static_threshold_cm: f32,
+    /// See `static_threshold_cm`.
     pub static_fraction: f32,
     /// Materials drawn in equal shares: names from soft, mid_bending, minimal_bending.
     pub materials: Vec<Material>,
@@ -120,11 +126,12 @@ pub struct DrapeSettings {
     /// The limits of the retry test: the qc stage's (the pipeline's configuration sets them
     /// from `[stages.qc]`).
     pub retry_max_body_intersections: u64,
+    /// See `retry_max_body_intersections`.
     pub retry_max_self_intersections: u64,
     /// Drape a box mesh of the same pattern this many times coarser first (edges this many
     /// times longer, about its square fewer vertices), then the garment itself from the coarse
     /// drape's shape (1: no coarse drape). The coarse drape closes the seams, falls onto the
-    /// body and finds its place (see `coarse_max_frames` and `coarse_settled_fraction`); the
+    /// body and finds its place (see `coarse_max_frames` and `coarse_rest_window_frames`); the
     /// garment only has to settle its finer folds, released, within what is left of
     /// `max_frames`.
     pub coarse_resolution_factor: f64,
@@ -134,11 +141,16 @@ pub struct DrapeSettings {
     /// slides or creeps into place for hundreds of frames after its release does so on the
     /// coarse mesh.
     pub coarse_max_frames: u32,
-    /// Released, the coarse drape ends as soon as fewer than this share of its vertices move
-    /// more than `static_threshold_cm` in a frame: the garment has found its place, and what
-    /// is left (the finer folds, and the coarse mesh's own jitter) is the garment's own drape
-    /// to settle. 0: only static or at `coarse_max_frames`.
-    pub coarse_settled_fraction: f32,
+    /// Released, the coarse drape also ends at rest: when over a window of this many frames
+    /// fewer than `static_fraction` of its vertices moved more than `coarse_rest_cm` from where
+    /// they were at the window's start. A coarse mesh that jitters in place (never static by
+    /// the per-frame test) is at rest; one that slides or creeps is not. The garment has found
+    /// its place, and what is left (the finer folds) is the garment's own drape to settle.
+    /// 0: only static or at `coarse_max_frames`.
+    pub coarse_rest_window_frames: u32,
+    /// The distance (largest coordinate change, cm) a vertex of the coarse drape may move over
+    /// a rest window and still count as at rest.
+    pub coarse_rest_cm: f32,
 }
 
 impl Default for DrapeSettings {
@@ -161,7 +173,8 @@ impl Default for DrapeSettings {
             retry_max_self_intersections: 300,
             coarse_resolution_factor: 2.0,
             coarse_max_frames: 1200,
-            coarse_settled_fraction: 0.0,
+            coarse_rest_window_frames: 0,
+            coarse_rest_cm: 0.5,
         }
     }
 }
@@ -248,10 +261,16 @@ impl DrapeSettings {
             "frames of the coarse drape",
         )?;
         range(
-            "coarse_settled_fraction",
-            self.coarse_settled_fraction as f64,
-            0.0..=1.0,
-            "a share of the vertices",
+            "coarse_rest_window_frames",
+            self.coarse_rest_window_frames as f64,
+            0.0..=1e6,
+            "frames; 0: no rest test",
+        )?;
+        range(
+            "coarse_rest_cm",
+            self.coarse_rest_cm as f64,
+            1e-6..=100.0,
+            "cm over a rest window",
         )?;
         if !(0.0..=0.5).contains(&self.untangle_share) {
             return bad(format!(

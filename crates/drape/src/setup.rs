@@ -20,7 +20,9 @@ pub const ATTACHMENT_LABELS: [&str; 4] = [
 /// A box mesh as the drape needs it (cm).
 #[derive(Clone, Debug)]
 pub struct BoxMeshCloth {
+    /// Vertex positions (cm).
     pub positions: Vec<[f32; 3]>,
+    /// Triangles (indices into `positions`).
     pub faces: Vec<[u32; 3]>,
     /// Every edge (i < j) with its rest length (cm).
     pub rest_lengths: Vec<(u32, u32, f32)>,
@@ -33,8 +35,11 @@ pub struct BoxMeshCloth {
 /// The body a garment drapes on: its mesh (metres, y up), its segmentation in GarmentCode's
 /// JSON layout (`{part: [vertex, ...]}`, optional) and its measurements.
 pub struct DrapeBody<'a> {
+    /// The body mesh (metres, y up).
     pub mesh: &'a TriMesh,
+    /// GarmentCode's segmentation JSON, where the body has one.
     pub segmentation: Option<&'a str>,
+    /// The body's measurements (they place the attachments).
     pub measurements: &'a BodyMeasurements,
 }
 
@@ -42,8 +47,11 @@ pub struct DrapeBody<'a> {
 /// frame): `point` on its plane, `normal` towards the allowed side, `kd` its damping.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AttachmentPlane {
+    /// A point on the plane (cm).
     pub point: [f32; 3],
+    /// The unit normal, towards the allowed side.
     pub normal: [f32; 3],
+    /// The attachment's damping.
     pub kd: f32,
 }
 
@@ -105,7 +113,9 @@ pub fn labelled(labels: &[Option<String>], label: &str) -> Vec<u32> {
 
 /// The coarse box mesh a garment drapes first, and where the garment's vertices lie on it.
 pub struct CoarseCloth {
+    /// The coarse box mesh as a cloth.
     pub scene: ClothScene,
+    /// Per coarse vertex: its body part (`garmentgen_sim::selfcontact::NO_PART`: none).
     pub vertex_parts: Vec<u8>,
     /// Per vertex of the garment: a coarse face and weights (see garmentgen_boxmesh::embed).
     pub embedding: Vec<garmentgen_boxmesh::embed::Embedding>,
@@ -113,12 +123,20 @@ pub struct CoarseCloth {
 
 /// A drape ready to run (see [`prepare`]).
 pub struct DrapeSetup {
+    /// The garment's box mesh as a cloth, with its attachments.
     pub scene: ClothScene,
+    /// The body to collide with (cm).
     pub body: BodyBvh,
+    /// The body without its arms, for the vertices that collide with it alone (skirts' and
+    /// trousers'); None when no vertex does.
     pub no_arms: Option<BodyBvh>,
+    /// The body parts' meshes, which tangled vertices are dragged onto.
     pub meshes: PartMeshes,
+    /// Per garment vertex: its body part (`garmentgen_sim::selfcontact::NO_PART`: none).
     pub vertex_parts: Vec<u8>,
+    /// The solver's parameters.
     pub sim: SimParams,
+    /// The fabric drawn for this garment.
     pub material: Material,
     /// The attachment labels used.
     pub attachments: Vec<&'static str>,

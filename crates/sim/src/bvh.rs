@@ -24,7 +24,9 @@ pub(crate) enum Feature {
 
 /// The body as a collider.
 pub struct BodyBvh {
+    /// Vertex positions (cm).
     pub positions: Vec<V3>,
+    /// Triangles (indices into `positions`).
     pub faces: Vec<[u32; 3]>,
     face_normals: Vec<V3>,
     vertex_normals: Vec<V3>,
@@ -56,12 +58,14 @@ pub const SHARP_REACH: f32 = 2.0;
 /// A closest-point answer.
 #[derive(Clone, Copy, Debug)]
 pub struct Closest {
+    /// The closest point on the surface (cm).
     pub point: V3,
     /// Signed distance: negative inside the body.
     pub distance: f32,
     /// Outward unit normal at the query (from the surface towards the query point, flipped
     /// inside so that it always points out of the body).
     pub normal: V3,
+    /// The face the closest point is on.
     pub face: u32,
 }
 

@@ -12,10 +12,13 @@ use crate::vec::*;
 /// The WGSL source, compiled into the binary.
 pub const SHADER: &str = include_str!("../../../shaders/xpbd.wgsl");
 
+/// Why the GPU backend cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum GpuError {
+    /// wgpu found no adapter.
     #[error("no GPU adapter (Vulkan, Metal or DX12): {0}")]
     NoAdapter(String),
+    /// The adapter gave no device.
     #[error("GPU device: {0}")]
     Device(String),
 }
@@ -77,7 +80,9 @@ gpu_params! {
 /// A drape on the GPU. `host` keeps the CPU-side mirror: its positions after every frame, its
 /// BVH contacts and its residuals.
 pub struct GpuSolver<'a> {
+    /// The CPU-side mirror of the drape (positions after every frame, contacts, residuals).
     pub host: Solver<'a>,
+    /// The adapter's name (drapes.parquet's backend is "gpu: " and this).
     pub adapter: String,
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -490,6 +495,7 @@ impl<'a> GpuSolver<'a> {
         }
         self.staging.unmap();
         h.frame += 1;
+        let window_moving_fraction = h.observe_rest_window();
         let sc = &h.self_contacts;
         FrameStats {
             searched,
@@ -501,6 +507,7 @@ impl<'a> GpuSolver<'a> {
             dragged: sc.dragged,
             untangling: sc.untangling,
             self_searched,
+            window_moving_fraction,
             ..crate::solver::frame_stats(h.frame, &h.x, &start, p.static_threshold, &h.contacts)
         }
     }

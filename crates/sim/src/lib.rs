@@ -5,6 +5,8 @@
 //! tangled panels towards their body part. CPU backend (rayon).
 //! Units: centimetres, seconds.
 
+#![warn(missing_docs)]
+
 pub mod bvh;
 pub mod gpu;
 mod kernels;

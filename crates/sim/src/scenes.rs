@@ -10,10 +10,13 @@ use crate::vec::*;
 
 /// A cloth, what it collides with, and how long to drape it.
 pub struct EquilibriumScene {
+    /// Its name in the bench's table.
     pub name: &'static str,
     /// One line: what the scene is and where its equilibrium is.
     pub description: String,
+    /// The cloth.
     pub cloth: ClothScene,
+    /// What it collides with.
     pub body: BodyBvh,
     /// Frames to drape, as the pipeline would (then the bench relaxes each drape to rest).
     pub frames: u32,
@@ -293,9 +296,11 @@ pub fn relax_to_rest(solver: &mut Solver<'_>, max_frames: u32, tolerance_cm: f32
 /// Bending is left out (the soft material's ke = 1 is five orders below the springs'). An
 /// independent reference for the solver's drapes: no time steps, no iterations of XPBD.
 pub struct StaticSolve {
+    /// The equilibrium positions (cm).
     pub positions: Vec<[f64; 3]>,
     /// The largest |net force| / weight over the free particles at the solution.
     pub residual: f64,
+    /// Newton steps taken.
     pub newton_steps: usize,
 }
 

@@ -54,17 +54,27 @@ pub fn drag_pair(edge: u8, face: u8) -> bool {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SelfRecord {
+    /// One of the `KIND_` constants.
     pub kind: u32,
+    /// The particle the record moves.
     pub own: u32,
+    /// The other particles, by kind (above).
     pub a: u32,
+    /// See `a`.
     pub b: u32,
+    /// See `a`.
     pub c: u32,
+    /// A side, a direction or a point, by kind (above).
     pub f: [f32; 3],
 }
 
+/// A point kept off a triangle.
 pub const KIND_POINT_TRIANGLE: u32 = 0;
+/// An edge kept off an edge.
 pub const KIND_EDGE_EDGE: u32 = 1;
+/// A particle pulled onto its body part.
 pub const KIND_DRAG: u32 = 2;
+/// A triangle's corner kept off a point (the triangle's side of a point–triangle contact).
 pub const KIND_TRIANGLE_POINT: u32 = 3;
 
 /// Contacts act only while their pair is closer than this many thicknesses.
@@ -74,6 +84,7 @@ pub const REACH: f32 = 4.0;
 pub struct SelfTopology {
     /// The garment's faces, in the tree's order.
     faces: Vec<[u32; 3]>,
+    /// Every mesh edge once (i < j).
     pub edges: Vec<[u32; 2]>,
     /// Per face: the indices of its three edges (v0v1, v1v2, v2v0).
     face_edges: Vec<[u32; 3]>,
@@ -85,6 +96,7 @@ pub struct SelfTopology {
 }
 
 impl SelfTopology {
+    /// The topology of a garment mesh, its tree built on `positions`.
     pub fn new(positions: &[V3], faces: &[[u32; 3]]) -> Self {
         // the faces in the tree's order, so that the faces a search meets together lie together
         // in memory; the tree then indexes them directly
@@ -177,9 +189,13 @@ pub struct SelfSettings {
 ///   from the first to the second when found.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contact {
+    /// `KIND_POINT_TRIANGLE` or `KIND_EDGE_EDGE`.
     pub kind: u32,
+    /// Its particles (above).
     pub v: [u32; 4],
+    /// Point–triangle: which triangle corners move too (bits 0 to 2).
     pub corners: u8,
+    /// The side or the direction (above).
     pub f: [f32; 3],
 }
 
@@ -190,6 +206,7 @@ pub struct SelfContacts {
     pub contacts: Vec<Contact>,
     /// `records[offsets[i]..offsets[i + 1]]` move particle i.
     pub offsets: Vec<u32>,
+    /// Every record, sorted by the particle it moves.
     pub records: Vec<SelfRecord>,
     /// Particles with a record (for the CPU's sparse pass).
     pub owners: Vec<u32>,
@@ -197,8 +214,11 @@ pub struct SelfContacts {
     pub crossing_edges: usize,
     /// Vertices of those edges (no new contacts for them this frame).
     pub tangled: usize,
+    /// Point–triangle contacts.
     pub point_triangle: usize,
+    /// Edge–edge contacts.
     pub edge_edge: usize,
+    /// Particles dragged onto their body part.
     pub dragged: usize,
     /// Vertices of regions cut off by crossing edges, pushed back through the garment.
     pub untangling: usize,
@@ -305,6 +325,7 @@ const LEAF_FACES: usize = 8;
 const FLAT_CONE: f32 = 75.0 * std::f32::consts::PI / 180.0;
 
 impl ClothTree {
+    /// The tree over `faces`, built on `positions`.
     pub fn new(positions: &[V3], faces: &[[u32; 3]]) -> Self {
         let centroid: Vec<V3> = faces
             .iter()
@@ -763,9 +784,13 @@ pub fn find(
 /// body part and whether it is on a garment edge through the garment; and its finds, which the
 /// next search around hot particles keeps for the others.
 pub struct SelfSearch {
+    /// The contacts.
     pub contacts: SelfContacts,
+    /// Per particle: dragged onto its own body part.
     pub dragged: Vec<bool>,
+    /// Per particle: on a garment edge through the garment.
     pub crossed: Vec<bool>,
+    /// The finds, for the next search around hot particles.
     pub finds: RawFinds,
 }
 
@@ -783,7 +808,9 @@ pub struct RawFinds {
 /// stand for every pair of particles that are not hot.
 #[derive(Clone, Copy)]
 pub struct Around<'a> {
+    /// Per particle: hot.
     pub hot: &'a [bool],
+    /// The last search's finds.
     pub last: &'a RawFinds,
 }
 

@@ -19,19 +19,29 @@ use crate::vec::*;
 /// Solver settings (GarmentCodeData's defaults).
 #[derive(Clone, Debug)]
 pub struct SimParams {
+    /// Frames per second of simulated time (a frame is 1 / fps s).
     pub fps: f32,
+    /// XPBD substeps per frame.
     pub substeps: u32,
     /// Constraint projections per substep (GarmentCodeData: 1). With more, the XPBD
     /// multipliers accumulate over the iterations.
     pub iterations: u32,
+    /// Stretch springs' stiffness and damping (XPBD compliance 1 / (ke dt²)).
     pub spring_ke: f32,
+    /// See `spring_ke`.
     pub spring_kd: f32,
+    /// Dihedral bending's stiffness and damping (the material's `bend_ke`).
     pub bend_ke: f32,
+    /// See `bend_ke`.
     pub bend_kd: f32,
+    /// Gravity along y (cm/s², negative: down; GarmentCodeData's -9.81, see the module's units).
     pub gravity: f32,
     /// Frames without gravity at the start (seams close, nothing falls).
     pub zero_gravity_frames: u32,
+    /// Quadratic damping (GarmentCodeData's): every velocity v shrinks by exp(-damping |v| dt)
+    /// per substep...
     pub damping: f32,
+    /// ...when its speed is above this (cm/s; 0: always).
     pub damping_velocity: f32,
     /// Linear damping (1/s): every velocity also shrinks by exp(-rate * dt) per substep, so that
     /// slow swings die out (the quadratic damping above fades with the speed). It does not move
@@ -39,13 +49,19 @@ pub struct SimParams {
     pub linear_damping: f32,
     /// Speed limit (cm/s): the main stabiliser while seams close.
     pub max_velocity_cm_s: f32,
+    /// The body surface is pushed out by this for the contacts (cm).
     pub body_thickness: f32,
+    /// Particles are kept this far off the thickened body surface (cm).
     pub particle_radius: f32,
+    /// A contact is made for a particle this much farther off than `particle_radius` (cm).
     pub contact_margin: f32,
+    /// The share of a body contact's correction applied per substep.
     pub contact_relax: f32,
+    /// Friction coefficient of the body contacts.
     pub friction: f32,
     /// Mass per cm² of fabric, and a base mass per particle.
     pub density: f32,
+    /// See `density`.
     pub base_mass: f32,
     /// Attachments are released at this frame at the latest.
     pub attachment_frames: u32,
@@ -57,10 +73,15 @@ pub struct SimParams {
     pub static_threshold: f32,
     /// ...and the drape is static when fewer than this fraction of vertices move.
     pub static_fraction: f32,
-    /// A drape released (or without attachments) also ends, [`Outcome::Settled`], when fewer
-    /// than this fraction of its vertices move (0: never; a coarse drape's end, where the
-    /// garment itself settles the rest).
-    pub settled_fraction: f32,
+    /// A drape released (or without attachments) also ends, [`Outcome::Settled`], when over a
+    /// window of this many frames fewer than `static_fraction` of its vertices have moved more
+    /// than `rest_cm` from where they were at the window's start (0: never). A mesh that
+    /// jitters in place is at rest by this test while never static; one that slides or creeps,
+    /// however slowly, is not. A coarse drape's end, where the garment itself settles the rest.
+    pub rest_window_frames: u32,
+    /// The distance a vertex may have moved over a rest window (largest coordinate change, cm).
+    pub rest_cm: f32,
+    /// The drape ends at this frame at the latest (not static).
     pub max_frames: u32,
     /// Garment–garment contacts (point–triangle and edge–edge) with the intersection filter.
     pub self_collision: bool,
@@ -88,6 +109,7 @@ pub struct SimParams {
     /// Experiment switches (GARMENTGEN_SIM_OVERRIDES): lift edges only near sharp features;
     /// self-contact corrections scattered per contact (false: gathered per particle).
     pub lift_near_sharp_only: bool,
+    /// See `lift_near_sharp_only`.
     pub scatter_self_contacts: bool,
     /// A garment whose box mesh starts with more garment edges through the garment than this
     /// (long sleeves through the bodice's seam triangles, many layers stacked) drapes with
@@ -133,7 +155,8 @@ impl Default for SimParams {
             release_when_static: false,
             static_threshold: 0.04,
             static_fraction: 0.015,
-            settled_fraction: 0.0,
+            rest_window_frames: 0,
+            rest_cm: 0.5,
             max_frames: 2400,
             self_collision: true,
             untangle_share: 0.05,
@@ -152,11 +175,17 @@ impl Default for SimParams {
 /// A one-sided half-space: `(x - point) . normal >= 0` is pulled towards, as a soft spring.
 #[derive(Clone, Debug)]
 pub struct Attachment {
+    /// The box mesh's edge label it holds (lower_interface, left_collar, ...).
     pub label: String,
+    /// The particles it holds.
     pub vertices: Vec<u32>,
+    /// A point on the half-space's plane (cm).
     pub point: V3,
+    /// The plane's unit normal, towards the allowed side.
     pub normal: V3,
+    /// The spring's stiffness and damping.
     pub ke: f32,
+    /// See `ke`.
     pub kd: f32,
 }
 
@@ -165,9 +194,11 @@ pub struct Attachment {
 pub struct ClothScene {
     /// Box mesh positions (cm).
     pub positions: Vec<V3>,
+    /// Triangles (indices into `positions`).
     pub faces: Vec<[u32; 3]>,
     /// Every mesh edge (i < j) with its rest length (cm).
     pub rest_lengths: Vec<(u32, u32, f32)>,
+    /// Half-spaces that hold labelled edges until they are released.
     pub attachments: Vec<Attachment>,
     /// Particles that collide with the body without its arms (skirts, trousers).
     pub ignore_arms: Vec<bool>,
@@ -212,9 +243,13 @@ impl ClothScene {
 /// [`crate::selfcontact::BODY_PARTS`]: body, left arm, right arm; both legs share one mesh):
 /// GarmentCodeData's reference meshes, each part's faces alone.
 pub struct PartMeshes {
+    /// The trunk (with the head and neck).
     pub body: Option<BodyBvh>,
+    /// The left arm.
     pub left_arm: Option<BodyBvh>,
+    /// The right arm.
     pub right_arm: Option<BodyBvh>,
+    /// Both legs.
     pub legs: Option<BodyBvh>,
 }
 
@@ -233,18 +268,23 @@ impl PartMeshes {
 /// Why a drape stopped.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
+    /// Fewer than `static_fraction` of the vertices moved more than `static_threshold` in
+    /// its last frame (GarmentCodeData's static equilibrium).
     Static,
-    /// Not static, but fewer than `settled_fraction` of the vertices move.
+    /// Not static, but at rest over a window of `rest_window_frames` (only with it set).
     Settled,
+    /// Neither by its frame limit (or it was stopped).
     NotStatic,
 }
 
 /// Per-frame numbers.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FrameStats {
+    /// The frame's number (from 1, within its solver run).
     pub frame: u32,
     /// Fraction of vertices that moved more than the static threshold.
     pub moving_fraction: f32,
+    /// Particles in contact with the body.
     pub contacts: usize,
     /// Particles the contact search had to look at (the others were provably out of reach).
     pub searched: usize,
@@ -254,21 +294,31 @@ pub struct FrameStats {
     /// contacts, particles dragged towards their body part, particles of cut-off regions pushed
     /// back; and the search's wall time (s).
     pub crossing_edges: usize,
+    /// See `crossing_edges`.
     pub point_triangle: usize,
+    /// See `crossing_edges`.
     pub edge_edge: usize,
+    /// See `crossing_edges`.
     pub dragged: usize,
+    /// See `crossing_edges`.
     pub untangling: usize,
+    /// See `crossing_edges`.
     pub self_search_s: f32,
     /// Particles the self-contact search was made around: all for a full search, the hot ones
     /// for a search around them, none when the last search still served.
     pub self_searched: usize,
     /// Wall time of the whole frame, searches included (s; set by the frame loop).
     pub frame_s: f32,
+    /// At the end of a rest window (`rest_window_frames`, released): the fraction of vertices
+    /// that moved more than `rest_cm` over it.
+    pub window_moving_fraction: Option<f32>,
 }
 
 /// The state of a drape.
 pub struct Solver<'a> {
+    /// Its settings (read at every frame: a change applies from the next).
     pub params: SimParams,
+    /// Particle positions (cm).
     pub x: Vec<V3>,
     pub(crate) v: Vec<V3>,
     pub(crate) w: Vec<f32>,
@@ -296,10 +346,14 @@ pub struct Solver<'a> {
     /// Per particle: the body face it was last closest to (`u32::MAX`: none), where its next
     /// contact search starts.
     last_face: Vec<u32>,
+    /// Frames run so far.
     pub frame: u32,
     /// The frame the attachments were released at before `attachment_frames` (the garment
     /// was static under them); None while they hold or when released by the frame limit.
     pub released_at: Option<u32>,
+    /// The current rest window (`rest_window_frames`): the frame it started at and the
+    /// positions then; None while the attachments hold or without a window.
+    rest_window: Option<(u32, Vec<V3>)>,
     /// Within a frame, packed for the kernels and padded to a multiple of eight particles:
     /// positions with inverse masses, velocities, velocities predicted at the substep start,
     /// positions at the substep start.
@@ -370,6 +424,8 @@ pub fn particle_masses(scene: &ClothScene, params: &SimParams) -> Vec<f32> {
 }
 
 impl<'a> Solver<'a> {
+    /// A drape of `scene` on `body` (and `body_no_arms` for the particles that ignore the
+    /// arms), at rest where the scene's positions are.
     pub fn new(
         scene: &ClothScene,
         body: &'a BodyBvh,
@@ -470,6 +526,7 @@ impl<'a> Solver<'a> {
             last_face: vec![u32::MAX; n],
             frame: 0,
             released_at: None,
+            rest_window: None,
             xw: vec![[0.0; 4]; padded],
             v4: vec![[0.0; 4]; padded],
             v_pred: vec![[0.0; 4]; padded],
@@ -652,9 +709,11 @@ impl<'a> Solver<'a> {
             .collect()
     }
 
+    /// How many stretch springs (one per mesh edge).
     pub fn springs(&self) -> usize {
         self.springs.len()
     }
+    /// How many bending constraints (one per inner edge).
     pub fn bends(&self) -> usize {
         self.bends.len()
     }
@@ -805,6 +864,7 @@ impl<'a> Solver<'a> {
             v.copy_from_slice(&self.v4[i][..3]);
         }
         self.frame += 1;
+        let window_moving_fraction = self.observe_rest_window();
         FrameStats {
             searched,
             contact_search_s,
@@ -815,6 +875,7 @@ impl<'a> Solver<'a> {
             dragged: self.self_contacts.dragged,
             untangling: self.self_contacts.untangling,
             self_searched,
+            window_moving_fraction,
             ..frame_stats(
                 self.frame,
                 &self.x,
@@ -1047,6 +1108,37 @@ impl<'a> Solver<'a> {
             && self.frame < self.params.attachment_frames
     }
 
+    /// Moves the rest window on by the frame just run (`rest_window_frames`): opens one at the
+    /// first frame the garment is free (released, or without attachments), and at its end says
+    /// which fraction of the vertices moved more than `rest_cm` over it and opens the next.
+    pub(crate) fn observe_rest_window(&mut self) -> Option<f32> {
+        let window = self.params.rest_window_frames;
+        if window == 0 || self.attachments_hold() {
+            self.rest_window = None;
+            return None;
+        }
+        let Some((from, start)) = &mut self.rest_window else {
+            self.rest_window = Some((self.frame, self.x.clone()));
+            return None;
+        };
+        if self.frame < *from + window {
+            return None;
+        }
+        let limit = self.params.rest_cm;
+        let moved = self
+            .x
+            .par_iter()
+            .zip(start.par_iter())
+            .filter(|(a, b)| {
+                let d = sub(**a, **b);
+                d[0].abs().max(d[1].abs()).max(d[2].abs()) > limit
+            })
+            .count();
+        *from = self.frame;
+        start.copy_from_slice(&self.x);
+        Some(moved as f32 / self.x.len().max(1) as f32)
+    }
+
     /// Sets every particle's velocity to zero, so that the next frame starts from rest.
     /// Stopping the motion whenever the kinetic energy has just peaked (kinetic damping, as in
     /// dynamic relaxation) takes a drape to the static state of its settings without changing
@@ -1182,6 +1274,7 @@ impl<'a> Solver<'a> {
         (res.iter().cloned().fold(f32::INFINITY, f32::min), inside)
     }
 
+    /// Whether every position and velocity is finite.
     pub fn all_finite(&self) -> bool {
         self.x
             .iter()
@@ -1210,7 +1303,7 @@ fn add_to(p: &mut P4, d: V3) {
 /// The frame loop of both backends. `step(release)` releases the attachments first when asked,
 /// runs one frame and says whether every position is still finite, whether the attachments
 /// still hold, and the frame they were released at early (None: not early). The drape ends
-/// static, settled (`settled_fraction`), at the frame limit, on a non-finite position or when
+/// static, at rest over a window (`rest_window_frames`), at the frame limit, on a non-finite position or when
 /// `stop` says so.
 ///
 /// Static counts from 5 frames after gravity comes on or, for a garment with attachments, from
@@ -1250,7 +1343,10 @@ pub(crate) fn drive(
                 if still {
                     return (Outcome::Static, history);
                 }
-                if st.moving_fraction < params.settled_fraction {
+                if st
+                    .window_moving_fraction
+                    .is_some_and(|f| f < params.static_fraction)
+                {
                     return (Outcome::Settled, history);
                 }
             }

@@ -1,23 +1,29 @@
 //! Small f32 vector helpers.
 
+/// A point or vector (x, y, z).
 pub type V3 = [f32; 3];
 
+/// a - b.
 #[inline]
 pub fn sub(a: V3, b: V3) -> V3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+/// a + b.
 #[inline]
 pub fn add(a: V3, b: V3) -> V3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
+/// a * s.
 #[inline]
 pub fn scale(a: V3, s: f32) -> V3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
+/// The dot product.
 #[inline]
 pub fn dot(a: V3, b: V3) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+/// The cross product a × b.
 #[inline]
 pub fn cross(a: V3, b: V3) -> V3 {
     [
@@ -26,10 +32,12 @@ pub fn cross(a: V3, b: V3) -> V3 {
         a[0] * b[1] - a[1] * b[0],
     ]
 }
+/// The Euclidean length.
 #[inline]
 pub fn norm(a: V3) -> f32 {
     dot(a, a).sqrt()
 }
+/// a scaled to unit length (zero stays zero).
 #[inline]
 pub fn normalize(a: V3) -> V3 {
     let l = norm(a);
