@@ -10,17 +10,22 @@ use garmentgen_pattern::geometry::P2;
 /// add up to 1, each in [0, 1]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Embedding {
+    /// The coarse face (index into the coarse mesh's faces).
     pub face: u32,
+    /// The weights of its three corners, in the face's corner order.
     pub weights: [f32; 3],
 }
 
 /// Why a mesh could not be embedded in another.
 #[derive(Debug, thiserror::Error)]
 pub enum EmbedError {
+    /// The two meshes' panel counts differ (fine, coarse).
     #[error("the meshes have different panels ({0} and {1})")]
     Panels(usize, usize),
+    /// A panel (by name) has no triangle in the coarse mesh.
     #[error("panel {0} has no triangle in the coarse mesh")]
     EmptyPanel(String),
+    /// A fine vertex (by index) is on no face of its panel.
     #[error("vertex {0} is on no face")]
     Loose(usize),
 }

@@ -32,8 +32,9 @@ pub const MIN_OVERLAP: f64 = 0.01;
 /// One pair of panels found overlapping in one plane.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Overlap {
-    /// Panel indices (panel order): the upper panel and the lower one, moved out.
+    /// The upper panel (index in panel order).
     pub upper: usize,
+    /// The lower panel, the one moved out (index in panel order).
     pub lower: usize,
     /// Overlapping area (cm²).
     pub area_cm2: f64,

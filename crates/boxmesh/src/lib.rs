@@ -3,6 +3,8 @@
 //! around the body, and the two sides of every stitch are joined vertex to vertex into one mesh.
 //! Units: centimetres. Nothing here touches files.
 
+#![warn(missing_docs)]
+
 pub mod embed;
 pub mod layers;
 pub mod parts;
@@ -53,13 +55,17 @@ pub enum MeshError {
 /// Per-panel summary.
 #[derive(Clone, Debug)]
 pub struct PanelMesh {
+    /// The panel's name in the specification.
     pub name: String,
+    /// GarmentCode's panel label (`body`, `arm`, `leg`, ...), where it set one.
     pub label: Option<String>,
     /// Area enclosed by the exact edge curves (cm²).
     pub flat_area: f64,
     /// Area of the panel's triangles in 2-D (cm²).
     pub mesh_area: f64,
+    /// The vertices of its triangulation (the outline's samples included).
     pub vertices: usize,
+    /// The panel's triangles.
     pub faces: usize,
     /// Smallest angle of the panel's triangles (degrees).
     pub min_angle_deg: f64,
@@ -70,6 +76,7 @@ pub struct PanelMesh {
 pub struct BoxMesh {
     /// Vertex positions in 3-D (cm): seam vertices first, then each panel's own vertices.
     pub positions: Vec<[f64; 3]>,
+    /// Triangles (indices into `positions`).
     pub faces: Vec<[u32; 3]>,
     /// Panel (index into `panels`) of every face.
     pub face_panel: Vec<u32>,
@@ -85,6 +92,7 @@ pub struct BoxMesh {
     pub labels: Vec<(String, Vec<u32>)>,
     /// Every mesh edge (i < j) with its rest length from the flat pattern (cm).
     pub rest_lengths: Vec<(u32, u32, f64)>,
+    /// Every panel's summary, in panel order.
     pub panels: Vec<PanelMesh>,
     /// Vertex ranges of the two sides of every stitch, in sewing order (global ids).
     pub stitch_sides: Vec<[Vec<u32>; 2]>,
@@ -93,6 +101,7 @@ pub struct BoxMesh {
     /// Every panel's triangulation in its own 2-D frame, in panel order; panel p's local
     /// vertex l is texture vertex `uv_offsets[p] + l`.
     pub triangulations: Vec<PanelTriangulation>,
+    /// Per panel: its first texture vertex.
     pub uv_offsets: Vec<u32>,
     /// Panels moved out of the plane of a panel they overlapped ([`layers`]).
     pub layered: Vec<layers::Overlap>,

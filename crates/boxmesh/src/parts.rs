@@ -8,7 +8,9 @@ pub use garmentgen_mesh::labels::GARMENTCODE_BODY_PARTS as BODY_PARTS;
 
 /// A body to label against: vertex positions in cm and their part (index into BODY_PARTS).
 pub struct LabelledBody {
+    /// Vertex positions (cm).
     pub positions: Vec<[f64; 3]>,
+    /// Per vertex: its part (index into [`BODY_PARTS`]).
     pub parts: Vec<u8>,
 }
 

@@ -14,16 +14,19 @@ pub struct PanelTriangulation {
     pub points: Vec<P2>,
     /// Triangles, wound like the outline (counter-clockwise outline: counter-clockwise faces).
     pub faces: Vec<[u32; 3]>,
+    /// How many of `points` are the outline's samples (the first ones).
     pub boundary: usize,
 }
 
 impl PanelTriangulation {
+    /// The triangles' area (cm²).
     pub fn area(&self) -> f64 {
         self.faces
             .iter()
             .map(|f| signed_area(&f.map(|i| self.points[i as usize])).abs())
             .sum()
     }
+    /// The points' bounding box: lower and upper corner (cm).
     pub fn bounds(&self) -> (P2, P2) {
         self.points.iter().fold(
             ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),

@@ -13,23 +13,31 @@ use crate::{BuildError, V3};
 /// Which point of two boxes [`Garment::place_by_interface_aligned`] brings together.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Align {
+    /// The boxes' centres.
     Center,
     /// The body's left: the largest x.
     Left,
+    /// The body's right: the smallest x.
     Right,
+    /// The largest y.
     Top,
+    /// The smallest y.
     Bottom,
 }
 
+/// A garment under construction.
 #[derive(Clone, Debug, Default)]
 pub struct Garment {
+    /// The vertex and edge arena of all its panels.
     pub sketch: Sketch,
+    /// Its panels, in the order they were added.
     pub panels: Vec<Panel>,
     /// Matched interface pairs, in the order they were made.
     pub stitches: Vec<(Interface, Interface)>,
 }
 
 impl Garment {
+    /// Adds a panel; returns its index.
     pub fn add_panel(&mut self, p: Panel) -> usize {
         self.panels.push(p);
         self.panels.len() - 1
@@ -65,6 +73,7 @@ impl Garment {
         }
     }
 
+    /// Sets the label of these panels (those without one, unless `overwrite`).
     pub fn set_panel_label(&mut self, panels: &[usize], label: &str, overwrite: bool) {
         for &p in panels {
             if overwrite || self.panels[p].label.is_none() {

@@ -10,9 +10,13 @@ use crate::BuildError;
 /// interface's direction, and whether its stitch joins the fabric right side to wrong side.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Interface {
+    /// The edges, in the interface's order.
     pub edges: Vec<EId>,
+    /// Per edge: its panel.
     pub panels: Vec<usize>,
+    /// Per edge: it runs against the interface's direction.
     pub flipped: Vec<bool>,
+    /// Per edge: its stitch joins right side to wrong side.
     pub right_wrong: Vec<bool>,
     /// Ruffle sections: (coefficient, first edge, one past the last edge).
     pub ruffle: Vec<(f64, usize, usize)>,
@@ -110,6 +114,7 @@ impl Interface {
             .collect()
     }
 
+    /// Per edge: its share of the summed [`Interface::projecting_lengths`].
     pub fn projecting_fractions(&self, sk: &Sketch) -> Vec<f64> {
         let l = self.projecting_lengths(sk);
         let total: f64 = l.iter().sum();

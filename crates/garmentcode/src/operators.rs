@@ -359,6 +359,8 @@ pub struct TangentMatch {
 }
 
 impl TangentMatch {
+    /// The problem for the cubic `p` (cm), its end tangents `tan0`, `tan1` and the length
+    /// it is to have (cm).
     pub fn new(p: [P2; 4], tan0: P2, tan1: P2, target_len: f64) -> Self {
         let unit = |v: P2| curve::scale(v, 1.0 / curve::norm(v));
         Self {

@@ -8,10 +8,13 @@ use crate::interface::Interface;
 use crate::sketch::{EId, Sketch};
 use crate::{P2, V3};
 
+/// A 3 × 3 matrix, rows first.
 pub type M3 = [[f64; 3]; 3];
 
+/// The identity matrix.
 pub const IDENTITY: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
+/// The product a b.
 pub fn mat_mul(a: &M3, b: &M3) -> M3 {
     let mut r = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -22,6 +25,7 @@ pub fn mat_mul(a: &M3, b: &M3) -> M3 {
     r
 }
 
+/// The product a v.
 pub fn mat_vec(a: &M3, v: V3) -> V3 {
     [0, 1, 2].map(|i| a[i][0] * v[0] + a[i][1] * v[1] + a[i][2] * v[2])
 }
@@ -95,19 +99,25 @@ pub fn euler_xyz_degrees(r: &M3) -> V3 {
     [a.to_degrees(), b.to_degrees(), c.to_degrees()]
 }
 
+/// A panel under construction: its outline in the arena, its placement and interfaces.
 #[derive(Clone, Debug)]
 pub struct Panel {
+    /// Its name in the specification.
     pub name: String,
     /// GarmentCodeData's panel label: body, arm or leg.
     pub label: Option<String>,
+    /// Its placement: `P = rotation (x, y, 0) + translation` (cm).
     pub translation: V3,
+    /// See `translation`.
     pub rotation: M3,
     /// The loop, in order.
     pub edges: Vec<EId>,
+    /// Its interfaces by name (GarmentCode's `panel.interfaces`).
     pub interfaces: IndexMap<String, Interface>,
 }
 
 impl Panel {
+    /// A panel of these edges, unplaced and unlabelled.
     pub fn new(name: &str, edges: Vec<EId>) -> Self {
         Self {
             name: name.to_string(),
@@ -119,6 +129,7 @@ impl Panel {
         }
     }
 
+    /// A point of the panel's plane in 3-D (cm).
     pub fn point_3d(&self, p: P2) -> V3 {
         let q = mat_vec(&self.rotation, [p[0], p[1], 0.0]);
         [
@@ -150,6 +161,7 @@ impl Panel {
         }
     }
 
+    /// Moves the panel by `d` (then [`Panel::autonorm`]).
     pub fn translate_by(&mut self, sk: &mut Sketch, d: V3) {
         for (t, dk) in self.translation.iter_mut().zip(d) {
             *t += dk;
@@ -157,11 +169,13 @@ impl Panel {
         self.autonorm(sk);
     }
 
+    /// Moves the panel to `t` (then [`Panel::autonorm`]).
     pub fn translate_to(&mut self, sk: &mut Sketch, t: V3) {
         self.translation = t;
         self.autonorm(sk);
     }
 
+    /// Rotates the panel by `r` (then [`Panel::autonorm`]).
     pub fn rotate_by(&mut self, sk: &mut Sketch, r: &M3) {
         self.rotation = mat_mul(r, &self.rotation);
         self.autonorm(sk);

@@ -32,6 +32,7 @@ pub enum Reject {
 }
 
 impl Reject {
+    /// The reason's name in the tables (one of [`Reject::ALL`]).
     pub fn name(&self) -> &'static str {
         match self {
             Reject::Combination(n) => n,
@@ -56,6 +57,7 @@ impl Reject {
 /// A design fitted to one body.
 #[derive(Clone, Debug)]
 pub struct Fitted {
+    /// The sewing pattern.
     pub spec: Specification,
     /// GarmentCode's total length (cm), checked against the floor.
     pub length: f64,
@@ -64,8 +66,11 @@ pub struct Fitted {
 /// An accepted design.
 #[derive(Clone, Debug)]
 pub struct Accepted {
+    /// The design parameters.
     pub design: Design,
+    /// Fitted to the neutral (mean) body.
     pub neutral: Fitted,
+    /// Fitted to the other (sampled) body.
     pub other: Fitted,
 }
 
@@ -73,9 +78,13 @@ pub struct Accepted {
 /// by reason, and the last build error seen (for the record).
 #[derive(Clone, Debug, Default)]
 pub struct SampleResult {
+    /// The accepted design (None: every attempt was rejected).
     pub accepted: Option<Accepted>,
+    /// Attempts made.
     pub attempts: usize,
+    /// Rejections by reason ([`Reject::name`]).
     pub rejections: BTreeMap<&'static str, usize>,
+    /// The last build error's message.
     pub last_error: Option<String>,
 }
 

@@ -6,31 +6,44 @@
 use crate::curve::{self, arc_from_cy, cy_from_radius, rel_to_abs, Curve};
 use crate::{BuildError, P2};
 
+/// A vertex's id: its index in [`Sketch::v`].
 pub type VId = usize;
+/// An edge's id: its index in [`Sketch::e`].
 pub type EId = usize;
 
+/// An edge's curve.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
+    /// A straight line.
     Line,
     /// A circular arc; `cy`: the edge-relative height of its midpoint (GarmentCode's CircleEdge).
     Circle {
+        /// See above.
         cy: f64,
     },
     /// A quadratic (one) or cubic (two) Bézier; control points edge-relative.
     Bezier(Vec<P2>),
 }
 
+/// An edge between two vertices of the arena.
 #[derive(Clone, Debug)]
 pub struct Edge {
+    /// Its start vertex.
     pub start: VId,
+    /// Its end vertex.
     pub end: VId,
+    /// Its curve.
     pub shape: Shape,
+    /// GarmentCode's edge label.
     pub label: Option<String>,
 }
 
+/// The arena: every vertex and edge of a build.
 #[derive(Clone, Debug, Default)]
 pub struct Sketch {
+    /// Vertex positions (cm).
     pub v: Vec<P2>,
+    /// Edges.
     pub e: Vec<Edge>,
 }
 
@@ -43,11 +56,13 @@ fn check_ends(a: P2, b: P2) -> Result<(), BuildError> {
 }
 
 impl Sketch {
+    /// A new vertex at `p`.
     pub fn vertex(&mut self, p: P2) -> VId {
         self.v.push(p);
         self.v.len() - 1
     }
 
+    /// A new edge; an error where its ends coincide (GarmentCode's check).
     pub fn edge(&mut self, start: VId, end: VId, shape: Shape) -> Result<EId, BuildError> {
         check_ends(self.v[start], self.v[end])?;
         self.e.push(Edge {
@@ -59,6 +74,7 @@ impl Sketch {
         Ok(self.e.len() - 1)
     }
 
+    /// A new straight edge (as [`Sketch::edge`]).
     pub fn line(&mut self, start: VId, end: VId) -> Result<EId, BuildError> {
         self.edge(start, end, Shape::Line)
     }
@@ -181,6 +197,7 @@ impl Sketch {
         }
     }
 
+    /// The edge's arc length (cm).
     pub fn length(&self, e: EId) -> f64 {
         self.seg(e).length()
     }
@@ -321,6 +338,7 @@ impl Sketch {
         }
     }
 
+    /// Moves every vertex of a chain of edges by `d`.
     pub fn translate_seq(&mut self, seq: &[EId], d: P2) {
         for v in self.chain_vertices(seq) {
             self.v[v] = curve::add(self.v[v], d);
@@ -359,6 +377,7 @@ impl Sketch {
         }
     }
 
+    /// The summed arc length of a chain of edges (cm).
     pub fn seq_length(&self, seq: &[EId]) -> f64 {
         seq.iter().map(|&e| self.length(e)).sum()
     }

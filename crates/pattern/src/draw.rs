@@ -9,13 +9,16 @@ use crate::PatternError;
 pub struct FlatLayout {
     /// Per panel (in panel order): name, outline shifted into place, offset applied.
     pub panels: Vec<(String, Vec<P2>, P2)>,
+    /// The layout's width (cm)...
     pub width: f64,
+    /// ...and height (cm).
     pub height: f64,
 }
 
 const GAP: f64 = 5.0;
 const PER_EDGE: usize = 24;
 
+/// Every panel's outline laid out flat, in panel order (for the pattern drawings).
 pub fn layout(spec: &Specification) -> Result<FlatLayout, PatternError> {
     let order = spec.panel_order();
     let mut outlines = Vec::new();

@@ -4,47 +4,62 @@
 use crate::spec::{Curvature, Panel};
 use crate::PatternError;
 
+/// A point or vector in a panel's plane (cm).
 pub type P2 = [f64; 2];
 
 /// One edge as a curve, parameter t in [0, 1].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Curve {
+    /// A line from the first point to the second.
     Line(P2, P2),
+    /// A quadratic Bézier: start, control point, end.
     Quad(P2, P2, P2),
+    /// A cubic Bézier: start, two control points, end.
     Cubic(P2, P2, P2, P2),
     /// Centre, radius, start angle, signed sweep (radians; positive = counter-clockwise).
     Arc {
+        /// The circle's centre.
         centre: P2,
+        /// Its radius (cm).
         radius: f64,
+        /// The start's angle (radians).
         start: f64,
+        /// The signed sweep to the end (radians).
         sweep: f64,
     },
 }
 
+/// a + b.
 #[inline]
 pub fn add(a: P2, b: P2) -> P2 {
     [a[0] + b[0], a[1] + b[1]]
 }
+/// a - b.
 #[inline]
 pub fn sub(a: P2, b: P2) -> P2 {
     [a[0] - b[0], a[1] - b[1]]
 }
+/// a * s.
 #[inline]
 pub fn scale(a: P2, s: f64) -> P2 {
     [a[0] * s, a[1] * s]
 }
+/// The dot product.
 #[inline]
 pub fn dot(a: P2, b: P2) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }
+/// The z component of the cross product (positive: b is counter-clockwise of a).
 #[inline]
 pub fn cross(a: P2, b: P2) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
+/// The Euclidean length.
 #[inline]
 pub fn norm(a: P2) -> f64 {
     dot(a, a).sqrt()
 }
+/// The point a fraction t of the way from a to b.
 #[inline]
 pub fn lerp(a: P2, b: P2, t: f64) -> P2 {
     [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
@@ -190,6 +205,7 @@ impl Curve {
         })
     }
 
+    /// The point at parameter t in [0, 1].
     #[inline]
     pub fn point(&self, t: f64) -> P2 {
         match *self {
@@ -232,13 +248,16 @@ impl Curve {
         self.length_between(0.0, 1.0)
     }
 
+    /// The curve's start.
     pub fn start(&self) -> P2 {
         self.point(0.0)
     }
+    /// The curve's end.
     pub fn end(&self) -> P2 {
         self.point(1.0)
     }
 
+    /// The derivative with respect to t at t.
     #[inline]
     pub fn derivative(&self, t: f64) -> P2 {
         match *self {

@@ -2,6 +2,8 @@
 //! ([`geometry`]), the checks a pattern must pass before meshing ([`check`]) and flat drawings
 //! ([`draw`]). Units: centimetres, panel frames y up.
 
+#![warn(missing_docs)]
+
 pub mod check;
 pub mod draw;
 pub mod geometry;
@@ -13,8 +15,11 @@ pub use spec::{Curvature, Edge, EdgeRef, Panel, Pattern, Specification, Stitch};
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("{}{message}", location(panel, edge))]
 pub struct PatternError {
+    /// The panel, where the problem lies in one.
     pub panel: Option<String>,
+    /// The edge of that panel, where the problem lies in one.
     pub edge: Option<usize>,
+    /// What is wrong.
     pub message: String,
 }
 
@@ -27,6 +32,7 @@ fn location(panel: &Option<String>, edge: &Option<usize>) -> String {
 }
 
 impl PatternError {
+    /// A problem at a panel (and an edge of it).
     pub fn at(panel: &str, edge: Option<usize>, message: impl Into<String>) -> Self {
         Self {
             panel: Some(panel.to_string()),
@@ -34,6 +40,7 @@ impl PatternError {
             message: message.into(),
         }
     }
+    /// A problem of the whole pattern.
     pub fn general(message: impl Into<String>) -> Self {
         Self {
             panel: None,

@@ -8,38 +8,54 @@ use serde_json::{Map, Value};
 /// A whole specification file.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct Specification {
+    /// The panels and stitches.
     pub pattern: Pattern,
+    /// GarmentCode's `parameters` (kept as read).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parameters: Option<Value>,
+    /// GarmentCode's `parameter_order` (kept as read).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub parameter_order: Option<Value>,
+    /// How the file's numbers are to be read.
     #[serde(default)]
     pub properties: Properties,
+    /// Keys this reader does not know, carried along.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
 
+/// The pattern: panels by name (in file order) and the stitches between their edges.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct Pattern {
+    /// The panels, by name, in the file's order.
     pub panels: IndexMap<String, Panel>,
+    /// The stitches.
     #[serde(default)]
     pub stitches: Vec<Stitch>,
+    /// GarmentCode's panel order (None: the file's order).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub panel_order: Option<Vec<String>>,
+    /// Keys this reader does not know, carried along.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
 
+/// The specification's `properties`: how its numbers are to be read.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct Properties {
+    /// `relative`: control points in edge coordinates (the only kind read; GarmentCode's).
     #[serde(default = "relative")]
     pub curvature_coords: String,
+    /// GarmentCode's flag, kept as read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normalize_panel_translation: Option<bool>,
+    /// GarmentCode's flag, kept as read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub normalized_edge_loops: Option<bool>,
+    /// The file's units per metre (100: centimetres).
     #[serde(default = "hundred")]
     pub units_in_meter: f64,
+    /// Keys this reader does not know, carried along.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
@@ -67,23 +83,34 @@ impl Default for Properties {
 /// `P = R (x, y, 0) + translation` with `R = Rz Ry Rx` of `rotation` (degrees).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct Panel {
+    /// Its placement in 3-D: the translation (cm)...
     pub translation: [f64; 3],
+    /// ...and the rotation (degrees, about x, y, z).
     pub rotation: [f64; 3],
+    /// The outline's corners in the panel's frame (cm).
     pub vertices: Vec<[f64; 2]>,
+    /// The outline's edges, in loop order.
     pub edges: Vec<Edge>,
+    /// GarmentCode's panel label (`body`, `arm`, `leg`, ...).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
+    /// Keys this reader does not know, carried along.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
 
+/// One edge of a panel's outline.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 pub struct Edge {
+    /// Its start and end (indices into the panel's `vertices`).
     pub endpoints: [usize; 2],
+    /// Its curve (None: a straight line).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub curvature: Option<Curvature>,
+    /// GarmentCode's edge label (lower_interface, left_collar, ...).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub label: Option<String>,
+    /// Keys this reader does not know, carried along.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
@@ -92,11 +119,17 @@ pub struct Edge {
 /// or a circular arc `[radius (cm), large_arc, right]`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Curvature {
+    /// A quadratic Bézier's control point.
     Quadratic([f64; 2]),
+    /// A cubic Bézier's two control points.
     Cubic([f64; 2], [f64; 2]),
+    /// A circular arc through the edge's ends, as GarmentCode writes it.
     Circle {
+        /// Its radius (cm).
         radius: f64,
+        /// The longer of the two arcs between the ends.
         large_arc: bool,
+        /// The arc bulges to the right of the edge's direction (start to end).
         right: bool,
     },
     /// The legacy bare `[x, y]` form of a quadratic control point.
@@ -170,7 +203,9 @@ impl Serialize for Curvature {
 /// One side of a stitch.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct EdgeRef {
+    /// The panel's name.
     pub panel: String,
+    /// The edge's index in the panel.
     pub edge: usize,
 }
 
@@ -178,7 +213,9 @@ pub struct EdgeRef {
 /// edge meets the start of the second. `right_wrong`: start meets start.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Stitch {
+    /// The two edges.
     pub sides: [EdgeRef; 2],
+    /// Start meets start (see above).
     pub right_wrong: bool,
 }
 

@@ -13,8 +13,11 @@ pub struct CuffDesign {
     pub b_width: f64,
     /// The cuff's length (cm).
     pub cuff_len: f64,
+    /// The share of `cuff_len` that is the flared skirt (the rest is the band).
     pub skirt_fraction: f64,
+    /// The skirt's bottom width over its top width.
     pub skirt_flare: f64,
+    /// The skirt's top gathered by this factor.
     pub skirt_ruffle: f64,
 }
 

@@ -93,6 +93,7 @@ fn inserts(
     Ok(())
 }
 
+/// GarmentCode's `GodetSkirt`: a base skirt with godets (triangular inserts) in its hem.
 pub fn godet_skirt(
     g: &mut Garment,
     body: &BodyParams,

@@ -34,6 +34,7 @@ fn skirt(
     }
 }
 
+/// GarmentCode's `SkirtLevels`: a base skirt with tiers sewn below it.
 pub fn skirt_levels(
     g: &mut Garment,
     body: &BodyParams,

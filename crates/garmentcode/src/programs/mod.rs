@@ -22,7 +22,9 @@ use crate::{BuildError, Garment};
 /// What a program made: its panels and the interfaces others connect to.
 #[derive(Clone, Debug, Default)]
 pub struct Part {
+    /// Its panels (indices into the garment's).
     pub panels: Vec<usize>,
+    /// Its interfaces by name (GarmentCode's).
     pub interfaces: IndexMap<String, Interface>,
     /// GarmentCode's `length()` of the part (cm), for the floor-length check.
     pub length: f64,
@@ -31,6 +33,7 @@ pub struct Part {
 }
 
 impl Part {
+    /// The interface `name`; an error naming it where there is none.
     pub fn interface(&self, name: &str) -> Result<&Interface, BuildError> {
         self.interfaces
             .get(name)

@@ -29,21 +29,35 @@ pub fn add_dart(
 /// The parameters of one fitted skirt panel (GarmentCode's `FittedSkirtPanel`; `waist` and
 /// `hips` are quarter measurements, cm).
 pub struct FittedPanel<'a> {
+    /// The panel's name.
     pub name: &'a str,
+    /// The quarter waist (cm).
     pub waist: f64,
+    /// The quarter hips (cm).
     pub hips: f64,
+    /// From the waist down to the hip line (cm).
     pub hips_depth: f64,
+    /// The panel's length (cm).
     pub length: f64,
+    /// The hip line's depth as a share of `hips_depth` (the top's ruffle factor).
     pub hipline_ext: f64,
+    /// The dart's distance from the centre (cm).
     pub dart_position: f64,
+    /// The dart's depth as a share of `hips_depth`.
     pub dart_frac: f64,
+    /// Two darts instead of one.
     pub double_dart: bool,
+    /// The length the top interface is gathered to (cm).
     pub match_top: f64,
+    /// A slit at the centre of the hem, as a share of `length` (0: none).
     pub slit: f64,
+    /// A slit at the left side, as a share of the side's lower edge (0: none).
     pub left_slit: f64,
+    /// A slit at the right side, as a share of the side's lower edge (0: none).
     pub right_slit: f64,
 }
 
+/// GarmentCode's `FittedSkirtPanel`: one panel of a pencil skirt, with darts and slits.
 pub fn fitted_skirt_panel(
     g: &mut Garment,
     body: &BodyParams,

@@ -219,11 +219,16 @@ fn sleeve_panel(
 
 /// GarmentCode's `Sleeve` (with sleeves): its projections into the bodice, and its panels.
 pub struct Sleeve {
+    /// The edges the sleeve cuts into the bodice's front...
     pub front_proj: Vec<EId>,
+    /// ...and back.
     pub back_proj: Vec<EId>,
+    /// The sleeve's panels and interfaces.
     pub part: Part,
 }
 
+/// GarmentCode's `Sleeve`: the sleeve and its armhole cut-outs, for a front and a back bodice
+/// whose widths at the armhole are `fw` and `bw`, the armhole `cw` wide (cm).
 pub fn sleeve(
     g: &mut Garment,
     tag: &str,
