@@ -200,6 +200,133 @@ mod tests {
         let back = Image::from_png(&img.to_png()).unwrap();
         assert_eq!(back, img);
     }
+
+    /// A member of a struct as laid out in memory (bytes), with its `@location` where it has one.
+    #[derive(Debug, PartialEq)]
+    struct Member {
+        name: String,
+        offset: usize,
+        size: usize,
+        location: Option<u32>,
+    }
+
+    impl Member {
+        fn new(name: &str, offset: usize, size: usize) -> Member {
+            Member {
+                name: name.to_string(),
+                offset,
+                size,
+                location: None,
+            }
+        }
+    }
+
+    /// A struct of render.wgsl as naga lays it out: its members and its whole size (bytes).
+    fn wgsl_struct(name: &str) -> (Vec<Member>, usize) {
+        let module = naga::front::wgsl::parse_str(super::SHADER).expect("render.wgsl parses");
+        let (members, span) = module
+            .types
+            .iter()
+            .find_map(|(_, t)| match (&t.name, &t.inner) {
+                (Some(n), naga::TypeInner::Struct { members, span }) if n == name => {
+                    Some((members.clone(), *span))
+                }
+                _ => None,
+            })
+            .unwrap_or_else(|| panic!("render.wgsl has a struct {name}"));
+        let members = members
+            .iter()
+            .map(|m| {
+                let size = module.types[m.ty].inner.size(module.to_ctx()) as usize;
+                let location = match m.binding {
+                    Some(naga::Binding::Location { location, .. }) => Some(location),
+                    _ => None,
+                };
+                Member {
+                    name: m.name.clone().expect("a named member"),
+                    offset: m.offset as usize,
+                    size,
+                    location,
+                }
+            })
+            .collect();
+        (members, span as usize)
+    }
+
+    /// The uniform the renderer writes is render.wgsl's `Scene` byte for byte (its light array
+    /// MAX_LIGHTS long), and its vertices are `VertexIn`'s locations 0, 1, 2 in the order, sizes
+    /// and packed offsets that the pipeline's vertex layout gives them.
+    #[test]
+    fn the_uniform_and_the_vertices_match_render_wgsl() {
+        use super::{SceneUniform, Vertex, MAX_LIGHTS, VERTEX_ATTRIBUTES};
+        use std::mem::{offset_of, size_of, size_of_val};
+        let u = SceneUniform {
+            view_proj: [[0.0; 4]; 4],
+            eye: [0.0; 4],
+            lights: [[0.0; 4]; MAX_LIGHTS],
+            counts: [0.0; 4],
+        };
+        let rust = vec![
+            Member::new(
+                "view_proj",
+                offset_of!(SceneUniform, view_proj),
+                size_of_val(&u.view_proj),
+            ),
+            Member::new("eye", offset_of!(SceneUniform, eye), size_of_val(&u.eye)),
+            Member::new(
+                "lights",
+                offset_of!(SceneUniform, lights),
+                size_of_val(&u.lights),
+            ),
+            Member::new(
+                "counts",
+                offset_of!(SceneUniform, counts),
+                size_of_val(&u.counts),
+            ),
+        ];
+        let (scene, span) = wgsl_struct("Scene");
+        assert_eq!(rust, scene);
+        assert_eq!(size_of::<SceneUniform>(), span);
+        assert_eq!(span % 16, 0, "a uniform's size is a multiple of 16 bytes");
+        // the vertex buffer: each attribute at its field's offset with its field's size, at the
+        // location of the VertexIn member of that name and size
+        let (vertex_in, _) = wgsl_struct("VertexIn");
+        let v = Vertex {
+            position: [0.0; 3],
+            normal: [0.0; 3],
+            colour: [0.0; 4],
+        };
+        let fields = [
+            (
+                "position",
+                offset_of!(Vertex, position),
+                size_of_val(&v.position),
+            ),
+            ("normal", offset_of!(Vertex, normal), size_of_val(&v.normal)),
+            ("colour", offset_of!(Vertex, colour), size_of_val(&v.colour)),
+        ];
+        assert_eq!(VERTEX_ATTRIBUTES.len(), fields.len());
+        assert_eq!(vertex_in.len(), fields.len());
+        for (a, (name, offset, size)) in VERTEX_ATTRIBUTES.iter().zip(fields) {
+            assert_eq!(
+                (a.offset as usize, a.format.size() as usize),
+                (offset, size),
+                "{name}"
+            );
+            let wgsl = vertex_in
+                .iter()
+                .find(|m| m.location == Some(a.shader_location))
+                .unwrap_or_else(|| panic!("VertexIn has @location({})", a.shader_location));
+            assert_eq!(
+                (wgsl.name.as_str(), wgsl.size),
+                (name, size),
+                "@location({})",
+                a.shader_location
+            );
+        }
+        let packed: usize = fields.iter().map(|f| f.2).sum();
+        assert_eq!(size_of::<Vertex>(), packed, "the array stride: no padding");
+    }
 }
 
 /// Why a render could not be made.
@@ -238,6 +365,10 @@ struct Vertex {
     normal: [f32; 3],
     colour: [f32; 4],
 }
+
+/// The vertex buffer's layout: `Vertex`'s fields at render.wgsl's `VertexIn` locations.
+const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 3] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
 
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
@@ -492,7 +623,7 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let attributes = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4];
+        let attributes = VERTEX_ATTRIBUTES;
         let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("render"),
             layout: Some(&pipeline_layout),
