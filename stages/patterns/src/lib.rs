@@ -403,11 +403,21 @@ impl Stage for PatternsStage {
         }
         for leaf in &self.space.leaves {
             let v = d.get(&leaf.path).cloned().unwrap_or(DValue::Null);
+            // a value of the wrong kind is a defect of the sampler: said, not written as 0
+            let wrong = |v: &DValue| {
+                anyhow::anyhow!(
+                    "design {}: `{}` is a {:?} parameter but was drawn as {}",
+                    sample.id,
+                    leaf.path,
+                    leaf.kind,
+                    v.to_yaml()
+                )
+            };
             let cell = match (leaf.kind, &v) {
                 (_, DValue::Null) => Value::Null,
-                (Kind::Float, v) => Value::F64(v.as_f64().unwrap_or(f64::NAN)),
-                (Kind::Int, v) => Value::I64(v.as_f64().unwrap_or(0.0) as i64),
-                (Kind::Bool, v) => Value::Bool(v.as_bool().unwrap_or(false)),
+                (Kind::Float, v) => Value::F64(v.as_f64().ok_or_else(|| wrong(v))?),
+                (Kind::Int, v) => Value::I64(v.as_f64().ok_or_else(|| wrong(v))? as i64),
+                (Kind::Bool, v) => Value::Bool(v.as_bool().ok_or_else(|| wrong(v))?),
                 (_, v) => Value::Str(match v {
                     DValue::Str(s) => s.clone(),
                     other => other.to_yaml(),
