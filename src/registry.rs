@@ -53,3 +53,30 @@ pub fn build_pipeline(cfg: &LoadedConfig, out: Option<PathBuf>) -> anyhow::Resul
         build_stages(cfg)?,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stages that measure bodies (the measurements stage, and drapes and qc, which measure
+    /// each garment's body again) carry the measurement code's version in their parameters, so
+    /// that a change of it makes their samples out of date; the others do not.
+    #[test]
+    fn the_stages_that_measure_bodies_carry_the_measurement_code_version() {
+        let cfg = crate::config::load_config(Some(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/pipeline.toml"
+        ))))
+        .unwrap();
+        let carrying: Vec<&str> = build_stages(&cfg)
+            .unwrap()
+            .iter()
+            .filter(|s| {
+                s.params().get("measure_code").and_then(|v| v.as_str())
+                    == Some(garmentgen_measure::CODE_VERSION)
+            })
+            .map(|s| s.name())
+            .collect();
+        assert_eq!(carrying, ["measurements", "drapes", "qc"]);
+    }
+}

@@ -17,6 +17,12 @@ pub mod plausible;
 pub mod section;
 pub mod segment;
 
+/// The version of the measurement code: bump it when a measurement or landmark of some body
+/// changes. The stages that measure bodies (measurements, and drapes and qc, which measure the
+/// body of each garment again for its attachments and its slide check) carry it in their
+/// parameters' fingerprint, so that a change here remakes what depends on it.
+pub const CODE_VERSION: &str = "measure-2";
+
 pub use measure::{
     measure_body, measure_body_with, BodyMeasurements, LegCircRule, MeasureOptions, Unit,
     EXTRA_KEYS, GARMENTCODE_KEYS, LANDMARK_NAMES,

@@ -156,7 +156,11 @@ impl Stage for DrapesStage {
         &["meshes"]
     }
     fn params(&self) -> serde_json::Value {
-        serde_json::to_value(&self.params).expect("params serialise")
+        let mut params = serde_json::to_value(&self.params).expect("params serialise");
+        // the attachments come from the body's measurements, made here: a change of the
+        // measurement code remakes the drapes
+        params["measure_code"] = json!(garmentgen_measure::CODE_VERSION);
+        params
     }
     fn table(&self) -> TableSpec {
         TableSpec {

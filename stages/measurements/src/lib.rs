@@ -68,7 +68,10 @@ impl Stage for MeasurementsStage {
         &["bodies"]
     }
     fn params(&self) -> serde_json::Value {
-        json!({ "leg_circ": self.params.leg_circ })
+        json!({
+            "leg_circ": self.params.leg_circ,
+            "measure_code": garmentgen_measure::CODE_VERSION,
+        })
     }
     fn table(&self) -> TableSpec {
         let mut columns = vec![ColumnSpec::new(

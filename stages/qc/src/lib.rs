@@ -192,6 +192,8 @@ impl Stage for QcStage {
             "max_body_intersections": self.params.max_body_intersections,
             "max_self_intersections": self.params.max_self_intersections,
             "max_slide_cm": if self.params.max_slide_cm.is_finite() { json!(self.params.max_slide_cm) } else { json!("inf") },
+            // the slide check measures the body: a change of the measurement code remakes it
+            "measure_code": garmentgen_measure::CODE_VERSION,
         })
     }
     fn reads_failed_inputs(&self) -> bool {
