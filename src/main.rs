@@ -830,144 +830,51 @@ fn bench_garments(
     args: &GarmentsArgs,
 ) -> anyhow::Result<()> {
     use garmentgen::bench_garments as bg;
-    let GarmentsArgs {
-        set,
-        only,
-        threads,
-        jobs,
-        time_limit_s,
-        backend,
-        baseline,
-        baseline_config,
-        label,
-        baseline_label,
-        out,
-        worker,
-    } = args;
-    let backend = backend.drape_backend();
-    let c = &cfg.config;
-    if let Some(t) = time_limit_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
+    let backend = args.backend.drape_backend();
+    if let Some(t) = args.time_limit_s.filter(|t| !(t.is_finite() && *t > 0.0)) {
         anyhow::bail!("--time-limit-s {t}: give seconds, more than 0 and finite");
     }
-    let time_limit_s = time_limit_s.unwrap_or(c.runner.sample_timeout_s.seconds());
-    if *worker {
-        let [name] = only.as_slice() else {
-            anyhow::bail!("--worker drapes exactly one garment (--only NAME)");
-        };
-        let model =
-            garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL)?;
-        let m = &c.stages.meshes;
-        let q = &c.stages.qc;
-        let opts = bg::DrapeOptions {
-            threads: *threads,
-            time_limit_s,
-            drapes: garmentgen_drape::DrapeSettings {
-                backend,
-                ..c.stages.drapes.clone()
-            },
-            meshes: garmentgen_boxmesh::BoxMeshParams {
-                resolution_cm: m.resolution_cm,
-                min_angle_deg: m.min_angle_deg,
-                refine: true,
-                layer_gap_cm: m.layer_gap_cm,
-            },
-            qc: garmentgen_quality::Thresholds {
-                require_static: q.require_static,
-                max_body_intersections: q.max_body_intersections,
-                max_self_intersections: q.max_self_intersections,
-                max_slide_cm: q.max_slide_cm,
-            },
-        };
-        opts.drapes.validate()?;
-        return bg::worker(&model, set, name, &opts, out);
+    let time_limit_s = args
+        .time_limit_s
+        .unwrap_or(cfg.config.runner.sample_timeout_s.seconds());
+    if args.worker {
+        return bench_garments_worker(cfg, args, backend, time_limit_s);
     }
-    let all = bg::garment_names(set)?;
-    let names = if only.is_empty() {
+    let all = bg::garment_names(&args.set)?;
+    let names = if args.only.is_empty() {
         all
     } else {
-        for n in only {
+        for n in &args.only {
             if !all.contains(n) {
-                anyhow::bail!("--only: no garment {n:?} in {}", set.display());
+                anyhow::bail!("--only: no garment {n:?} in {}", args.set.display());
             }
         }
-        only.clone()
+        args.only.clone()
     };
-    // the workers run in their output folders: every path they get is absolute
-    let absolute = |p: &std::path::Path| -> anyhow::Result<PathBuf> {
-        std::fs::canonicalize(p).with_context(|| p.display().to_string())
-    };
-    let config = cli.config.as_deref().map(absolute).transpose()?;
-    let mut builds = vec![bg::Build {
-        label: label.clone(),
-        binary: std::env::current_exe()?,
-        config: config.clone(),
-    }];
-    if baseline.is_some() || baseline_config.is_some() {
-        let binary = match baseline {
-            Some(b) => b.clone(),
-            None => std::env::current_exe()?,
-        };
-        let config = match baseline_config {
-            Some(p) => Some(absolute(p)?),
-            None => config.clone(),
-        };
-        builds.push(bg::Build {
-            label: baseline_label.clone(),
-            binary,
-            config,
-        });
-    }
-    if builds.len() > 1 && builds[0].label == builds[1].label {
-        anyhow::bail!("--label and --baseline-label must differ");
-    }
-    std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-    let (set, out) = (&absolute(set)?, &absolute(out)?);
-    let worker_args = Vec::from([
+    let builds = bench_garments_builds(cli, args)?;
+    std::fs::create_dir_all(&args.out).with_context(|| args.out.display().to_string())?;
+    let (set, out) = (&absolute_path(&args.set)?, &absolute_path(&args.out)?);
+    let mut worker_args = Vec::from([
         "--threads".to_string(),
-        threads.to_string(),
+        args.threads.to_string(),
         "--backend".to_string(),
         backend.to_string(),
     ]);
     // no limit (runner.sample_timeout_s = "none") is no --time-limit-s
-    let worker_args: Vec<String> = if time_limit_s.is_finite() {
-        let mut a = worker_args;
-        a.extend(["--time-limit-s".to_string(), time_limit_s.to_string()]);
-        a
-    } else {
-        worker_args
-    };
+    if time_limit_s.is_finite() {
+        worker_args.extend(["--time-limit-s".to_string(), time_limit_s.to_string()]);
+    }
     let opts = bg::BatchOptions {
         set: set.clone(),
         names,
         builds,
-        jobs: *jobs,
+        jobs: args.jobs,
         out: out.clone(),
         worker_args,
     };
     let t = Instant::now();
     let runs = bg::run_batch(&opts)?;
-    let header = format!(
-        "# Drapes of real garments\n\n`garmentgen bench garments{}` on {} garments of {}: {} thread(s) per drape, {} drapes at once, backend {}, time limit {} s, configurations {}; {:.0} s in all. CPU times in seconds; a timeout counts with the time it ran.",
-        opts.builds.get(1).map_or(String::new(), |b| format!(" --baseline {}", b.binary.display())),
-        opts.names.len(),
-        set.display(),
-        threads,
-        jobs,
-        backend,
-        time_limit_s,
-        opts.builds
-            .iter()
-            .map(|b| format!(
-                "{}: {}",
-                b.label,
-                b.config.as_ref().map_or("its embedded default".to_string(), |p| p
-                    .display()
-                    .to_string())
-            ))
-            .collect::<Vec<_>>()
-            .join(", "),
-        t.elapsed().as_secs_f64()
-    );
+    let header = bench_garments_header(&opts, args, backend, time_limit_s, t.elapsed());
     let (parquet, summary) = bg::report(&opts, &runs, &header)?;
     garmentgen_core::artifact::write_atomic(&out.join("garments.parquet"), &parquet)?;
     garmentgen_core::artifact::write_atomic(&out.join("summary.md"), summary.as_bytes())?;
@@ -978,4 +885,120 @@ fn bench_garments(
         out.join("summary.md").display()
     );
     Ok(())
+}
+
+/// A path made absolute (the bench's workers run in their own output folders).
+fn absolute_path(p: &std::path::Path) -> anyhow::Result<PathBuf> {
+    std::fs::canonicalize(p).with_context(|| p.display().to_string())
+}
+
+/// `bench garments --worker`: one garment of the set draped with the pipeline's settings.
+fn bench_garments_worker(
+    cfg: &garmentgen::config::LoadedConfig,
+    args: &GarmentsArgs,
+    backend: garmentgen_drape::Backend,
+    time_limit_s: f64,
+) -> anyhow::Result<()> {
+    use garmentgen::bench_garments as bg;
+    let [name] = args.only.as_slice() else {
+        anyhow::bail!("--worker drapes exactly one garment (--only NAME)");
+    };
+    let c = &cfg.config;
+    let model = garmentgen_body::BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL)?;
+    let m = &c.stages.meshes;
+    let q = &c.stages.qc;
+    let opts = bg::DrapeOptions {
+        threads: args.threads,
+        time_limit_s,
+        drapes: garmentgen_drape::DrapeSettings {
+            backend,
+            ..c.stages.drapes.clone()
+        },
+        meshes: garmentgen_boxmesh::BoxMeshParams {
+            resolution_cm: m.resolution_cm,
+            min_angle_deg: m.min_angle_deg,
+            refine: true,
+            layer_gap_cm: m.layer_gap_cm,
+        },
+        qc: garmentgen_quality::Thresholds {
+            require_static: q.require_static,
+            max_body_intersections: q.max_body_intersections,
+            max_self_intersections: q.max_self_intersections,
+            max_slide_cm: q.max_slide_cm,
+        },
+    };
+    opts.drapes.validate()?;
+    bg::worker(&model, &args.set, name, &opts, &args.out)
+}
+
+/// The builds a bench of real garments compares: this one with its configuration and, with
+/// `--baseline` or `--baseline-config`, the baseline (another build, or this one with another
+/// configuration).
+fn bench_garments_builds(
+    cli: &Cli,
+    args: &GarmentsArgs,
+) -> anyhow::Result<Vec<garmentgen::bench_garments::Build>> {
+    use garmentgen::bench_garments::Build;
+    let config = cli.config.as_deref().map(absolute_path).transpose()?;
+    let mut builds = vec![Build {
+        label: args.label.clone(),
+        binary: std::env::current_exe()?,
+        config: config.clone(),
+    }];
+    if args.baseline.is_some() || args.baseline_config.is_some() {
+        let binary = match &args.baseline {
+            Some(b) => b.clone(),
+            None => std::env::current_exe()?,
+        };
+        let config = match &args.baseline_config {
+            Some(p) => Some(absolute_path(p)?),
+            None => config,
+        };
+        builds.push(Build {
+            label: args.baseline_label.clone(),
+            binary,
+            config,
+        });
+    }
+    if builds.len() > 1 && builds[0].label == builds[1].label {
+        anyhow::bail!("--label and --baseline-label must differ");
+    }
+    Ok(builds)
+}
+
+/// The first lines of a bench's summary.md: the command, the set, the settings and the builds'
+/// configurations, and the batch's wall time.
+fn bench_garments_header(
+    opts: &garmentgen::bench_garments::BatchOptions,
+    args: &GarmentsArgs,
+    backend: garmentgen_drape::Backend,
+    time_limit_s: f64,
+    elapsed: std::time::Duration,
+) -> String {
+    let configurations = opts
+        .builds
+        .iter()
+        .map(|b| {
+            let config = b.config.as_ref().map_or_else(
+                || "its embedded default".to_string(),
+                |p| p.display().to_string(),
+            );
+            format!("{}: {config}", b.label)
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        "# Drapes of real garments\n\n`garmentgen bench garments{}` on {} garments of {}: {} thread(s) per drape, {} drapes at once, backend {}, time limit {} s, configurations {}; {:.0} s in all. CPU times in seconds; a timeout counts with the time it ran.",
+        opts.builds
+            .get(1)
+            .map_or(String::new(), |b| format!(" --baseline {}", b.binary.display())),
+        opts.names.len(),
+        opts.set.display(),
+        args.threads,
+        args.jobs,
+        backend,
+        time_limit_s,
+        configurations,
+        elapsed.as_secs_f64()
+    )
 }

@@ -3,8 +3,9 @@
 
 use garmentgen::config::load_config;
 use garmentgen::registry::build_pipeline;
-use garmentgen::runner::RunOptions;
+use garmentgen::runner::{Pipeline, RunOptions, StageSummary};
 use garmentgen_core::table::read_parquet;
+use polars::prelude::DataFrame;
 use std::path::Path;
 
 mod common;
@@ -12,7 +13,7 @@ use common::headless_images_loaded;
 use std::time::Duration;
 
 /// Row `i` of the string column `c`.
-fn str_at(df: &polars::prelude::DataFrame, c: &str, i: usize) -> Option<String> {
+fn str_at(df: &DataFrame, c: &str, i: usize) -> Option<String> {
     df.column(c)
         .unwrap()
         .str()
@@ -21,67 +22,103 @@ fn str_at(df: &polars::prelude::DataFrame, c: &str, i: usize) -> Option<String> 
         .map(str::to_string)
 }
 
-#[test]
-#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
-fn every_garment_gets_a_verdict_with_its_reason() {
-    let dir = tempfile::tempdir().unwrap();
-    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode");
-    let specs = dir.path().join("specs");
+/// The reference data of GarmentCode the test reads.
+fn shared() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/garmentcode")
+}
+
+/// Two box-mesh sources in `dir`/specs: GarmentCode's pencil dress, and a copy whose first
+/// stitch names an edge that does not exist (no box mesh can be made of it).
+fn write_sources(dir: &Path) {
+    let specs = dir.join("specs");
     std::fs::create_dir(&specs).unwrap();
-    std::fs::copy(
-        shared.join("patterns/dress_pencil_specification.json"),
-        specs.join("dress_specification.json"),
-    )
-    .unwrap();
-    // a pattern whose stitch names an edge that does not exist: no box mesh
-    let mut broken: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(shared.join("patterns/dress_pencil_specification.json")).unwrap(),
-    )
-    .unwrap();
+    let dress = shared().join("patterns/dress_pencil_specification.json");
+    std::fs::copy(&dress, specs.join("dress_specification.json")).unwrap();
+    let mut broken: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&dress).unwrap()).unwrap();
     broken["pattern"]["stitches"][0][0]["edge"] = serde_json::json!(99);
     std::fs::write(
         specs.join("broken_specification.json"),
         serde_json::to_vec(&broken).unwrap(),
     )
     .unwrap();
-    let write_config = |drapes: &str, qc: &str| {
-        let text = format!(
-            "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
-             [stages.drapes]\nmax_frames = 30\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n{drapes}\n[stages.qc]\n{qc}\n",
-            shared.join("bodies/mean_all.obj").display(),
-            shared.join("bodies/ggg_body_segmentation.json").display()
-        );
-        std::fs::write(dir.path().join("pipeline.toml"), text).unwrap();
-        build_pipeline(
-            &load_config(Some(&dir.path().join("pipeline.toml"))).unwrap(),
-            None,
-        )
-        .unwrap()
-    };
+}
+
+/// The pipeline of `dir` (its dataset ds/) with these lines added to `[stages.drapes]` and
+/// `[stages.qc]`: the two sources on mean_all, 30 frames.
+fn pipeline_with(dir: &Path, drapes: &str, qc: &str) -> Pipeline {
+    let text = format!(
+        "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
+         [stages.drapes]\nmax_frames = 30\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n{drapes}\n[stages.qc]\n{qc}\n",
+        shared().join("bodies/mean_all.obj").display(),
+        shared().join("bodies/ggg_body_segmentation.json").display()
+    );
+    std::fs::write(dir.join("pipeline.toml"), text).unwrap();
+    build_pipeline(
+        &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
+        None,
+    )
+    .unwrap()
+}
+
+/// qc.parquet, and the rows of the dress and of the broken pattern in it.
+fn qc_table(p: &Pipeline) -> (DataFrame, usize, usize) {
+    let df = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+    assert_eq!(df.height(), 2);
+    let ids = df.column("sample_id").unwrap().str().unwrap().clone();
+    let row = |id: &str| (0..df.height()).find(|&i| ids.get(i) == Some(id)).unwrap();
+    let (dress, broken) = (row("dress"), row("broken"));
+    (df, dress, broken)
+}
+
+/// The run's counts of finished and failed samples of `stage`.
+fn counts(s: &[StageSummary], stage: &str) -> (usize, usize) {
+    let x = s.iter().find(|x| x.stage == stage).unwrap();
+    (x.done, x.failed)
+}
+
+#[test]
+#[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
+fn every_garment_gets_a_verdict_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    write_sources(dir.path());
     let opts = RunOptions {
         jobs: 2,
         sample_timeout: Duration::from_secs(300),
         compact_every: 4,
         ..RunOptions::for_targets(&["qc"])
     };
-    let p = write_config("", "");
+    let p = pipeline_with(dir.path(), "", "");
     let s = p.run(&opts).unwrap();
-    let count = |stage: &str| {
-        let x = s.iter().find(|x| x.stage == stage).unwrap();
-        (x.done, x.failed)
-    };
-    assert_eq!(count("meshes"), (1, 1));
-    assert_eq!(count("drapes"), (1, 0));
-    assert_eq!(count("qc"), (2, 0), "a verdict for the failed box mesh too");
+    assert_eq!(counts(&s, "meshes"), (1, 1));
+    assert_eq!(counts(&s, "drapes"), (1, 0));
+    assert_eq!(
+        counts(&s, "qc"),
+        (2, 0),
+        "a verdict for the failed box mesh too"
+    );
+    let slide = check_first_verdicts(&p);
+    check_stats_and_report(&p, dir.path());
+    check_thresholds_from_the_configuration(dir.path(), &opts, slide);
+    check_a_timeout(dir.path(), &opts);
 
-    let read = || {
-        let df = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
-        assert_eq!(df.height(), 2);
-        let ids = df.column("sample_id").unwrap().str().unwrap().clone();
-        let row = |id: &str| (0..df.height()).find(|&i| ids.get(i) == Some(id)).unwrap();
-        (df.clone(), row("dress"), row("broken"))
-    };
-    let (df, dress, broken) = read();
+    // an unknown key is an error that names it
+    std::fs::write(
+        dir.path().join("pipeline.toml"),
+        "[dataset]\nsize = 0\nseed = 3\n[stages.qc]\nmax_slid_cm = 3\n",
+    )
+    .unwrap();
+    let e = format!(
+        "{:#}",
+        load_config(Some(&dir.path().join("pipeline.toml"))).unwrap_err()
+    );
+    assert!(e.contains("max_slid_cm"), "{e}");
+}
+
+/// The verdicts of the first run: the broken pattern rejected with its meshing error, the dress
+/// (30 frames: still falling) not static, with the drape's values; returns the dress's slide.
+fn check_first_verdicts(p: &Pipeline) -> f64 {
+    let (df, dress, broken) = qc_table(p);
     let st = |c: &str, i: usize| str_at(&df, c, i);
     let b = |c: &str, i: usize| df.column(c).unwrap().bool().unwrap().get(i).unwrap();
     let f = |c: &str, i: usize| df.column(c).unwrap().f64().unwrap().get(i);
@@ -113,9 +150,16 @@ fn every_garment_gets_a_verdict_with_its_reason() {
     assert_eq!(st("slide_label", dress).as_deref(), Some("lower_interface"));
     let slide = f("slide_cm", dress).unwrap();
     assert!(slide < 1.0, "slide {slide} cm");
+    slide
+}
 
-    // the stats say the same as the files
-    let tables = garmentgen::stats::dataset_stats(&p).unwrap();
+/// The stats say what the files say (samples per stage, acceptance, rejections by reason, drape
+/// time), their plots are PNGs, and the report page is self-contained with every image
+/// decoding in a browser.
+fn check_stats_and_report(p: &Pipeline, dir: &Path) {
+    let (df, _, _) = qc_table(p);
+    let drapes = read_parquet(&p.root.join("drapes/drapes.parquet")).unwrap();
+    let tables = garmentgen::stats::dataset_stats(p).unwrap();
     let table = |title: &str| {
         tables
             .iter()
@@ -160,27 +204,18 @@ fn every_garment_gets_a_verdict_with_its_reason() {
             ("static_equilibrium".to_string(), 1)
         ]
     );
-    let times = table("drape wall time");
-    let t = times
+    let mean_time = table("drape wall time")
         .column("time_s_mean")
         .unwrap()
         .f64()
         .unwrap()
         .get(0)
         .unwrap();
-    assert_eq!(
-        t,
-        drapes
-            .column("time_s")
-            .unwrap()
-            .f64()
-            .unwrap()
-            .get(0)
-            .unwrap()
-    );
+    let time = drapes.column("time_s").unwrap().f64().unwrap().get(0);
+    assert_eq!(Some(mean_time), time);
     assert!(garmentgen::stats::format_stats(&tables).contains("static_equilibrium"));
-    let plots = dir.path().join("plots");
-    let files = garmentgen::stats::write_plots(&p, &tables, &plots).unwrap();
+    let plots = dir.join("plots");
+    let files = garmentgen::stats::write_plots(p, &tables, &plots).unwrap();
     for name in [
         "qc_rejections.png",
         "qc_accepted_percent.png",
@@ -192,24 +227,26 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         assert!(files.contains(&plots.join(name)));
     }
     // the report page: self-contained, and every image decodes in a browser
-    let page = garmentgen::stats::html_report(&p, &tables).unwrap();
+    let page = garmentgen::stats::html_report(p, &tables).unwrap();
     assert!(!page.contains("src=\"http") && !page.contains("src=\"file"));
-    let html = dir.path().join("report.html");
+    let html = dir.join("report.html");
     std::fs::write(&html, &page).unwrap();
     let loaded = headless_images_loaded(&html);
     assert_eq!(loaded, (files.len(), files.len()), "(decoded, images)");
+}
 
-    // thresholds come from pipeline.toml: without the static check the dress passes (when its
-    // intersections are under the limits), and only qc runs again when the drapes keep the
-    // retry limits they were made with (else those follow qc's and the drapes are remade)
-    let p = write_config(
-        "retry_max_body_intersections = 35\nretry_max_self_intersections = 300",
-        "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000",
-    );
-    let s = p.run(&opts).unwrap();
-    let done = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap().done;
-    assert_eq!((done("drapes"), done("qc")), (0, 2));
-    let (df, dress, _) = read();
+/// Thresholds come from pipeline.toml: without the static check the dress passes (its
+/// intersections under the limits), and only qc runs again when the drapes keep the retry
+/// limits they were made with (else those follow qc's and the drapes are remade); a slide
+/// limit below the dress's measured slide rejects it for that.
+fn check_thresholds_from_the_configuration(dir: &Path, opts: &RunOptions, slide: f64) {
+    let keep_retry_limits = "retry_max_body_intersections = 35\nretry_max_self_intersections = 300";
+    let no_limits =
+        "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000";
+    let p = pipeline_with(dir, keep_retry_limits, no_limits);
+    let s = p.run(opts).unwrap();
+    assert_eq!((counts(&s, "drapes").0, counts(&s, "qc").0), (0, 2));
+    let (df, dress, _) = qc_table(&p);
     assert!(df
         .column("accepted")
         .unwrap()
@@ -217,34 +254,26 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         .unwrap()
         .get(dress)
         .unwrap());
-    assert_eq!(df.column("reason").unwrap().str().unwrap().get(dress), None);
-    // and a slide limit below the measured slide rejects it for that
-    let p = write_config(
-        "retry_max_body_intersections = 35\nretry_max_self_intersections = 300",
-        &format!(
-            "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000\nmax_slide_cm = {}",
-            slide - 0.5
-        ),
-    );
-    p.run(&opts).unwrap();
-    let (df, dress, _) = read();
-    assert_eq!(
-        df.column("reason").unwrap().str().unwrap().get(dress),
-        Some("slid_down")
-    );
+    assert_eq!(str_at(&df, "reason", dress), None);
+    let slide_limit = format!("{no_limits}\nmax_slide_cm = {}", slide - 0.5);
+    let p = pipeline_with(dir, keep_retry_limits, &slide_limit);
+    p.run(opts).unwrap();
+    let (df, dress, _) = qc_table(&p);
+    assert_eq!(str_at(&df, "reason", dress).as_deref(), Some("slid_down"));
+}
 
-    // a drape that passes the runner's time limit: GarmentCodeData's timeout, told by the
-    // failure's kind in the ledger
-    let p = write_config("substeps = 1000", "");
+/// A drape that passes the runner's time limit is GarmentCodeData's timeout, told by the
+/// failure's kind in the ledger; the broken pattern keeps its verdict.
+fn check_a_timeout(dir: &Path, opts: &RunOptions) {
+    let p = pipeline_with(dir, "substeps = 1000", "");
     let s = p
         .run(&RunOptions {
             sample_timeout: Duration::from_secs(1),
             ..opts.clone()
         })
         .unwrap();
-    let failed = |stage: &str| s.iter().find(|x| x.stage == stage).unwrap().failed;
-    assert_eq!(failed("drapes"), 1);
-    let (df, dress, broken) = read();
+    assert_eq!(counts(&s, "drapes").1, 1);
+    let (df, dress, broken) = qc_table(&p);
     let st = |c: &str, i: usize| str_at(&df, c, i);
     assert_eq!(st("reason", dress).as_deref(), Some("simulation_timeout"));
     assert!(
@@ -255,16 +284,4 @@ fn every_garment_gets_a_verdict_with_its_reason() {
         st("detail", dress)
     );
     assert_eq!(st("reason", broken).as_deref(), Some("mesh_generation"));
-
-    // an unknown key is an error that names it
-    std::fs::write(
-        dir.path().join("pipeline.toml"),
-        "[dataset]\nsize = 0\nseed = 3\n[stages.qc]\nmax_slid_cm = 3\n",
-    )
-    .unwrap();
-    let e = format!(
-        "{:#}",
-        load_config(Some(&dir.path().join("pipeline.toml"))).unwrap_err()
-    );
-    assert!(e.contains("max_slid_cm"), "{e}");
 }
