@@ -5,13 +5,14 @@
 
 use garmentgen::config::load_config;
 use garmentgen::registry::build_pipeline;
-use garmentgen::runner::RunOptions;
+use garmentgen::runner::{Pipeline, RunOptions};
 use garmentgen_core::table::{read_parquet, str_column};
 use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::Image;
 use garmentgen_render::PANEL_PALETTE;
 use polars::prelude::ChunkAgg;
+use std::path::Path;
 use std::time::Duration;
 
 mod common;
@@ -37,23 +38,8 @@ fn a_small_dataset_is_rendered_front_and_back() {
     std::fs::create_dir_all(&dir).unwrap();
     // 25 frames do not settle a drape: qc here accepts what is not static, and the
     // intersections of an unsettled drape
-    let pipeline = |qc: &str| {
-        std::fs::write(
-            dir.join("pipeline.toml"),
-            format!(
-                "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
-                 [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
-                 [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n"
-            ),
-        )
-        .unwrap();
-        build_pipeline(
-            &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
-            None,
-        )
-        .unwrap()
-    };
-    let p = pipeline(
+    let p = small_pipeline(
+        &dir,
         "require_static = false\nmax_body_intersections = 100000\nmax_self_intersections = 100000\nmax_slide_cm = inf",
     );
     let opts = RunOptions {
@@ -69,6 +55,39 @@ fn a_small_dataset_is_rendered_front_and_back() {
     assert_eq!(get("qc").done, get("meshes").done + get("meshes").failed);
     assert_eq!((get("renders").done, get("renders").failed), (drapes, 0));
 
+    check_images(&p, drapes);
+    let accepted = check_stats_and_report(&p, &dir, drapes);
+    // the permissive qc accepts every drape
+    assert_eq!(accepted, drapes);
+    let folders = check_the_garmentcodedata_layout(&p, accepted);
+    // a stricter qc rejects the unsettled drapes: they leave the index and its folders
+    let p = small_pipeline(&dir, "require_static = true");
+    p.run(&opts).unwrap();
+    check_the_index_follows_qc(&p, &folders);
+}
+
+/// The pipeline of a pipeline.toml in `dir`: two sampled designs, 25 frames of drape, 240-pixel
+/// renders, and these lines in `[stages.qc]`.
+fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
+    std::fs::write(
+        dir.join("pipeline.toml"),
+        format!(
+            "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
+             [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
+             [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n"
+        ),
+    )
+    .unwrap();
+    build_pipeline(
+        &load_config(Some(&dir.join("pipeline.toml"))).unwrap(),
+        None,
+    )
+    .unwrap()
+}
+
+/// Every drape's two images: the size asked, a figure on a transparent background, the garment
+/// in front of the body.
+fn check_images(p: &Pipeline, drapes: usize) {
     let df = read_parquet(&p.root.join("renders/renders.parquet")).unwrap();
     assert_eq!(df.height(), drapes);
     let ids = str_column(&df, "sample_id").unwrap();
@@ -125,9 +144,13 @@ fn a_small_dataset_is_rendered_front_and_back() {
         );
     }
     assert!(PANEL_PALETTE.len() >= 8);
+}
 
+/// `stats` counts what the files say, and its report page's thumbnails and charts decode in a
+/// browser; returns the data points qc accepted.
+fn check_stats_and_report(p: &Pipeline, dir: &Path, drapes: usize) -> usize {
     // stats counts what the files say
-    let tables = garmentgen::stats::dataset_stats(&p).unwrap();
+    let tables = garmentgen::stats::dataset_stats(p).unwrap();
     let t = tables
         .iter()
         .find(|t| t.title.starts_with("renders:"))
@@ -141,7 +164,7 @@ fn a_small_dataset_is_rendered_front_and_back() {
             .unwrap();
     assert_eq!(rendered as usize, drapes);
     let accepted = accepted_count(&p.root);
-    let page = garmentgen::stats::html_report(&p, &tables).unwrap();
+    let page = garmentgen::stats::html_report(p, &tables).unwrap();
     assert_eq!(
         page.matches("<figure").count(),
         accepted.min(garmentgen::stats::THUMBNAILS)
@@ -156,8 +179,12 @@ fn a_small_dataset_is_rendered_front_and_back() {
         "{images} images"
     );
 
-    // the dataset index: every accepted data point in GarmentCodeData's layout
-    assert_eq!(accepted, drapes, "the permissive qc accepts every drape");
+    accepted
+}
+
+/// The dataset index: every accepted data point in GarmentCodeData's layout, with its files;
+/// returns the index's folders.
+fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option<String>> {
     let index = read_parquet(&p.root.join("garmentcodedata/index.parquet")).unwrap();
     assert_eq!(index.height(), accepted);
     let folders = str_column(&index, "folder").unwrap();
@@ -220,9 +247,11 @@ fn a_small_dataset_is_rendered_front_and_back() {
             "{folder}"
         );
     }
-    // a stricter qc rejects the unsettled drapes: they leave the index and its folders
-    let p = pipeline("require_static = true");
-    p.run(&opts).unwrap();
+    folders
+}
+
+/// The index lists what qc accepted, and only the folders of the data points it lists exist.
+fn check_the_index_follows_qc(p: &Pipeline, folders: &[Option<String>]) {
     let accepted = accepted_count(&p.root);
     let index = read_parquet(&p.root.join("garmentcodedata/index.parquet")).unwrap();
     assert_eq!(index.height(), accepted);
