@@ -226,6 +226,44 @@ fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
     let drapes_job = ids[4].1.clone();
 
     // kill one drape task mid-way: its garmentgen process, once it has started a sample
+    let killed = kill_a_running_drape_task(&slurm, &sharded, gg, t0);
+    let task_id = format!("{drapes_job}_{killed}");
+    wait_for_the_requeue_and_the_merge(&slurm, &task_id, &ids[5].1);
+    let wall = t0.elapsed();
+    let log = |suffix: &str| {
+        std::fs::read_to_string(sharded.join(format!(
+            "slurm/logs/05_drapes_{drapes_job}_{killed}.{suffix}"
+        )))
+        .unwrap_or_default()
+    };
+    assert!(log("err").contains("requeued"), "{}", log("err"));
+    assert!(log("out").contains("restart 1"), "{}", log("out"));
+    for (name, id) in &ids[..5] {
+        let (_, job) = slurm.run(&format!("scontrol show job {id}"));
+        let states: Vec<&str> = job
+            .split_whitespace()
+            .filter_map(|w| w.strip_prefix("JobState="))
+            .collect();
+        assert_eq!(states.len(), 4, "{name}: four tasks");
+        assert!(
+            states.iter().all(|s| *s == "COMPLETED"),
+            "{name}: {states:?}"
+        );
+    }
+    // the dataset one machine makes: the same files, the same bytes, the same tables
+    assert_the_same_dataset(&single, &sharded);
+    eprintln!(
+        "one machine ({cpus} workers): {:.0} s; 4-shard Slurm chain on the same machine: {:.0} s \
+         from submission to the merge job's end (one drape task killed and requeued, Slurm's \
+         two-minute requeue delay cut short)",
+        t_single.as_secs_f64(),
+        wall.as_secs_f64()
+    );
+}
+
+/// Kills (SIGKILL) the garmentgen process of one drape task of the chain writing `sharded`,
+/// once some drape task has started a sample; returns its array task id.
+fn kill_a_running_drape_task(slurm: &LocalSlurm, sharded: &Path, gg: &str, t0: Instant) -> String {
     let mut killed = None;
     while killed.is_none() {
         assert!(
@@ -265,9 +303,12 @@ fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    let killed = killed.unwrap();
-    let task_id = format!("{drapes_job}_{killed}");
+    killed.unwrap()
+}
 
+/// Waits until Slurm has requeued the killed task (and lets it start at once instead of after
+/// Slurm's two-minute hold), then until the merge job completes, none failing on the way.
+fn wait_for_the_requeue_and_the_merge(slurm: &LocalSlurm, task_id: &str, merge: &str) {
     // the killed task is requeued (Slurm holds a requeued job back for two minutes; let it go)
     let t = Instant::now();
     loop {
@@ -282,7 +323,6 @@ fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
         std::thread::sleep(Duration::from_millis(500));
     }
     let _ = slurm.run(&format!("scontrol update JobId={task_id} StartTime=now"));
-    let merge = &ids[5].1;
     let t = Instant::now();
     loop {
         let (_, job) = slurm.run(&format!("scontrol show job {merge}"));
@@ -301,32 +341,15 @@ fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
         );
         std::thread::sleep(Duration::from_secs(1));
     }
-    let wall = t0.elapsed();
-    let log = |suffix: &str| {
-        std::fs::read_to_string(sharded.join(format!(
-            "slurm/logs/05_drapes_{drapes_job}_{killed}.{suffix}"
-        )))
-        .unwrap_or_default()
-    };
-    assert!(log("err").contains("requeued"), "{}", log("err"));
-    assert!(log("out").contains("restart 1"), "{}", log("out"));
-    for (name, id) in &ids[..5] {
-        let (_, job) = slurm.run(&format!("scontrol show job {id}"));
-        let states: Vec<&str> = job
-            .split_whitespace()
-            .filter_map(|w| w.strip_prefix("JobState="))
-            .collect();
-        assert_eq!(states.len(), 4, "{name}: four tasks");
-        assert!(
-            states.iter().all(|s| *s == "COMPLETED"),
-            "{name}: {states:?}"
-        );
-    }
+}
 
+/// The sharded dataset is the one machine's: the same files, the same bytes, the same tables
+/// (the ledgers and Slurm's own files aside), with the 8 drapes.
+fn assert_the_same_dataset(single: &Path, sharded: &Path) {
     // the dataset one machine makes: the same files, the same bytes, the same tables
     let (a, b) = (
-        dataset_files(&single, &[".garmentgen", "slurm"]),
-        dataset_files(&sharded, &[".garmentgen", "slurm"]),
+        dataset_files(single, &[".garmentgen", "slurm"]),
+        dataset_files(sharded, &[".garmentgen", "slurm"]),
     );
     assert_eq!(
         a.keys().collect::<Vec<_>>(),
@@ -350,12 +373,5 @@ fn a_four_shard_slurm_chain_with_a_killed_task_makes_the_one_machine_dataset() {
             .unwrap()
             .height(),
         8
-    );
-    eprintln!(
-        "one machine ({cpus} workers): {:.0} s; 4-shard Slurm chain on the same machine: {:.0} s \
-         from submission to the merge job's end (one drape task killed and requeued, Slurm's \
-         two-minute requeue delay cut short)",
-        t_single.as_secs_f64(),
-        wall.as_secs_f64()
     );
 }
