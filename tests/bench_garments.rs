@@ -107,32 +107,27 @@ fn a_drape_past_its_time_limit_is_a_timeout() {
     assert!(drape.x.is_empty());
 }
 
-/// The batch through the binary: the same build as current and as baseline drapes each garment
-/// twice, identically (distance 0, the same frames), and writes the table and the summary with
-/// the ratio line.
-#[test]
-fn a_batch_of_two_builds_compares_them() {
-    let dir = tempfile::tempdir().unwrap();
-    let config = dir.path().join("pipeline.toml");
+/// The default configuration with `max_frames = frames`, written as `dir`/`name`.
+fn config_with_max_frames(dir: &Path, name: &str, frames: u32) -> PathBuf {
+    let path = dir.join(name);
     let text = garmentgen::config::DEFAULT_PIPELINE_TOML
-        .replace("max_frames = 2400 ", "max_frames = 12   ");
-    assert!(text.contains("max_frames = 12 "));
-    std::fs::write(&config, text).unwrap();
-    let out = dir.path().join("out");
-    let bin = env!("CARGO_BIN_EXE_garmentgen");
-    let status = std::process::Command::new(bin)
+        .replace("max_frames = 2400 ", &format!("max_frames = {frames:<5}"));
+    assert!(text.contains(&format!("max_frames = {frames} ")));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `garmentgen --config CONFIG bench garments --set <the set> ARGS --out DIR/out`, which must
+/// succeed; returns its output folder.
+fn bench_garments(dir: &Path, config: &Path, args: &[&str]) -> PathBuf {
+    let out = dir.join("out");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_garmentgen"))
         .arg("--config")
-        .arg(&config)
-        .args([
-            "bench",
-            "garments",
-            "--only",
-            "design_00252_random,design_00299_random",
-        ])
+        .arg(config)
+        .args(["bench", "garments"])
         .arg("--set")
         .arg(set())
-        .arg("--baseline")
-        .arg(bin)
+        .args(args)
         .arg("--out")
         .arg(&out)
         .output()
@@ -141,6 +136,26 @@ fn a_batch_of_two_builds_compares_them() {
         status.status.success(),
         "{}",
         String::from_utf8_lossy(&status.stderr)
+    );
+    out
+}
+
+/// The batch through the binary: the same build as current and as baseline drapes each garment
+/// twice, identically (distance 0, the same frames), and writes the table and the summary with
+/// the ratio line.
+#[test]
+fn a_batch_of_two_builds_compares_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = config_with_max_frames(dir.path(), "pipeline.toml", 12);
+    let out = bench_garments(
+        dir.path(),
+        &config,
+        &[
+            "--only",
+            "design_00252_random,design_00299_random",
+            "--baseline",
+            env!("CARGO_BIN_EXE_garmentgen"),
+        ],
     );
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(
@@ -166,33 +181,21 @@ fn a_batch_of_two_builds_compares_them() {
 #[test]
 fn a_baseline_configuration_alone_compares_two_settings() {
     let dir = tempfile::tempdir().unwrap();
-    let write = |name: &str, frames: &str| {
-        let path = dir.path().join(name);
-        let text = garmentgen::config::DEFAULT_PIPELINE_TOML
-            .replace("max_frames = 2400 ", &format!("max_frames = {frames:<5}"));
-        assert!(text.contains(&format!("max_frames = {frames} ")));
-        std::fs::write(&path, text).unwrap();
-        path
-    };
-    let (twelve, eight) = (write("twelve.toml", "12"), write("eight.toml", "8"));
-    let out = dir.path().join("out");
-    let status = std::process::Command::new(env!("CARGO_BIN_EXE_garmentgen"))
-        .arg("--config")
-        .arg(&twelve)
-        .args(["bench", "garments", "--only", "design_00252_random"])
-        .arg("--set")
-        .arg(set())
-        .arg("--baseline-config")
-        .arg(&eight)
-        .args(["--label", "frames12", "--baseline-label", "frames8"])
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
+    let twelve = config_with_max_frames(dir.path(), "twelve.toml", 12);
+    let eight = config_with_max_frames(dir.path(), "eight.toml", 8);
+    let out = bench_garments(
+        dir.path(),
+        &twelve,
+        &[
+            "--only",
+            "design_00252_random",
+            "--baseline-config",
+            eight.to_str().unwrap(),
+            "--label",
+            "frames12",
+            "--baseline-label",
+            "frames8",
+        ],
     );
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(summary.contains("frames12 against frames8"), "{summary}");

@@ -1124,19 +1124,10 @@ impl<'a> Solver<'a> {
         if self.frame < *from + window {
             return None;
         }
-        let limit = self.params.rest_cm;
-        let moved = self
-            .x
-            .par_iter()
-            .zip(start.par_iter())
-            .filter(|(a, b)| {
-                let d = sub(**a, **b);
-                d[0].abs().max(d[1].abs()).max(d[2].abs()) > limit
-            })
-            .count();
+        let moved = moved_fraction(&self.x, start, self.params.rest_cm);
         *from = self.frame;
         start.copy_from_slice(&self.x);
-        Some(moved as f32 / self.x.len().max(1) as f32)
+        Some(moved)
     }
 
     /// Sets every particle's velocity to zero, so that the next frame starts from rest.
@@ -1358,6 +1349,20 @@ pub(crate) fn drive(
     (Outcome::NotStatic, history)
 }
 
+/// The fraction of the vertices that moved more than `threshold` (largest coordinate change)
+/// from `start`.
+fn moved_fraction(x: &[V3], start: &[V3], threshold: f32) -> f32 {
+    let moved = x
+        .par_iter()
+        .zip(start)
+        .filter(|(a, b)| {
+            let d = sub(**a, **b);
+            d[0].abs().max(d[1].abs()).max(d[2].abs()) > threshold
+        })
+        .count();
+    moved as f32 / x.len().max(1) as f32
+}
+
 /// A frame's numbers: how many vertices moved more than `threshold` (largest coordinate change)
 /// since `start`, and how many are in contact.
 pub(crate) fn frame_stats(
@@ -1367,17 +1372,9 @@ pub(crate) fn frame_stats(
     threshold: f32,
     contacts: &[Option<(V3, V3)>],
 ) -> FrameStats {
-    let moving = x
-        .par_iter()
-        .zip(start)
-        .filter(|(a, b)| {
-            let d = sub(**a, **b);
-            d[0].abs().max(d[1].abs()).max(d[2].abs()) > threshold
-        })
-        .count();
     FrameStats {
         frame,
-        moving_fraction: moving as f32 / x.len().max(1) as f32,
+        moving_fraction: moved_fraction(x, start, threshold),
         contacts: contacts.iter().flatten().count(),
         ..FrameStats::default()
     }
