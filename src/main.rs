@@ -61,6 +61,9 @@ enum Command {
         /// Also write one self-contained HTML page with the tables and charts.
         #[arg(long)]
         html: Option<PathBuf>,
+        /// Print the tables as Markdown (a heading and a pipe table each) instead of boxes.
+        #[arg(long)]
+        markdown: bool,
     },
     /// Print a stage's table (all rows; columns as they fit).
     Show {
@@ -388,9 +391,18 @@ fn real_main() -> anyhow::Result<()> {
             print!("{}", garmentgen::docs::columns_markdown(&pipeline));
             Ok(())
         }
-        Command::Stats { plot, html } => {
+        Command::Stats {
+            plot,
+            html,
+            markdown,
+        } => {
             let (_, pipeline) = open()?;
-            print_stats(&pipeline, plot.as_deref(), html.as_deref())
+            let format = if *markdown {
+                garmentgen::stats::StatsFormat::Markdown
+            } else {
+                garmentgen::stats::StatsFormat::Text
+            };
+            print_stats(&pipeline, plot.as_deref(), html.as_deref(), format)
         }
         Command::Show { stage, columns } => {
             let (_, pipeline) = open()?;
@@ -679,9 +691,10 @@ fn print_stats(
     pipeline: &garmentgen::runner::Pipeline,
     plot: Option<&std::path::Path>,
     html: Option<&std::path::Path>,
+    format: garmentgen::stats::StatsFormat,
 ) -> anyhow::Result<()> {
     let tables = garmentgen::stats::dataset_stats(pipeline)?;
-    print!("{}", garmentgen::stats::format_stats(&tables));
+    print!("{}", garmentgen::stats::format_stats(&tables, format));
     if let Some(dir) = plot {
         for f in garmentgen::stats::write_plots(pipeline, &tables, dir)? {
             println!("wrote {}", f.display());

@@ -113,6 +113,7 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
     let design_type = design_tables(root, &mut out)?;
     drape_tables(root, &design_type, &mut out)?;
     qc_tables(root, &design_type, &mut out)?;
+    garmentcodedata_check_tables(root, &design_type, &mut out)?;
     render_tables(root, &mut out)?;
     measurement_tables(root, &mut out)?;
     Ok(out)
@@ -283,6 +284,203 @@ fn qc_tables(
     Ok(())
 }
 
+/// GarmentCodeData's own test of a drape (its QC, the success of its study), whatever the
+/// `[stages.qc]` limits: static equilibrium, at most this many garment edges through the body ...
+pub const GCD_MAX_BODY_INTERSECTIONS: i64 = 35;
+/// ... and at most this many through the garment.
+pub const GCD_MAX_SELF_INTERSECTIONS: i64 = 300;
+/// Drapes slower than this (wall s, one thread each) are counted apart: the study's goal is none.
+pub const SLOW_DRAPE_S: f64 = 120.0;
+
+/// One garment under GarmentCodeData's checks, from its qc row. A garment without a drape fails
+/// by its upstream reason (the time limit, or another: box mesh, crash); with one, by every check
+/// it misses. Missing intersection counts on a drape are a failure, never a pass.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct GcdVerdict {
+    passed: bool,
+    not_static: bool,
+    body_over: bool,
+    self_over: bool,
+    time_limit: bool,
+    other_failure: bool,
+}
+
+fn gcd_verdict(
+    qc_reason: Option<&str>,
+    drape_status: Option<&str>,
+    body_intersections: Option<i64>,
+    self_intersections: Option<i64>,
+) -> GcdVerdict {
+    let Some(status) = drape_status else {
+        let time_limit = qc_reason == Some("simulation_timeout");
+        return GcdVerdict {
+            time_limit,
+            other_failure: !time_limit,
+            ..GcdVerdict::default()
+        };
+    };
+    let v = GcdVerdict {
+        passed: false,
+        not_static: status != "static",
+        body_over: body_intersections.is_none_or(|n| n > GCD_MAX_BODY_INTERSECTIONS),
+        self_over: self_intersections.is_none_or(|n| n > GCD_MAX_SELF_INTERSECTIONS),
+        time_limit: false,
+        other_failure: qc_reason == Some("non_finite"),
+    };
+    GcdVerdict {
+        passed: !(v.not_static || v.body_over || v.self_over || v.other_failure),
+        ..v
+    }
+}
+
+/// The counts of one row of the GarmentCodeData table.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct GcdTally {
+    drapes: u64,
+    passed: u64,
+    passed_on_second_attempt: u64,
+    not_static: u64,
+    body_over: u64,
+    self_over: u64,
+    time_limit: u64,
+    other_failure: u64,
+    slow: u64,
+    qc_accepted: u64,
+}
+
+impl GcdTally {
+    fn add(&mut self, v: GcdVerdict, second_attempt: bool, slow: bool, qc_accepted: bool) {
+        self.drapes += 1;
+        self.passed += u64::from(v.passed);
+        self.passed_on_second_attempt += u64::from(v.passed && second_attempt);
+        self.not_static += u64::from(v.not_static);
+        self.body_over += u64::from(v.body_over);
+        self.self_over += u64::from(v.self_over);
+        self.time_limit += u64::from(v.time_limit);
+        self.other_failure += u64::from(v.other_failure);
+        self.slow += u64::from(slow);
+        self.qc_accepted += u64::from(qc_accepted);
+    }
+    fn merged(a: GcdTally, b: &GcdTally) -> GcdTally {
+        GcdTally {
+            drapes: a.drapes + b.drapes,
+            passed: a.passed + b.passed,
+            passed_on_second_attempt: a.passed_on_second_attempt + b.passed_on_second_attempt,
+            not_static: a.not_static + b.not_static,
+            body_over: a.body_over + b.body_over,
+            self_over: a.self_over + b.self_over,
+            time_limit: a.time_limit + b.time_limit,
+            other_failure: a.other_failure + b.other_failure,
+            slow: a.slow + b.slow,
+            qc_accepted: a.qc_accepted + b.qc_accepted,
+        }
+    }
+}
+
+/// Per group (and "all"), the counts as a table.
+fn gcd_table(key_name: &str, per: &BTreeMap<String, GcdTally>) -> PolarsResult<DataFrame> {
+    let all = per.values().fold(GcdTally::default(), GcdTally::merged);
+    let rows: Vec<(&str, &GcdTally)> = per
+        .iter()
+        .map(|(k, t)| (k.as_str(), t))
+        .chain([("all", &all)])
+        .collect();
+    let n = |f: fn(&GcdTally) -> u64| rows.iter().map(|(_, t)| f(t)).collect::<Vec<u64>>();
+    let pct = |f: fn(&GcdTally) -> u64| {
+        rows.iter()
+            .map(|(_, t)| 100.0 * f(t) as f64 / t.drapes.max(1) as f64)
+            .collect::<Vec<f64>>()
+    };
+    df!(
+        key_name => rows.iter().map(|(k, _)| *k).collect::<Vec<_>>(),
+        "drapes" => n(|t| t.drapes),
+        "pass" => n(|t| t.passed),
+        "pass_percent" => pct(|t| t.passed),
+        "on_second_attempt" => n(|t| t.passed_on_second_attempt),
+        "not_static" => n(|t| t.not_static),
+        "body_over_35" => n(|t| t.body_over),
+        "self_over_300" => n(|t| t.self_over),
+        "time_limit" => n(|t| t.time_limit),
+        "other_failure" => n(|t| t.other_failure),
+        "over_120_s" => n(|t| t.slow),
+        "qc_accepted" => n(|t| t.qc_accepted),
+        "qc_accepted_percent" => pct(|t| t.qc_accepted),
+    )
+}
+
+/// GarmentCodeData's checks (static, body <= 35, self <= 300; a drape over the time limit or
+/// without a box mesh fails) by garment type and by body, with the drapes that passed on their
+/// second attempt, those slower than [`SLOW_DRAPE_S`], and the qc stage's own verdicts beside
+/// them (its limits and the slide check). Every garment of qc.parquet is one drape.
+fn garmentcodedata_check_tables(
+    root: &Path,
+    design_type: &HashMap<String, String>,
+    out: &mut Vec<StatsTable>,
+) -> anyhow::Result<()> {
+    let Some(qc) = read_if_present(&root.join("qc/qc.parquet"))? else {
+        return Ok(());
+    };
+    let mut attempts: HashMap<String, i64> = HashMap::new();
+    if let Some(drapes) = read_if_present(&root.join("drapes/drapes.parquet"))? {
+        let ids = str_column(&drapes, "sample_id")?;
+        for (id, n) in ids.into_iter().zip(optional_i64s(&drapes, "attempts")?) {
+            if let (Some(id), Some(n)) = (id, n) {
+                attempts.insert(id, n);
+            }
+        }
+    }
+    let ids = str_column(&qc, "sample_id")?;
+    let types = garment_types(&ids, design_type);
+    let reasons = str_column(&qc, "reason")?;
+    let statuses = str_column(&qc, "drape_status")?;
+    let body = optional_i64s(&qc, "body_intersections")?;
+    let cloth = optional_i64s(&qc, "self_intersections")?;
+    let time_s = qc.column("drape_time_s")?.cast(&DataType::Float64)?;
+    let time_s = time_s.f64()?;
+    let accepted = garmentgen_core::table::bool_column(&qc, "accepted")?;
+    let mut by_type: BTreeMap<String, GcdTally> = BTreeMap::new();
+    let mut by_body: BTreeMap<String, GcdTally> = BTreeMap::new();
+    for i in 0..qc.height() {
+        let id = ids[i]
+            .as_deref()
+            .with_context(|| format!("qc/qc.parquet: row {i} has no sample_id"))?;
+        let verdict = gcd_verdict(
+            reasons[i].as_deref(),
+            statuses[i].as_deref(),
+            body[i],
+            cloth[i],
+        );
+        let second = attempts.get(id).is_some_and(|&n| n >= 2);
+        let slow = time_s.get(i).is_some_and(|t| t > SLOW_DRAPE_S) || verdict.time_limit;
+        let qc_ok = accepted[i] == Some(true);
+        by_type
+            .entry(types[i].clone())
+            .or_default()
+            .add(verdict, second, slow, qc_ok);
+        let body_name = id.rsplit_once('_').map_or("source", |(_, b)| b);
+        by_body
+            .entry(body_name.to_string())
+            .or_default()
+            .add(verdict, second, slow, qc_ok);
+    }
+    out.push(StatsTable {
+        title: "GarmentCodeData's checks by garment type (static, body <= 35, self <= 300; time limit a failure), with the qc stage's verdicts".into(),
+        df: gcd_table("garment_type", &by_type)?,
+    });
+    out.push(StatsTable {
+        title: "GarmentCodeData's checks by body".into(),
+        df: gcd_table("body", &by_body)?,
+    });
+    Ok(())
+}
+
+/// An integer column (any integer type) with its nulls.
+fn optional_i64s(df: &DataFrame, name: &str) -> anyhow::Result<Vec<Option<i64>>> {
+    let c = df.column(name)?.cast(&DataType::Int64)?;
+    let c = c.i64()?;
+    Ok((0..c.len()).map(|i| c.get(i)).collect())
+}
+
 /// The renders: how many, their time and the garment's share of the front image.
 fn render_tables(root: &Path, out: &mut Vec<StatsTable>) -> anyhow::Result<()> {
     if let Some(r) = read_if_present(&root.join("renders/renders.parquet"))? {
@@ -365,8 +563,22 @@ fn measurement_tables(root: &Path, out: &mut Vec<StatsTable>) -> anyhow::Result<
     Ok(())
 }
 
+/// How [`format_stats`] lays the tables out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StatsFormat {
+    /// Boxes drawn for a terminal.
+    Text,
+    /// Markdown: each title a heading, each table a pipe table (for docs and notes).
+    Markdown,
+}
+
 /// The report as text: each table under its title.
-pub fn format_stats(tables: &[StatsTable]) -> String {
+pub fn format_stats(tables: &[StatsTable], format: StatsFormat) -> String {
+    let (style, heading) = match format {
+        StatsFormat::Text => ("UTF8_FULL_CONDENSED", ""),
+        StatsFormat::Markdown => ("ASCII_MARKDOWN", "### "),
+    };
+    std::env::set_var("POLARS_FMT_TABLE_FORMATTING", style);
     std::env::set_var("POLARS_FMT_MAX_ROWS", "200");
     std::env::set_var("POLARS_FMT_MAX_COLS", "20");
     std::env::set_var("POLARS_FMT_TABLE_HIDE_DATAFRAME_SHAPE_INFORMATION", "1");
@@ -374,7 +586,7 @@ pub fn format_stats(tables: &[StatsTable]) -> String {
     std::env::set_var("POLARS_FMT_STR_LEN", "90");
     let mut s = String::new();
     for t in tables {
-        s += &format!("{}\n{}\n\n", t.title, t.df);
+        s += &format!("{heading}{}\n\n{}\n\n", t.title, t.df);
     }
     s
 }
@@ -613,7 +825,47 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
 
 #[cfg(test)]
 mod tests {
-    use super::failure_kind;
+    use super::{failure_kind, gcd_verdict, GcdVerdict};
+
+    /// GarmentCodeData's checks: each limit is inclusive, each failure is named, a drape with a
+    /// missing count fails, and a garment without a drape fails by its upstream reason.
+    #[test]
+    fn garmentcodedata_checks_pass_only_static_drapes_within_both_limits() {
+        let pass = gcd_verdict(None, Some("static"), Some(35), Some(300));
+        assert!(pass.passed, "{pass:?}");
+        let v = gcd_verdict(
+            Some("cloth_body_intersection"),
+            Some("static"),
+            Some(36),
+            Some(301),
+        );
+        assert!(
+            !v.passed && v.body_over && v.self_over && !v.not_static,
+            "{v:?}"
+        );
+        let v = gcd_verdict(
+            Some("static_equilibrium"),
+            Some("not_static"),
+            Some(0),
+            Some(0),
+        );
+        assert!(!v.passed && v.not_static, "{v:?}");
+        // a slide is the qc stage's check, not GarmentCodeData's
+        assert!(gcd_verdict(Some("slid_down"), Some("static"), Some(0), Some(0)).passed);
+        let v = gcd_verdict(None, Some("static"), None, Some(0));
+        assert!(!v.passed && v.body_over, "{v:?}");
+        assert!(!gcd_verdict(Some("non_finite"), Some("static"), Some(0), Some(0)).passed);
+        let timeout = gcd_verdict(Some("simulation_timeout"), None, None, None);
+        assert_eq!(
+            timeout,
+            GcdVerdict {
+                time_limit: true,
+                ..GcdVerdict::default()
+            }
+        );
+        let mesh = gcd_verdict(Some("mesh_generation"), None, None, None);
+        assert!(!mesh.passed && mesh.other_failure && !mesh.time_limit);
+    }
 
     #[test]
     fn failure_kinds_drop_the_particulars() {

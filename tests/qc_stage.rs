@@ -153,6 +153,56 @@ fn check_first_verdicts(p: &Pipeline) -> f64 {
     slide
 }
 
+/// The GarmentCodeData table's "all" row, recounted from drapes.parquet and qc.parquet: every qc
+/// garment is a drape; the box mesh that failed is an other failure; a drape passes when static
+/// with at most 35 and 300 crossing edges.
+fn check_garmentcodedata_table(
+    gcd: &polars::prelude::DataFrame,
+    qc: &polars::prelude::DataFrame,
+    drapes: &polars::prelude::DataFrame,
+) {
+    let all = gcd.height() - 1;
+    let key = gcd.column("garment_type").unwrap().str().unwrap().get(all);
+    assert_eq!(key, Some("all"));
+    let n = |c: &str| gcd.column(c).unwrap().u64().unwrap().get(all).unwrap();
+    let status = drapes.column("status").unwrap().str().unwrap().clone();
+    let body = drapes
+        .column("body_intersections")
+        .unwrap()
+        .i64()
+        .unwrap()
+        .clone();
+    let cloth = drapes
+        .column("self_intersections")
+        .unwrap()
+        .i64()
+        .unwrap()
+        .clone();
+    let passing = (0..drapes.height())
+        .filter(|&i| {
+            status.get(i) == Some("static")
+                && body.get(i).unwrap() <= 35
+                && cloth.get(i).unwrap() <= 300
+        })
+        .count() as u64;
+    let not_static = (0..drapes.height())
+        .filter(|&i| status.get(i) == Some("not_static"))
+        .count() as u64;
+    assert_eq!(n("drapes"), qc.height() as u64);
+    assert_eq!(n("pass"), passing);
+    assert_eq!(n("not_static"), not_static);
+    assert_eq!(n("other_failure"), 1, "the box mesh that failed");
+    assert_eq!(n("time_limit"), 0);
+    let accepted = qc
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .sum()
+        .unwrap_or(0) as u64;
+    assert_eq!(n("qc_accepted"), accepted);
+}
+
 /// The stats say what the files say (samples per stage, acceptance, rejections by reason, drape
 /// time), their plots are PNGs, and the report page is self-contained with every image
 /// decoding in a browser.
@@ -213,7 +263,40 @@ fn check_stats_and_report(p: &Pipeline, dir: &Path) {
         .unwrap();
     let time = drapes.column("time_s").unwrap().f64().unwrap().get(0);
     assert_eq!(Some(mean_time), time);
-    assert!(garmentgen::stats::format_stats(&tables).contains("static_equilibrium"));
+    use garmentgen::stats::{format_stats, StatsFormat};
+    assert!(format_stats(&tables, StatsFormat::Text).contains("static_equilibrium"));
+    let markdown = format_stats(&tables, StatsFormat::Markdown);
+    assert!(
+        markdown.contains("### GarmentCodeData's checks by body\n"),
+        "{markdown}"
+    );
+    assert!(
+        markdown.lines().any(|l| l.starts_with("| all ")),
+        "a pipe table row for all garments: {markdown}"
+    );
+    check_garmentcodedata_table(
+        &table("GarmentCodeData's checks by garment type"),
+        &df,
+        &drapes,
+    );
+    let by_body = table("GarmentCodeData's checks by body");
+    let by_type = table("GarmentCodeData's checks by garment type");
+    let last = |t: &polars::prelude::DataFrame, c: &str| {
+        t.column(c).unwrap().u64().unwrap().get(t.height() - 1)
+    };
+    for c in [
+        "drapes",
+        "pass",
+        "not_static",
+        "other_failure",
+        "qc_accepted",
+    ] {
+        assert_eq!(
+            last(&by_body, c),
+            last(&by_type, c),
+            "{c}: all bodies against all types"
+        );
+    }
     let plots = dir.join("plots");
     let files = garmentgen::stats::write_plots(p, &tables, &plots).unwrap();
     for name in [
