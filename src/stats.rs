@@ -388,7 +388,7 @@ fn gcd_table(key_name: &str, per: &BTreeMap<String, GcdTally>) -> PolarsResult<D
     let n = |f: fn(&GcdTally) -> u64| rows.iter().map(|(_, t)| f(t)).collect::<Vec<u64>>();
     let pct = |f: fn(&GcdTally) -> u64| {
         rows.iter()
-            .map(|(_, t)| 100.0 * f(t) as f64 / t.drapes.max(1) as f64)
+            .map(|(_, t)| (1000.0 * f(t) as f64 / t.drapes.max(1) as f64).round() / 10.0)
             .collect::<Vec<f64>>()
     };
     df!(
@@ -579,6 +579,10 @@ pub fn format_stats(tables: &[StatsTable], format: StatsFormat) -> String {
         StatsFormat::Markdown => ("ASCII_MARKDOWN", "### "),
     };
     std::env::set_var("POLARS_FMT_TABLE_FORMATTING", style);
+    // a pipe table is read by a Markdown renderer, not a terminal: never wrap its cells
+    if format == StatsFormat::Markdown {
+        std::env::set_var("POLARS_TABLE_WIDTH", "-1");
+    }
     std::env::set_var("POLARS_FMT_MAX_ROWS", "200");
     std::env::set_var("POLARS_FMT_MAX_COLS", "20");
     std::env::set_var("POLARS_FMT_TABLE_HIDE_DATAFRAME_SHAPE_INFORMATION", "1");

@@ -193,14 +193,17 @@ fn check_garmentcodedata_table(
     assert_eq!(n("not_static"), not_static);
     assert_eq!(n("other_failure"), 1, "the box mesh that failed");
     assert_eq!(n("time_limit"), 0);
-    let accepted = qc
-        .column("accepted")
+    assert_eq!(n("qc_accepted"), accepted_count(qc));
+}
+
+/// How many garments of a qc table are accepted.
+fn accepted_count(qc: &polars::prelude::DataFrame) -> u64 {
+    qc.column("accepted")
         .unwrap()
         .bool()
         .unwrap()
         .sum()
-        .unwrap_or(0) as u64;
-    assert_eq!(n("qc_accepted"), accepted);
+        .unwrap_or(0) as u64
 }
 
 /// The stats say what the files say (samples per stage, acceptance, rejections by reason, drape
@@ -233,14 +236,7 @@ fn check_stats_and_report(p: &Pipeline, dir: &Path) {
     let accepted = table("qc: accepted");
     assert_eq!(accepted.height(), 2, "the sources' garments and all");
     let n = |c: &str| accepted.column(c).unwrap().u64().unwrap().get(1).unwrap();
-    let recount = df
-        .column("accepted")
-        .unwrap()
-        .bool()
-        .unwrap()
-        .sum()
-        .unwrap_or(0) as u64;
-    assert_eq!((n("garments"), n("accepted")), (2, recount));
+    assert_eq!((n("garments"), n("accepted")), (2, accepted_count(&df)));
     let reasons = table("qc: rejections by reason");
     let r = reasons.column("reason").unwrap().str().unwrap().clone();
     let c = reasons.column("count").unwrap().u64().unwrap().clone();
@@ -273,6 +269,10 @@ fn check_stats_and_report(p: &Pipeline, dir: &Path) {
     assert!(
         markdown.lines().any(|l| l.starts_with("| all ")),
         "a pipe table row for all garments: {markdown}"
+    );
+    assert!(
+        markdown.contains("| pass_percent | on_second_attempt | not_static |"),
+        "a pipe table's header on one line, its cells not wrapped: {markdown}"
     );
     check_garmentcodedata_table(
         &table("GarmentCodeData's checks by garment type"),
