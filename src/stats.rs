@@ -12,6 +12,7 @@ use crate::runner::{Decision, Pipeline};
 use anyhow::Context;
 use garmentgen_core::artifact::write_atomic;
 use garmentgen_core::table::str_column;
+use garmentgen_quality::{judge, DrapeMeasures, Reason, Thresholds};
 use garmentgen_render::chart::{bar_chart, histogram, Bar};
 use garmentgen_render::png_bytes;
 use polars::prelude::*;
@@ -284,11 +285,6 @@ fn qc_tables(
     Ok(())
 }
 
-/// GarmentCodeData's own test of a drape (its QC, the success of its study), whatever the
-/// `[stages.qc]` limits: static equilibrium, at most this many garment edges through the body ...
-pub const GCD_MAX_BODY_INTERSECTIONS: i64 = 35;
-/// ... and at most this many through the garment.
-pub const GCD_MAX_SELF_INTERSECTIONS: i64 = 300;
 /// Drapes slower than this (wall s, one thread each) are counted apart: the study's goal is none.
 pub const SLOW_DRAPE_S: f64 = 120.0;
 
@@ -312,24 +308,31 @@ fn gcd_verdict(
     self_intersections: Option<i64>,
 ) -> GcdVerdict {
     let Some(status) = drape_status else {
-        let time_limit = qc_reason == Some("simulation_timeout");
+        let time_limit = qc_reason == Some(Reason::SimulationTimeout.key());
         return GcdVerdict {
             time_limit,
             other_failure: !time_limit,
             ..GcdVerdict::default()
         };
     };
-    let v = GcdVerdict {
-        passed: false,
-        not_static: status != "static",
-        body_over: body_intersections.is_none_or(|n| n > GCD_MAX_BODY_INTERSECTIONS),
-        self_over: self_intersections.is_none_or(|n| n > GCD_MAX_SELF_INTERSECTIONS),
-        time_limit: false,
-        other_failure: qc_reason == Some("non_finite"),
+    // a missing count on a drape fails: it is judged as over any limit
+    let count = |n: Option<i64>| n.and_then(|n| u64::try_from(n).ok()).unwrap_or(u64::MAX);
+    let measures = DrapeMeasures {
+        is_static: status == "static",
+        body_intersections: count(body_intersections),
+        self_intersections: count(self_intersections),
+        slide_cm: None,
+        non_finite_vertices: 0,
     };
+    let reasons = judge(&measures, &Thresholds::garmentcodedata());
+    let other_failure = qc_reason == Some(Reason::NonFinite.key());
     GcdVerdict {
-        passed: !(v.not_static || v.body_over || v.self_over || v.other_failure),
-        ..v
+        passed: reasons.is_empty() && !other_failure,
+        not_static: reasons.contains(&Reason::StaticEquilibrium),
+        body_over: reasons.contains(&Reason::ClothBodyIntersection),
+        self_over: reasons.contains(&Reason::ClothSelfIntersection),
+        time_limit: false,
+        other_failure,
     }
 }
 
@@ -361,29 +364,18 @@ impl GcdTally {
         self.slow += u64::from(slow);
         self.qc_accepted += u64::from(qc_accepted);
     }
-    fn merged(a: GcdTally, b: &GcdTally) -> GcdTally {
-        GcdTally {
-            drapes: a.drapes + b.drapes,
-            passed: a.passed + b.passed,
-            passed_on_second_attempt: a.passed_on_second_attempt + b.passed_on_second_attempt,
-            not_static: a.not_static + b.not_static,
-            body_over: a.body_over + b.body_over,
-            self_over: a.self_over + b.self_over,
-            time_limit: a.time_limit + b.time_limit,
-            other_failure: a.other_failure + b.other_failure,
-            slow: a.slow + b.slow,
-            qc_accepted: a.qc_accepted + b.qc_accepted,
-        }
-    }
 }
 
-/// Per group (and "all"), the counts as a table.
-fn gcd_table(key_name: &str, per: &BTreeMap<String, GcdTally>) -> PolarsResult<DataFrame> {
-    let all = per.values().fold(GcdTally::default(), GcdTally::merged);
+/// Per group, then `all`, the counts as a table.
+fn gcd_table(
+    key_name: &str,
+    per: &BTreeMap<String, GcdTally>,
+    all: &GcdTally,
+) -> PolarsResult<DataFrame> {
     let rows: Vec<(&str, &GcdTally)> = per
         .iter()
         .map(|(k, t)| (k.as_str(), t))
-        .chain([("all", &all)])
+        .chain([("all", all)])
         .collect();
     let n = |f: fn(&GcdTally) -> u64| rows.iter().map(|(_, t)| f(t)).collect::<Vec<u64>>();
     let pct = |f: fn(&GcdTally) -> u64| {
@@ -440,6 +432,7 @@ fn garmentcodedata_check_tables(
     let accepted = garmentgen_core::table::bool_column(&qc, "accepted")?;
     let mut by_type: BTreeMap<String, GcdTally> = BTreeMap::new();
     let mut by_body: BTreeMap<String, GcdTally> = BTreeMap::new();
+    let mut all = GcdTally::default();
     for i in 0..qc.height() {
         let id = ids[i]
             .as_deref()
@@ -462,14 +455,15 @@ fn garmentcodedata_check_tables(
             .entry(body_name.to_string())
             .or_default()
             .add(verdict, second, slow, qc_ok);
+        all.add(verdict, second, slow, qc_ok);
     }
     out.push(StatsTable {
         title: "GarmentCodeData's checks by garment type (static, body <= 35, self <= 300; time limit a failure), with the qc stage's verdicts".into(),
-        df: gcd_table("garment_type", &by_type)?,
+        df: gcd_table("garment_type", &by_type, &all)?,
     });
     out.push(StatsTable {
         title: "GarmentCodeData's checks by body".into(),
-        df: gcd_table("body", &by_body)?,
+        df: gcd_table("body", &by_body, &all)?,
     });
     Ok(())
 }

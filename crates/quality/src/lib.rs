@@ -99,13 +99,24 @@ pub struct Thresholds {
     pub max_slide_cm: f64,
 }
 
-impl Default for Thresholds {
-    fn default() -> Self {
+impl Thresholds {
+    /// GarmentCodeData's own limits (its QC, the success of its study): static, at most 35
+    /// garment edges through the body and 300 through the garment, no slide check.
+    pub fn garmentcodedata() -> Self {
         Self {
             require_static: true,
             max_body_intersections: 35,
             max_self_intersections: 300,
+            max_slide_cm: f64::INFINITY,
+        }
+    }
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Self {
             max_slide_cm: 20.0,
+            ..Self::garmentcodedata()
         }
     }
 }
