@@ -1,0 +1,257 @@
+//! Point clouds as binary PLY (little endian), as trimesh, Open3D, MeshLab and Blender read them:
+//! one `vertex` element with float `x y z`, optional float `nx ny nz`, and any number of integer
+//! properties per point (a label index), with comments (what the labels' indices mean).
+
+/// An integer property of every point of a cloud.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PointLabels<'a> {
+    /// The property's name in the PLY header.
+    pub name: &'a str,
+    /// A value per point.
+    pub values: &'a [i32],
+}
+
+/// Why a cloud could not be written or read.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PlyError {
+    /// A per-point list does not have one entry per point.
+    #[error("{what}: {got} values for {points} points")]
+    Length {
+        /// The list.
+        what: String,
+        /// Its length.
+        got: usize,
+        /// The cloud's points.
+        points: usize,
+    },
+    /// A name or comment that PLY cannot hold (empty, with white space or a line break).
+    #[error("{0:?} cannot be a PLY name or comment")]
+    BadName(String),
+    /// The bytes are not a cloud as [`write_point_cloud`] writes it.
+    #[error("not a binary little-endian PLY point cloud: {0}")]
+    Format(String),
+}
+
+/// A cloud read back by [`read_point_cloud`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PointCloud {
+    /// The points.
+    pub positions: Vec<[f32; 3]>,
+    /// Their normals, if the file has them.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// The integer properties, by name, in the file's order.
+    pub labels: Vec<(String, Vec<i32>)>,
+    /// The header's comments.
+    pub comments: Vec<String>,
+}
+
+/// The binary PLY of a point cloud: `positions`, `normals` if given, then each label property
+/// (PLY `int`), with `comments` in the header.
+pub fn write_point_cloud(
+    positions: &[[f32; 3]],
+    normals: Option<&[[f32; 3]]>,
+    labels: &[PointLabels],
+    comments: &[&str],
+) -> Result<Vec<u8>, PlyError> {
+    let n = positions.len();
+    let check = |what: &str, got: usize| {
+        if got == n {
+            Ok(())
+        } else {
+            Err(PlyError::Length {
+                what: what.into(),
+                got,
+                points: n,
+            })
+        }
+    };
+    if let Some(normals) = normals {
+        check("normals", normals.len())?;
+    }
+    for l in labels {
+        if l.name.is_empty() || l.name.contains(char::is_whitespace) {
+            return Err(PlyError::BadName(l.name.into()));
+        }
+        check(l.name, l.values.len())?;
+    }
+    let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
+    for c in comments {
+        if c.contains(['\n', '\r']) {
+            return Err(PlyError::BadName((*c).into()));
+        }
+        header += &format!("comment {c}\n");
+    }
+    header += &format!("element vertex {n}\n");
+    for p in ["x", "y", "z"] {
+        header += &format!("property float {p}\n");
+    }
+    if normals.is_some() {
+        for p in ["nx", "ny", "nz"] {
+            header += &format!("property float {p}\n");
+        }
+    }
+    for l in labels {
+        header += &format!("property int {}\n", l.name);
+    }
+    header += "end_header\n";
+    let per_point = 12 + if normals.is_some() { 12 } else { 0 } + 4 * labels.len();
+    let mut out = Vec::with_capacity(header.len() + n * per_point);
+    out.extend_from_slice(header.as_bytes());
+    for i in 0..n {
+        for x in positions[i] {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        if let Some(normals) = normals {
+            for x in normals[i] {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        for l in labels {
+            out.extend_from_slice(&l.values[i].to_le_bytes());
+        }
+    }
+    Ok(out)
+}
+
+/// Reads a cloud as [`write_point_cloud`] writes it (float positions, optional float normals,
+/// int properties), for tests and for users' checks.
+pub fn read_point_cloud(bytes: &[u8]) -> Result<PointCloud, PlyError> {
+    let bad = |why: &str| PlyError::Format(why.into());
+    // the header's last line (a comment line starts with "comment", so it cannot match)
+    let end = b"\nend_header\n";
+    let at = bytes
+        .windows(end.len())
+        .position(|w| w == end)
+        .ok_or_else(|| bad("no end_header"))?;
+    let header = std::str::from_utf8(&bytes[..at + 1]).map_err(|_| bad("header not UTF-8"))?;
+    let mut lines = header.lines();
+    if lines.next() != Some("ply") || lines.next() != Some("format binary_little_endian 1.0") {
+        return Err(bad("not ply, binary_little_endian 1.0"));
+    }
+    let mut cloud = PointCloud::default();
+    let mut n = None;
+    let mut props: Vec<(String, String)> = Vec::new();
+    for line in lines {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        match words.as_slice() {
+            ["comment", ..] => cloud
+                .comments
+                .push(line["comment ".len().min(line.len())..].into()),
+            ["element", "vertex", count] => {
+                n = Some(count.parse::<usize>().map_err(|_| bad("vertex count"))?)
+            }
+            ["property", ty, name] => props.push((ty.to_string(), name.to_string())),
+            _ => return Err(bad(&format!("header line {line:?}"))),
+        }
+    }
+    let n = n.ok_or_else(|| bad("no vertex element"))?;
+    let names: Vec<&str> = props.iter().map(|(_, n)| n.as_str()).collect();
+    let has_normals = names.len() >= 6 && names[3..6] == ["nx", "ny", "nz"];
+    let floats = if has_normals { 6 } else { 3 };
+    if names.len() < 3
+        || names[..3] != ["x", "y", "z"]
+        || props[..floats].iter().any(|(t, _)| t != "float")
+        || props[floats..].iter().any(|(t, _)| t != "int")
+    {
+        return Err(bad("properties are not float x y z [nx ny nz] then ints"));
+    }
+    let per_point = 4 * props.len();
+    let data = &bytes[at + end.len()..];
+    if data.len() != n * per_point {
+        return Err(bad(&format!(
+            "{} data bytes for {n} points of {per_point} bytes",
+            data.len()
+        )));
+    }
+    let word = |i: usize, k: usize| -> [u8; 4] {
+        let o = i * per_point + 4 * k;
+        [data[o], data[o + 1], data[o + 2], data[o + 3]]
+    };
+    let vec3 = |i: usize, k: usize| [0, 1, 2].map(|j| f32::from_le_bytes(word(i, k + j)));
+    cloud.positions = (0..n).map(|i| vec3(i, 0)).collect();
+    if has_normals {
+        cloud.normals = Some((0..n).map(|i| vec3(i, 3)).collect());
+    }
+    for (k, (_, name)) in props.iter().enumerate().skip(floats) {
+        let values = (0..n).map(|i| i32::from_le_bytes(word(i, k))).collect();
+        cloud.labels.push((name.clone(), values));
+    }
+    Ok(cloud)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cloud_reads_back_as_written() {
+        let positions = [[0.0, 1.5, -2.0], [3.25, 4.0, 5.0f32]];
+        let normals = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0f32]];
+        let panel = [3, -1];
+        let part = [0, 4];
+        let bytes = write_point_cloud(
+            &positions,
+            Some(&normals),
+            &[
+                PointLabels {
+                    name: "panel",
+                    values: &panel,
+                },
+                PointLabels {
+                    name: "body_part",
+                    values: &part,
+                },
+            ],
+            &["panel 3: front", "body_part 0: body"],
+        )
+        .unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.starts_with("ply\nformat binary_little_endian 1.0\ncomment panel 3: front\n"));
+        assert!(text.contains("element vertex 2\n"));
+        let cloud = read_point_cloud(&bytes).unwrap();
+        assert_eq!(cloud.positions, positions);
+        assert_eq!(cloud.normals.as_deref(), Some(&normals[..]));
+        assert_eq!(
+            cloud.labels,
+            vec![
+                (String::from("panel"), vec![3, -1]),
+                (String::from("body_part"), vec![0, 4])
+            ]
+        );
+        assert_eq!(cloud.comments, vec!["panel 3: front", "body_part 0: body"]);
+        // 2 points of 3 + 3 floats and 2 ints
+        assert_eq!(
+            bytes.len() - text.find("end_header\n").unwrap() - 11,
+            2 * 32
+        );
+    }
+
+    #[test]
+    fn wrong_lengths_and_names_are_errors() {
+        let positions = [[0.0f32; 3]; 3];
+        let short = [1, 2];
+        let e = write_point_cloud(
+            &positions,
+            None,
+            &[PointLabels {
+                name: "panel",
+                values: &short,
+            }],
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(
+            e,
+            PlyError::Length {
+                what: "panel".into(),
+                got: 2,
+                points: 3
+            }
+        );
+        let e = write_point_cloud(&positions, None, &[], &["two\nlines"]).unwrap_err();
+        assert!(matches!(e, PlyError::BadName(_)));
+        let cloud = read_point_cloud(&write_point_cloud(&positions, None, &[], &[]).unwrap());
+        assert_eq!(cloud.unwrap().normals, None);
+        assert!(read_point_cloud(b"ply\nformat ascii 1.0\nend_header\n").is_err());
+    }
+}
