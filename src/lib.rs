@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod bench_accuracy;
 pub mod bench_garments;
+pub mod browse;
 pub mod config;
 pub mod docs;
 pub mod registry;

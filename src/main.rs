@@ -52,6 +52,13 @@ enum Command {
     DefaultConfig,
     /// Print the dataset's files and columns as Markdown.
     Docs,
+    /// Write a static site over the dataset, opened from the file system: the garment table
+    /// with filters and sorting, a page per garment, the stats tables and charts.
+    Browse {
+        /// The site's folder (default: <dataset>/browse).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print statistics of the dataset: samples and failures per stage, garment types and
     /// materials, drape times and frames, qc verdicts and reasons, body measurements.
     Stats {
@@ -384,6 +391,17 @@ fn real_main() -> anyhow::Result<()> {
             for p in pipeline.clean(stages)? {
                 println!("removed {}", p.display());
             }
+            Ok(())
+        }
+        Command::Browse { out } => {
+            let (_, pipeline) = open()?;
+            let out = out.clone().unwrap_or_else(|| pipeline.root.join("browse"));
+            let s = garmentgen::browse::write_site(&pipeline, &out)?;
+            println!(
+                "{} garments, {} columns in {} data files; thumbnails: {} made, {} up to date",
+                s.garments, s.columns, s.data_files, s.thumbnails_made, s.thumbnails_kept
+            );
+            println!("open {}", s.index.display());
             Ok(())
         }
         Command::Docs => {

@@ -117,6 +117,7 @@ pub fn dataset_stats(p: &Pipeline) -> anyhow::Result<Vec<StatsTable>> {
     garmentcodedata_check_tables(root, &design_type, &mut out)?;
     render_tables(root, &mut out)?;
     measurement_tables(root, &mut out)?;
+    out.push(disk_table(root, &p.stage_names())?);
     Ok(out)
 }
 
@@ -557,6 +558,130 @@ fn measurement_tables(root: &Path, out: &mut Vec<StatsTable>) -> anyhow::Result<
     Ok(())
 }
 
+/// The title of the disk-use table of [`dataset_stats`] (it goes on with the count of data points).
+pub const DISK_TABLE_TITLE: &str =
+    "disk use by stage and file kind (each file once, however many names it has)";
+
+/// One file kind's share of the dataset's disk: its files and their bytes.
+#[derive(Debug, Default, Clone, Copy, PartialEq)]
+struct DiskUse {
+    files: u64,
+    bytes: u64,
+}
+
+/// The kind of a dataset file, for [`disk_table`]: its name, less the `<folder>_` prefix that
+/// GarmentCodeData's layout puts before every file of a data point (`<name>/<name>_sim.obj`
+/// is `sim.obj`).
+fn file_kind(path: &Path) -> String {
+    let name = path
+        .file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+    let folder = path
+        .parent()
+        .and_then(Path::file_name)
+        .map(|f| f.to_string_lossy().into_owned());
+    match folder.and_then(|f| name.strip_prefix(&format!("{f}_")).map(str::to_string)) {
+        Some(kind) if !kind.is_empty() => kind,
+        _ => name,
+    }
+}
+
+/// Adds every file under `dir` to `uses` by kind, each file (device, inode) once over the whole
+/// walk: a hard link met again adds nothing. Folders in sorted order, so a file with two names is
+/// counted where it is met first.
+fn walk_disk_use(
+    dir: &Path,
+    seen: &mut std::collections::HashSet<(u64, u64)>,
+    uses: &mut BTreeMap<String, DiskUse>,
+) -> anyhow::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let mut entries: Vec<_> = std::fs::read_dir(dir)
+        .with_context(|| dir.display().to_string())?
+        .collect::<Result<_, _>>()
+        .with_context(|| dir.display().to_string())?;
+    entries.sort_by_key(|e| e.file_name());
+    for e in entries {
+        let path = e.path();
+        let meta = std::fs::symlink_metadata(&path).with_context(|| path.display().to_string())?;
+        if meta.is_dir() {
+            walk_disk_use(&path, seen, uses)?;
+        } else if meta.is_file() && seen.insert((meta.dev(), meta.ino())) {
+            let u = uses.entry(file_kind(&path)).or_default();
+            u.files += 1;
+            u.bytes += meta.len();
+        }
+    }
+    Ok(())
+}
+
+/// The data points of the dataset: the rows of the dataset index (garmentcodedata), else the
+/// drapes qc accepted; `None` before qc has run.
+fn data_points(root: &Path) -> anyhow::Result<Option<usize>> {
+    if let Some(index) = read_if_present(&root.join("garmentcodedata/index.parquet"))? {
+        return Ok(Some(index.height()));
+    }
+    match read_if_present(&root.join("qc/qc.parquet"))? {
+        Some(qc) => Ok(Some(
+            qc.column("accepted")?.bool()?.sum().unwrap_or(0) as usize
+        )),
+        None => Ok(None),
+    }
+}
+
+/// The dataset's bytes on disk by stage folder and file kind, and per accepted data point: each
+/// file counted once however many names it has (GarmentCodeData's layout links the stages'
+/// files), in the stage folder where it is met first (stages in pipeline order, then whatever
+/// else the dataset root holds); the bytes are the files' lengths. An "all" row sums them.
+fn disk_table(root: &Path, stages: &[&str]) -> anyhow::Result<StatsTable> {
+    let mut seen = std::collections::HashSet::new();
+    let mut rows: Vec<(String, String, DiskUse)> = Vec::new();
+    let mut folders: Vec<String> = stages.iter().map(|s| s.to_string()).collect();
+    if root.is_dir() {
+        let mut others: Vec<String> = std::fs::read_dir(root)
+            .with_context(|| root.display().to_string())?
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().is_dir())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| !stages.contains(&n.as_str()))
+            .collect();
+        others.sort();
+        folders.extend(others);
+    }
+    for folder in &folders {
+        let dir = root.join(folder);
+        if !dir.is_dir() {
+            continue;
+        }
+        let mut uses = BTreeMap::new();
+        walk_disk_use(&dir, &mut seen, &mut uses)?;
+        rows.extend(uses.into_iter().map(|(kind, u)| (folder.clone(), kind, u)));
+    }
+    let total = rows.iter().fold(DiskUse::default(), |t, r| DiskUse {
+        files: t.files + r.2.files,
+        bytes: t.bytes + r.2.bytes,
+    });
+    rows.push(("all".into(), "all".into(), total));
+    let points = data_points(root)?;
+    let per_point = |b: u64| {
+        points
+            .filter(|&n| n > 0)
+            .map_or(f64::NAN, |n| b as f64 / n as f64)
+    };
+    Ok(StatsTable {
+        title: format!(
+            "{DISK_TABLE_TITLE}; {} accepted data points",
+            points.map_or_else(|| "no".into(), |n| n.to_string())
+        ),
+        df: df!(
+            "stage" => rows.iter().map(|r| r.0.clone()).collect::<Vec<_>>(),
+            "file_kind" => rows.iter().map(|r| r.1.clone()).collect::<Vec<_>>(),
+            "files" => rows.iter().map(|r| r.2.files).collect::<Vec<_>>(),
+            "bytes" => rows.iter().map(|r| r.2.bytes).collect::<Vec<_>>(),
+            "bytes_per_data_point" => rows.iter().map(|r| per_point(r.2.bytes)).collect::<Vec<_>>(),
+        )?,
+    })
+}
+
 /// How [`format_stats`] lays the tables out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StatsFormat {
@@ -705,14 +830,14 @@ pub fn write_plots(
     Ok(written)
 }
 
-fn escape_html(s: &str) -> String {
+pub(crate) fn escape_html(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
 }
 
-fn html_table(df: &DataFrame) -> String {
+pub(crate) fn html_table(df: &DataFrame) -> String {
     let mut s = String::from("<table><tr>");
     for name in df.get_column_names() {
         s += &format!("<th>{}</th>", escape_html(name));
@@ -823,7 +948,76 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
 
 #[cfg(test)]
 mod tests {
-    use super::{failure_kind, gcd_verdict, GcdVerdict};
+    use super::{disk_table, failure_kind, file_kind, gcd_verdict, GcdVerdict};
+    use garmentgen_core::table::str_column;
+    use std::path::Path;
+
+    /// A file with two names counts once, where it is met first; GarmentCodeData's prefix is
+    /// taken off the kind; "all" sums the rows; other folders come after the stages.
+    #[test]
+    fn disk_use_counts_a_linked_file_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        let put = |rel: &str, bytes: &[u8]| {
+            let p = root.join(rel);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        };
+        put("drapes/d_mean/drape.obj", &[1; 1000]);
+        put("drapes/d_random/drape.obj", &[2; 700]);
+        put("drapes/drapes.parquet", &[0; 30]);
+        put("garmentcodedata/default_body/d/d_texture.png", &[3; 50]);
+        put("slurm/job.sh", &[4; 9]);
+        std::fs::hard_link(
+            root.join("drapes/d_mean/drape.obj"),
+            root.join("garmentcodedata/default_body/d/d_sim.obj"),
+        )
+        .unwrap();
+        let t = disk_table(root, &["bodies", "drapes", "garmentcodedata"]).unwrap();
+        let stage = str_column(&t.df, "stage").unwrap();
+        let kind = str_column(&t.df, "file_kind").unwrap();
+        let files = t.df.column("files").unwrap().u64().unwrap().clone();
+        let bytes = t.df.column("bytes").unwrap().u64().unwrap().clone();
+        let rows: Vec<(String, String, u64, u64)> = (0..t.df.height())
+            .map(|i| {
+                (
+                    stage[i].clone().unwrap(),
+                    kind[i].clone().unwrap(),
+                    files.get(i).unwrap(),
+                    bytes.get(i).unwrap(),
+                )
+            })
+            .collect();
+        let row = |s: &str, k: &str, f: u64, b: u64| (s.to_string(), k.to_string(), f, b);
+        assert_eq!(
+            rows,
+            vec![
+                row("drapes", "drape.obj", 2, 1700),
+                row("drapes", "drapes.parquet", 1, 30),
+                row("garmentcodedata", "texture.png", 1, 50),
+                row("slurm", "job.sh", 1, 9),
+                row("all", "all", 5, 1789),
+            ]
+        );
+        // no qc, no index: no data points to divide by
+        assert!(t.title.ends_with("no accepted data points"), "{}", t.title);
+        let per = t.df.column("bytes_per_data_point").unwrap();
+        assert!(per.f64().unwrap().get(0).unwrap().is_nan());
+    }
+
+    #[test]
+    fn a_file_kind_is_its_name_without_the_data_points_prefix() {
+        let k = |p: &str| file_kind(Path::new(p));
+        assert_eq!(
+            k("garmentcodedata/random_body/design_00001/design_00001_sim.obj"),
+            "sim.obj"
+        );
+        assert_eq!(k("drapes/design_00001_mean/drape.obj"), "drape.obj");
+        assert_eq!(k("bodies/00003/body.obj"), "body.obj");
+        assert_eq!(k("qc/qc.parquet"), "qc.parquet");
+        // a name that is only the prefix stays whole
+        assert_eq!(k("x/a/a_"), "a_");
+    }
 
     /// GarmentCodeData's checks: each limit is inclusive, each failure is named, a drape with a
     /// missing count fails, and a garment without a drape fails by its upstream reason.

@@ -60,10 +60,203 @@ fn a_small_dataset_is_rendered_front_and_back() {
     // the permissive qc accepts every drape
     assert_eq!(accepted, drapes);
     let folders = check_the_garmentcodedata_layout(&p, accepted);
+    check_disk_use(&p, accepted);
     // a stricter qc rejects the unsettled drapes: they leave the index and its folders
     let p = small_pipeline(&dir, "require_static = true");
     p.run(&opts).unwrap();
     check_the_index_follows_qc(&p, &folders);
+    check_the_browser_pages(&p);
+}
+
+/// `garmentgen browse`: the garment table's filters count what a polars query of the stage
+/// tables counts, its thumbnails decode, a garment page shows its row's values and its images,
+/// and a second run makes no thumbnail again.
+fn check_the_browser_pages(p: &Pipeline) {
+    let site = p.root.join("browse");
+    let s = garmentgen::browse::write_site(p, &site).unwrap();
+    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+    let drapes = read_parquet(&p.root.join("drapes/drapes.parquet")).unwrap();
+    let renders = read_parquet(&p.root.join("renders/renders.parquet")).unwrap();
+    let designs = read_parquet(&p.root.join("patterns/designs.parquet")).unwrap();
+    let ids: Vec<String> = str_column(&qc, "sample_id")
+        .unwrap()
+        .into_iter()
+        .map(Option::unwrap)
+        .collect();
+    assert_eq!(s.garments, ids.len(), "every garment with a verdict");
+    let rendered = renders
+        .column("rendered")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .sum()
+        .unwrap() as usize;
+    assert_eq!((s.thumbnails_made, s.thumbnails_kept), (rendered, 0));
+    let again = garmentgen::browse::write_site(p, &site).unwrap();
+    assert_eq!(
+        (again.thumbnails_made, again.thumbnails_kept),
+        (0, rendered)
+    );
+
+    // the filters against independent counts
+    let accepted: Vec<bool> = qc
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .iter()
+        .map(Option::unwrap)
+        .collect();
+    let types: std::collections::HashMap<String, String> = str_column(&designs, "sample_id")
+        .unwrap()
+        .into_iter()
+        .zip(str_column(&designs, "garment_type").unwrap())
+        .map(|(d, t)| (d.unwrap(), t.unwrap()))
+        .collect();
+    let a_type = types.values().next().unwrap().clone();
+    let frames: Vec<i64> = drapes
+        .column("frames")
+        .unwrap()
+        .i64()
+        .unwrap()
+        .iter()
+        .map(Option::unwrap)
+        .collect();
+    let mut sorted = frames.clone();
+    sorted.sort();
+    let median = sorted[sorted.len() / 2];
+    let type_of = |id: &str| types.get(id.rsplit_once('_').unwrap().0).cloned();
+    let cases: Vec<(String, usize)> = vec![
+        (String::new(), ids.len()),
+        (
+            "f.body=mean".into(),
+            ids.iter().filter(|i| i.ends_with("_mean")).count(),
+        ),
+        (
+            "f.qc.accepted=false".into(),
+            accepted.iter().filter(|a| !**a).count(),
+        ),
+        (
+            format!("f.patterns.garment_type={a_type}&f.body=random"),
+            ids.iter()
+                .filter(|i| {
+                    i.ends_with("_random") && type_of(i).as_deref() == Some(a_type.as_str())
+                })
+                .count(),
+        ),
+        (
+            format!("min.drapes.frames={median}"),
+            frames.iter().filter(|f| **f >= median).count(),
+        ),
+        (
+            format!("max.drapes.frames={median}&f.qc.accepted=true"),
+            str_column(&drapes, "sample_id")
+                .unwrap()
+                .iter()
+                .zip(&frames)
+                .filter(|(id, f)| {
+                    let i = ids.iter().position(|x| Some(x) == id.as_ref()).unwrap();
+                    **f <= median && accepted[i]
+                })
+                .count(),
+        ),
+    ];
+    let index = site.join("index.html");
+    for (hash, expected) in &cases {
+        let dom = common::headless_dom(&format!("file://{}#{hash}", index.display()));
+        let attr = |name: &str| {
+            common::dom_attr(&dom, name).unwrap_or_else(|| panic!("#{hash}: no {name}: {dom}"))
+        };
+        assert_eq!(attr("data-ready"), "1", "#{hash}");
+        assert!(
+            common::dom_attr(&dom, "data-error").is_none(),
+            "#{hash}: {dom}"
+        );
+        assert_eq!(attr("data-count"), expected.to_string(), "#{hash}");
+        assert_eq!(attr("data-rows"), ids.len().to_string());
+        if hash.is_empty() {
+            // the charts of stats --plot: garments by type, accepted share by type, drape time
+            // and frames, body measurements (rejections only where there are some)
+            let charts: usize = attr("data-charts").parse().unwrap();
+            assert!(charts >= 6, "{charts} charts");
+            // every rendered garment's thumbnail (one page: fewer than 100 garments) decodes
+            assert_eq!(attr("data-images"), attr("data-images-loaded"));
+            let images: usize = attr("data-images").parse().unwrap();
+            assert!(
+                images >= rendered,
+                "{images} images for {rendered} rendered garments"
+            );
+        }
+    }
+
+    // a garment page: its row's values, its renders and pattern, its other body
+    let id = &str_column(&drapes, "sample_id").unwrap()[0]
+        .clone()
+        .unwrap();
+    let at = ids.iter().position(|x| x == id).unwrap();
+    let page = site.join("garment.html");
+    let dom = common::headless_dom(&format!("file://{}#{id}", page.display()));
+    assert_eq!(
+        common::dom_attr(&dom, "data-ready").as_deref(),
+        Some("1"),
+        "{dom}"
+    );
+    assert!(common::dom_attr(&dom, "data-error").is_none(), "{dom}");
+    let row = str_column(&drapes, "sample_id")
+        .unwrap()
+        .iter()
+        .position(|x| x.as_deref() == Some(id.as_str()))
+        .unwrap();
+    for (col, v) in [
+        ("drapes.frames", frames[row].to_string()),
+        ("qc.accepted", accepted[at].to_string()),
+        ("sample_id", id.clone()),
+    ] {
+        assert!(
+            dom.contains(&format!("data-col=\"{col}\">{v}<")),
+            "{id}: {col} is not shown as {v}"
+        );
+    }
+    let images: usize = common::dom_attr(&dom, "data-images")
+        .unwrap()
+        .parse()
+        .unwrap();
+    let decoded: usize = common::dom_attr(&dom, "data-images-loaded")
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(decoded, images, "every image of {id} decodes");
+    assert!(
+        images >= 3,
+        "{id}: front, back and pattern; {images} images"
+    );
+    let other = if let Some(d) = id.strip_suffix("_mean") {
+        format!("{d}_random")
+    } else {
+        format!("{}_mean", id.strip_suffix("_random").unwrap())
+    };
+    assert!(
+        dom.contains(&format!(">{other}</a>")),
+        "{id}: no link to {other}"
+    );
+    // a rejected garment's page names every failed check with the value it failed on
+    let reasons = str_column(&qc, "reasons").unwrap();
+    if let Some(r) = accepted.iter().position(|a| !a) {
+        let dom = common::headless_dom(&format!("file://{}#{}", page.display(), ids[r]));
+        assert!(dom.contains("id=\"failed-checks\""), "{}: {dom}", ids[r]);
+        for reason in reasons[r].as_deref().unwrap().split(',') {
+            assert!(
+                dom.contains(&format!("<b>{reason}</b>: ")),
+                "{}: {reason} not shown",
+                ids[r]
+            );
+        }
+    }
+    let dom = common::headless_dom(&format!("file://{}#no_such_garment", page.display()));
+    assert_eq!(
+        common::dom_attr(&dom, "data-error").as_deref(),
+        Some("no such garment")
+    );
 }
 
 /// The pipeline of a pipeline.toml in `dir`: two sampled designs, 25 frames of drape, 240-pixel
@@ -189,8 +382,12 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
     assert_eq!(index.height(), accepted);
     let folders = str_column(&index, "folder").unwrap();
     let names = str_column(&index, "name").unwrap();
-    for (folder, name) in folders.iter().zip(&names) {
+    let ids = str_column(&index, "sample_id").unwrap();
+    let linked = index.column("files_linked").unwrap().i64().unwrap().clone();
+    for (i, (folder, name)) in folders.iter().zip(&names).enumerate() {
         let (folder, name) = (folder.as_deref().unwrap(), name.as_deref().unwrap());
+        let id = ids[i].as_deref().unwrap();
+        check_links(p, folder, name, id, linked.get(i).unwrap());
         assert!(
             folder.starts_with("garmentcodedata/default_body/")
                 || folder.starts_with("garmentcodedata/random_body/"),
@@ -248,6 +445,103 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
         );
     }
     folders
+}
+
+/// The files GarmentCodeData's layout holds unchanged are hard links to the stages' own (one
+/// dataset in one temporary folder: one file system), and `files_linked` counts them.
+fn check_links(p: &Pipeline, folder: &str, name: &str, id: &str, files_linked: i64) {
+    use std::os::unix::fs::MetadataExt;
+    let inode = |path: &Path| {
+        let m = std::fs::metadata(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        (m.dev(), m.ino())
+    };
+    let design = id.rsplit_once('_').unwrap().0;
+    let sources = [
+        (
+            "specification.json",
+            format!("meshes/{id}/specification.json"),
+        ),
+        ("boxmesh.obj", format!("meshes/{id}/box_mesh.obj")),
+        ("sim.obj", format!("drapes/{id}/drape.obj")),
+        ("render_front.png", format!("renders/{id}/render_front.png")),
+        ("render_back.png", format!("renders/{id}/render_back.png")),
+        (
+            "design_params.yaml",
+            format!("patterns/{design}/design_params.yaml"),
+        ),
+    ];
+    for (suffix, source) in &sources {
+        let placed = p.root.join(folder).join(format!("{name}_{suffix}"));
+        assert_eq!(
+            inode(&placed),
+            inode(&p.root.join(source)),
+            "{folder}: {name}_{suffix} is not a link to {source}"
+        );
+    }
+    // counted apart: the folder's files with more than one name
+    let with_two_names = std::fs::read_dir(p.root.join(folder))
+        .unwrap()
+        .map(|e| e.unwrap().metadata().unwrap())
+        .filter(|m| m.nlink() > 1)
+        .count();
+    assert!(
+        with_two_names >= sources.len(),
+        "{folder}: {with_two_names}"
+    );
+    assert_eq!(files_linked, with_two_names as i64, "{folder}");
+    // the files written in GarmentCodeData's own formats are files of their own
+    for suffix in ["texture.png", "sim_segmentation.txt", "vertex_labels.yaml"] {
+        let m = std::fs::metadata(p.root.join(folder).join(format!("{name}_{suffix}"))).unwrap();
+        assert_eq!(m.nlink(), 1, "{folder}: {name}_{suffix}");
+    }
+}
+
+/// `stats`' disk table counts the layout's links once, where the stages wrote them: the drapes'
+/// bytes are the sum of their files' sizes, the layout has no draped meshes, box meshes or
+/// renders of its own, and the bytes per data point divide by the accepted points.
+fn check_disk_use(p: &Pipeline, accepted: usize) {
+    let tables = garmentgen::stats::dataset_stats(p).unwrap();
+    let t = tables
+        .iter()
+        .find(|t| t.title.starts_with(garmentgen::stats::DISK_TABLE_TITLE))
+        .expect("a disk table");
+    let stage = str_column(&t.df, "stage").unwrap();
+    let kind = str_column(&t.df, "file_kind").unwrap();
+    let bytes = t.df.column("bytes").unwrap().u64().unwrap().clone();
+    let per =
+        t.df.column("bytes_per_data_point")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .clone();
+    let row = |s: &str, k: &str| {
+        (0..t.df.height())
+            .find(|&i| stage[i].as_deref() == Some(s) && kind[i].as_deref() == Some(k))
+    };
+    let drape_bytes: u64 = std::fs::read_dir(p.root.join("drapes"))
+        .unwrap()
+        .map(|e| e.unwrap().path().join("drape.obj"))
+        .filter(|f| f.is_file())
+        .map(|f| std::fs::metadata(f).unwrap().len())
+        .sum();
+    let i = row("drapes", "drape.obj").expect("drapes' drape.obj");
+    assert_eq!(bytes.get(i), Some(drape_bytes));
+    for linked in [
+        "sim.obj",
+        "boxmesh.obj",
+        "render_front.png",
+        "specification.json",
+    ] {
+        assert_eq!(
+            row("garmentcodedata", linked),
+            None,
+            "{linked} counted twice"
+        );
+    }
+    assert!(row("garmentcodedata", "texture.png").is_some());
+    let all = row("all", "all").unwrap();
+    let expect = bytes.get(all).unwrap() as f64 / accepted as f64;
+    assert!((per.get(all).unwrap() - expect).abs() < 1e-6 * expect);
 }
 
 /// The index lists what qc accepted, and only the folders of the data points it lists exist.

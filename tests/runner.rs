@@ -127,6 +127,7 @@ impl Stage for CountVertices {
                 bytes: n.to_string().into_bytes(),
             }],
             row,
+            ..Default::default()
         })
     }
 }
@@ -401,7 +402,10 @@ impl Stage for Verdicts {
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(s.id.clone()));
         row.insert("verdict".into(), Value::Str(verdict));
-        Ok(garmentgen_core::stage::SampleOutput { files: vec![], row })
+        Ok(garmentgen_core::stage::SampleOutput {
+            row,
+            ..Default::default()
+        })
     }
 }
 
@@ -565,7 +569,10 @@ impl Stage for SeesOwnTable {
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(s.id.clone()));
         row.insert("rows_seen".into(), Value::I64(seen));
-        Ok(garmentgen_core::stage::SampleOutput { files: vec![], row })
+        Ok(garmentgen_core::stage::SampleOutput {
+            row,
+            ..Default::default()
+        })
     }
 }
 

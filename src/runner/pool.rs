@@ -6,9 +6,13 @@
 //! atomically and hash them; the caller records the result in the ledger.
 
 use super::ledger::OutputRecord;
-use garmentgen_core::artifact::{hash_bytes, write_atomic};
-use garmentgen_core::stage::{FailureKind, InputRecords, SampleContext, SamplePlan, Stage};
-use garmentgen_core::table::Row;
+use garmentgen_core::artifact::{
+    hash_bytes, hash_file, place_atomic, with_path, write_atomic, Placement,
+};
+use garmentgen_core::stage::{
+    FailureKind, InputRecords, SampleContext, SampleOutput, SamplePlan, Stage, FILES_LINKED_COLUMN,
+};
+use garmentgen_core::table::{Row, Value};
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::path::PathBuf;
@@ -124,6 +128,56 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// Writes a finished sample's files and places its linked files (hard links where the file
+/// system allows, else copies), hashing each; fills [`FILES_LINKED_COLUMN`] of its row where it
+/// links. A file that cannot be written is the dataset's problem (no space, read-only, a folder
+/// in the way), never the sample's failure; a linked file whose source is missing is the
+/// sample's.
+fn write_outputs(
+    stage: &dyn Stage,
+    root: &std::path::Path,
+    sample_id: &str,
+    out: SampleOutput,
+) -> Result<(Vec<OutputRecord>, Row), Outcome> {
+    let rel_of = |name: &str| format!("{}/{}/{name}", stage.name(), stage.sample_folder(sample_id));
+    let dataset_io = |rel: &str, e: std::io::Error| Outcome::DatasetIo {
+        reason: format!("cannot write {rel} of sample {sample_id}: {e}"),
+    };
+    let mut outputs = Vec::with_capacity(out.files.len() + out.links.len());
+    for f in &out.files {
+        let rel = rel_of(&f.name);
+        write_atomic(&root.join(&rel), &f.bytes).map_err(|e| dataset_io(&rel, e))?;
+        outputs.push(OutputRecord {
+            path: rel,
+            hash: hash_bytes(&f.bytes),
+        });
+    }
+    let mut linked = 0i64;
+    for l in &out.links {
+        let rel = rel_of(&l.name);
+        if !l.source.is_file() {
+            return Err(Outcome::Failed {
+                kind: FailureKind::Error,
+                reason: format!(
+                    "{}: no such file (to be {rel} of sample {sample_id})",
+                    l.source.display()
+                ),
+            });
+        }
+        let dest = root.join(&rel);
+        if place_atomic(&l.source, &dest).map_err(|e| dataset_io(&rel, e))? == Placement::HardLink {
+            linked += 1;
+        }
+        let hash = hash_file(&dest).map_err(|e| dataset_io(&rel, with_path(e, &dest)))?;
+        outputs.push(OutputRecord { path: rel, hash });
+    }
+    let mut row = out.row;
+    if !out.links.is_empty() && !row.is_empty() {
+        row.insert(FILES_LINKED_COLUMN.into(), Value::I64(linked));
+    }
+    Ok((outputs, row))
+}
+
 fn run_one(
     stage: &dyn Stage,
     root: &std::path::Path,
@@ -148,29 +202,9 @@ fn run_one(
                     reason: "time limit passed".into(),
                 };
             }
-            let mut outputs = Vec::with_capacity(out.files.len());
-            for f in &out.files {
-                let rel = format!(
-                    "{}/{}/{}",
-                    stage.name(),
-                    stage.sample_folder(&plan.id),
-                    f.name
-                );
-                // a sample's files that cannot be written are the dataset's problem (no space,
-                // read-only, a folder in the way), never the sample's failure
-                if let Err(e) = write_atomic(&root.join(&rel), &f.bytes) {
-                    return Outcome::DatasetIo {
-                        reason: format!("cannot write {rel} of sample {}: {e}", plan.id),
-                    };
-                }
-                outputs.push(OutputRecord {
-                    path: rel,
-                    hash: hash_bytes(&f.bytes),
-                });
-            }
-            Outcome::Ok {
-                outputs,
-                row: out.row,
+            match write_outputs(stage, root, &plan.id, out) {
+                Ok((outputs, row)) => Outcome::Ok { outputs, row },
+                Err(failed) => failed,
             }
         }
         Ok(Err(e)) if error_is_dataset_io(&e) => Outcome::DatasetIo {

@@ -2,10 +2,11 @@
 
 use std::path::Path;
 
-/// Loads a page in headless Chromium and reads what its script recorded: how many images
-/// decoded, of how many.
+/// The DOM of a page (a `file://` address, with a `#` part if wanted) as headless Chromium
+/// leaves it once its scripts have run (a virtual time budget of 5 s: loads and timers of the
+/// page, not the wall clock).
 #[allow(dead_code)] // not every test file that includes this module uses it
-pub fn headless_images_loaded(page: &Path) -> (usize, usize) {
+pub fn headless_dom(address: &str) -> String {
     let browser = ["chromium", "chromium-browser", "google-chrome"]
         .into_iter()
         .find(|b| {
@@ -23,19 +24,28 @@ pub fn headless_images_loaded(page: &Path) -> (usize, usize) {
             "--virtual-time-budget=5000",
             "--dump-dom",
         ])
-        .arg(format!("file://{}", page.display()))
+        .arg(address)
         .output()
         .unwrap();
-    let dom = String::from_utf8_lossy(&out.stdout);
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The value of the attribute `name` where it first appears in `dom` (None: it does not).
+#[allow(dead_code)] // not every test file that includes this module uses it
+pub fn dom_attr(dom: &str, name: &str) -> Option<String> {
+    let key = format!("{name}=\"");
+    let at = dom.find(&key)?;
+    dom[at + key.len()..].split('"').next().map(str::to_string)
+}
+
+/// Loads a page in headless Chromium and reads what its script recorded: how many images
+/// decoded, of how many.
+#[allow(dead_code)] // not every test file that includes this module uses it
+pub fn headless_images_loaded(page: &Path) -> (usize, usize) {
+    let dom = headless_dom(&format!("file://{}", page.display()));
     let attr = |name: &str| -> usize {
-        let key = format!("{name}=\"");
-        let at = dom
-            .find(&key)
-            .unwrap_or_else(|| panic!("no {name} in the page: {dom}"));
-        dom[at + key.len()..]
-            .split('"')
-            .next()
-            .unwrap()
+        dom_attr(&dom, name)
+            .unwrap_or_else(|| panic!("no {name} in the page: {dom}"))
             .parse()
             .unwrap()
     };

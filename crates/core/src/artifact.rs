@@ -59,20 +59,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     if let Some(parent) = parent {
         fs::create_dir_all(parent).map_err(|e| with_path(e, parent))?;
     }
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
-    let tmp_name = format!(
-        ".{}.{}.{:?}.tmp",
-        file_name.to_string_lossy(),
-        std::process::id(),
-        std::thread::current().id()
-    )
-    .replace(['(', ')'], "");
-    let tmp = match parent {
-        Some(p) => p.join(tmp_name),
-        None => Path::new(&tmp_name).to_path_buf(),
-    };
+    let tmp = temp_path(path)?;
     let result = (|| {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -84,6 +71,88 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
         let _ = fs::remove_file(&tmp);
     }
     result.map_err(|e| with_path(e, path))
+}
+
+/// How [`place_atomic`] placed a file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Placement {
+    /// A hard link to the source: one file on disk with two names.
+    HardLink,
+    /// A copy (the file system refused the link: another device, no hard links, no permission).
+    Copy,
+}
+
+/// Places the file `source` at `path` atomically, as [`write_atomic`] writes one: a hard link
+/// where the file system allows it, else a copy. Creates the parent folders. Returns how it was
+/// placed. An error names the path it concerns; a source that cannot be read is an error of
+/// kind [`io::ErrorKind::NotFound`] (or whatever reading it gave), naming the source.
+pub fn place_atomic(source: &Path, path: &Path) -> io::Result<Placement> {
+    place_atomic_with(source, path, |from, to| fs::hard_link(from, to))
+}
+
+/// [`place_atomic`] with the linking step given (tests make it fail as another device would).
+pub fn place_atomic_with(
+    source: &Path,
+    path: &Path,
+    link: impl Fn(&Path, &Path) -> io::Result<()>,
+) -> io::Result<Placement> {
+    let meta = fs::metadata(source).map_err(|e| with_path(e, source))?;
+    if !meta.is_file() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("{}: not a file", source.display()),
+        ));
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty());
+    if let Some(parent) = parent {
+        fs::create_dir_all(parent).map_err(|e| with_path(e, parent))?;
+    }
+    let tmp = temp_path(path)?;
+    let _ = fs::remove_file(&tmp); // a link cannot replace a leftover temporary file
+    let result = (|| {
+        let placement = match link(source, &tmp) {
+            Ok(()) => Placement::HardLink,
+            Err(_) => {
+                fs::copy(source, &tmp).map_err(|e| {
+                    io::Error::new(
+                        e.kind(),
+                        format!("copying {} to {}: {e}", source.display(), tmp.display()),
+                    )
+                })?;
+                Placement::Copy
+            }
+        };
+        fs::rename(&tmp, path).map_err(|e| with_path(e, path))?;
+        // a rename onto a name of the same file (placed again) does nothing and leaves the
+        // temporary name: take it away
+        if tmp.exists() {
+            fs::remove_file(&tmp).map_err(|e| with_path(e, &tmp))?;
+        }
+        Ok(placement)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The temporary name [`write_atomic`] and [`place_atomic`] use for `path`: hidden, in the same
+/// folder, unique per process and thread, ending in `.tmp`.
+fn temp_path(path: &Path) -> io::Result<std::path::PathBuf> {
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "path has no file name"))?;
+    let tmp_name = format!(
+        ".{}.{}.{:?}.tmp",
+        file_name.to_string_lossy(),
+        std::process::id(),
+        std::thread::current().id()
+    )
+    .replace(['(', ')'], "");
+    Ok(match path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(p) => p.join(tmp_name),
+        None => Path::new(&tmp_name).to_path_buf(),
+    })
 }
 
 /// The error with its path in the message; the kind (no space, permission, ...) is kept.
@@ -108,6 +177,67 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         assert_eq!(hash_file(&p).unwrap(), hash_bytes(b"two"));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_placed_file_is_a_hard_link_where_the_file_system_allows() {
+        use std::os::unix::fs::MetadataExt;
+        let dir = tempfile::tempdir().unwrap();
+        let src = dir.path().join("up/sim.obj");
+        write_atomic(&src, b"v 1 2 3\n").unwrap();
+        let dest = dir.path().join("down/x/x_sim.obj");
+        assert_eq!(place_atomic(&src, &dest).unwrap(), Placement::HardLink);
+        let (a, b) = (fs::metadata(&src).unwrap(), fs::metadata(&dest).unwrap());
+        assert_eq!(
+            (a.dev(), a.ino()),
+            (b.dev(), b.ino()),
+            "one file, two names"
+        );
+        assert_eq!(a.nlink(), 2);
+        // placing it again replaces the link; the source is remade by replacing it, and the
+        // placed file keeps the content it had
+        assert_eq!(place_atomic(&src, &dest).unwrap(), Placement::HardLink);
+        write_atomic(&src, b"v 4 5 6\n").unwrap();
+        assert_eq!(fs::read(&dest).unwrap(), b"v 1 2 3\n");
+        let names: Vec<_> = fs::read_dir(dest.parent().unwrap())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 1, "no temporary file left: {names:?}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_refused_link_falls_back_to_a_copy() {
+        use std::os::unix::fs::MetadataExt;
+        let dir = tempfile::tempdir().unwrap();
+        let src = dir.path().join("a.png");
+        write_atomic(&src, b"png bytes").unwrap();
+        let dest = dir.path().join("b/a.png");
+        let other_device = |_: &Path, _: &Path| -> io::Result<()> {
+            Err(io::Error::from(io::ErrorKind::CrossesDevices))
+        };
+        let placed = place_atomic_with(&src, &dest, other_device).unwrap();
+        assert_eq!(placed, Placement::Copy);
+        assert_eq!(fs::read(&dest).unwrap(), b"png bytes");
+        assert_ne!(
+            fs::metadata(&src).unwrap().ino(),
+            fs::metadata(&dest).unwrap().ino(),
+            "a copy is a file of its own"
+        );
+        assert_eq!(fs::metadata(&src).unwrap().nlink(), 1);
+    }
+
+    #[test]
+    fn a_missing_source_is_an_error_naming_it_and_places_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = dir.path().join("nowhere/drape.obj");
+        let dest = dir.path().join("out/drape.obj");
+        let e = place_atomic(&src, &dest).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::NotFound);
+        assert!(e.to_string().contains("nowhere/drape.obj"), "{e}");
+        assert!(!dest.exists());
     }
 
     #[test]

@@ -42,12 +42,33 @@ pub struct OutputFile {
     pub bytes: Vec<u8>,
 }
 
+/// A file of another sample placed unchanged in this sample's folder: by a hard link where the
+/// file system allows one (no second copy on disk), else by a copy. Either way the runner places
+/// it atomically and records its hash as for a written file. Files in the dataset are never
+/// changed in place (every write replaces the file), so a link keeps the content it had when it
+/// was placed even after its source is remade.
+#[derive(Clone, Debug)]
+pub struct LinkedFile {
+    /// The file's name in the sample's folder.
+    pub name: String,
+    /// The file it is the same as (an upstream sample's file, [`SampleContext::input_file`]).
+    pub source: PathBuf,
+}
+
+/// The column of a stage table in which the runner records how many of a sample's
+/// [`SampleOutput::links`] it placed by hard link (the others it copied). A stage that returns
+/// links lists it in its table (an I64 column); the runner sets it in every non-empty row of
+/// such a sample, the one value of a row the stage does not set itself.
+pub const FILES_LINKED_COLUMN: &str = "files_linked";
+
 /// What a sample returns: its files and its row in the stage table. An empty row puts no row in
 /// the table (a stage that filters, such as an index of accepted data points).
 #[derive(Clone, Debug, Default)]
 pub struct SampleOutput {
     /// The sample's files.
     pub files: Vec<OutputFile>,
+    /// Files of other samples it holds unchanged (hard links where possible, else copies).
+    pub links: Vec<LinkedFile>,
     /// The sample's row in the stage table (empty: no row).
     pub row: Row,
 }
@@ -62,7 +83,8 @@ pub struct FileSpec {
 }
 
 /// The stage table: its file name (under the stage folder) and columns. The runner adds no
-/// columns of its own; a stage lists `sample_id` itself.
+/// columns of its own (it only fills [`FILES_LINKED_COLUMN`] where a stage declares it); a stage
+/// lists `sample_id` itself.
 #[derive(Clone, Debug)]
 pub struct TableSpec {
     /// The table's file name under the stage folder.

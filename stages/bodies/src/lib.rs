@@ -357,7 +357,11 @@ impl BodiesStage {
             ),
         };
         row.insert("segmentation_source".into(), Value::Str(segmentation));
-        Ok(SampleOutput { files, row })
+        Ok(SampleOutput {
+            files,
+            row,
+            ..Default::default()
+        })
     }
 
     fn run_sampled(
@@ -417,7 +421,11 @@ impl BodiesStage {
             "segmentation_source".into(),
             Value::Str("model: the body model's own parts".into()),
         );
-        Ok(SampleOutput { files, row })
+        Ok(SampleOutput {
+            files,
+            row,
+            ..Default::default()
+        })
     }
 }
 

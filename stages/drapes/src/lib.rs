@@ -258,6 +258,7 @@ impl Stage for DrapesStage {
                 },
             ],
             row,
+            ..Default::default()
         })
     }
 }

@@ -1,5 +1,6 @@
-//! The garmentcodedata stage: every accepted data point (qc) copied into GarmentCodeData's folder
-//! layout, `garmentcodedata/<default_body|random_body>/<name>/<name>_<file>`, so that code
+//! The garmentcodedata stage: every accepted data point (qc) placed in GarmentCodeData's folder
+//! layout (the files it holds unchanged as hard links where the file system allows, else as
+//! copies), `garmentcodedata/<default_body|random_body>/<name>/<name>_<file>`, so that code
 //! written for GarmentCodeData reads ours; its table, `garmentcodedata/index.parquet`, is the
 //! dataset index: one row per accepted data point, rejected ones left out (they stay in the
 //! stage folders upstream).
@@ -10,8 +11,8 @@
 
 use anyhow::{bail, Context};
 use garmentgen_core::stage::{
-    FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
-    TableSpec,
+    FileSpec, LinkedFile, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan,
+    SampleRef, Stage, TableSpec, FILES_LINKED_COLUMN,
 };
 use garmentgen_core::table::{
     bool_column, read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value,
@@ -162,7 +163,7 @@ impl Stage for GarmentCodeDataStage {
         "garmentcodedata"
     }
     fn code_version(&self) -> &'static str {
-        "garmentcodedata-1"
+        "garmentcodedata-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["patterns", "meshes", "drapes", "qc", "renders"]
@@ -188,6 +189,7 @@ impl Stage for GarmentCodeDataStage {
                 ColumnSpec::new("garment_type", T::Str, "", "the design's garment type (patterns); null for a garment from a specification folder"),
                 ColumnSpec::new("body_sample", T::Str, "", "the body: mean, or the sampled body's id (bodies/)"),
                 ColumnSpec::new("files", T::I64, "", "files in the folder"),
+                ColumnSpec::new(FILES_LINKED_COLUMN, T::I64, "", "of them, how many are hard links to the file they are the same as in meshes, drapes, renders or patterns (one file on disk, two names; never edit one in place); the others are copies (the file system allows no link between the two folders) or written in GarmentCodeData's formats"),
             ],
         }
     }
@@ -250,6 +252,8 @@ impl Stage for GarmentCodeDataStage {
             bail!("renders/{}: accepted but not rendered", sample.id);
         }
         let (body_kind, name, _) = placement(&sample.id);
+        // what the layout holds unchanged is linked (hard links where the file system allows,
+        // else copies: the runner places them); what it holds in its own formats is written
         let mut files = Vec::new();
         let mut put = |suffix: &str, bytes: Vec<u8>| {
             files.push(OutputFile {
@@ -257,15 +261,22 @@ impl Stage for GarmentCodeDataStage {
                 bytes,
             })
         };
-        put(
+        let mut links = Vec::new();
+        let mut link = |suffix: &str, source: std::path::PathBuf| {
+            links.push(LinkedFile {
+                name: format!("{name}_{suffix}"),
+                source,
+            })
+        };
+        link(
             "specification.json",
-            read(&ctx.input_file(mesh, "specification.json"))?,
+            ctx.input_file(mesh, "specification.json"),
         );
         for ext in ["svg", "png"] {
             let f = format!("pattern.{ext}");
             let path = ctx.input_file(mesh, &f);
             if path.exists() {
-                put(&f, read(&path)?);
+                link(&f, path);
             }
         }
         let box_path = ctx.input_file(mesh, "box_mesh.obj");
@@ -284,8 +295,8 @@ impl Stage for GarmentCodeDataStage {
                 &box_path,
             )?,
         );
-        put("boxmesh.obj", box_mesh);
-        put("sim.obj", read(&ctx.input_file(drape, "drape.obj"))?);
+        link("boxmesh.obj", box_path);
+        link("sim.obj", ctx.input_file(drape, "drape.obj"));
         let vertices = read_parquet(&ctx.input_file(mesh, "vertices.parquet"))?;
         let panels = str_column(&vertices, "panel")?;
         put(
@@ -299,14 +310,14 @@ impl Stage for GarmentCodeDataStage {
         for side in ["front", "back"] {
             let path = ctx.input_file(render, &format!("render_{side}.png"));
             if path.exists() {
-                put(&format!("render_{side}.png"), read(&path)?);
+                link(&format!("render_{side}.png"), path);
             }
         }
         let mut garment_type = Value::Null;
         if let Some(design) = rest.first() {
-            put(
+            link(
                 "design_params.yaml",
-                read(&ctx.input_file(design, "design_params.yaml"))?,
+                ctx.input_file(design, "design_params.yaml"),
             );
             garment_type = ctx.input_value(design, "garment_type")?;
         }
@@ -342,8 +353,12 @@ impl Stage for GarmentCodeDataStage {
             "body_sample".into(),
             body_sample.map_or(Value::Null, Value::Str),
         );
-        row.insert("files".into(), Value::I64(files.len() as i64));
-        Ok(SampleOutput { files, row })
+        row.insert(
+            "files".into(),
+            Value::I64((files.len() + links.len()) as i64),
+        );
+        // the runner fills FILES_LINKED_COLUMN when it has placed the links
+        Ok(SampleOutput { files, links, row })
     }
 }
 

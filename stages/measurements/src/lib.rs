@@ -179,6 +179,7 @@ impl Stage for MeasurementsStage {
                 },
             ],
             row,
+            ..Default::default()
         })
     }
 }

@@ -876,6 +876,7 @@ impl Stage for MeshesStage {
                 },
             ],
             row,
+            ..Default::default()
         })
     }
 }

@@ -425,7 +425,11 @@ impl Stage for PatternsStage {
             };
             row.insert(format!("design.{}", leaf.path), cell);
         }
-        Ok(SampleOutput { files, row })
+        Ok(SampleOutput {
+            files,
+            row,
+            ..Default::default()
+        })
     }
 }
 

@@ -322,6 +322,9 @@ impl Stage for QcStage {
             },
         );
         row.insert("detail".into(), detail.map_or(Value::Null, Value::Str));
-        Ok(SampleOutput { files: vec![], row })
+        Ok(SampleOutput {
+            row,
+            ..Default::default()
+        })
     }
 }

@@ -292,7 +292,10 @@ impl Stage for RendersStage {
         row.insert("height".into(), Value::I64(p.height as i64));
         if !accepted && !p.render_rejected {
             row.insert("rendered".into(), Value::Bool(false));
-            return Ok(SampleOutput { files: vec![], row });
+            return Ok(SampleOutput {
+                row,
+                ..Default::default()
+            });
         }
         let garment = read_obj_file(&ctx.input_file(drape, "drape.obj"))?;
         let panels = str_column(
@@ -371,7 +374,11 @@ impl Stage for RendersStage {
         row.insert("images".into(), Value::Str(names.join(",")));
         row.insert("garment_share_front".into(), share_front);
         row.insert("adapter".into(), Value::Str(renderer.adapter().into()));
-        Ok(SampleOutput { files, row })
+        Ok(SampleOutput {
+            files,
+            row,
+            ..Default::default()
+        })
     }
 }
 
