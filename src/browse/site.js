@@ -6,7 +6,8 @@
 //   has.<column>=<text>   the column's text contains the text (any case)
 //   min.<column>=<x>, max.<column>=<x>   a numeric column within bounds (inclusive)
 //   sort=<column>, desc=1, page=<n>
-// When a page is ready its body carries data-ready, data-count and data-rows (the table), and
+// When a page is ready its body carries data-ready, data-count and data-rows (the table),
+// data-ready-ms (the table: milliseconds from the start of the page), data-charts, and
 // data-images / data-images-loaded (how many images it shows and how many decoded).
 'use strict';
 
@@ -302,6 +303,7 @@ async function listPage() {
   const rerender = () => renderTable(state);
   renderFilters(state, rerender);
   await renderTable(state);
+  document.body.dataset.readyMs = Math.round(performance.now());
   document.body.dataset.ready = '1';
 }
 
