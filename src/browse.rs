@@ -59,6 +59,7 @@ const SOURCES: &[(&str, Key)] = &[
     ("drapes", Key::Garment),
     ("qc", Key::Garment),
     ("renders", Key::Garment),
+    ("points", Key::Garment),
     ("measurements", Key::Body),
 ];
 
@@ -339,8 +340,8 @@ fn own_columns(
 }
 
 /// A garment's files that exist, relative to the dataset root: its specification, box mesh and
-/// flat pattern (meshes), its drape, its renders, its design's parameters, its body's
-/// measurements.
+/// flat pattern (meshes), its drape, its renders, its point cloud, its design's parameters, its
+/// body's measurements.
 fn garment_files(
     p: &Pipeline,
     id: &str,
@@ -376,6 +377,7 @@ fn garment_files(
             }
         }
     }
+    add(format!("{}/points.ply", folder("points", id)));
     if let Some(d) = &keys.design {
         add(format!("{}/design_params.yaml", folder("patterns", d)));
     }

@@ -141,6 +141,8 @@ pub struct StagesConfig {
     #[serde(default)]
     pub renders: garmentgen_stage_renders::RendersParams,
     #[serde(default)]
+    pub points: garmentgen_stage_points::PointsParams,
+    #[serde(default)]
     pub garmentcodedata: garmentgen_stage_garmentcodedata::GarmentCodeDataParams,
 }
 

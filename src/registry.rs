@@ -9,6 +9,7 @@ use garmentgen_stage_garmentcodedata::GarmentCodeDataStage;
 use garmentgen_stage_measurements::MeasurementsStage;
 use garmentgen_stage_meshes::MeshesStage;
 use garmentgen_stage_patterns::PatternsStage;
+use garmentgen_stage_points::PointsStage;
 use garmentgen_stage_qc::QcStage;
 use garmentgen_stage_renders::RendersStage;
 use std::path::PathBuf;
@@ -29,6 +30,7 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
     let qc = QcStage::new(cfg.config.stages.qc.clone()).map_err(|e| cfg.locate(e))?;
     let renders =
         RendersStage::new(cfg.config.stages.renders.clone()).map_err(|e| cfg.locate(e))?;
+    let points = PointsStage::new(cfg.config.stages.points.clone()).map_err(|e| cfg.locate(e))?;
     let gcd = GarmentCodeDataStage::new(cfg.config.stages.garmentcodedata.clone())
         .map_err(|e| cfg.locate(e))?;
     Ok(vec![
@@ -39,6 +41,7 @@ pub fn build_stages(cfg: &LoadedConfig) -> anyhow::Result<Vec<Arc<dyn Stage>>> {
         Arc::new(drapes),
         Arc::new(qc),
         Arc::new(renders),
+        Arc::new(points),
         Arc::new(gcd),
     ])
 }

@@ -56,6 +56,7 @@ fn a_small_dataset_is_rendered_front_and_back() {
     assert_eq!((get("renders").done, get("renders").failed), (drapes, 0));
 
     check_images(&p, drapes);
+    check_point_clouds(&p);
     let accepted = check_stats_and_report(&p, &dir, drapes);
     // the permissive qc accepts every drape
     assert_eq!(accepted, drapes);
@@ -259,6 +260,72 @@ fn check_the_browser_pages(p: &Pipeline) {
     );
 }
 
+/// The points stage: a cloud of the asked size per accepted drape (none for a rejected one),
+/// points on the drape's surface (within an edge of a drape vertex), unit normals, labels from
+/// the vocabularies the file names.
+fn check_point_clouds(p: &Pipeline) {
+    let opts = RunOptions {
+        jobs: 2,
+        ..RunOptions::for_targets(&["points"])
+    };
+    p.run(&opts).unwrap();
+    let t = read_parquet(&p.root.join("points/points.parquet")).unwrap();
+    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+    let ids = str_column(&t, "sample_id").unwrap();
+    let paths = str_column(&t, "cloud_path").unwrap();
+    let accepted: std::collections::HashMap<String, bool> = str_column(&qc, "sample_id")
+        .unwrap()
+        .into_iter()
+        .zip(qc.column("accepted").unwrap().bool().unwrap().iter())
+        .map(|(i, a)| (i.unwrap(), a.unwrap()))
+        .collect();
+    let mut clouds = 0;
+    for (id, path) in ids.iter().zip(&paths) {
+        let id = id.as_deref().unwrap();
+        let Some(path) = path else {
+            assert!(!accepted[id], "{id}: accepted but no cloud");
+            continue;
+        };
+        clouds += 1;
+        let bytes = std::fs::read(p.root.join(path)).unwrap();
+        let cloud = garmentgen_mesh::ply::read_point_cloud(&bytes).unwrap();
+        assert_eq!(cloud.positions.len(), 300, "{id}");
+        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let dist = |a: [f64; 3], b: [f64; 3]| garmentgen_mesh::norm(garmentgen_mesh::sub(a, b));
+        let longest = drape
+            .faces
+            .iter()
+            .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
+            .map(|(a, b)| dist(drape.positions[a as usize], drape.positions[b as usize]))
+            .fold(0.0, f64::max);
+        for x in &cloud.positions {
+            let x = x.map(f64::from);
+            let nearest = drape
+                .positions
+                .iter()
+                .map(|v| dist(x, *v))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest <= longest,
+                "{id}: a point {nearest} cm from the drape"
+            );
+        }
+        let normals = cloud.normals.as_ref().unwrap();
+        let unit = |n: &[f32; 3]| ((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs();
+        assert!(normals.iter().all(|n| unit(n) < 1e-4), "{id}: normals");
+        let vocabulary = |key: &str| {
+            let words = cloud.comments.iter().find_map(|c| c.strip_prefix(key));
+            words.unwrap().split(' ').count() as i32
+        };
+        let (panels, parts) = (vocabulary("panels "), vocabulary("body_parts "));
+        for (name, values) in &cloud.labels {
+            let n = if name == "panel" { panels } else { parts };
+            assert!(values.iter().all(|&v| (0..n).contains(&v)), "{id}: {name}");
+        }
+    }
+    assert_eq!(clouds, accepted.values().filter(|a| **a).count());
+}
+
 /// The pipeline of a pipeline.toml in `dir`: two sampled designs, 25 frames of drape, 240-pixel
 /// renders, and these lines in `[stages.qc]`.
 fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
@@ -267,7 +334,8 @@ fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
         format!(
             "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
              [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
-             [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n"
+             [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n\
+             [stages.points]\npoints = 300\n"
         ),
     )
     .unwrap();

@@ -432,6 +432,7 @@ const GROUPS = [
   ['measurements', 'body measurements (cm, degrees)'],
   ['meshes', 'box mesh'],
   ['renders', 'renders'],
+  ['points', 'point cloud'],
   ['garment', 'garment'],
 ];
 

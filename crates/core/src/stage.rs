@@ -333,6 +333,27 @@ pub trait Stage: Send + Sync {
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput>;
 }
 
+/// The garments that have a drape and a qc verdict, in qc's order, each with those inputs:
+/// `[meshes/<id>, drapes/<id>, qc/<id>]` (the plan of a stage that works on finished drapes and
+/// reads their verdicts: renders, points).
+pub fn drapes_with_verdicts(ctx: &PlanContext) -> Vec<(String, Vec<SampleRef>)> {
+    let draped: std::collections::BTreeSet<String> =
+        (ctx.upstream_samples)("drapes").into_iter().collect();
+    (ctx.upstream_samples)("qc")
+        .into_iter()
+        .filter(|id| draped.contains(id))
+        .map(|id| {
+            let inputs = ["meshes", "drapes", "qc"]
+                .map(|stage| SampleRef {
+                    stage: stage.into(),
+                    sample: id.clone(),
+                })
+                .to_vec();
+            (id, inputs)
+        })
+        .collect()
+}
+
 /// A sample's own seed (63 bits), derived from the master seed, the stage and the sample id: stable when the
 /// dataset grows, different for every sample.
 pub fn sample_seed(master_seed: u64, stage: &str, sample_id: &str) -> u64 {

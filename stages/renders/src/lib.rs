@@ -5,7 +5,7 @@
 //! them out either way).
 
 use anyhow::{bail, Context};
-use garmentgen_core::stage::box_mesh_body_files;
+use garmentgen_core::stage::{box_mesh_body_files, drapes_with_verdicts};
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
@@ -257,17 +257,10 @@ impl Stage for RendersStage {
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
-        let draped: std::collections::BTreeSet<String> =
-            (ctx.upstream_samples)("drapes").into_iter().collect();
-        let r = |stage: &str, id: &str| SampleRef {
-            stage: stage.into(),
-            sample: id.to_string(),
-        };
-        Ok((ctx.upstream_samples)("qc")
+        Ok(drapes_with_verdicts(ctx)
             .into_iter()
-            .filter(|id| draped.contains(id))
-            .map(|id| SamplePlan {
-                inputs: vec![r("meshes", &id), r("drapes", &id), r("qc", &id)],
+            .map(|(id, inputs)| SamplePlan {
+                inputs,
                 id,
                 params: json!({}),
             })
