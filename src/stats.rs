@@ -586,11 +586,12 @@ fn file_kind(path: &Path) -> String {
     }
 }
 
-/// Adds every file under `dir` to `uses` by kind, each file (device, inode) once over the whole
-/// walk: a hard link met again adds nothing. Folders in sorted order, so a file with two names is
+/// Adds every file under `dir` to `uses` by its kind (`kind_of`), each file (device, inode) once
+/// over the whole walk: a hard link met again adds nothing. Folders in sorted order, so a file with two names is
 /// counted where it is met first.
 fn walk_disk_use(
     dir: &Path,
+    kind_of: &dyn Fn(&Path) -> String,
     seen: &mut std::collections::HashSet<(u64, u64)>,
     uses: &mut BTreeMap<String, DiskUse>,
 ) -> anyhow::Result<()> {
@@ -604,9 +605,9 @@ fn walk_disk_use(
         let path = e.path();
         let meta = std::fs::symlink_metadata(&path).with_context(|| path.display().to_string())?;
         if meta.is_dir() {
-            walk_disk_use(&path, seen, uses)?;
+            walk_disk_use(&path, kind_of, seen, uses)?;
         } else if meta.is_file() && seen.insert((meta.dev(), meta.ino())) {
-            let u = uses.entry(file_kind(&path)).or_default();
+            let u = uses.entry(kind_of(&path)).or_default();
             u.files += 1;
             u.bytes += meta.len();
         }
@@ -631,7 +632,8 @@ fn data_points(root: &Path) -> anyhow::Result<Option<usize>> {
 /// The dataset's bytes on disk by stage folder and file kind, and per accepted data point: each
 /// file counted once however many names it has (GarmentCodeData's layout links the stages'
 /// files), in the stage folder where it is met first (stages in pipeline order, then whatever
-/// else the dataset root holds); the bytes are the files' lengths. An "all" row sums them.
+/// else the dataset root holds, whose files count by extension); the bytes are the files'
+/// lengths. An "all" row sums them.
 fn disk_table(root: &Path, stages: &[&str]) -> anyhow::Result<StatsTable> {
     let mut seen = std::collections::HashSet::new();
     let mut rows: Vec<(String, String, DiskUse)> = Vec::new();
@@ -653,7 +655,20 @@ fn disk_table(root: &Path, stages: &[&str]) -> anyhow::Result<StatsTable> {
             continue;
         }
         let mut uses = BTreeMap::new();
-        walk_disk_use(&dir, &mut seen, &mut uses)?;
+        // a stage's files by name; another folder's (the ledgers, the browse site, Slurm
+        // scripts) by extension
+        let by_extension = |p: &Path| {
+            p.extension().map_or_else(
+                || "(no extension)".into(),
+                |e| format!("*.{}", e.to_string_lossy()),
+            )
+        };
+        let kind_of: &dyn Fn(&Path) -> String = if stages.contains(&folder.as_str()) {
+            &file_kind
+        } else {
+            &by_extension
+        };
+        walk_disk_use(&dir, kind_of, &mut seen, &mut uses)?;
         rows.extend(uses.into_iter().map(|(kind, u)| (folder.clone(), kind, u)));
     }
     let total = rows.iter().fold(DiskUse::default(), |t, r| DiskUse {
@@ -995,7 +1010,7 @@ mod tests {
                 row("drapes", "drape.obj", 2, 1700),
                 row("drapes", "drapes.parquet", 1, 30),
                 row("garmentcodedata", "texture.png", 1, 50),
-                row("slurm", "job.sh", 1, 9),
+                row("slurm", "*.sh", 1, 9),
                 row("all", "all", 5, 1789),
             ]
         );
