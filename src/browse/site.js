@@ -283,8 +283,7 @@ function renderTable(state) {
       el('button', { text: '▶', onclick: () => go(Math.min(pages - 1, state.page + 1)) }));
   }
   writeHash(state);
-  drawCharts(rows);
-  return whenImagesLoaded(table);
+  return { rows, images: whenImagesLoaded(table) };
 }
 
 async function listPage() {
@@ -300,9 +299,12 @@ async function listPage() {
     .map(colIndex).filter((i) => i >= 0));
   await Promise.all([...needed].map(loadColumn));
   defaultFilters(state, m.list);
-  const rerender = () => renderTable(state);
+  // the charts follow the filtered set: redrawn when a filter changes, not on a sort or a page
+  const rerender = () => drawCharts(renderTable(state).rows);
   renderFilters(state, rerender);
-  await renderTable(state);
+  const first = renderTable(state);
+  drawCharts(first.rows);
+  await first.images;
   document.body.dataset.readyMs = Math.round(performance.now());
   document.body.dataset.ready = '1';
 }

@@ -257,6 +257,19 @@ impl<'a> SampleContext<'a> {
         }
     }
 
+    /// A boolean of an upstream sample's row (qc's `accepted`): an error when the column is
+    /// missing or holds anything but true or false.
+    pub fn input_bool(&self, input: &SampleRef, column: &str) -> anyhow::Result<bool> {
+        match self.input_value(input, column)? {
+            Value::Bool(b) => Ok(b),
+            other => anyhow::bail!(
+                "{}/{}: {column} is {other:?}, not true or false",
+                input.stage,
+                input.sample
+            ),
+        }
+    }
+
     /// One value of an upstream sample's row; an error when its row has no such column (a
     /// misspelt name, or a row written by a stage that does not make that column), which would
     /// otherwise read as null.

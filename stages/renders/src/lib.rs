@@ -273,10 +273,7 @@ impl Stage for RendersStage {
                 sample.id
             );
         };
-        let accepted = match ctx.input_value(qc, "accepted")? {
-            Value::Bool(b) => b,
-            other => bail!("qc/{}: accepted is {other:?}", qc.sample),
-        };
+        let accepted = ctx.input_bool(qc, "accepted")?;
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(sample.id.clone()));
         row.insert("accepted".into(), Value::Bool(accepted));
