@@ -324,6 +324,94 @@ fn check_point_clouds(p: &Pipeline) {
         }
     }
     assert_eq!(clouds, accepted.values().filter(|a| **a).count());
+    check_scans(p, &t, &accepted);
+}
+
+/// The scan-like clouds: one per accepted drape, as many points as the table says, each in
+/// front of the camera that saw it (the PLY's `camera` comments) and near the drape (within an
+/// edge and five standard deviations of the depth noise), labels from their vocabularies, the
+/// losses adding up.
+fn check_scans(
+    p: &Pipeline,
+    t: &polars::prelude::DataFrame,
+    accepted: &std::collections::HashMap<String, bool>,
+) {
+    let ids = str_column(t, "sample_id").unwrap();
+    let paths = str_column(t, "scan_path").unwrap();
+    let col = |name: &str| t.column(name).unwrap().i64().unwrap().clone();
+    let (views, points, seen) = (col("scan_views"), col("scan_points"), col("scan_seen"));
+    let lost = ["scan_lost_grazing", "scan_lost_dropout", "scan_lost_holes"].map(col);
+    let mut scans = 0;
+    for (i, (id, path)) in ids.iter().zip(&paths).enumerate() {
+        let id = id.as_deref().unwrap();
+        let Some(path) = path else {
+            assert!(!accepted[id], "{id}: accepted but no scan");
+            assert_eq!(views.get(i), Some(0));
+            continue;
+        };
+        scans += 1;
+        assert_eq!(views.get(i), Some(3), "{id}");
+        let lost_sum: i64 = lost.iter().map(|c| c.get(i).unwrap()).sum();
+        assert_eq!(
+            seen.get(i).unwrap(),
+            points.get(i).unwrap() + lost_sum,
+            "{id}"
+        );
+        let cloud =
+            garmentgen_mesh::ply::read_point_cloud(&std::fs::read(p.root.join(path)).unwrap())
+                .unwrap();
+        assert_eq!(cloud.positions.len() as i64, points.get(i).unwrap(), "{id}");
+        assert!(
+            cloud.positions.len() > 100,
+            "{id}: {} points",
+            cloud.positions.len()
+        );
+        let cameras: Vec<Vec<f64>> = cloud
+            .comments
+            .iter()
+            .filter_map(|c| c.strip_prefix("camera "))
+            .map(|c| c.split(' ').skip(1).map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(cameras.len(), 3, "{id}: {:?}", cloud.comments);
+        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let dist = |a: [f64; 3], b: [f64; 3]| garmentgen_mesh::norm(garmentgen_mesh::sub(a, b));
+        let longest = drape
+            .faces
+            .iter()
+            .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
+            .map(|(a, b)| dist(drape.positions[a as usize], drape.positions[b as usize]))
+            .fold(0.0, f64::max);
+        let view = &cloud.labels.iter().find(|(n, _)| n == "view").unwrap().1;
+        for (k, x) in cloud.positions.iter().enumerate() {
+            let x = x.map(f64::from);
+            let c = &cameras[view[k] as usize];
+            let (eye, forward) = ([c[0], c[1], c[2]], [c[3], c[4], c[5]]);
+            assert!(garmentgen_mesh::dot(garmentgen_mesh::sub(x, eye), forward) > 0.0);
+            let nearest = drape
+                .positions
+                .iter()
+                .map(|v| dist(x, *v))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest <= longest + 1.0,
+                "{id}: a scan point {nearest} cm from the drape"
+            );
+        }
+        let vocabulary = |key: &str| {
+            let words = cloud.comments.iter().find_map(|c| c.strip_prefix(key));
+            words.unwrap().split(' ').count() as i32
+        };
+        let (panels, parts) = (vocabulary("panels "), vocabulary("body_parts "));
+        for (name, values) in &cloud.labels {
+            let n = match name.as_str() {
+                "panel" => panels,
+                "body_part" => parts,
+                _ => 3,
+            };
+            assert!(values.iter().all(|&v| (0..n).contains(&v)), "{id}: {name}");
+        }
+    }
+    assert_eq!(scans, accepted.values().filter(|a| **a).count());
 }
 
 /// The pipeline of a pipeline.toml in `dir`: two sampled designs, 25 frames of drape, 240-pixel
@@ -335,7 +423,7 @@ fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
             "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
              [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
              [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n\
-             [stages.points]\npoints = 300\n"
+             [stages.points]\npoints = 300\nscan_views = 3\nscan_resolution = 64\n"
         ),
     )
     .unwrap();
@@ -473,6 +561,8 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
             "design_params.yaml",
             "body_measurements.yaml",
             "vertex_labels.yaml",
+            "points.ply",
+            "scan.ply",
         ] {
             assert!(f(suffix).is_file(), "{folder}: no {name}_{suffix}");
         }
@@ -537,6 +627,8 @@ fn check_links(p: &Pipeline, folder: &str, name: &str, id: &str, files_linked: i
             "design_params.yaml",
             format!("patterns/{design}/design_params.yaml"),
         ),
+        ("points.ply", format!("points/{id}/points.ply")),
+        ("scan.ply", format!("points/{id}/scan.ply")),
     ];
     for (suffix, source) in &sources {
         let placed = p.root.join(folder).join(format!("{name}_{suffix}"));

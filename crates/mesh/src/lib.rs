@@ -5,6 +5,7 @@
 //! - [`obj`]: Wavefront OBJ reading and writing (positions, faces, UVs);
 //! - [`labels`]: label vocabularies shared by stages (GarmentCode's body parts);
 //! - [`surface`]: points drawn on a surface uniformly by area;
+//! - [`scan`]: what a depth scanner sees of a garment, with its artefacts;
 //! - [`ply`]: point clouds as binary PLY.
 
 #![warn(missing_docs)]
@@ -12,6 +13,7 @@
 pub mod labels;
 pub mod obj;
 pub mod ply;
+pub mod scan;
 pub mod surface;
 mod trimesh;
 

@@ -163,10 +163,10 @@ impl Stage for GarmentCodeDataStage {
         "garmentcodedata"
     }
     fn code_version(&self) -> &'static str {
-        "garmentcodedata-2"
+        "garmentcodedata-3"
     }
     fn inputs(&self) -> &'static [&'static str] {
-        &["patterns", "meshes", "drapes", "qc", "renders"]
+        &["patterns", "meshes", "drapes", "qc", "renders", "points"]
     }
     fn params(&self) -> serde_json::Value {
         serde_json::to_value(&self.params).expect("garmentcodedata params serialise")
@@ -206,12 +206,15 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_vertex_labels.yaml", "each edge label (lower_interface, left_collar, …) and its vertex ids, 0-based"),
             f("<name>_render_front.png", "the front render (renders/)"),
             f("<name>_render_back.png", "the back render"),
+            f("<name>_points.ply", "the point cloud on the drape (points/: binary PLY, labels per point), where the points stage drew one"),
+            f("<name>_scan.ply", "the scan-like cloud (points/, `scan_views`), where the points stage made one"),
             f("<name>_design_params.yaml", "the design's parameters (`design:`), for sampled designs"),
             f("<name>_body_measurements.yaml", "the body's measurements (`body:`, cm), with `body_sample:` for a random body"),
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
         let designs: BTreeSet<String> = (ctx.upstream_samples)("patterns").into_iter().collect();
+        let clouds: BTreeSet<String> = (ctx.upstream_samples)("points").into_iter().collect();
         let r = |stage: &str, id: &str| SampleRef {
             stage: stage.into(),
             sample: id.to_string(),
@@ -225,6 +228,9 @@ impl Stage for GarmentCodeDataStage {
                     r("qc", &id),
                     r("renders", &id),
                 ];
+                if clouds.contains(&id) {
+                    inputs.push(r("points", &id));
+                }
                 if let (_, _, Some(design)) = placement(&id) {
                     if designs.contains(design) {
                         inputs.push(r("patterns", design));
@@ -313,8 +319,17 @@ impl Stage for GarmentCodeDataStage {
                 link(&format!("render_{side}.png"), path);
             }
         }
+        let input = |stage: &str| rest.iter().find(|r| r.stage == stage);
+        if let Some(points) = input("points") {
+            for cloud in ["points.ply", "scan.ply"] {
+                let path = ctx.input_file(points, cloud);
+                if path.exists() {
+                    link(cloud, path);
+                }
+            }
+        }
         let mut garment_type = Value::Null;
-        if let Some(design) = rest.first() {
+        if let Some(design) = input("patterns") {
             link(
                 "design_params.yaml",
                 ctx.input_file(design, "design_params.yaml"),

@@ -2,18 +2,23 @@
 //! the draped garment (crates/mesh `surface`), each with its face's normal, its panel (the
 //! face's, an index into the box mesh's `panel_names`) and its body part (the nearest corner's,
 //! an index into GarmentCode's body parts), as binary PLY (crates/mesh `ply`), in centimetres as
-//! the drape. The draws come from the sample's seed: the same drape gives the same cloud.
+//! the drape. With `scan_views`, a second cloud, `scan.ply`: what a depth scanner would see of
+//! the drape on its body from that many views, with the scanner's artefacts (crates/mesh
+//! `scan`), with the same labels and the view that saw each point. The draws come from the
+//! sample's seed: the same drape gives the same clouds.
 
 use anyhow::{bail, Context};
 use garmentgen_core::stage::{
-    drapes_with_verdicts, sample_seed, FileSpec, OutputFile, PlanContext, SampleContext,
-    SampleOutput, SamplePlan, SampleRef, Stage, TableSpec,
+    box_mesh_body_files, drapes_with_verdicts, sample_seed, FileSpec, OutputFile, PlanContext,
+    SampleContext, SampleOutput, SamplePlan, SampleRef, Stage, TableSpec,
 };
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_mesh::labels::GARMENTCODE_BODY_PARTS;
 use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_mesh::ply::{write_point_cloud, PointLabels};
+use garmentgen_mesh::scan::{cast, corrupt, scanner_views, ScanArtefacts, ScanLosses, ScanRig};
 use garmentgen_mesh::surface::sample_surface;
+use garmentgen_mesh::TriMesh;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -27,6 +32,24 @@ pub struct PointsParams {
     pub points: usize,
     /// Clouds of the drapes qc rejected as well.
     pub rejected: bool,
+    /// Views of the scan-like cloud (0: none): cameras on a ring around the garment.
+    pub scan_views: usize,
+    /// The scanner's cameras' height angle above the garment's centre (degrees).
+    pub scan_elevation_deg: f64,
+    /// Their square field of view (degrees).
+    pub scan_fov_deg: f64,
+    /// Their pixels along each side.
+    pub scan_resolution: usize,
+    /// The standard deviation of the depth error along each ray (cm).
+    pub scan_depth_noise_cm: f64,
+    /// Points seen at more than this angle from their surface's normal are lost (degrees).
+    pub scan_grazing_deg: f64,
+    /// The chance that a point is lost at random.
+    pub scan_dropout: f64,
+    /// Holes per scan.
+    pub scan_holes: usize,
+    /// Their radius (cm).
+    pub scan_hole_radius_cm: f64,
 }
 
 impl Default for PointsParams {
@@ -34,6 +57,38 @@ impl Default for PointsParams {
         Self {
             points: 16_384,
             rejected: false,
+            scan_views: 0,
+            scan_elevation_deg: 10.0,
+            scan_fov_deg: 40.0,
+            scan_resolution: 256,
+            scan_depth_noise_cm: 0.2,
+            scan_grazing_deg: 80.0,
+            scan_dropout: 0.02,
+            scan_holes: 2,
+            scan_hole_radius_cm: 3.0,
+        }
+    }
+}
+
+impl PointsParams {
+    /// The scanner's cameras as the scan module takes them.
+    fn rig(&self) -> ScanRig {
+        ScanRig {
+            views: self.scan_views,
+            elevation_deg: self.scan_elevation_deg,
+            fov_deg: self.scan_fov_deg,
+            resolution: self.scan_resolution,
+        }
+    }
+
+    /// The scanner's artefacts as the scan module takes them.
+    fn artefacts(&self) -> ScanArtefacts {
+        ScanArtefacts {
+            depth_noise_cm: self.scan_depth_noise_cm,
+            grazing_deg: self.scan_grazing_deg,
+            dropout: self.scan_dropout,
+            holes: self.scan_holes,
+            hole_radius_cm: self.scan_hole_radius_cm,
         }
     }
 }
@@ -46,6 +101,9 @@ pub struct PointsStage {
 /// The cloud's file name in its sample folder.
 pub const CLOUD_FILE: &str = "points.ply";
 
+/// The scan-like cloud's file name in its sample folder.
+pub const SCAN_FILE: &str = "scan.ply";
+
 /// The most points a cloud may have (a 256 MiB file).
 pub const MAX_POINTS: usize = 1 << 23;
 
@@ -57,6 +115,16 @@ impl PointsStage {
                 "stages.points.points: {} is more points than a cloud may have (0..={MAX_POINTS}; 0: no clouds)",
                 params.points
             );
+        }
+        if params.scan_views > 0 {
+            params
+                .rig()
+                .checked()
+                .map_err(|e| anyhow::anyhow!("stages.points.scan_{e}"))?;
+            params
+                .artefacts()
+                .checked()
+                .map_err(|e| anyhow::anyhow!("stages.points.scan_{e}"))?;
         }
         Ok(Self { params })
     }
@@ -74,7 +142,7 @@ impl Stage for PointsStage {
         "points"
     }
     fn code_version(&self) -> &'static str {
-        "points-1"
+        "points-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes", "drapes", "qc"]
@@ -112,14 +180,62 @@ impl Stage for PointsStage {
                     "",
                     "points.ply, relative to the dataset root; null when none was drawn",
                 ),
+                ColumnSpec::new(
+                    "scan_views",
+                    T::I64,
+                    "",
+                    "views of the scan-like cloud (0: none made: a rejected drape, or `scan_views = 0`)",
+                ),
+                ColumnSpec::new(
+                    "scan_points",
+                    T::I64,
+                    "",
+                    "points in scan.ply (after the losses)",
+                ),
+                ColumnSpec::new(
+                    "scan_seen",
+                    T::I64,
+                    "",
+                    "garment points the views saw before any artefact (pixels whose nearest surface is the garment)",
+                ),
+                ColumnSpec::new(
+                    "scan_lost_grazing",
+                    T::I64,
+                    "",
+                    "points lost for being seen at more than `scan_grazing_deg` from their normal",
+                ),
+                ColumnSpec::new(
+                    "scan_lost_dropout",
+                    T::I64,
+                    "",
+                    "points lost at random (`scan_dropout`)",
+                ),
+                ColumnSpec::new(
+                    "scan_lost_holes",
+                    T::I64,
+                    "",
+                    "points lost in the holes (`scan_holes` of `scan_hole_radius_cm`)",
+                ),
+                ColumnSpec::new(
+                    "scan_path",
+                    T::Str,
+                    "",
+                    "scan.ply, relative to the dataset root; null when none was made",
+                ),
             ],
         }
     }
     fn files(&self) -> Vec<FileSpec> {
-        vec![FileSpec {
-            name: CLOUD_FILE,
-            doc: "binary little-endian PLY: float x y z (cm, the drape's frame) and nx ny nz (the face's unit normal), int panel (index into the comment `panels`, the box mesh's panel order) and int body_part (index into the comment `body_parts`; -1: none)",
-        }]
+        vec![
+            FileSpec {
+                name: CLOUD_FILE,
+                doc: "binary little-endian PLY: float x y z (cm, the drape's frame) and nx ny nz (the face's unit normal), int panel (index into the comment `panels`, the box mesh's panel order) and int body_part (index into the comment `body_parts`; -1: none)",
+            },
+            FileSpec {
+                name: SCAN_FILE,
+                doc: "with `scan_views`: what a depth scanner sees of the drape on its body (docs/points.md), binary little-endian PLY as points.ply (x y z with the depth noise, the face's normal, panel, body_part) and int view (the camera, 0: the front; the comment `cameras` lists each one's eye, forward, right and up, and tan of half its field of view)",
+            },
+        ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
         Ok(drapes_with_verdicts(ctx)
@@ -139,18 +255,27 @@ impl Stage for PointsStage {
             );
         };
         let accepted = ctx.input_bool(qc, "accepted")?;
+        let p = &self.params;
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(sample.id.clone()));
         row.insert("accepted".into(), Value::Bool(accepted));
-        if (!accepted && !self.params.rejected) || self.params.points == 0 {
-            for (k, v) in [
-                ("points", Value::I64(0)),
-                ("area_cm2", Value::Null),
-                ("panels", Value::I64(0)),
-                ("cloud_path", Value::Null),
-            ] {
-                row.insert(k.into(), v);
-            }
+        for (k, v) in [
+            ("points", Value::I64(0)),
+            ("area_cm2", Value::Null),
+            ("panels", Value::I64(0)),
+            ("cloud_path", Value::Null),
+            ("scan_views", Value::I64(0)),
+            ("scan_points", Value::I64(0)),
+            ("scan_seen", Value::I64(0)),
+            ("scan_lost_grazing", Value::I64(0)),
+            ("scan_lost_dropout", Value::I64(0)),
+            ("scan_lost_holes", Value::I64(0)),
+            ("scan_path", Value::Null),
+        ] {
+            row.insert(k.into(), v);
+        }
+        let mut files = Vec::new();
+        if (!accepted && !p.rejected) || (p.points == 0 && p.scan_views == 0) {
             return Ok(SampleOutput {
                 row,
                 ..Default::default()
@@ -159,23 +284,136 @@ impl Stage for PointsStage {
         let seed = sample.params["seed"]
             .as_u64()
             .context("the sample has no seed")?;
-        let cloud = draw_cloud(ctx, mesh, drape, self.params.points, seed)?;
-        row.insert("points".into(), Value::I64(self.params.points as i64));
-        row.insert("area_cm2".into(), Value::F64(cloud.area_cm2));
-        row.insert("panels".into(), Value::I64(cloud.panels_hit as i64));
-        row.insert(
-            "cloud_path".into(),
-            Value::Str(format!("points/{}/{CLOUD_FILE}", sample.id)),
-        );
-        Ok(SampleOutput {
-            files: vec![OutputFile {
+        let labelled = LabelledDrape::read(ctx, mesh, drape)?;
+        if p.points > 0 {
+            let cloud = draw_cloud(&labelled, p.points, seed)?;
+            row.insert("points".into(), Value::I64(p.points as i64));
+            row.insert("area_cm2".into(), Value::F64(cloud.area_cm2));
+            row.insert("panels".into(), Value::I64(cloud.panels_hit as i64));
+            row.insert(
+                "cloud_path".into(),
+                Value::Str(format!("points/{}/{CLOUD_FILE}", sample.id)),
+            );
+            files.push(OutputFile {
                 name: CLOUD_FILE.into(),
                 bytes: cloud.ply,
-            }],
+            });
+        }
+        if p.scan_views > 0 {
+            ctx.check_cancelled()?;
+            let (body_path, _) = box_mesh_body_files(ctx, mesh)?;
+            let body_m = read_obj_file(&body_path)
+                .with_context(|| format!("the body of {}", mesh.sample))?;
+            // drapes are in cm, bodies in m
+            let body = TriMesh {
+                positions: body_m
+                    .positions
+                    .iter()
+                    .map(|q| q.map(|x| 100.0 * x))
+                    .collect(),
+                faces: body_m.faces,
+            };
+            let scan = scan_cloud(&labelled, &body, p, seed)
+                .with_context(|| format!("the scan of drapes/{}", drape.sample))?;
+            for (k, v) in [
+                ("scan_views", p.scan_views),
+                ("scan_points", scan.points),
+                ("scan_seen", scan.seen),
+                ("scan_lost_grazing", scan.losses.grazing),
+                ("scan_lost_dropout", scan.losses.dropout),
+                ("scan_lost_holes", scan.losses.holes),
+            ] {
+                row.insert(k.into(), Value::I64(v as i64));
+            }
+            row.insert(
+                "scan_path".into(),
+                Value::Str(format!("points/{}/{SCAN_FILE}", sample.id)),
+            );
+            files.push(OutputFile {
+                name: SCAN_FILE.into(),
+                bytes: scan.ply,
+            });
+        }
+        Ok(SampleOutput {
+            files,
             row,
             ..Default::default()
         })
     }
+}
+
+/// A drape with what labels its points: the draped mesh (cm), each face's panel and each
+/// vertex's body part as indices into their vocabularies (-1: none or unknown).
+struct LabelledDrape {
+    sample: String,
+    draped: TriMesh,
+    face_panel: Vec<i32>,
+    vertex_part: Vec<i32>,
+    panels: Vec<String>,
+}
+
+impl LabelledDrape {
+    /// Reads drape.obj and the box mesh's face panels and vertex body parts, checked against
+    /// each other.
+    fn read(ctx: &SampleContext, mesh: &SampleRef, drape: &SampleRef) -> anyhow::Result<Self> {
+        let drape_path = ctx.input_file(drape, "drape.obj");
+        let draped = read_obj_file(&drape_path)?;
+        let faces_path = ctx.input_file(mesh, "faces.parquet");
+        let face_panels = str_column(&read_parquet(&faces_path)?, "panel")
+            .with_context(|| faces_path.display().to_string())?;
+        let verts_path = ctx.input_file(mesh, "vertices.parquet");
+        let vertex_parts = str_column(&read_parquet(&verts_path)?, "body_part")
+            .with_context(|| verts_path.display().to_string())?;
+        if face_panels.len() != draped.faces.len() || vertex_parts.len() != draped.positions.len() {
+            bail!(
+                "{}: {} vertices and {} faces, but {} has {} faces and {} has {} vertices",
+                drape_path.display(),
+                draped.positions.len(),
+                draped.faces.len(),
+                faces_path.display(),
+                face_panels.len(),
+                verts_path.display(),
+                vertex_parts.len()
+            );
+        }
+        let panel_names = match ctx.input_value(mesh, "panel_names")? {
+            Value::Str(s) => s,
+            other => bail!("meshes/{}: panel_names is {other:?}", mesh.sample),
+        };
+        let panels: Vec<&str> = panel_names.split(',').collect();
+        let face_panel = face_panels
+            .iter()
+            .map(|p| index_in(&panels, p.as_deref()))
+            .collect();
+        let vertex_part = vertex_parts
+            .iter()
+            .map(|p| index_in(&GARMENTCODE_BODY_PARTS, p.as_deref()))
+            .collect();
+        Ok(Self {
+            sample: drape.sample.clone(),
+            draped,
+            face_panel,
+            vertex_part,
+            panels: panels.into_iter().map(String::from).collect(),
+        })
+    }
+
+    /// The header comments every cloud of this drape carries: where it is from, the panels and
+    /// the body parts its labels index.
+    fn comments(&self, what: &str, seed: u64) -> Vec<String> {
+        vec![
+            format!(
+                "garmentgen {what} of drapes/{}/drape.obj (cm), seed {seed}",
+                self.sample
+            ),
+            format!("panels {}", self.panels.join(" ")),
+            format!("body_parts {}", GARMENTCODE_BODY_PARTS.join(" ")),
+        ]
+    }
+}
+
+fn f32s(v: &[[f64; 3]]) -> Vec<[f32; 3]> {
+    v.iter().map(|p| p.map(|x| x as f32)).collect()
 }
 
 /// A drawn cloud: its PLY, the area it was drawn on, how many panels it touches.
@@ -187,67 +425,27 @@ struct Cloud {
 
 /// Draws the cloud of one drape: the draped mesh's faces by area, the panels of the box mesh's
 /// faces, the body parts of its vertices.
-fn draw_cloud(
-    ctx: &SampleContext,
-    mesh: &SampleRef,
-    drape: &SampleRef,
-    n: usize,
-    seed: u64,
-) -> anyhow::Result<Cloud> {
-    let drape_path = ctx.input_file(drape, "drape.obj");
-    let draped = read_obj_file(&drape_path)?;
-    let faces_path = ctx.input_file(mesh, "faces.parquet");
-    let face_panels = str_column(&read_parquet(&faces_path)?, "panel")
-        .with_context(|| faces_path.display().to_string())?;
-    let verts_path = ctx.input_file(mesh, "vertices.parquet");
-    let vertex_parts = str_column(&read_parquet(&verts_path)?, "body_part")
-        .with_context(|| verts_path.display().to_string())?;
-    if face_panels.len() != draped.faces.len() || vertex_parts.len() != draped.positions.len() {
-        bail!(
-            "{}: {} vertices and {} faces, but {} has {} faces and {} has {} vertices",
-            drape_path.display(),
-            draped.positions.len(),
-            draped.faces.len(),
-            faces_path.display(),
-            face_panels.len(),
-            verts_path.display(),
-            vertex_parts.len()
-        );
-    }
-    let panel_names = match ctx.input_value(mesh, "panel_names")? {
-        Value::Str(s) => s,
-        other => bail!("meshes/{}: panel_names is {other:?}", mesh.sample),
-    };
-    let panels: Vec<&str> = panel_names.split(',').collect();
+fn draw_cloud(d: &LabelledDrape, n: usize, seed: u64) -> anyhow::Result<Cloud> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let drawn = sample_surface(&draped, n, || rng.random::<f64>())
-        .with_context(|| drape_path.display().to_string())?;
-    let corners = drawn.nearest_corners(&draped);
+    let drawn = sample_surface(&d.draped, n, || rng.random::<f64>())
+        .with_context(|| format!("drapes/{}/drape.obj", d.sample))?;
     let panel: Vec<i32> = drawn
         .faces
         .iter()
-        .map(|&f| index_in(&panels, face_panels[f as usize].as_deref()))
+        .map(|&f| d.face_panel[f as usize])
         .collect();
-    let body_part: Vec<i32> = corners
+    let body_part: Vec<i32> = drawn
+        .nearest_corners(&d.draped)
         .iter()
-        .map(|&v| index_in(&GARMENTCODE_BODY_PARTS, vertex_parts[v as usize].as_deref()))
+        .map(|&v| d.vertex_part[v as usize])
         .collect();
-    let mut hit = vec![false; panels.len()];
+    let mut hit = vec![false; d.panels.len()];
     for &p in &panel {
         if p >= 0 {
             hit[p as usize] = true;
         }
     }
-    let f32s =
-        |v: &[[f64; 3]]| -> Vec<[f32; 3]> { v.iter().map(|p| p.map(|x| x as f32)).collect() };
-    let comments = [
-        format!(
-            "garmentgen points of drapes/{}/drape.obj (cm), seed {seed}",
-            drape.sample
-        ),
-        format!("panels {}", panels.join(" ")),
-        format!("body_parts {}", GARMENTCODE_BODY_PARTS.join(" ")),
-    ];
+    let comments = d.comments("points", seed);
     let comment_refs: Vec<&str> = comments.iter().map(String::as_str).collect();
     let ply = write_point_cloud(
         &f32s(&drawn.positions),
@@ -264,10 +462,91 @@ fn draw_cloud(
         ],
         &comment_refs,
     )?;
-    let area_cm2 = garmentgen_mesh::surface::face_areas(&draped)?.iter().sum();
+    let area_cm2 = garmentgen_mesh::surface::face_areas(&d.draped)?
+        .iter()
+        .sum();
     Ok(Cloud {
         ply,
         area_cm2,
         panels_hit: hit.iter().filter(|h| **h).count(),
+    })
+}
+
+/// A scan-like cloud: its PLY, the points the views saw, those left, what was lost.
+struct Scan {
+    ply: Vec<u8>,
+    seen: usize,
+    points: usize,
+    losses: ScanLosses,
+}
+
+/// What the scanner of `p` sees of the drape on `body` (cm), with its artefacts drawn from the
+/// sample's seed (a stream of its own, apart from the uniform cloud's).
+fn scan_cloud(
+    d: &LabelledDrape,
+    body: &TriMesh,
+    p: &PointsParams,
+    seed: u64,
+) -> anyhow::Result<Scan> {
+    let cameras = scanner_views(&d.draped, p.rig())?;
+    let seen = cast(&d.draped, body, &cameras)?;
+    let n_seen = seen.positions.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(1);
+    let (kept, losses) = corrupt(seen, &cameras, p.artefacts(), || rng.random::<f64>())?;
+    let panel: Vec<i32> = kept
+        .faces
+        .iter()
+        .map(|&f| d.face_panel[f as usize])
+        .collect();
+    let body_part: Vec<i32> = kept
+        .nearest_corners(&d.draped)
+        .iter()
+        .map(|&v| d.vertex_part[v as usize])
+        .collect();
+    let view: Vec<i32> = kept.views.iter().map(|&v| v as i32).collect();
+    let mut comments = d.comments("scan", seed);
+    let fmt = |v: [f64; 3]| format!("{:.4} {:.4} {:.4}", v[0], v[1], v[2]);
+    comments.push(format!(
+        "cameras {} (per view: eye, forward, right, up, tan_half_fov; {} x {} pixels)",
+        cameras.len(),
+        p.scan_resolution,
+        p.scan_resolution
+    ));
+    for (k, c) in cameras.iter().enumerate() {
+        comments.push(format!(
+            "camera {k} {} {} {} {} {:.6}",
+            fmt(c.eye),
+            fmt(c.forward),
+            fmt(c.right),
+            fmt(c.up),
+            c.tan_half_fov
+        ));
+    }
+    let comment_refs: Vec<&str> = comments.iter().map(String::as_str).collect();
+    let ply = write_point_cloud(
+        &f32s(&kept.positions),
+        Some(&f32s(&kept.normals)),
+        &[
+            PointLabels {
+                name: "panel",
+                values: &panel,
+            },
+            PointLabels {
+                name: "body_part",
+                values: &body_part,
+            },
+            PointLabels {
+                name: "view",
+                values: &view,
+            },
+        ],
+        &comment_refs,
+    )?;
+    Ok(Scan {
+        ply,
+        seen: n_seen,
+        points: kept.positions.len(),
+        losses,
     })
 }
