@@ -291,20 +291,10 @@ fn check_point_clouds(p: &Pipeline) {
         let cloud = garmentgen_mesh::ply::read_point_cloud(&bytes).unwrap();
         assert_eq!(cloud.positions.len(), 300, "{id}");
         let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
-        let dist = |a: [f64; 3], b: [f64; 3]| garmentgen_mesh::norm(garmentgen_mesh::sub(a, b));
-        let longest = drape
-            .faces
-            .iter()
-            .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
-            .map(|(a, b)| dist(drape.positions[a as usize], drape.positions[b as usize]))
-            .fold(0.0, f64::max);
+        let longest = longest_edge(&drape);
         for x in &cloud.positions {
             let x = x.map(f64::from);
-            let nearest = drape
-                .positions
-                .iter()
-                .map(|v| dist(x, *v))
-                .fold(f64::INFINITY, f64::min);
+            let nearest = nearest_vertex(&drape, x);
             assert!(
                 nearest <= longest,
                 "{id}: a point {nearest} cm from the drape"
@@ -313,11 +303,10 @@ fn check_point_clouds(p: &Pipeline) {
         let normals = cloud.normals.as_ref().unwrap();
         let unit = |n: &[f32; 3]| ((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() - 1.0).abs();
         assert!(normals.iter().all(|n| unit(n) < 1e-4), "{id}: normals");
-        let vocabulary = |key: &str| {
-            let words = cloud.comments.iter().find_map(|c| c.strip_prefix(key));
-            words.unwrap().split(' ').count() as i32
-        };
-        let (panels, parts) = (vocabulary("panels "), vocabulary("body_parts "));
+        let (panels, parts) = (
+            vocabulary(&cloud, "panels "),
+            vocabulary(&cloud, "body_parts "),
+        );
         for (name, values) in &cloud.labels {
             let n = if name == "panel" { panels } else { parts };
             assert!(values.iter().all(|&v| (0..n).contains(&v)), "{id}: {name}");
@@ -374,34 +363,23 @@ fn check_scans(
             .collect();
         assert_eq!(cameras.len(), 3, "{id}: {:?}", cloud.comments);
         let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
-        let dist = |a: [f64; 3], b: [f64; 3]| garmentgen_mesh::norm(garmentgen_mesh::sub(a, b));
-        let longest = drape
-            .faces
-            .iter()
-            .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
-            .map(|(a, b)| dist(drape.positions[a as usize], drape.positions[b as usize]))
-            .fold(0.0, f64::max);
+        let longest = longest_edge(&drape);
         let view = &cloud.labels.iter().find(|(n, _)| n == "view").unwrap().1;
         for (k, x) in cloud.positions.iter().enumerate() {
             let x = x.map(f64::from);
             let c = &cameras[view[k] as usize];
             let (eye, forward) = ([c[0], c[1], c[2]], [c[3], c[4], c[5]]);
             assert!(garmentgen_mesh::dot(garmentgen_mesh::sub(x, eye), forward) > 0.0);
-            let nearest = drape
-                .positions
-                .iter()
-                .map(|v| dist(x, *v))
-                .fold(f64::INFINITY, f64::min);
+            let nearest = nearest_vertex(&drape, x);
             assert!(
                 nearest <= longest + 1.0,
                 "{id}: a scan point {nearest} cm from the drape"
             );
         }
-        let vocabulary = |key: &str| {
-            let words = cloud.comments.iter().find_map(|c| c.strip_prefix(key));
-            words.unwrap().split(' ').count() as i32
-        };
-        let (panels, parts) = (vocabulary("panels "), vocabulary("body_parts "));
+        let (panels, parts) = (
+            vocabulary(&cloud, "panels "),
+            vocabulary(&cloud, "body_parts "),
+        );
         for (name, values) in &cloud.labels {
             let n = match name.as_str() {
                 "panel" => panels,
@@ -412,6 +390,30 @@ fn check_scans(
         }
     }
     assert_eq!(scans, accepted.values().filter(|a| **a).count());
+}
+
+/// The longest edge of a mesh's faces.
+fn longest_edge(m: &garmentgen_mesh::TriMesh) -> f64 {
+    let dist = |a: [f64; 3], b: [f64; 3]| garmentgen_mesh::norm(garmentgen_mesh::sub(a, b));
+    m.faces
+        .iter()
+        .flat_map(|f| [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])])
+        .map(|(a, b)| dist(m.positions[a as usize], m.positions[b as usize]))
+        .fold(0.0, f64::max)
+}
+
+/// The distance from `x` to the nearest vertex of a mesh.
+fn nearest_vertex(m: &garmentgen_mesh::TriMesh, x: [f64; 3]) -> f64 {
+    m.positions
+        .iter()
+        .map(|v| garmentgen_mesh::norm(garmentgen_mesh::sub(x, *v)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// How many words a cloud's header comment starting with `key` lists (a label vocabulary).
+fn vocabulary(cloud: &garmentgen_mesh::ply::PointCloud, key: &str) -> i32 {
+    let words = cloud.comments.iter().find_map(|c| c.strip_prefix(key));
+    words.unwrap().split(' ').count() as i32
 }
 
 /// The pipeline of a pipeline.toml in `dir`: two sampled designs, 25 frames of drape, 240-pixel

@@ -364,31 +364,11 @@ mod tests {
         assert!(!triangles_intersect(&a, &apart));
     }
 
-    /// A closed box (12 triangles) spanning `lo`..`hi`.
+    /// A closed box (12 triangles) spanning `lo`..`hi`, its vertices numbered from `first`.
     fn cube(lo: [f64; 3], hi: [f64; 3], first: u32) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
-        let v: Vec<[f64; 3]> = (0..8)
-            .map(|i| {
-                [
-                    if i & 1 == 0 { lo[0] } else { hi[0] },
-                    if i & 2 == 0 { lo[1] } else { hi[1] },
-                    if i & 4 == 0 { lo[2] } else { hi[2] },
-                ]
-            })
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let f = quads
-            .iter()
-            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .map(|t: [u32; 3]| t.map(|i| i + first))
-            .collect();
-        (v, f)
+        let m = garmentgen_mesh::TriMesh::cuboid(lo, hi);
+        let faces = m.faces.iter().map(|t| t.map(|i| i + first)).collect();
+        (m.positions, faces)
     }
 
     #[test]

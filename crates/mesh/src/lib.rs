@@ -18,3 +18,15 @@ pub mod surface;
 mod trimesh;
 
 pub use trimesh::{add, cross, dot, norm, scale, sub, Topology, TriMesh};
+
+/// A small deterministic generator (SplitMix64) for the tests: numbers uniform in [0, 1).
+#[cfg(test)]
+pub(crate) fn splitmix(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -517,17 +517,7 @@ pub fn corrupt(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A small deterministic generator (SplitMix64) for the tests.
-    fn splitmix(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::splitmix;
 
     /// An open tube about the y axis: `around` × `along` quads, two triangles each.
     fn tube(radius: f64, height: f64, around: u32, along: u32) -> TriMesh {
@@ -547,32 +537,6 @@ mod tests {
                 faces.push([v(i, j), v(i + 1, j + 1), v(i, j + 1)]);
             }
         }
-        TriMesh { positions, faces }
-    }
-
-    /// A closed box from `lo` to `hi` (two triangles per side).
-    fn cuboid(lo: [f64; 3], hi: [f64; 3]) -> TriMesh {
-        let positions: Vec<[f64; 3]> = (0..8)
-            .map(|i| {
-                [
-                    if i & 1 == 0 { lo[0] } else { hi[0] },
-                    if i & 2 == 0 { lo[1] } else { hi[1] },
-                    if i & 4 == 0 { lo[2] } else { hi[2] },
-                ]
-            })
-            .collect();
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let faces = quads
-            .iter()
-            .flat_map(|q: &[u32; 4]| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-            .collect();
         TriMesh { positions, faces }
     }
 
@@ -639,7 +603,7 @@ mod tests {
     #[test]
     fn every_point_is_seen_and_lies_on_its_face() {
         let garment = tube(20.0, 60.0, 32, 8);
-        let body = cuboid([-8.0, -40.0, -8.0], [8.0, 40.0, 8.0]);
+        let body = TriMesh::cuboid([-8.0, -40.0, -8.0], [8.0, 40.0, 8.0]);
         let cams = scanner_views(&garment, RIG).unwrap();
         let seen = cast(&garment, &body, &cams).unwrap();
         assert!(
@@ -679,7 +643,7 @@ mod tests {
     fn the_tree_finds_what_every_face_tried_in_turn_finds() {
         // a tube around a box body, partly inside it: per pixel the nearest face by brute force
         let garment = tube(12.0, 50.0, 20, 5);
-        let body = cuboid([-10.0, -10.0, -10.0], [10.0, 35.0, 10.0]);
+        let body = TriMesh::cuboid([-10.0, -10.0, -10.0], [10.0, 35.0, 10.0]);
         let cams = scanner_views(
             &garment,
             ScanRig {

@@ -410,10 +410,47 @@ impl LabelledDrape {
             format!("body_parts {}", GARMENTCODE_BODY_PARTS.join(" ")),
         ]
     }
-}
 
-fn f32s(v: &[[f64; 3]]) -> Vec<[f32; 3]> {
-    v.iter().map(|p| p.map(|x| x as f32)).collect()
+    /// Points on the drape as binary PLY (f32): each with its normal, its face's panel and its
+    /// nearest corner's body part, then the `extra` labels, under `comments`.
+    fn cloud_ply(
+        &self,
+        positions: &[[f64; 3]],
+        normals: &[[f64; 3]],
+        faces: &[u32],
+        corners: &[u32],
+        extra: &[PointLabels],
+        comments: &[String],
+    ) -> anyhow::Result<Vec<u8>> {
+        let panel: Vec<i32> = faces.iter().map(|&f| self.face_panel[f as usize]).collect();
+        let body_part: Vec<i32> = corners
+            .iter()
+            .map(|&v| self.vertex_part[v as usize])
+            .collect();
+        let mut labels = vec![
+            PointLabels {
+                name: "panel",
+                values: &panel,
+            },
+            PointLabels {
+                name: "body_part",
+                values: &body_part,
+            },
+        ];
+        labels.extend(extra.iter().map(|l| PointLabels {
+            name: l.name,
+            values: l.values,
+        }));
+        let f32s =
+            |v: &[[f64; 3]]| -> Vec<[f32; 3]> { v.iter().map(|p| p.map(|x| x as f32)).collect() };
+        let comment_refs: Vec<&str> = comments.iter().map(String::as_str).collect();
+        Ok(write_point_cloud(
+            &f32s(positions),
+            Some(&f32s(normals)),
+            &labels,
+            &comment_refs,
+        )?)
+    }
 }
 
 /// A drawn cloud: its PLY, the area it was drawn on, how many panels it touches.
@@ -429,38 +466,19 @@ fn draw_cloud(d: &LabelledDrape, n: usize, seed: u64) -> anyhow::Result<Cloud> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let drawn = sample_surface(&d.draped, n, || rng.random::<f64>())
         .with_context(|| format!("drapes/{}/drape.obj", d.sample))?;
-    let panel: Vec<i32> = drawn
-        .faces
-        .iter()
-        .map(|&f| d.face_panel[f as usize])
-        .collect();
-    let body_part: Vec<i32> = drawn
-        .nearest_corners(&d.draped)
-        .iter()
-        .map(|&v| d.vertex_part[v as usize])
-        .collect();
     let mut hit = vec![false; d.panels.len()];
-    for &p in &panel {
-        if p >= 0 {
-            hit[p as usize] = true;
+    for &f in &drawn.faces {
+        if let Ok(p) = usize::try_from(d.face_panel[f as usize]) {
+            hit[p] = true;
         }
     }
-    let comments = d.comments("points", seed);
-    let comment_refs: Vec<&str> = comments.iter().map(String::as_str).collect();
-    let ply = write_point_cloud(
-        &f32s(&drawn.positions),
-        Some(&f32s(&drawn.normals)),
-        &[
-            PointLabels {
-                name: "panel",
-                values: &panel,
-            },
-            PointLabels {
-                name: "body_part",
-                values: &body_part,
-            },
-        ],
-        &comment_refs,
+    let ply = d.cloud_ply(
+        &drawn.positions,
+        &drawn.normals,
+        &drawn.faces,
+        &drawn.nearest_corners(&d.draped),
+        &[],
+        &d.comments("points", seed),
     )?;
     let area_cm2 = garmentgen_mesh::surface::face_areas(&d.draped)?
         .iter()
@@ -494,16 +512,6 @@ fn scan_cloud(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(1);
     let (kept, losses) = corrupt(seen, &cameras, p.artefacts(), || rng.random::<f64>())?;
-    let panel: Vec<i32> = kept
-        .faces
-        .iter()
-        .map(|&f| d.face_panel[f as usize])
-        .collect();
-    let body_part: Vec<i32> = kept
-        .nearest_corners(&d.draped)
-        .iter()
-        .map(|&v| d.vertex_part[v as usize])
-        .collect();
     let view: Vec<i32> = kept.views.iter().map(|&v| v as i32).collect();
     let mut comments = d.comments("scan", seed);
     let fmt = |v: [f64; 3]| format!("{:.4} {:.4} {:.4}", v[0], v[1], v[2]);
@@ -523,25 +531,16 @@ fn scan_cloud(
             c.tan_half_fov
         ));
     }
-    let comment_refs: Vec<&str> = comments.iter().map(String::as_str).collect();
-    let ply = write_point_cloud(
-        &f32s(&kept.positions),
-        Some(&f32s(&kept.normals)),
-        &[
-            PointLabels {
-                name: "panel",
-                values: &panel,
-            },
-            PointLabels {
-                name: "body_part",
-                values: &body_part,
-            },
-            PointLabels {
-                name: "view",
-                values: &view,
-            },
-        ],
-        &comment_refs,
+    let ply = d.cloud_ply(
+        &kept.positions,
+        &kept.normals,
+        &kept.faces,
+        &kept.nearest_corners(&d.draped),
+        &[PointLabels {
+            name: "view",
+            values: &view,
+        }],
+        &comments,
     )?;
     Ok(Scan {
         ply,
