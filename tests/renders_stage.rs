@@ -8,7 +8,6 @@ use garmentgen::registry::build_pipeline;
 use garmentgen::runner::{Pipeline, RunOptions};
 use garmentgen_core::table::{read_parquet, str_column};
 use garmentgen_mesh::obj::read_obj_file;
-use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::Image;
 use garmentgen_render::PANEL_PALETTE;
 use polars::prelude::ChunkAgg;
@@ -466,24 +465,44 @@ fn check_images(p: &Pipeline, drapes: usize) {
             assert!(covered > 0.03 && covered < 0.6, "{f}: {covered}");
         }
         // the garment is in front of the body: where the garment's vertices nearest to the
-        // front camera land, the image mostly shows panel colours, not the grey body (a hand
-        // may cover a cuff)
+        // front camera land by cameras.json's K, R, t, the image mostly shows panel colours,
+        // not the grey body (a hand may cover a cuff)
         let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
-        let cam = Camera::garmentcode([0.0, 0.97, 4.15], 15.0, 20.0, 30.0, Side::Front);
+        let cams: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(p.root.join(format!("renders/{id}/cameras.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            (cams["width"].as_u64(), cams["height"].as_u64()),
+            (Some(240), Some(240))
+        );
+        let cam = &cams["views"]["front"];
+        assert_eq!(cam["image"], "render_front.png");
+        let m = |key: &str, i: usize, j: usize| cam[key][i][j].as_f64().unwrap();
+        let eye: [f64; 3] = std::array::from_fn(|k| cam["eye"][k].as_f64().unwrap());
         let front = Image::from_png(&std::fs::read(p.root.join(files[0])).unwrap()).unwrap();
-        let mut near: Vec<[f32; 3]> = drape
+        // drapes in cm, cameras in m
+        let mut near: Vec<[f64; 3]> = drape
             .positions
             .iter()
-            .map(|v| v.map(|x| x as f32 / 100.0))
+            .map(|v| v.map(|x| x / 100.0))
             .collect();
-        let dist = |v: &[f32; 3]| (0..3).map(|k| (v[k] - cam.eye[k]).powi(2)).sum::<f32>();
+        let dist = |v: &[f64; 3]| (0..3).map(|k| (v[k] - eye[k]).powi(2)).sum::<f64>();
         near.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
         near.truncate(near.len() / 20);
         let coloured = near
             .iter()
             .filter(|v| {
-                let q = cam.project(**v, 240, 240).unwrap();
-                let px = front.pixel(q[0].clamp(0.0, 239.0) as u32, q[1].clamp(0.0, 239.0) as u32);
+                let x: [f64; 3] = std::array::from_fn(|i| {
+                    (0..3).map(|j| m("R", i, j) * v[j]).sum::<f64>() + cam["t"][i].as_f64().unwrap()
+                });
+                assert!(x[2] > 0.0, "{id}: a vertex behind the camera");
+                let col = m("K", 0, 0) * x[0] / x[2] + m("K", 0, 2);
+                let row = m("K", 1, 1) * x[1] / x[2] + m("K", 1, 2);
+                let px = front.pixel(
+                    col.round().clamp(0.0, 239.0) as u32,
+                    row.round().clamp(0.0, 239.0) as u32,
+                );
                 let spread = px[..3].iter().max().unwrap() - px[..3].iter().min().unwrap();
                 px[3] > 200 && spread > 12
             })
@@ -565,6 +584,7 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
             "vertex_labels.yaml",
             "points.ply",
             "scan.ply",
+            "cameras.json",
         ] {
             assert!(f(suffix).is_file(), "{folder}: no {name}_{suffix}");
         }
@@ -629,6 +649,7 @@ fn check_links(p: &Pipeline, folder: &str, name: &str, id: &str, files_linked: i
             "design_params.yaml",
             format!("patterns/{design}/design_params.yaml"),
         ),
+        ("cameras.json", format!("renders/{id}/cameras.json")),
         ("points.ply", format!("points/{id}/points.ply")),
         ("scan.ply", format!("points/{id}/scan.ply")),
     ];

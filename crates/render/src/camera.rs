@@ -134,9 +134,127 @@ impl Camera {
     }
 }
 
+/// A camera as a data point's `cameras.json` states it, for an image of `width` × `height`
+/// pixels, world coordinates in metres (the body's frame, y up):
+/// - OpenCV: a world point `X` is at `x = R X + t` in the camera's frame (x right, y down, z
+///   forward) and at pixel `K x / x_z`, with (0, 0) the centre of the top-left pixel;
+/// - OpenGL: `projection · view` maps `X` (homogeneous) to clip space (the camera looks down
+///   its −z, y up; depth 0 at `near`, 1 at `far`, as wgpu), rows of the matrices as given.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraConventions {
+    /// Image width (px).
+    pub width: u32,
+    /// Image height (px).
+    pub height: u32,
+    /// Intrinsics (px): [[fx, 0, cx], [0, fy, cy], [0, 0, 1]].
+    pub k: [[f64; 3]; 3],
+    /// World to camera rotation (OpenCV's axes), rows.
+    pub r: [[f64; 3]; 3],
+    /// World to camera translation (m).
+    pub t: [f64; 3],
+    /// The camera's centre (m).
+    pub eye: [f64; 3],
+    /// OpenGL's view matrix (world to camera), rows.
+    pub view: [[f64; 4]; 4],
+    /// OpenGL's projection matrix for the image's aspect, rows.
+    pub projection: [[f64; 4]; 4],
+}
+
+impl Camera {
+    /// The camera in OpenCV's and OpenGL's conventions, for a `width` × `height` image.
+    pub fn conventions(&self, width: u32, height: u32) -> CameraConventions {
+        let rows4 = |m: Matrix4<f32>| {
+            let mut out = [[0.0f64; 4]; 4];
+            for (r, row) in out.iter_mut().enumerate() {
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = m[(r, c)] as f64;
+                }
+            }
+            out
+        };
+        let view = self.view();
+        // OpenGL's camera axes (x right, y up, z back) to OpenCV's (x right, y down, z forward)
+        let mut r = [[0.0f64; 3]; 3];
+        let mut t = [0.0f64; 3];
+        for (i, flip) in [1.0, -1.0, -1.0].into_iter().enumerate() {
+            for (j, v) in r[i].iter_mut().enumerate() {
+                *v = flip * view[(i, j)] as f64;
+            }
+            t[i] = flip * view[(i, 3)] as f64;
+        }
+        // square pixels: the projection scales x by f / aspect, so fx = fy
+        let f = 0.5 * height as f64 / (0.5 * (self.yfov_deg as f64).to_radians()).tan();
+        let (cx, cy) = (0.5 * width as f64 - 0.5, 0.5 * height as f64 - 0.5);
+        CameraConventions {
+            width,
+            height,
+            k: [[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]],
+            r,
+            t,
+            eye: self.eye.map(f64::from),
+            view: rows4(view),
+            projection: rows4(self.projection(width as f32 / height as f32)),
+        }
+    }
+}
+
+impl CameraConventions {
+    /// Where world point `p` (m) lands by OpenCV's K, R, t: (column, row) with (0, 0) the centre
+    /// of the top-left pixel, and the depth along the camera's axis (m).
+    pub fn project(&self, p: [f64; 3]) -> ([f64; 2], f64) {
+        let x: [f64; 3] =
+            std::array::from_fn(|i| (0..3).map(|j| self.r[i][j] * p[j]).sum::<f64>() + self.t[i]);
+        let (k, z) = (&self.k, x[2]);
+        (
+            [k[0][0] * x[0] / z + k[0][2], k[1][1] * x[1] / z + k[1][2]],
+            z,
+        )
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn opencv_and_opengl_conventions_project_as_the_renderer() {
+        for side in [Side::Front, Side::Back] {
+            let cam = Camera::garmentcode([0.0, 0.97, 4.15], 15.0, 20.0, 30.0, side);
+            let (w, h) = (640, 480);
+            let c = cam.conventions(w, h);
+            // R is a rotation
+            for i in 0..3 {
+                for j in 0..3 {
+                    let d: f64 = (0..3).map(|k| c.r[i][k] * c.r[j][k]).sum();
+                    assert!((d - if i == j { 1.0 } else { 0.0 }).abs() < 1e-6);
+                }
+            }
+            let det = c.r[0][0] * (c.r[1][1] * c.r[2][2] - c.r[1][2] * c.r[2][1])
+                - c.r[0][1] * (c.r[1][0] * c.r[2][2] - c.r[1][2] * c.r[2][0])
+                + c.r[0][2] * (c.r[1][0] * c.r[2][1] - c.r[1][1] * c.r[2][0]);
+            assert!((det - 1.0).abs() < 1e-6);
+            // the eye maps to the camera's origin
+            let (_, z) = c.project(c.eye);
+            assert!(z.abs() < 1e-5);
+            for p in [[0.0, 1.0, 0.0], [0.3, 0.2, -0.1], [-0.4, 1.7, 0.25]] {
+                let q = cam.project(p.map(|x| x as f32), w, h).unwrap();
+                let (px, depth) = c.project(p);
+                // the renderer's coordinates have (0, 0) at the top-left corner
+                assert!((px[0] - (q[0] as f64 - 0.5)).abs() < 1e-2, "{px:?} {q:?}");
+                assert!((px[1] - (q[1] as f64 - 0.5)).abs() < 1e-2, "{px:?} {q:?}");
+                assert!(depth > 0.0);
+                // OpenGL's matrices give the same pixel
+                let x4 = [p[0], p[1], p[2], 1.0];
+                let v: [f64; 4] =
+                    std::array::from_fn(|i| (0..4).map(|j| c.view[i][j] * x4[j]).sum());
+                let clip: [f64; 4] =
+                    std::array::from_fn(|i| (0..4).map(|j| c.projection[i][j] * v[j]).sum());
+                let col = (clip[0] / clip[3] + 1.0) / 2.0 * w as f64 - 0.5;
+                let row = (1.0 - clip[1] / clip[3]) / 2.0 * h as f64 - 0.5;
+                assert!((col - px[0]).abs() < 1e-2 && (row - px[1]).abs() < 1e-2);
+            }
+        }
+    }
 
     #[test]
     fn garmentcodes_front_camera_is_where_its_notes_put_it() {

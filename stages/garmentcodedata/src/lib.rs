@@ -163,7 +163,7 @@ impl Stage for GarmentCodeDataStage {
         "garmentcodedata"
     }
     fn code_version(&self) -> &'static str {
-        "garmentcodedata-3"
+        "garmentcodedata-4"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["patterns", "meshes", "drapes", "qc", "renders", "points"]
@@ -206,6 +206,7 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_vertex_labels.yaml", "each edge label (lower_interface, left_collar, …) and its vertex ids, 0-based"),
             f("<name>_render_front.png", "the front render (renders/)"),
             f("<name>_render_back.png", "the back render"),
+            f("<name>_cameras.json", "the renders' cameras (renders/: OpenCV's K, R, t and OpenGL's matrices per view)"),
             f("<name>_points.ply", "the point cloud on the drape (points/: binary PLY, labels per point), where the points stage drew one"),
             f("<name>_scan.ply", "the scan-like cloud (points/, `scan_views`), where the points stage made one"),
             f("<name>_design_params.yaml", "the design's parameters (`design:`), for sampled designs"),
@@ -313,10 +314,10 @@ impl Stage for GarmentCodeDataStage {
             "vertex_labels.yaml",
             vertex_labels_yaml(&str_column(&vertices, "labels")?).into_bytes(),
         );
-        for side in ["front", "back"] {
-            let path = ctx.input_file(render, &format!("render_{side}.png"));
+        for file in ["render_front.png", "render_back.png", "cameras.json"] {
+            let path = ctx.input_file(render, file);
             if path.exists() {
-                link(&format!("render_{side}.png"), path);
+                link(file, path);
             }
         }
         let input = |stage: &str| rest.iter().find(|r| r.stage == stage);

@@ -203,6 +203,32 @@ impl RendersStage {
     }
 }
 
+/// The cameras' file name in a sample folder.
+pub const CAMERAS_FILE: &str = "cameras.json";
+
+/// The cameras of the rendered views as `cameras.json` holds them (the file's doc in
+/// [`Stage::files`]).
+fn cameras_json(views: &[(Side, Camera)], width: u32, height: u32) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for (side, cam) in views {
+        let c = cam.conventions(width, height);
+        out.insert(
+            side.name().into(),
+            json!({
+                "K": c.k, "R": c.r, "t": c.t, "eye": c.eye,
+                "view": c.view, "projection": c.projection,
+                "image": image_file(*side),
+            }),
+        );
+    }
+    json!({
+        "convention": "world: metres, the body's frame (y up, the body faces +z; drapes and point clouds are in cm: divide by 100). OpenCV: x_cam = R X + t (x right, y down, z forward), pixel = K x_cam / z_cam, (0, 0) the centre of the top-left pixel. OpenGL: clip = projection view X (looks down -z, y up, depth 0 at near and 1 at far), matrices as rows",
+        "width": width,
+        "height": height,
+        "views": out,
+    })
+}
+
 /// The image file of one side.
 pub fn image_file(side: Side) -> String {
     format!("render_{}.png", side.name())
@@ -220,7 +246,7 @@ impl Stage for RendersStage {
         "renders"
     }
     fn code_version(&self) -> &'static str {
-        "renders-1"
+        "renders-2"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes", "drapes", "qc"]
@@ -253,6 +279,10 @@ impl Stage for RendersStage {
             FileSpec {
                 name: "render_back.png",
                 doc: "the same from behind",
+            },
+            FileSpec {
+                name: CAMERAS_FILE,
+                doc: "each rendered view's camera: `views.<side>` with OpenCV's `K` (px), `R`, `t` (world to camera, x right, y down, z forward; pixel (0, 0) the centre of the top-left one), the `eye`, OpenGL's `view` and `projection` matrices (rows; looks down −z, depth 0..1), its `image`; `width`, `height`; world in metres, the body's frame (drapes and clouds are in cm: divide by 100)",
             },
         ]
     }
@@ -356,6 +386,11 @@ impl Stage for RendersStage {
                 bytes: img.to_png(),
             });
         }
+        let views: Vec<(Side, Camera)> = self.sides.iter().map(|&s| (s, self.camera(s))).collect();
+        files.push(OutputFile {
+            name: CAMERAS_FILE.into(),
+            bytes: serde_json::to_vec_pretty(&cameras_json(&views, p.width, p.height))?,
+        });
         row.insert(
             "render_time_s".into(),
             Value::F64(t0.elapsed().as_secs_f64()),

@@ -1,0 +1,91 @@
+"""Load one garmentgen data point and reproject its point clouds onto its front render.
+
+Needs only numpy and pillow. Usage:
+
+    python3 docs/examples/load_data_point.py <dataset> <sample_id> [overlay.png]
+
+Reads renders/<id>/render_front.png and cameras.json, points/<id>/points.ply (and scan.ply where
+the points stage made one), projects every point with the front camera's K, R, t (OpenCV's
+convention, world in metres; the clouds are in cm), and prints where the points land: inside
+the image, and on the figure (a pixel that is not transparent). With a third argument it writes
+the render with the projected points drawn over it (panel colours from the `panel` label).
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+PLY_TYPES = {"float": "<f4", "int": "<i4", "uchar": "u1", "double": "<f8"}
+
+
+def read_ply(path):
+    """A binary little-endian PLY point cloud: its columns by name and its header comments."""
+    data = Path(path).read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii").splitlines()
+    assert header[1] == "format binary_little_endian 1.0", header[1]
+    count, fields, comments = 0, [], []
+    for line in header:
+        words = line.split()
+        if words[0] == "element" and words[1] == "vertex":
+            count = int(words[2])
+        elif words[0] == "property":
+            fields.append((words[2], PLY_TYPES[words[1]]))
+        elif words[0] == "comment":
+            comments.append(line[len("comment "):])
+    return np.frombuffer(data, dtype=np.dtype(fields), count=count, offset=end), comments
+
+
+def project(camera, points_cm):
+    """Pixels (column, row; (0, 0) the centre of the top-left pixel) and depths (m)."""
+    K, R, t = (np.array(camera[k]) for k in ("K", "R", "t"))
+    x = (points_cm / 100.0) @ R.T + t
+    uv = (x @ K.T)[:, :2] / x[:, 2:3]
+    return uv, x[:, 2]
+
+
+def main(root, sample, overlay=None):
+    root = Path(root)
+    cameras = json.loads((root / "renders" / sample / "cameras.json").read_text())
+    front = cameras["views"]["front"]
+    image = np.asarray(Image.open(root / "renders" / sample / front["image"]).convert("RGBA"))
+    h, w = image.shape[:2]
+    assert (w, h) == (cameras["width"], cameras["height"])
+    drawn = []
+    for name in ("points.ply", "scan.ply"):
+        path = root / "points" / sample / name
+        if not path.exists():
+            continue
+        cloud, comments = read_ply(path)
+        xyz = np.stack([cloud["x"], cloud["y"], cloud["z"]], axis=1).astype(np.float64)
+        uv, depth = project(front, xyz)
+        px = np.rint(uv).astype(int)
+        inside = (depth > 0) & (px[:, 0] >= 0) & (px[:, 0] < w) & (px[:, 1] >= 0) & (px[:, 1] < h)
+        on_figure = np.zeros(len(xyz), dtype=bool)
+        on_figure[inside] = image[px[inside, 1], px[inside, 0], 3] > 0
+        panels = next(c for c in comments if c.startswith("panels ")).split()[1:]
+        print(
+            f"{name}: {len(xyz)} points, {len(panels)} panels; "
+            f"{inside.mean():.1%} inside the {w}x{h} front image, "
+            f"{on_figure.sum() / max(inside.sum(), 1):.1%} of those on the figure"
+        )
+        drawn.append((px[inside], cloud["panel"][inside]))
+    if overlay:
+        out = Image.fromarray(image).copy()
+        pixels = out.load()
+        rng = np.random.default_rng(0)
+        colours = rng.integers(0, 256, size=(256, 3))
+        for px, panel in drawn[:1]:
+            for (c, r), p in zip(px, panel):
+                pixels[int(c), int(r)] = (*map(int, colours[p % 256]), 255)
+        out.save(overlay)
+        print(f"wrote {overlay}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) not in (3, 4):
+        sys.exit(__doc__)
+    main(*sys.argv[1:])
