@@ -88,27 +88,29 @@ pub enum ScanError {
     Empty,
 }
 
+/// A setting out of its range, as an error.
+fn out_of_range<T>(setting: &'static str, value: f64, range: &'static str) -> Result<T, ScanError> {
+    Err(ScanError::Setting {
+        setting,
+        value,
+        range,
+    })
+}
+
 impl ScanRig {
     /// The rig's settings checked against their ranges.
     pub fn checked(self) -> Result<Self, ScanError> {
-        let bad = |setting, value: f64, range| {
-            Err(ScanError::Setting {
-                setting,
-                value,
-                range,
-            })
-        };
         if !(1..=255).contains(&self.views) {
-            return bad("views", self.views as f64, "1..=255 cameras");
+            return out_of_range("views", self.views as f64, "1..=255 cameras");
         }
         if !(-80.0..=80.0).contains(&self.elevation_deg) {
-            return bad("elevation_deg", self.elevation_deg, "-80..=80 degrees");
+            return out_of_range("elevation_deg", self.elevation_deg, "-80..=80 degrees");
         }
         if !(5.0..=120.0).contains(&self.fov_deg) {
-            return bad("fov_deg", self.fov_deg, "5..=120 degrees");
+            return out_of_range("fov_deg", self.fov_deg, "5..=120 degrees");
         }
         if !(1..=4096).contains(&self.resolution) {
-            return bad("resolution", self.resolution as f64, "1..=4096 pixels");
+            return out_of_range("resolution", self.resolution as f64, "1..=4096 pixels");
         }
         Ok(self)
     }
@@ -126,24 +128,17 @@ impl ScanArtefacts {
 
     /// The artefacts' settings checked against their ranges.
     pub fn checked(self) -> Result<Self, ScanError> {
-        let bad = |setting, value: f64, range| {
-            Err(ScanError::Setting {
-                setting,
-                value,
-                range,
-            })
-        };
         if !(self.depth_noise_cm >= 0.0 && self.depth_noise_cm.is_finite()) {
-            return bad("depth_noise_cm", self.depth_noise_cm, "finite, ≥ 0");
+            return out_of_range("depth_noise_cm", self.depth_noise_cm, "finite, ≥ 0");
         }
         if !(0.0..=90.0).contains(&self.grazing_deg) {
-            return bad("grazing_deg", self.grazing_deg, "0..=90 degrees");
+            return out_of_range("grazing_deg", self.grazing_deg, "0..=90 degrees");
         }
         if !(0.0..1.0).contains(&self.dropout) {
-            return bad("dropout", self.dropout, "a chance in 0..1");
+            return out_of_range("dropout", self.dropout, "a chance in 0..1");
         }
         if !(self.hole_radius_cm >= 0.0 && self.hole_radius_cm.is_finite()) {
-            return bad("hole_radius_cm", self.hole_radius_cm, "finite, ≥ 0");
+            return out_of_range("hole_radius_cm", self.hole_radius_cm, "finite, ≥ 0");
         }
         Ok(self)
     }
