@@ -442,6 +442,13 @@ fn check_images(p: &Pipeline, drapes: usize) {
     assert_eq!(df.height(), drapes);
     let ids = str_column(&df, "sample_id").unwrap();
     let images = str_column(&df, "images").unwrap();
+    let out_of_view = df
+        .column("garment_out_of_view")
+        .unwrap()
+        .i64()
+        .unwrap()
+        .clone();
+    let out_of_view_sides = str_column(&df, "garment_out_of_view_sides").unwrap();
     let share = df
         .column("garment_share_front")
         .unwrap()
@@ -507,6 +514,43 @@ fn check_images(p: &Pipeline, drapes: usize) {
                 px[3] > 200 && spread > 12
             })
             .count();
+        // the vertices out of view, counted by cameras.json's K, R, t in every view
+        let mut most = 0;
+        let mut cut_sides = Vec::new();
+        for side in ["front", "back"] {
+            let c = &cams["views"][side];
+            let m = |key: &str, i: usize, j: usize| c[key][i][j].as_f64().unwrap();
+            let out = drape
+                .positions
+                .iter()
+                .filter(|v| {
+                    let v = v.map(|x| x / 100.0);
+                    let x: [f64; 3] = std::array::from_fn(|i| {
+                        (0..3).map(|j| m("R", i, j) * v[j]).sum::<f64>()
+                            + c["t"][i].as_f64().unwrap()
+                    });
+                    let col = m("K", 0, 0) * x[0] / x[2] + m("K", 0, 2);
+                    let row = m("K", 1, 1) * x[1] / x[2] + m("K", 1, 2);
+                    let inside = |q: f64| (-0.5..=239.5).contains(&q);
+                    x[2] <= 0.0 || !(inside(col) && inside(row))
+                })
+                .count();
+            if out > 0 {
+                cut_sides.push(side);
+            }
+            most = most.max(out);
+        }
+        let recorded = out_of_view.get(i).unwrap() as usize;
+        assert!(
+            recorded.abs_diff(most) <= 2,
+            "{id}: {recorded} out of view, counted {most}"
+        );
+        if recorded.abs_diff(most) == 0 {
+            assert_eq!(
+                out_of_view_sides[i].as_deref(),
+                Some(cut_sides.join(",").as_str())
+            );
+        }
         assert!(
             coloured * 2 > near.len(),
             "{id}: {coloured} of the {} garment vertices nearest the camera show a panel colour",

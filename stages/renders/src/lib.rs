@@ -229,6 +229,18 @@ fn cameras_json(views: &[(Side, Camera)], width: u32, height: u32) -> serde_json
     })
 }
 
+/// Garment vertices (m) that land outside a `width` × `height` view of `camera`, or behind it.
+fn out_of_view(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32) -> usize {
+    let (w, h) = (width as f32, height as f32);
+    garment_m
+        .iter()
+        .filter(|&&v| match camera.project(v, width, height) {
+            Some([c, r, _]) => !((0.0..=w).contains(&c) && (0.0..=h).contains(&r)),
+            None => true,
+        })
+        .count()
+}
+
 /// The image file of one side.
 pub fn image_file(side: Side) -> String {
     format!("render_{}.png", side.name())
@@ -265,6 +277,8 @@ impl Stage for RendersStage {
                 ColumnSpec::new("width", T::I64, "px", "image width"),
                 ColumnSpec::new("height", T::I64, "px", "image height"),
                 ColumnSpec::new("garment_share_front", T::F64, "", "share of the front image's pixels that show the garment (0 when it is out of view); null without a front view"),
+                ColumnSpec::new("garment_out_of_view", T::I64, "", "garment vertices outside the image or behind the camera, in the rendered view that cuts off most (0: the whole garment is in every view; GarmentCode's camera cuts off the hems of floor-length garments on tall bodies)"),
+                ColumnSpec::new("garment_out_of_view_sides", T::Str, "", "the rendered views that cut some of the garment off, comma-separated (empty: none)"),
                 ColumnSpec::new("render_time_s", T::F64, "s", "wall time of the renders, reading excluded"),
                 ColumnSpec::new("adapter", T::Str, "", "the wgpu adapter (name, backend, type)"),
             ],
@@ -387,6 +401,20 @@ impl Stage for RendersStage {
             });
         }
         let views: Vec<(Side, Camera)> = self.sides.iter().map(|&s| (s, self.camera(s))).collect();
+        let cut: Vec<(Side, usize)> = views
+            .iter()
+            .map(|(s, c)| (*s, out_of_view(c, &garment_m, p.width, p.height)))
+            .filter(|(_, n)| *n > 0)
+            .collect();
+        row.insert(
+            "garment_out_of_view".into(),
+            Value::I64(cut.iter().map(|(_, n)| *n).max().unwrap_or(0) as i64),
+        );
+        let sides: Vec<&str> = cut.iter().map(|(s, _)| s.name()).collect();
+        row.insert(
+            "garment_out_of_view_sides".into(),
+            Value::Str(sides.join(",")),
+        );
         files.push(OutputFile {
             name: CAMERAS_FILE.into(),
             bytes: serde_json::to_vec_pretty(&cameras_json(&views, p.width, p.height))?,
