@@ -545,6 +545,8 @@ fn check_images(p: &Pipeline, drapes: usize) {
             recorded.abs_diff(most) <= 2,
             "{id}: {recorded} out of view, counted {most}"
         );
+        // the default cameras frame the body and the garment
+        assert_eq!(most, 0, "{id}: {most} garment vertices out of view");
         if recorded.abs_diff(most) == 0 {
             assert_eq!(
                 out_of_view_sides[i].as_deref(),

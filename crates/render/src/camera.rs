@@ -65,6 +65,22 @@ impl Camera {
         }
     }
 
+    /// The same camera moved along its axis (its direction and field of view kept) to look at
+    /// `centre` from the distance where a sphere of `radius` around it just fits the view of an
+    /// image of aspect `aspect` (width / height), in both directions.
+    pub fn fitted(&self, centre: [f32; 3], radius: f32, aspect: f32) -> Self {
+        let half_y = 0.5 * self.yfov_deg.to_radians();
+        let half_x = (half_y.tan() * aspect).atan();
+        let distance = radius.max(1e-3) / half_y.min(half_x).sin();
+        let f = self.forward();
+        Self {
+            eye: std::array::from_fn(|k| centre[k] - distance * f[k]),
+            near: (distance - 1.5 * radius).max(0.01),
+            far: distance + 2.0 * radius + 1.0,
+            ..self.clone()
+        }
+    }
+
     /// Where the camera looks (unit vector, world).
     pub fn forward(&self) -> [f32; 3] {
         let f = self.rotation * -Vector3::z();
@@ -215,6 +231,37 @@ impl CameraConventions {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fitted_camera_sees_the_whole_sphere_from_the_same_direction() {
+        let cam = Camera::garmentcode([0.0, 0.97, 4.15], 15.0, 20.0, 30.0, Side::Front);
+        let (centre, radius) = ([0.1f32, 1.1, -0.05], 1.05f32);
+        for (w, h) in [(800, 800), (1200, 600), (400, 900)] {
+            let fit = cam.fitted(centre, radius, w as f32 / h as f32);
+            assert_eq!((fit.rotation, fit.yfov_deg), (cam.rotation, cam.yfov_deg));
+            let c = fit.project(centre, w, h).unwrap();
+            assert!((c[0] - w as f32 / 2.0).abs() < 0.01 && (c[1] - h as f32 / 2.0).abs() < 0.01);
+            // points on the sphere land inside the image, and some touch its border
+            let mut touches = false;
+            for i in 0..40 {
+                for j in 0..20 {
+                    let (a, b) = (i as f32 * 0.157, j as f32 * 0.157 - 1.57);
+                    let p = [
+                        centre[0] + radius * b.cos() * a.cos(),
+                        centre[1] + radius * b.sin(),
+                        centre[2] + radius * b.cos() * a.sin(),
+                    ];
+                    let q = fit.project(p, w, h).unwrap();
+                    assert!(q[0] >= -0.01 && q[0] <= w as f32 + 0.01, "{q:?}");
+                    assert!(q[1] >= -0.01 && q[1] <= h as f32 + 0.01, "{q:?}");
+                    assert!((0.0..=1.0).contains(&q[2]), "clipped: {q:?}");
+                    touches |=
+                        q[0].min(w as f32 - q[0]).min(q[1]).min(h as f32 - q[1]) < 0.05 * h as f32;
+                }
+            }
+            assert!(touches, "the sphere fills the view");
+        }
+    }
 
     #[test]
     fn opencv_and_opengl_conventions_project_as_the_renderer() {

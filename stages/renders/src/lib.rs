@@ -22,7 +22,8 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
-/// `[stages.renders]` in pipeline.toml. Defaults are GarmentCode's (pythonrender.py).
+/// `[stages.renders]` in pipeline.toml. Defaults are GarmentCode's (pythonrender.py), but for the
+/// cameras' distance, which frames the body and the garment (`camera = "fit"`).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct RendersParams {
@@ -31,6 +32,10 @@ pub struct RendersParams {
     pub height: u32,
     /// Vertical field of view (degrees).
     pub yfov_deg: f32,
+    /// Where the cameras stand: "fit" (GarmentCode's directions and field of view, moved to
+    /// frame the body and the garment: the sphere around their bounding box fills the view) or
+    /// "garmentcode" (GarmentCode's fixed cameras, which cut off what hangs low).
+    pub camera: CameraPlacement,
     /// The front camera before its turn (m, the body's frame: feet at y = 0, facing +z).
     pub front_camera_location: [f32; 3],
     /// The camera is turned about the world origin: down by `camera_tilt_deg` (about x), then
@@ -54,6 +59,7 @@ impl Default for RendersParams {
             width: 800,
             height: 800,
             yfov_deg: 30.0,
+            camera: CameraPlacement::Fit,
             front_camera_location: [0.0, 0.97, 4.15],
             camera_tilt_deg: 15.0,
             camera_turn_deg: 20.0,
@@ -64,6 +70,17 @@ impl Default for RendersParams {
             render_rejected: true,
         }
     }
+}
+
+/// Where the renders' cameras stand (`[stages.renders] camera`).
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CameraPlacement {
+    /// GarmentCode's directions and field of view, at the distance that frames the body and the
+    /// garment.
+    Fit,
+    /// GarmentCode's fixed cameras.
+    Garmentcode,
 }
 
 pub struct RendersStage {
@@ -190,7 +207,7 @@ impl RendersStage {
         Ok(body)
     }
 
-    /// The camera of one side.
+    /// GarmentCode's camera of one side.
     pub fn camera(&self, side: Side) -> Camera {
         let p = &self.params;
         Camera::garmentcode(
@@ -200,6 +217,30 @@ impl RendersStage {
             p.yfov_deg,
             side,
         )
+    }
+
+    /// The camera of one side for a scene of these points (m): GarmentCode's, or with
+    /// `camera = "fit"` the same moved to frame the sphere around their bounding box.
+    pub fn camera_for(&self, side: Side, scene: &[&[[f32; 3]]]) -> Camera {
+        let cam = self.camera(side);
+        if self.params.camera == CameraPlacement::Garmentcode {
+            return cam;
+        }
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in scene.iter().flat_map(|s| s.iter()) {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        if !lo.iter().chain(&hi).all(|x| x.is_finite()) {
+            return cam;
+        }
+        let centre = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+        let radius = 0.5 * (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f32>().sqrt();
+        let p = &self.params;
+        cam.fitted(centre, radius, p.width as f32 / p.height as f32)
     }
 }
 
@@ -258,7 +299,7 @@ impl Stage for RendersStage {
         "renders"
     }
     fn code_version(&self) -> &'static str {
-        "renders-2"
+        "renders-3"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes", "drapes", "qc"]
@@ -288,7 +329,7 @@ impl Stage for RendersStage {
         vec![
             FileSpec {
                 name: "render_front.png",
-                doc: "the drape on its body from GarmentCode's front camera (RGBA, transparent background, garment coloured by panel)",
+                doc: "the drape on its body from the front (GarmentCode's camera direction; `camera`: moved to frame the figure, or GarmentCode's fixed camera) (RGBA, transparent background, garment coloured by panel)",
             },
             FileSpec {
                 name: "render_back.png",
@@ -356,7 +397,7 @@ impl Stage for RendersStage {
         let mut share_front = Value::Null;
         for &side in &self.sides {
             ctx.check_cancelled()?;
-            let camera = self.camera(side);
+            let camera = self.camera_for(side, &[&body.positions, &garment_m]);
             let img = renderer.render(
                 &[
                     Mesh {
@@ -400,7 +441,11 @@ impl Stage for RendersStage {
                 bytes: img.to_png(),
             });
         }
-        let views: Vec<(Side, Camera)> = self.sides.iter().map(|&s| (s, self.camera(s))).collect();
+        let views: Vec<(Side, Camera)> = self
+            .sides
+            .iter()
+            .map(|&s| (s, self.camera_for(s, &[&body.positions, &garment_m])))
+            .collect();
         let cut: Vec<(Side, usize)> = views
             .iter()
             .map(|(s, c)| (*s, out_of_view(c, &garment_m, p.width, p.height)))
