@@ -391,6 +391,47 @@ fn check_scans(
     assert_eq!(scans, accepted.values().filter(|a| **a).count());
 }
 
+/// Where a point (m) lands by a view of cameras.json: OpenCV's K, R, t read from the file,
+/// (column, row, depth).
+fn project_by_json(cam: &serde_json::Value, v: [f64; 3]) -> (f64, f64, f64) {
+    let m = |key: &str, i: usize, j: usize| cam[key][i][j].as_f64().unwrap();
+    let x: [f64; 3] = std::array::from_fn(|i| {
+        (0..3).map(|j| m("R", i, j) * v[j]).sum::<f64>() + cam["t"][i].as_f64().unwrap()
+    });
+    (
+        m("K", 0, 0) * x[0] / x[2] + m("K", 0, 2),
+        m("K", 1, 1) * x[1] / x[2] + m("K", 1, 2),
+        x[2],
+    )
+}
+
+/// The most vertices of `drape` (cm) a view of cameras.json leaves out of its `size`-pixel
+/// square image (or behind it), and the views that leave some out.
+fn out_of_view_by_json(
+    cams: &serde_json::Value,
+    drape: &garmentgen_mesh::TriMesh,
+    size: u32,
+) -> (usize, Vec<&'static str>) {
+    let mut most = 0;
+    let mut cut_sides = Vec::new();
+    let inside = |q: f64| (-0.5..=size as f64 - 0.5).contains(&q);
+    for side in ["front", "back"] {
+        let out = drape
+            .positions
+            .iter()
+            .filter(|v| {
+                let (col, row, depth) = project_by_json(&cams["views"][side], v.map(|x| x / 100.0));
+                depth <= 0.0 || !(inside(col) && inside(row))
+            })
+            .count();
+        if out > 0 {
+            cut_sides.push(side);
+        }
+        most = most.max(out);
+    }
+    (most, cut_sides)
+}
+
 /// The longest edge of a mesh's faces.
 fn longest_edge(m: &garmentgen_mesh::TriMesh) -> f64 {
     let dist = |a: [f64; 3], b: [f64; 3]| garmentgen_mesh::norm(garmentgen_mesh::sub(a, b));
@@ -485,7 +526,6 @@ fn check_images(p: &Pipeline, drapes: usize) {
         );
         let cam = &cams["views"]["front"];
         assert_eq!(cam["image"], "render_front.png");
-        let m = |key: &str, i: usize, j: usize| cam[key][i][j].as_f64().unwrap();
         let eye: [f64; 3] = std::array::from_fn(|k| cam["eye"][k].as_f64().unwrap());
         let front = Image::from_png(&std::fs::read(p.root.join(files[0])).unwrap()).unwrap();
         // drapes in cm, cameras in m
@@ -500,12 +540,8 @@ fn check_images(p: &Pipeline, drapes: usize) {
         let coloured = near
             .iter()
             .filter(|v| {
-                let x: [f64; 3] = std::array::from_fn(|i| {
-                    (0..3).map(|j| m("R", i, j) * v[j]).sum::<f64>() + cam["t"][i].as_f64().unwrap()
-                });
-                assert!(x[2] > 0.0, "{id}: a vertex behind the camera");
-                let col = m("K", 0, 0) * x[0] / x[2] + m("K", 0, 2);
-                let row = m("K", 1, 1) * x[1] / x[2] + m("K", 1, 2);
+                let (col, row, depth) = project_by_json(cam, **v);
+                assert!(depth > 0.0, "{id}: a vertex behind the camera");
                 let px = front.pixel(
                     col.round().clamp(0.0, 239.0) as u32,
                     row.round().clamp(0.0, 239.0) as u32,
@@ -515,31 +551,7 @@ fn check_images(p: &Pipeline, drapes: usize) {
             })
             .count();
         // the vertices out of view, counted by cameras.json's K, R, t in every view
-        let mut most = 0;
-        let mut cut_sides = Vec::new();
-        for side in ["front", "back"] {
-            let c = &cams["views"][side];
-            let m = |key: &str, i: usize, j: usize| c[key][i][j].as_f64().unwrap();
-            let out = drape
-                .positions
-                .iter()
-                .filter(|v| {
-                    let v = v.map(|x| x / 100.0);
-                    let x: [f64; 3] = std::array::from_fn(|i| {
-                        (0..3).map(|j| m("R", i, j) * v[j]).sum::<f64>()
-                            + c["t"][i].as_f64().unwrap()
-                    });
-                    let col = m("K", 0, 0) * x[0] / x[2] + m("K", 0, 2);
-                    let row = m("K", 1, 1) * x[1] / x[2] + m("K", 1, 2);
-                    let inside = |q: f64| (-0.5..=239.5).contains(&q);
-                    x[2] <= 0.0 || !(inside(col) && inside(row))
-                })
-                .count();
-            if out > 0 {
-                cut_sides.push(side);
-            }
-            most = most.max(out);
-        }
+        let (most, cut_sides) = out_of_view_by_json(&cams, &drape, 240);
         let recorded = out_of_view.get(i).unwrap() as usize;
         assert!(
             recorded.abs_diff(most) <= 2,

@@ -263,14 +263,7 @@ impl ScanPoints {
     /// The vertex of its face each point is nearest to in barycentric terms: the vertex whose
     /// per-vertex labels the point takes.
     pub fn nearest_corners(&self, garment: &TriMesh) -> Vec<u32> {
-        self.faces
-            .iter()
-            .zip(&self.barycentric)
-            .map(|(&f, b)| {
-                let corner = (0..3).max_by(|&i, &j| b[i].total_cmp(&b[j])).unwrap_or(0);
-                garment.faces[f as usize][corner]
-            })
-            .collect()
+        crate::surface::nearest_corners(garment, &self.faces, &self.barycentric)
     }
 }
 

@@ -15,21 +15,29 @@ pub struct SurfacePoints {
     pub faces: Vec<u32>,
     /// Each point's barycentric coordinates on its face (non-negative, summing to 1).
     pub barycentric: Vec<[f64; 3]>,
+    /// The mesh's area the points were drawn on (its faces of finite area), in its units².
+    pub area: f64,
 }
 
 impl SurfacePoints {
     /// The vertex of its face each point is nearest to in barycentric terms (the corner of the
     /// largest coordinate): the vertex whose per-vertex labels the point takes.
     pub fn nearest_corners(&self, mesh: &TriMesh) -> Vec<u32> {
-        self.faces
-            .iter()
-            .zip(&self.barycentric)
-            .map(|(&f, b)| {
-                let corner = (0..3).max_by(|&i, &j| b[i].total_cmp(&b[j])).unwrap_or(0);
-                mesh.faces[f as usize][corner]
-            })
-            .collect()
+        nearest_corners(mesh, &self.faces, &self.barycentric)
     }
+}
+
+/// For points on `mesh` given by their faces and barycentric coordinates, the corner of each
+/// one's face with the largest coordinate: the vertex whose per-vertex labels the point takes.
+pub fn nearest_corners(mesh: &TriMesh, faces: &[u32], barycentric: &[[f64; 3]]) -> Vec<u32> {
+    faces
+        .iter()
+        .zip(barycentric)
+        .map(|(&f, b)| {
+            let corner = (0..3).max_by(|&i, &j| b[i].total_cmp(&b[j])).unwrap_or(0);
+            mesh.faces[f as usize][corner]
+        })
+        .collect()
 }
 
 /// Why no points could be drawn.
@@ -102,6 +110,7 @@ pub fn sample_surface(
         normals: Vec::with_capacity(n),
         faces: Vec::with_capacity(n),
         barycentric: Vec::with_capacity(n),
+        area: total,
     };
     for _ in 0..n {
         // the first face whose cumulative area passes the draw: a face of no area is never chosen

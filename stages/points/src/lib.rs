@@ -480,12 +480,9 @@ fn draw_cloud(d: &LabelledDrape, n: usize, seed: u64) -> anyhow::Result<Cloud> {
         &[],
         &d.comments("points", seed),
     )?;
-    let area_cm2 = garmentgen_mesh::surface::face_areas(&d.draped)?
-        .iter()
-        .sum();
     Ok(Cloud {
         ply,
-        area_cm2,
+        area_cm2: drawn.area,
         panels_hit: hit.iter().filter(|h| **h).count(),
     })
 }

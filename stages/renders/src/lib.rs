@@ -219,12 +219,12 @@ impl RendersStage {
         )
     }
 
-    /// The camera of one side for a scene of these points (m): GarmentCode's, or with
-    /// `camera = "fit"` the same moved to frame the sphere around their bounding box.
-    pub fn camera_for(&self, side: Side, scene: &[&[[f32; 3]]]) -> Camera {
-        let cam = self.camera(side);
+    /// The rendered views' cameras for a scene of these points (m): GarmentCode's, or with
+    /// `camera = "fit"` the same moved to frame the sphere around the points' bounding box.
+    pub fn cameras_for(&self, scene: &[&[[f32; 3]]]) -> Vec<(Side, Camera)> {
+        let fixed = self.sides.iter().map(|&s| (s, self.camera(s)));
         if self.params.camera == CameraPlacement::Garmentcode {
-            return cam;
+            return fixed.collect();
         }
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
@@ -235,12 +235,14 @@ impl RendersStage {
             }
         }
         if !lo.iter().chain(&hi).all(|x| x.is_finite()) {
-            return cam;
+            return fixed.collect();
         }
         let centre = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
         let radius = 0.5 * (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f32>().sqrt();
-        let p = &self.params;
-        cam.fitted(centre, radius, p.width as f32 / p.height as f32)
+        let aspect = self.params.width as f32 / self.params.height as f32;
+        fixed
+            .map(|(s, cam)| (s, cam.fitted(centre, radius, aspect)))
+            .collect()
     }
 }
 
@@ -395,9 +397,9 @@ impl Stage for RendersStage {
         let mut files = Vec::new();
         let mut names = Vec::new();
         let mut share_front = Value::Null;
-        for &side in &self.sides {
+        let views = self.cameras_for(&[&body.positions, &garment_m]);
+        for &(side, ref camera) in &views {
             ctx.check_cancelled()?;
-            let camera = self.camera_for(side, &[&body.positions, &garment_m]);
             let img = renderer.render(
                 &[
                     Mesh {
@@ -411,7 +413,7 @@ impl Stage for RendersStage {
                         colours: Colours::PerFace(&colours),
                     },
                 ],
-                &camera,
+                camera,
                 &lights,
                 p.ambient,
                 p.width,
@@ -425,7 +427,7 @@ impl Stage for RendersStage {
                         faces: &garment.faces,
                         colours: Colours::Uniform([1.0; 3]),
                     }],
-                    &camera,
+                    camera,
                     &[],
                     1.0,
                     p.width,
@@ -441,11 +443,6 @@ impl Stage for RendersStage {
                 bytes: img.to_png(),
             });
         }
-        let views: Vec<(Side, Camera)> = self
-            .sides
-            .iter()
-            .map(|&s| (s, self.camera_for(s, &[&body.positions, &garment_m])))
-            .collect();
         let cut: Vec<(Side, usize)> = views
             .iter()
             .map(|(s, c)| (*s, out_of_view(c, &garment_m, p.width, p.height)))
