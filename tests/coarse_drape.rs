@@ -16,6 +16,10 @@ const MAX_FRAMES: u32 = 90;
 /// A small skirt of the real-garment set (992 vertices) that is not static within 90 frames:
 /// attachments released at frame 40 at the latest.
 fn drape(coarse_max_frames: u32, rest: Option<(u32, f32)>) -> Attempt {
+    drape_with(coarse_max_frames, rest, 0)
+}
+
+fn drape_with(coarse_max_frames: u32, rest: Option<(u32, f32)>, coarse_substeps: u32) -> Attempt {
     let (coarse_rest_window_frames, coarse_rest_cm) = rest.unwrap_or((0, 0.5));
     let opts = DrapeOptions {
         threads: 1,
@@ -27,6 +31,7 @@ fn drape(coarse_max_frames: u32, rest: Option<(u32, f32)>) -> Attempt {
             coarse_max_frames,
             coarse_rest_window_frames,
             coarse_rest_cm,
+            coarse_substeps,
             retry_max_velocity_cm_s: 0.0,
             ..DrapeSettings::default()
         },
@@ -111,4 +116,39 @@ fn a_released_coarse_drape_ends_at_the_first_window_at_rest() {
         }
         None => assert_eq!(coarse, LIMIT, "never at rest: runs to the limit"),
     }
+}
+
+/// `coarse_substeps`: 0 drapes the coarse mesh at the garment's substeps (the same drape, bit
+/// for bit, as naming them), another count drapes it otherwise; out of range is refused.
+#[test]
+fn the_coarse_drape_runs_at_its_own_substeps() {
+    let substeps = DrapeSettings::default().substeps;
+    let same = drape_with(60, None, 0);
+    let named = drape_with(60, None, substeps);
+    assert_eq!(same.coarse_frames, named.coarse_frames);
+    assert!(
+        same.x == named.x,
+        "coarse_substeps = 0 is not the garment's substeps"
+    );
+    let fewer = drape_with(60, None, substeps / 2);
+    assert!(
+        fewer.x != same.x,
+        "coarse_substeps = {} changed nothing",
+        substeps / 2
+    );
+    let bad = DrapeSettings {
+        coarse_substeps: 1001,
+        ..DrapeSettings::default()
+    };
+    let e = bad.validate().unwrap_err().to_string();
+    assert!(e.contains("stages.drapes.coarse_substeps"), "{e}");
+    // at its default the option is not in the parameters a drape's fingerprint hashes: drapes
+    // made before it stay up to date
+    let hashed = serde_json::to_value(DrapeSettings::default()).unwrap();
+    assert!(hashed.get("coarse_substeps").is_none(), "{hashed}");
+    let five = DrapeSettings {
+        coarse_substeps: 5,
+        ..DrapeSettings::default()
+    };
+    assert_eq!(serde_json::to_value(five).unwrap()["coarse_substeps"], 5);
 }

@@ -267,6 +267,7 @@ fn attempt_numbered(
             solver.params.max_frames = limit.min(settings.coarse_max_frames);
             solver.params.rest_window_frames = settings.coarse_rest_window_frames;
             solver.params.rest_cm = settings.coarse_rest_cm;
+            solver.params.substeps = settings.coarse_substeps_per_frame();
             solver
         };
         let phase = run_phase(settings, setup, &make, control, number, 0)?;

@@ -151,6 +151,19 @@ pub struct DrapeSettings {
     /// The distance (largest coordinate change, cm) a vertex of the coarse drape may move over
     /// a rest window and still count as at rest.
     pub coarse_rest_cm: f32,
+    /// XPBD substeps per frame of the coarse drape (0: `substeps`, as the garment's own). Fewer
+    /// make the coarse mesh hang softer: XPBD with one projection per substep converges a column
+    /// of springs the less the more springs it has, so the garment's own mesh, with about
+    /// `coarse_resolution_factor` times as many along a column, stretches more under its weight
+    /// than the coarse one at the same substeps, and sags on when it takes over
+    /// (docs/drapes/speed.md). Left out of the parameters' hash at 0, so that drapes made
+    /// before the option keep their fingerprints.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub coarse_substeps: u32,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 impl Default for DrapeSettings {
@@ -175,6 +188,7 @@ impl Default for DrapeSettings {
             coarse_max_frames: 1200,
             coarse_rest_window_frames: 0,
             coarse_rest_cm: 0.5,
+            coarse_substeps: 0,
         }
     }
 }
@@ -267,6 +281,12 @@ impl DrapeSettings {
             "frames; 0: no rest test",
         )?;
         range(
+            "coarse_substeps",
+            self.coarse_substeps as f64,
+            0.0..=1000.0,
+            "substeps per frame of the coarse drape; 0: substeps",
+        )?;
+        range(
             "coarse_rest_cm",
             self.coarse_rest_cm as f64,
             1e-6..=100.0,
@@ -279,6 +299,14 @@ impl DrapeSettings {
             ));
         }
         Ok(())
+    }
+
+    /// The substeps per frame of the coarse drape.
+    pub fn coarse_substeps_per_frame(&self) -> u32 {
+        match self.coarse_substeps {
+            0 => self.substeps,
+            n => n,
+        }
     }
 
     /// Whether garments drape coarse first.
