@@ -267,7 +267,10 @@ fn attempt_numbered(
             solver.params.max_frames = limit.min(settings.coarse_max_frames);
             solver.params.rest_window_frames = settings.coarse_rest_window_frames;
             solver.params.rest_cm = settings.coarse_rest_cm;
-            solver.params.substeps = settings.coarse_substeps_per_frame();
+            // (0: the garment's own, as the solver's parameters have them)
+            if settings.coarse_substeps > 0 {
+                solver.params.substeps = settings.coarse_substeps;
+            }
             solver
         };
         let phase = run_phase(settings, setup, &make, control, number, 0)?;

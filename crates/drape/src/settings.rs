@@ -301,14 +301,6 @@ impl DrapeSettings {
         Ok(())
     }
 
-    /// The substeps per frame of the coarse drape.
-    pub fn coarse_substeps_per_frame(&self) -> u32 {
-        match self.coarse_substeps {
-            0 => self.substeps,
-            n => n,
-        }
-    }
-
     /// Whether garments drape coarse first.
     pub fn coarse_first(&self) -> bool {
         self.coarse_resolution_factor > 1.0
