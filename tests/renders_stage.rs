@@ -55,6 +55,7 @@ fn a_small_dataset_is_rendered_front_and_back() {
     assert_eq!((get("renders").done, get("renders").failed), (drapes, 0));
 
     check_images(&p, drapes);
+    check_maps(&p, drapes);
     check_point_clouds(&p);
     let accepted = check_stats_and_report(&p, &dir, drapes);
     // the permissive qc accepts every drape
@@ -465,6 +466,7 @@ fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
             "[dataset]\nsize = 2\nseed = 11\nout = \"ds\"\n\
              [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
              [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n\
+             maps = [\"rgb\", \"depth\", \"normals\", \"segmentation\"]\n\
              [stages.points]\npoints = 300\nscan_views = 3\nscan_resolution = 64\n"
         ),
     )
@@ -572,6 +574,155 @@ fn check_images(p: &Pipeline, drapes: usize) {
         );
     }
     assert!(PANEL_PALETTE.len() >= 8);
+}
+
+/// A PNG's size, colour type, bit depth and samples.
+fn decode_png(path: &Path) -> (u32, u32, png::ColorType, png::BitDepth, Vec<u8>) {
+    let bytes = std::fs::read(path).unwrap();
+    let mut r = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; r.output_buffer_size().unwrap()];
+    let info = r.next_frame(&mut buf).unwrap();
+    (
+        info.width,
+        info.height,
+        info.color_type,
+        info.bit_depth,
+        buf,
+    )
+}
+
+/// Every drape's depth, normal, segmentation and mask maps: listed in renders.parquet and
+/// cameras.json, in their documented encodings, one consistent with another, and with the
+/// garment where cameras.json's K, R, t put its vertices: the garment vertices nearest the
+/// front camera land on a pixel of one of their own faces' panels (or next to one: the vertex
+/// is a corner of the surface there) at their own depth within a centimetre, for most of them.
+fn check_maps(p: &Pipeline, drapes: usize) {
+    let df = read_parquet(&p.root.join("renders/renders.parquet")).unwrap();
+    assert_eq!(df.height(), drapes);
+    let ids = str_column(&df, "sample_id").unwrap();
+    let maps = str_column(&df, "maps").unwrap();
+    let times = df.column("maps_time_s").unwrap().f64().unwrap().clone();
+    for (i, id) in ids.iter().enumerate() {
+        let id = id.as_deref().unwrap();
+        let listed: Vec<&str> = maps[i].as_deref().unwrap().split(',').collect();
+        assert_eq!(listed.len(), 8, "{id}: {listed:?}");
+        assert!(times.get(i).unwrap() > 0.0);
+        let dir = p.root.join(format!("renders/{id}"));
+        let cams: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("cameras.json")).unwrap()).unwrap();
+        let legend: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("segmentation_labels.json")).unwrap())
+                .unwrap();
+        let cam = &cams["views"]["front"];
+        for (kind, file) in [
+            ("depth", "depth_front.png"),
+            ("normals", "normals_front.png"),
+            ("segmentation", "segmentation_front.png"),
+            ("mask", "mask_front.png"),
+        ] {
+            assert_eq!(cam[kind], file, "{id}");
+            assert!(listed.contains(&format!("renders/{id}/{file}").as_str()));
+        }
+        let (w, h, ct, bd, depth) = decode_png(&dir.join("depth_front.png"));
+        assert_eq!(
+            (w, h, ct, bd),
+            (240, 240, png::ColorType::Grayscale, png::BitDepth::Sixteen)
+        );
+        let (_, _, ct, bd, labels) = decode_png(&dir.join("segmentation_front.png"));
+        assert_eq!(
+            (ct, bd),
+            (png::ColorType::Grayscale, png::BitDepth::Sixteen)
+        );
+        let (_, _, ct, _, normals) = decode_png(&dir.join("normals_front.png"));
+        assert_eq!(ct, png::ColorType::Rgba);
+        let (_, _, ct, bd, mask) = decode_png(&dir.join("mask_front.png"));
+        assert_eq!((ct, bd), (png::ColorType::Grayscale, png::BitDepth::Eight));
+        let px = |col: i64, row: i64| (row.clamp(0, 239) * 240 + col.clamp(0, 239)) as usize;
+        let depth_mm = |i: usize| u16::from_be_bytes([depth[2 * i], depth[2 * i + 1]]);
+        let label = |i: usize| u16::from_be_bytes([labels[2 * i], labels[2 * i + 1]]) as u64;
+        // the maps agree with one another pixel by pixel
+        let (mut garment, mut body) = (0, 0);
+        for k in 0..(240 * 240) as usize {
+            let l = label(k);
+            let class = match l {
+                0 => 0,
+                l if l >= 1000 => 1,
+                _ => 2,
+            };
+            assert_eq!(mask[k], class, "{id}: mask at {k}");
+            assert_eq!(depth_mm(k) == 0, l == 0, "{id}: depth at {k}");
+            assert_eq!(normals[4 * k + 3] == 0, l == 0, "{id}: normal at {k}");
+            if l != 0 {
+                let n: Vec<f64> = (0..3)
+                    .map(|c| normals[4 * k + c] as f64 / 127.5 - 1.0)
+                    .collect();
+                let len = n.iter().map(|c| c * c).sum::<f64>().sqrt();
+                assert!((len - 1.0).abs() < 0.02, "{id}: normal of length {len}");
+            }
+            garment += (class == 2) as usize;
+            body += (class == 1) as usize;
+        }
+        assert!(
+            garment > 500 && body > 500,
+            "{id}: {garment} garment, {body} body pixels"
+        );
+        // the legend names every label seen; body parts from GarmentCode's segmentation
+        let named = |l: u64| {
+            legend["panels"]
+                .as_object()
+                .unwrap()
+                .values()
+                .chain(legend["body_parts"].as_object().unwrap().values())
+                .any(|v| v.as_u64() == Some(l))
+        };
+        assert!(
+            (0..(240 * 240) as usize).all(|k| label(k) == 0 || named(label(k))),
+            "{id}"
+        );
+        assert!(
+            legend["body_parts"].as_object().unwrap().len() > 3,
+            "{id}: {legend}"
+        );
+        // the vertices nearest the camera land on their own panels at their own depth
+        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let faces_df = read_parquet(&p.root.join(format!("meshes/{id}/faces.parquet"))).unwrap();
+        let face_panels = str_column(&faces_df, "panel").unwrap();
+        let mut vertex_labels: Vec<Vec<u64>> = vec![Vec::new(); drape.positions.len()];
+        for (f, face) in drape.faces.iter().enumerate() {
+            let l = legend["panels"][face_panels[f].as_deref().unwrap()]
+                .as_u64()
+                .unwrap();
+            for &v in face {
+                vertex_labels[v as usize].push(l);
+            }
+        }
+        let eye: [f64; 3] = std::array::from_fn(|k| cam["eye"][k].as_f64().unwrap());
+        let dist = |v: &[f64; 3]| (0..3).map(|k| (v[k] / 100.0 - eye[k]).powi(2)).sum::<f64>();
+        let mut order: Vec<usize> = (0..drape.positions.len()).collect();
+        order.sort_by(|&a, &b| dist(&drape.positions[a]).total_cmp(&dist(&drape.positions[b])));
+        order.truncate(order.len() / 20);
+        let on_own_panel = order
+            .iter()
+            .filter(|&&v| {
+                let (col, row, z) = project_by_json(cam, drape.positions[v].map(|x| x / 100.0));
+                let (c, r) = (col.round() as i64, row.round() as i64);
+                (-1..=1).any(|dr| {
+                    (-1..=1).any(|dc| {
+                        let k = px(c + dc, r + dr);
+                        vertex_labels[v].contains(&label(k))
+                            && (depth_mm(k) as f64 / 1000.0 - z).abs() < 0.01
+                    })
+                })
+            })
+            .count();
+        assert!(
+            on_own_panel * 10 > order.len() * 8,
+            "{id}: {on_own_panel} of the {} vertices nearest the camera on their own panels",
+            order.len()
+        );
+    }
 }
 
 /// `stats` counts what the files say, and its report page's thumbnails and charts decode in a

@@ -7,7 +7,10 @@ Needs only numpy and pillow. Usage:
 Reads renders/<id>/render_front.png and cameras.json, points/<id>/points.ply (and scan.ply where
 the points stage made one), projects every point with the front camera's K, R, t (OpenCV's
 convention, world in metres; the clouds are in cm), and prints where the points land: inside
-the image, and on the figure (a pixel that is not transparent). With a third argument it writes
+the image, and on the figure (a pixel that is not transparent). Where the renders stage made the
+depth and mask maps (`[stages.renders] maps`), it also reads them and prints how many of the
+points that land in the image are seen there (the depth map's depth within a centimetre of the
+point's), and how many of those land on the garment in the mask. With a third argument it writes
 the render with the projected points drawn over it (panel colours from the `panel` label).
 """
 
@@ -72,6 +75,17 @@ def main(root, sample, overlay=None):
             f"{inside.mean():.1%} inside the {w}x{h} front image, "
             f"{on_figure.sum() / max(inside.sum(), 1):.1%} of those on the figure"
         )
+        if "depth" in front and "mask" in front:
+            # 16-bit PNG, millimetres along the camera's axis (0: nothing seen); 0/1/2 mask
+            depth_mm = np.asarray(Image.open(root / "renders" / sample / front["depth"]), dtype=np.float64)
+            mask = np.asarray(Image.open(root / "renders" / sample / front["mask"]))
+            seen_depth = depth_mm[px[inside, 1], px[inside, 0]] / 1000.0
+            seen = np.abs(seen_depth - depth[inside]) < 0.01
+            garment = mask[px[inside, 1], px[inside, 0]][seen] == 2
+            print(
+                f"  with the depth map: {seen.mean():.1%} of those seen from the front camera, "
+                f"{garment.mean() if seen.any() else 0:.1%} of the seen on the garment's mask"
+            )
         drawn.append((px[inside], cloud["panel"][inside]))
     if overlay:
         out = Image.fromarray(image).copy()

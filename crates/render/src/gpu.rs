@@ -12,6 +12,9 @@ use bytemuck::{Pod, Zeroable};
 use std::fmt;
 use wgpu::util::DeviceExt;
 
+mod maps;
+pub use maps::{LabelledMesh, Labels, Maps, BACKGROUND, MAPS_SHADER};
+
 /// The shader (shaders/render.wgsl).
 pub const SHADER: &str = include_str!("../../../shaders/render.wgsl");
 
@@ -340,6 +343,8 @@ pub enum RenderError {
     Size(String),
     /// The rendered image could not be read back from the device.
     Readback(String),
+    /// What was given to draw is not drawable (the message says why).
+    Input(String),
 }
 
 impl fmt::Display for RenderError {
@@ -352,6 +357,7 @@ impl fmt::Display for RenderError {
             Self::Device(e) => write!(f, "cannot open the wgpu device: {e}"),
             Self::Size(e) => write!(f, "{e}"),
             Self::Readback(e) => write!(f, "cannot read the image back: {e}"),
+            Self::Input(e) => write!(f, "{e}"),
         }
     }
 }
@@ -566,6 +572,8 @@ pub struct Renderer {
     samples: u32,
     max_size: u32,
     adapter: String,
+    /// The depth, normal and label maps' pipeline.
+    maps: maps::MapsPipeline,
 }
 
 impl Renderer {
@@ -669,6 +677,7 @@ impl Renderer {
         });
         Ok(Self {
             max_size: device.limits().max_texture_dimension_2d,
+            maps: maps::MapsPipeline::new(&device),
             device,
             queue,
             pipeline,
@@ -688,6 +697,17 @@ impl Renderer {
         self.samples
     }
 
+    /// An image size the device takes.
+    fn check_size(&self, width: u32, height: u32) -> Result<(), RenderError> {
+        if width == 0 || height == 0 || width > self.max_size || height > self.max_size {
+            return Err(RenderError::Size(format!(
+                "image {width}×{height}: each side must be 1..={}",
+                self.max_size
+            )));
+        }
+        Ok(())
+    }
+
     /// Renders `meshes` through `camera` into a `width`×`height` image.
     pub fn render(
         &self,
@@ -698,12 +718,7 @@ impl Renderer {
         width: u32,
         height: u32,
     ) -> Result<Image, RenderError> {
-        if width == 0 || height == 0 || width > self.max_size || height > self.max_size {
-            return Err(RenderError::Size(format!(
-                "image {width}×{height}: each side must be 1..={}",
-                self.max_size
-            )));
-        }
+        self.check_size(width, height)?;
         let vertices = vertices(meshes);
         let dev = &self.device;
         let uniform = SceneUniform::new(camera, lights, ambient, width as f32 / height as f32);

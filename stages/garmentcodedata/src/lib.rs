@@ -158,6 +158,23 @@ fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
     std::fs::read(path).with_context(|| path.display().to_string())
 }
 
+/// The files of the renders stage the layout links when they are there: the renders, their
+/// cameras, and the maps `[stages.renders] maps` asks for.
+const RENDERS_FILES: [&str; 12] = [
+    "render_front.png",
+    "render_back.png",
+    "cameras.json",
+    "depth_front.png",
+    "depth_back.png",
+    "normals_front.png",
+    "normals_back.png",
+    "segmentation_front.png",
+    "segmentation_back.png",
+    "mask_front.png",
+    "mask_back.png",
+    "segmentation_labels.json",
+];
+
 impl Stage for GarmentCodeDataStage {
     fn name(&self) -> &'static str {
         "garmentcodedata"
@@ -207,6 +224,11 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_render_front.png", "the front render (renders/)"),
             f("<name>_render_back.png", "the back render"),
             f("<name>_cameras.json", "the renders' cameras (renders/: OpenCV's K, R, t and OpenGL's matrices per view)"),
+            f("<name>_depth_front.png", "the front view's depth map (renders/, with `[stages.renders] maps` naming depth: 16-bit, mm along the camera's axis, 0 background); `_back` the same from behind"),
+            f("<name>_normals_front.png", "the front view's normal map (renders/, `maps` naming normals: RGBA, camera frame, (n + 1) / 2 × 255, alpha 0 background); `_back` likewise"),
+            f("<name>_segmentation_front.png", "the front view's label map (renders/, `maps` naming segmentation: 16-bit, 0 background, panels from 1, body parts from 1000); `_back` likewise"),
+            f("<name>_mask_front.png", "the front view's garment/body/background mask (renders/: 8-bit, 2 / 1 / 0); `_back` likewise"),
+            f("<name>_segmentation_labels.json", "the names of the label maps' values (renders/)"),
             f("<name>_points.ply", "the point cloud on the drape (points/: binary PLY, labels per point), where the points stage drew one"),
             f("<name>_scan.ply", "the scan-like cloud (points/, `scan_views`), where the points stage made one"),
             f("<name>_design_params.yaml", "the design's parameters (`design:`), for sampled designs"),
@@ -314,7 +336,8 @@ impl Stage for GarmentCodeDataStage {
             "vertex_labels.yaml",
             vertex_labels_yaml(&str_column(&vertices, "labels")?).into_bytes(),
         );
-        for file in ["render_front.png", "render_back.png", "cameras.json"] {
+        // the renders, their cameras and the maps `[stages.renders] maps` asks for
+        for file in RENDERS_FILES {
             let path = ctx.input_file(render, file);
             if path.exists() {
                 link(file, path);

@@ -2,7 +2,9 @@
 //! its body, through wgpu offscreen rendering (crates/render) with GarmentCode's camera. The
 //! garment is coloured by panel, the body a neutral grey. Accepted data points are rendered;
 //! rejected ones too unless `render_rejected = false`, for inspection (the dataset index leaves
-//! them out either way).
+//! them out either way). Beside the images, where `maps` asks: per view the depth, the normals
+//! and the labels (garment panels, body parts) of what each pixel sees, through the same
+//! cameras (docs/renders.md).
 
 use anyhow::{bail, Context};
 use garmentgen_core::stage::{box_mesh_body_files, drapes_with_verdicts};
@@ -13,7 +15,9 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_render::camera::{Camera, Side};
-use garmentgen_render::gpu::{garmentcode_lights, Colours, Mesh, Renderer};
+use garmentgen_render::gpu::{
+    garmentcode_lights, Colours, LabelledMesh, Labels, Maps, Mesh, Renderer, BACKGROUND,
+};
 use garmentgen_render::panel_colours;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -51,7 +55,53 @@ pub struct RendersParams {
     pub body_colour: [f32; 3],
     /// Render drapes that qc rejected as well (for inspection).
     pub render_rejected: bool,
+    /// What each view gets, in any order: "rgb" (the shaded render), "depth", "normals",
+    /// "segmentation" (the label map and the garment/body/background mask). Only what is named
+    /// is rendered.
+    pub maps: Vec<String>,
 }
+
+/// Which of the maps are rendered.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct MapSet {
+    rgb: bool,
+    depth: bool,
+    normals: bool,
+    segmentation: bool,
+}
+
+impl MapSet {
+    fn parse(names: &[String]) -> anyhow::Result<Self> {
+        let mut set = MapSet::default();
+        for name in names {
+            let slot = match name.as_str() {
+                "rgb" => &mut set.rgb,
+                "depth" => &mut set.depth,
+                "normals" => &mut set.normals,
+                "segmentation" => &mut set.segmentation,
+                other => bail!(
+                    "stages.renders.maps: {other:?} is not a map (rgb, depth, normals, segmentation)"
+                ),
+            };
+            if *slot {
+                bail!("stages.renders.maps: {name:?} twice");
+            }
+            *slot = true;
+        }
+        if set == MapSet::default() {
+            bail!("stages.renders.maps: name at least one of rgb, depth, normals, segmentation");
+        }
+        Ok(set)
+    }
+
+    /// Whether the label pass (depth, normals, segmentation) is needed.
+    fn any_label_pass(self) -> bool {
+        self.depth || self.normals || self.segmentation
+    }
+}
+
+/// The label of a body part in the segmentation maps: this plus the part's index.
+pub const BODY_LABEL_BASE: u32 = 1000;
 
 impl Default for RendersParams {
     fn default() -> Self {
@@ -68,6 +118,7 @@ impl Default for RendersParams {
             ambient: 0.2,
             body_colour: [0.62, 0.62, 0.62],
             render_rejected: true,
+            maps: vec!["rgb".into()],
         }
     }
 }
@@ -86,15 +137,70 @@ pub enum CameraPlacement {
 pub struct RendersStage {
     params: RendersParams,
     sides: Vec<Side>,
+    maps: MapSet,
     renderer: OnceLock<Result<Renderer, String>>,
     /// Recently read bodies (m) by file: half the garments are on the mean body.
     bodies: Mutex<HashMap<PathBuf, Arc<Body>>>,
 }
 
-/// A body mesh ready to draw (m).
+/// A body mesh ready to draw (m), with the label of each face's body part for the
+/// segmentation maps (`BODY_LABEL_BASE` + the index of its part in `parts`).
 struct Body {
     positions: Vec<[f32; 3]>,
     faces: Vec<[u32; 3]>,
+    face_labels: Vec<u32>,
+    parts: Vec<String>,
+}
+
+/// Per face of a body, the index of its part among `parts` (sorted names), from a GarmentCode
+/// segmentation (`{part: [vertex, ...]}`): the part most of its corners are in (ties: its first
+/// corner's); a vertex in no part, or in several, is in the first part that lists it, else in
+/// "unlabelled". Without a segmentation every face is "body".
+fn body_face_parts(
+    vertices: usize,
+    faces: &[[u32; 3]],
+    segmentation: Option<(&str, &std::path::Path)>,
+) -> anyhow::Result<(Vec<u32>, Vec<String>)> {
+    let Some((text, path)) = segmentation else {
+        return Ok((vec![0; faces.len()], vec!["body".into()]));
+    };
+    let parsed: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(text)
+        .with_context(|| {
+            format!(
+                "{}: not a segmentation (part: [vertex, ...])",
+                path.display()
+            )
+        })?;
+    let mut parts: Vec<String> = parsed.keys().cloned().collect();
+    let unlabelled = parts.len() as u32;
+    let mut vertex_part = vec![u32::MAX; vertices];
+    for (index, ids) in parsed.values().enumerate() {
+        for &v in ids {
+            let slot = vertex_part.get_mut(v).with_context(|| {
+                format!("{}: vertex {v} of the body's {vertices}", path.display())
+            })?;
+            if *slot == u32::MAX {
+                *slot = index as u32;
+            }
+        }
+    }
+    let mut any_unlabelled = false;
+    let labels = faces
+        .iter()
+        .map(|f| {
+            let p = f.map(|v| match vertex_part.get(v as usize) {
+                Some(&i) if i != u32::MAX => i,
+                _ => unlabelled,
+            });
+            let part = if p[1] == p[2] { p[1] } else { p[0] };
+            any_unlabelled |= part == unlabelled;
+            part
+        })
+        .collect();
+    if any_unlabelled {
+        parts.push("unlabelled".into());
+    }
+    Ok((labels, parts))
 }
 
 /// Bodies kept in memory at most (a full cache would hold every random body).
@@ -172,9 +278,11 @@ impl RendersStage {
         if sides.is_empty() {
             bail!("stages.renders.sides: name at least one of front, back");
         }
+        let maps = MapSet::parse(&params.maps)?;
         Ok(Self {
             params,
             sides,
+            maps,
             renderer: OnceLock::new(),
             bodies: Mutex::new(HashMap::new()),
         })
@@ -189,14 +297,27 @@ impl RendersStage {
 
     /// The body of a garment, from the cache or its file.
     fn body(&self, ctx: &SampleContext, mesh: &SampleRef) -> anyhow::Result<Arc<Body>> {
-        let (path, _) = box_mesh_body_files(ctx, mesh)?;
+        let (path, segmentation) = box_mesh_body_files(ctx, mesh)?;
         if let Some(b) = self.bodies.lock().ok().and_then(|c| c.get(&path).cloned()) {
             return Ok(b);
         }
         let m = read_obj_file(&path).with_context(|| format!("the body of {}", mesh.sample))?;
+        let seg_text = match &segmentation {
+            Some(p) if self.maps.segmentation => {
+                Some(std::fs::read_to_string(p).with_context(|| p.display().to_string())?)
+            }
+            _ => None,
+        };
+        let (face_labels, parts) = body_face_parts(
+            m.positions.len(),
+            &m.faces,
+            seg_text.as_deref().zip(segmentation.as_deref()),
+        )?;
         let body = Arc::new(Body {
             positions: f32s(&m, 1.0),
             faces: m.faces,
+            face_labels: face_labels.iter().map(|&p| BODY_LABEL_BASE + p).collect(),
+            parts,
         });
         if let Ok(mut c) = self.bodies.lock() {
             if c.len() >= BODY_CACHE {
@@ -251,18 +372,33 @@ pub const CAMERAS_FILE: &str = "cameras.json";
 
 /// The cameras of the rendered views as `cameras.json` holds them (the file's doc in
 /// [`Stage::files`]).
-fn cameras_json(views: &[(Side, Camera)], width: u32, height: u32) -> serde_json::Value {
+fn cameras_json(
+    views: &[(Side, Camera)],
+    maps: MapSet,
+    width: u32,
+    height: u32,
+) -> serde_json::Value {
     let mut out = serde_json::Map::new();
     for (side, cam) in views {
         let c = cam.conventions(width, height);
-        out.insert(
-            side.name().into(),
-            json!({
-                "K": c.k, "R": c.r, "t": c.t, "eye": c.eye,
-                "view": c.view, "projection": c.projection,
-                "image": image_file(*side),
-            }),
-        );
+        let mut view = json!({
+            "K": c.k, "R": c.r, "t": c.t, "eye": c.eye,
+            "view": c.view, "projection": c.projection,
+        });
+        if maps.rgb {
+            view["image"] = json!(image_file(*side));
+        }
+        for (kind, on) in [
+            ("depth", maps.depth),
+            ("normals", maps.normals),
+            ("segmentation", maps.segmentation),
+            ("mask", maps.segmentation),
+        ] {
+            if on {
+                view[kind] = json!(map_file(kind, *side));
+            }
+        }
+        out.insert(side.name().into(), view);
     }
     json!({
         "convention": "world: metres, the body's frame (y up, the body faces +z; drapes and point clouds are in cm: divide by 100). OpenCV: x_cam = R X + t (x right, y down, z forward), pixel = K x_cam / z_cam, (0, 0) the centre of the top-left pixel. OpenGL: clip = projection view X (looks down -z, y up, depth 0 at near and 1 at far), matrices as rows",
@@ -289,6 +425,104 @@ pub fn image_file(side: Side) -> String {
     format!("render_{}.png", side.name())
 }
 
+/// The file of one map (depth, normals, segmentation, mask) of one side.
+pub fn map_file(kind: &str, side: Side) -> String {
+    format!("{kind}_{}.png", side.name())
+}
+
+/// The segmentation maps' legend file in a sample folder.
+pub const SEGMENTATION_FILE: &str = "segmentation_labels.json";
+
+/// The mask's values: nothing, the body, the garment.
+const MASK_BODY: u8 = 1;
+const MASK_GARMENT: u8 = 2;
+
+/// The labels of one data point's segmentation maps: each garment face's (its panel's index
+/// among the box mesh's panels, in their order, plus 1), and the legend.
+struct Segmentation {
+    garment_labels: Vec<u32>,
+    panels: Vec<String>,
+    body_parts: Vec<String>,
+}
+
+impl Segmentation {
+    fn of(face_panels: &[Option<String>], body: &Body) -> Self {
+        let mut panels: Vec<String> = Vec::new();
+        let garment_labels = face_panels
+            .iter()
+            .map(|p| {
+                let name = p.as_deref().unwrap_or("unnamed");
+                let index = match panels.iter().position(|q| q == name) {
+                    Some(i) => i,
+                    None => {
+                        panels.push(name.to_string());
+                        panels.len() - 1
+                    }
+                };
+                index as u32 + 1
+            })
+            .collect();
+        Self {
+            garment_labels,
+            panels,
+            body_parts: body.parts.clone(),
+        }
+    }
+
+    /// segmentation_labels.json (its doc in [`Stage::files`]).
+    fn json(&self) -> serde_json::Value {
+        let panels: serde_json::Map<String, serde_json::Value> = self
+            .panels
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), json!(i + 1)))
+            .collect();
+        let parts: serde_json::Map<String, serde_json::Value> = self
+            .body_parts
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (n.clone(), json!(BODY_LABEL_BASE as usize + i)))
+            .collect();
+        json!({
+            "background": 0,
+            "panels": panels,
+            "body_parts": parts,
+            "mask": {"background": 0, "body": MASK_BODY, "garment": MASK_GARMENT},
+        })
+    }
+}
+
+impl RendersStage {
+    /// The files of one view's maps, as the configuration asks.
+    fn map_files(&self, side: Side, m: &Maps) -> anyhow::Result<Vec<OutputFile>> {
+        let mut out = Vec::new();
+        let mut push = |kind: &str, bytes: Vec<u8>| {
+            out.push(OutputFile {
+                name: map_file(kind, side),
+                bytes,
+            })
+        };
+        if self.maps.depth {
+            push("depth", m.depth_png_mm()?);
+        }
+        if self.maps.normals {
+            push("normals", m.normals_png()?);
+        }
+        if self.maps.segmentation {
+            push("segmentation", m.labels_png()?);
+            push(
+                "mask",
+                m.classes_png(|l| match l {
+                    BACKGROUND => 0,
+                    l if l >= BODY_LABEL_BASE => MASK_BODY,
+                    _ => MASK_GARMENT,
+                })?,
+            );
+        }
+        Ok(out)
+    }
+}
+
 fn f32s(m: &garmentgen_mesh::TriMesh, scale: f64) -> Vec<[f32; 3]> {
     m.positions
         .iter()
@@ -301,7 +535,7 @@ impl Stage for RendersStage {
         "renders"
     }
     fn code_version(&self) -> &'static str {
-        "renders-3"
+        "renders-4"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes", "drapes", "qc"]
@@ -323,6 +557,8 @@ impl Stage for RendersStage {
                 ColumnSpec::new("garment_out_of_view", T::I64, "", "garment vertices outside the image or behind the camera, in the rendered view that cuts off most (0: the whole garment is in every view; GarmentCode's camera cuts off the hems of floor-length garments on tall bodies)"),
                 ColumnSpec::new("garment_out_of_view_sides", T::Str, "", "the rendered views that cut some of the garment off, comma-separated (empty: none)"),
                 ColumnSpec::new("render_time_s", T::F64, "s", "wall time of the renders, reading excluded"),
+                ColumnSpec::new("maps", T::Str, "", "the depth, normal, segmentation and mask files (`[stages.renders] maps`), comma-separated, relative to the dataset root (empty: none asked)"),
+                ColumnSpec::new("maps_time_s", T::F64, "s", "wall time of the maps' passes and their PNGs, among render_time_s; null when no map but rgb is asked"),
                 ColumnSpec::new("adapter", T::Str, "", "the wgpu adapter (name, backend, type)"),
             ],
         }
@@ -338,8 +574,44 @@ impl Stage for RendersStage {
                 doc: "the same from behind",
             },
             FileSpec {
+                name: "depth_front.png",
+                doc: "with `maps` naming \"depth\": per pixel the depth of the surface seen along the front camera's axis (OpenCV's z), 16-bit greyscale in millimetres, 0 where nothing is seen; the same camera as render_front.png (cameras.json)",
+            },
+            FileSpec {
+                name: "depth_back.png",
+                doc: "the same from behind",
+            },
+            FileSpec {
+                name: "normals_front.png",
+                doc: "with \"normals\": per pixel the unit normal of the surface seen, in the camera's frame (OpenCV's axes: x right, y down, z forward), turned to face the camera; RGBA, each component n as round((n + 1) / 2 × 255), alpha 255 where a surface is seen and 0 (RGB 0) where not",
+            },
+            FileSpec {
+                name: "normals_back.png",
+                doc: "the same from behind",
+            },
+            FileSpec {
+                name: "segmentation_front.png",
+                doc: "with \"segmentation\": per pixel the label of the face seen, 16-bit greyscale: 0 background, a garment panel's label (1, 2, ...) or a body part's (1000 + its index); segmentation_labels.json names them",
+            },
+            FileSpec {
+                name: "segmentation_back.png",
+                doc: "the same from behind",
+            },
+            FileSpec {
+                name: "mask_front.png",
+                doc: "with \"segmentation\": 8-bit greyscale, 0 background, 1 body, 2 garment",
+            },
+            FileSpec {
+                name: "mask_back.png",
+                doc: "the same from behind",
+            },
+            FileSpec {
+                name: SEGMENTATION_FILE,
+                doc: "with \"segmentation\": the labels of segmentation_*.png: `background` (0), `panels` (name: label, the box mesh's panels in their order from 1), `body_parts` (name: label, GarmentCode's body segmentation, sorted by name, from 1000; `body` alone without a segmentation, `unlabelled` for faces in no part) and the `mask` values",
+            },
+            FileSpec {
                 name: CAMERAS_FILE,
-                doc: "each rendered view's camera: `views.<side>` with OpenCV's `K` (px), `R`, `t` (world to camera, x right, y down, z forward; pixel (0, 0) the centre of the top-left one), the `eye`, OpenGL's `view` and `projection` matrices (rows; looks down −z, depth 0..1), its `image`; `width`, `height`; world in metres, the body's frame (drapes and clouds are in cm: divide by 100)",
+                doc: "each rendered view's camera: `views.<side>` with OpenCV's `K` (px), `R`, `t` (world to camera, x right, y down, z forward; pixel (0, 0) the centre of the top-left one), the `eye`, OpenGL's `view` and `projection` matrices (rows; looks down −z, depth 0..1), its `image` and, where `maps` asks, its `depth`, `normals`, `segmentation` and `mask` files; `width`, `height`; world in metres, the body's frame (drapes and clouds are in cm: divide by 100)",
             },
         ]
     }
@@ -398,27 +670,38 @@ impl Stage for RendersStage {
         let mut names = Vec::new();
         let mut share_front = Value::Null;
         let views = self.cameras_for(&[&body.positions, &garment_m]);
+        let segmentation = Segmentation::of(&panels, &body);
+        let mut map_names = Vec::new();
+        let mut maps_time_s = 0.0;
         for &(side, ref camera) in &views {
             ctx.check_cancelled()?;
-            let img = renderer.render(
-                &[
-                    Mesh {
-                        positions: &body.positions,
-                        faces: &body.faces,
-                        colours: Colours::Uniform(p.body_colour),
-                    },
-                    Mesh {
-                        positions: &garment_m,
-                        faces: &garment.faces,
-                        colours: Colours::PerFace(&colours),
-                    },
-                ],
-                camera,
-                &lights,
-                p.ambient,
-                p.width,
-                p.height,
-            )?;
+            if self.maps.rgb {
+                let img = renderer.render(
+                    &[
+                        Mesh {
+                            positions: &body.positions,
+                            faces: &body.faces,
+                            colours: Colours::Uniform(p.body_colour),
+                        },
+                        Mesh {
+                            positions: &garment_m,
+                            faces: &garment.faces,
+                            colours: Colours::PerFace(&colours),
+                        },
+                    ],
+                    camera,
+                    &lights,
+                    p.ambient,
+                    p.width,
+                    p.height,
+                )?;
+                let name = image_file(side);
+                names.push(format!("renders/{}/{name}", sample.id));
+                files.push(OutputFile {
+                    name,
+                    bytes: img.to_png(),
+                });
+            }
             if side == Side::Front {
                 // the garment alone, to count the pixels it covers
                 let alone = renderer.render(
@@ -436,11 +719,36 @@ impl Stage for RendersStage {
                 share_front =
                     Value::F64(alone.covered() as f64 / (p.width as f64 * p.height as f64));
             }
-            let name = image_file(side);
-            names.push(format!("renders/{}/{name}", sample.id));
+            if self.maps.any_label_pass() {
+                let t = Instant::now();
+                let m = renderer.render_maps(
+                    &[
+                        LabelledMesh {
+                            positions: &body.positions,
+                            faces: &body.faces,
+                            labels: Labels::PerFace(&body.face_labels),
+                        },
+                        LabelledMesh {
+                            positions: &garment_m,
+                            faces: &garment.faces,
+                            labels: Labels::PerFace(&segmentation.garment_labels),
+                        },
+                    ],
+                    camera,
+                    p.width,
+                    p.height,
+                )?;
+                for file in self.map_files(side, &m)? {
+                    map_names.push(format!("renders/{}/{}", sample.id, file.name));
+                    files.push(file);
+                }
+                maps_time_s += t.elapsed().as_secs_f64();
+            }
+        }
+        if self.maps.segmentation {
             files.push(OutputFile {
-                name,
-                bytes: img.to_png(),
+                name: SEGMENTATION_FILE.into(),
+                bytes: serde_json::to_vec_pretty(&segmentation.json())?,
             });
         }
         let cut: Vec<(Side, usize)> = views
@@ -459,7 +767,7 @@ impl Stage for RendersStage {
         );
         files.push(OutputFile {
             name: CAMERAS_FILE.into(),
-            bytes: serde_json::to_vec_pretty(&cameras_json(&views, p.width, p.height))?,
+            bytes: serde_json::to_vec_pretty(&cameras_json(&views, self.maps, p.width, p.height))?,
         });
         row.insert(
             "render_time_s".into(),
@@ -467,6 +775,15 @@ impl Stage for RendersStage {
         );
         row.insert("rendered".into(), Value::Bool(true));
         row.insert("images".into(), Value::Str(names.join(",")));
+        row.insert("maps".into(), Value::Str(map_names.join(",")));
+        row.insert(
+            "maps_time_s".into(),
+            if self.maps.any_label_pass() {
+                Value::F64(maps_time_s)
+            } else {
+                Value::Null
+            },
+        );
         row.insert("garment_share_front".into(), share_front);
         row.insert("adapter".into(), Value::Str(renderer.adapter().into()));
         Ok(SampleOutput {
