@@ -910,6 +910,73 @@ pub fn thumbnails(p: &Pipeline, max: usize) -> anyhow::Result<Vec<(String, Vec<u
     Ok(out)
 }
 
+/// Data points whose front maps the report shows.
+pub const MAP_ROWS: usize = 4;
+
+/// One data point's front view in the report: its id and, each a PNG of at most 200 px, its
+/// render, depth, normals and labels (as [`garmentgen_render::gpu::depth_preview`] and
+/// [`garmentgen_render::gpu::labels_preview`] picture them), with their names.
+pub type MapRow = (String, Vec<(&'static str, Vec<u8>)>);
+
+/// The front views' maps of the first `max` accepted data points whose renders include the
+/// depth, normal and segmentation maps (`[stages.renders] maps`); none without them.
+pub fn map_rows(p: &Pipeline, max: usize) -> anyhow::Result<Vec<MapRow>> {
+    use garmentgen_render::gpu::{depth_preview, labels_preview, Image};
+    let Some(df) = read_if_present(&p.root.join("renders/renders.parquet"))? else {
+        return Ok(vec![]);
+    };
+    if df.column("maps").is_err() {
+        return Ok(vec![]); // renders made before the maps
+    }
+    let ids = str_column(&df, "sample_id")?;
+    let images = str_column(&df, "images")?;
+    let maps = str_column(&df, "maps")?;
+    let accepted = df.column("accepted")?.bool()?.clone();
+    let mut out = Vec::new();
+    for (i, id) in ids.iter().enumerate() {
+        if out.len() >= max {
+            break;
+        }
+        let Some(id) = id else { continue };
+        if accepted.get(i) != Some(true) {
+            continue;
+        }
+        let files: Vec<&str> = [&images[i], &maps[i]]
+            .into_iter()
+            .flat_map(|f| f.as_deref().unwrap_or("").split(','))
+            .collect();
+        let find = |name: &str| files.iter().find(|f| f.ends_with(name)).copied();
+        let wanted = [
+            ("render", "render_front.png"),
+            ("depth", "depth_front.png"),
+            ("normals", "normals_front.png"),
+            ("segmentation", "segmentation_front.png"),
+        ];
+        let Some(paths) = wanted
+            .iter()
+            .map(|(_, name)| find(name))
+            .collect::<Option<Vec<&str>>>()
+        else {
+            continue;
+        };
+        let mut row = Vec::new();
+        for ((kind, _), rel) in wanted.iter().zip(paths) {
+            let path = garmentgen_core::artifact::path_in_dataset(&p.root, rel)
+                .map_err(|e| anyhow::anyhow!("renders/renders.parquet: {kind} of {id}: {e}"))?;
+            let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
+            let img = match *kind {
+                "depth" => depth_preview(&bytes),
+                "segmentation" => labels_preview(&bytes, garmentgen_stage_renders::BODY_LABEL_BASE),
+                _ => Image::from_png(&bytes),
+            }
+            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+            row.push((*kind, img.thumbnail(200).to_png()));
+        }
+        out.push((id.clone(), row));
+    }
+    Ok(out)
+}
+
 /// `stats --html FILE`: one self-contained page (the tables, and the charts embedded as PNG data
 /// URIs). When the page has loaded, its body carries `data-images-loaded`: how many of its images
 /// the browser decoded (a headless browser reads it in the tests).
@@ -954,6 +1021,27 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
             );
         }
         s += "</div>\n";
+    }
+    let map_rows = map_rows(p, MAP_ROWS)?;
+    if !map_rows.is_empty() {
+        s += &format!(
+            "<h2>maps</h2>\n<p>front views of the first {} accepted data points with maps: render, depth (near dark), normals (camera frame), segmentation (panels in the renders' colours, body parts grey)</p>\n",
+            map_rows.len()
+        );
+        for (id, row) in map_rows {
+            s += "<div style=\"display:flex;flex-wrap:wrap;align-items:flex-end\">";
+            for (kind, png) in row {
+                let data = base64::engine::general_purpose::STANDARD.encode(&png);
+                s += &format!(
+                    "<img class=\"map\" style=\"margin:4px\" alt=\"{id} {kind}\" title=\"{id} {kind}\" src=\"data:image/png;base64,{data}\">",
+                    id = escape_html(&id)
+                );
+            }
+            s += &format!(
+                "<span style=\"font-size:small\">{}</span></div>\n",
+                escape_html(&id)
+            );
+        }
     }
     s += "<script>window.addEventListener('load',()=>{const i=[...document.images];\
           document.body.setAttribute('data-images-loaded',i.filter(x=>x.complete&&x.naturalWidth>0).length);\

@@ -13,7 +13,9 @@ use std::fmt;
 use wgpu::util::DeviceExt;
 
 mod maps;
-pub use maps::{LabelledMesh, Labels, Maps, BACKGROUND, MAPS_SHADER};
+pub use maps::{
+    depth_preview, labels_preview, LabelledMesh, Labels, Maps, BACKGROUND, MAPS_SHADER,
+};
 
 /// The shader (shaders/render.wgsl).
 pub const SHADER: &str = include_str!("../../../shaders/render.wgsl");

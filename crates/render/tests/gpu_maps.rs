@@ -353,6 +353,28 @@ fn the_maps_encode_as_documented() {
             }
         }
     }
+    // the pictures to look at: transparent exactly where nothing is seen, the nearest pixel
+    // darkest, labels under the first grey in the panel palette
+    let dp = garmentgen_render::gpu::depth_preview(&m.depth_png_mm().unwrap()).unwrap();
+    let lp = garmentgen_render::gpu::labels_preview(&m.labels_png().unwrap(), WALL).unwrap();
+    let nearest = (0..m.depth_m.len())
+        .filter(|&i| m.labels[i] != BACKGROUND)
+        .min_by(|&a, &b| m.depth_m[a].total_cmp(&m.depth_m[b]))
+        .unwrap();
+    for i in 0..(w * h) as usize {
+        let (col, row) = (i as u32 % w, i as u32 / w);
+        assert_eq!(dp.pixel(col, row)[3] == 0, m.labels[i] == BACKGROUND);
+        assert_eq!(lp.pixel(col, row)[3] == 0, m.labels[i] == BACKGROUND);
+        if m.labels[i] != BACKGROUND {
+            let (c, r) = (nearest as u32 % w, nearest as u32 / w);
+            assert!(dp.pixel(col, row)[0] >= dp.pixel(c, r)[0]);
+        }
+        if (1..WALL).contains(&m.labels[i]) {
+            let want = garmentgen_render::PANEL_PALETTE[m.labels[i] as usize - 1]
+                .map(|c| (c * 255.0) as u8);
+            assert_eq!(lp.pixel(col, row)[..3], want);
+        }
+    }
     // a label of 0 is the background's: refused
     let r = Renderer::new().unwrap();
     let zero = vec![0u32; s.wall.1.len()];

@@ -5,7 +5,7 @@
 //! `cameras.json`'s R and t; rows top to bottom, pixel (0, 0) the top-left one. No
 //! multisampling: a pixel is one surface, never a blend of two.
 
-use super::{smooth_normals, RenderError, Renderer, DEPTH_FORMAT};
+use super::{smooth_normals, Image, RenderError, Renderer, DEPTH_FORMAT};
 use crate::camera::Camera;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -109,6 +109,80 @@ impl Maps {
             &classes,
         )
     }
+}
+
+/// The width, height and samples of a 16-bit greyscale PNG (the depth and label maps).
+fn decode_grey16(bytes: &[u8]) -> Result<(u32, u32, Vec<u16>), String> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .map_err(|e| e.to_string())?;
+    let mut buf = vec![0; reader.output_buffer_size().ok_or("png too large")?];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    if (info.color_type, info.bit_depth) != (png::ColorType::Grayscale, png::BitDepth::Sixteen) {
+        return Err(format!(
+            "{:?} {:?}, not 16-bit greyscale",
+            info.color_type, info.bit_depth
+        ));
+    }
+    let samples = buf[..info.buffer_size()]
+        .chunks_exact(2)
+        .map(|b| u16::from_be_bytes([b[0], b[1]]))
+        .collect();
+    Ok((info.width, info.height, samples))
+}
+
+/// A picture of a depth map PNG ([`Maps::depth_png_mm`]) to look at: the nearest depth it
+/// holds dark, the farthest light, transparent where nothing is seen.
+pub fn depth_preview(png_bytes: &[u8]) -> Result<Image, String> {
+    let (width, height, mm) = decode_grey16(png_bytes)?;
+    let seen = mm.iter().copied().filter(|&d| d > 0);
+    let (near, far) = seen.fold((u16::MAX, 0), |(a, b), d| (a.min(d), b.max(d)));
+    let span = far.saturating_sub(near).max(1) as f32;
+    let rgba = mm
+        .iter()
+        .flat_map(|&d| {
+            if d == 0 {
+                [255, 255, 255, 0]
+            } else {
+                let g = (30.0 + 200.0 * (d - near) as f32 / span) as u8;
+                [g, g, g, 255]
+            }
+        })
+        .collect();
+    Ok(Image {
+        width,
+        height,
+        rgba,
+    })
+}
+
+/// A picture of a label map PNG ([`Maps::labels_png`]) to look at: labels under
+/// `first_grey` in the panel palette (the renders' colours of panels 1, 2, ...), the others
+/// (body parts) in greys, transparent where nothing is seen.
+pub fn labels_preview(png_bytes: &[u8], first_grey: u32) -> Result<Image, String> {
+    let (width, height, labels) = decode_grey16(png_bytes)?;
+    let palette = crate::PANEL_PALETTE;
+    let rgba = labels
+        .iter()
+        .flat_map(|&l| {
+            let l = l as u32;
+            if l == BACKGROUND {
+                return [255, 255, 255, 0];
+            }
+            let c = if l < first_grey {
+                palette[(l as usize - 1) % palette.len()].map(|c| (c * 255.0) as u8)
+            } else {
+                let g = 110 + ((l - first_grey) * 23 % 100) as u8;
+                [g, g, g]
+            };
+            [c[0], c[1], c[2], 255]
+        })
+        .collect();
+    Ok(Image {
+        width,
+        height,
+        rgba,
+    })
 }
 
 fn grey16_png(width: u32, height: u32, values: &[u16]) -> Result<Vec<u8>, RenderError> {
