@@ -413,10 +413,11 @@ fn out_of_view_by_json(
     drape: &garmentgen_mesh::TriMesh,
     size: u32,
 ) -> (usize, Vec<&'static str>) {
+    assert_eq!(cams["views"].as_object().unwrap().len(), VIEWS.len());
     let mut most = 0;
     let mut cut_sides = Vec::new();
     let inside = |q: f64| (-0.5..=size as f64 - 0.5).contains(&q);
-    for side in ["front", "back"] {
+    for side in VIEWS {
         let out = drape
             .positions
             .iter()
@@ -467,6 +468,7 @@ fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
              [stages.drapes]\nmax_frames = 25\nmaterials = [\"mid_bending\"]\nbackend = \"cpu\"\n\
              [stages.qc]\n{qc}\n[stages.renders]\nwidth = 240\nheight = 240\n\
              maps = [\"rgb\", \"depth\", \"normals\", \"segmentation\"]\n\
+             ring_views = 2\nrandom_views = 1\n\
              [stages.points]\npoints = 300\nscan_views = 3\nscan_resolution = 64\n"
         ),
     )
@@ -478,7 +480,10 @@ fn small_pipeline(dir: &Path, qc: &str) -> Pipeline {
     .unwrap()
 }
 
-/// Every drape's two images: the size asked, a figure on a transparent background, the garment
+/// The views of the small pipeline's renders: the sides, `ring_views = 2`, `random_views = 1`.
+const VIEWS: [&str; 5] = ["front", "back", "ring_00", "ring_01", "random_00"];
+
+/// Every drape's images: the size asked, a figure on a transparent background, the garment
 /// in front of the body.
 fn check_images(p: &Pipeline, drapes: usize) {
     let df = read_parquet(&p.root.join("renders/renders.parquet")).unwrap();
@@ -501,7 +506,11 @@ fn check_images(p: &Pipeline, drapes: usize) {
     for (i, id) in ids.iter().enumerate() {
         let id = id.as_deref().unwrap();
         let files: Vec<&str> = images[i].as_deref().unwrap().split(',').collect();
-        assert_eq!(files.len(), 2, "{id}: {files:?}");
+        // front, back, the ring's two and one random view
+        assert_eq!(files.len(), VIEWS.len(), "{id}: {files:?}");
+        for (f, view) in files.iter().zip(VIEWS) {
+            assert!(f.ends_with(&format!("render_{view}.png")), "{f}");
+        }
         let s = share.get(i).unwrap();
         assert!(
             s > 0.005 && s < 0.6,
@@ -607,7 +616,7 @@ fn check_maps(p: &Pipeline, drapes: usize) {
     for (i, id) in ids.iter().enumerate() {
         let id = id.as_deref().unwrap();
         let listed: Vec<&str> = maps[i].as_deref().unwrap().split(',').collect();
-        assert_eq!(listed.len(), 8, "{id}: {listed:?}");
+        assert_eq!(listed.len(), 4 * VIEWS.len(), "{id}: {listed:?}");
         assert!(times.get(i).unwrap() > 0.0);
         let dir = p.root.join(format!("renders/{id}"));
         let cams: serde_json::Value =
@@ -864,6 +873,20 @@ fn check_links(p: &Pipeline, folder: &str, name: &str, id: &str, files_linked: i
             format!("patterns/{design}/design_params.yaml"),
         ),
         ("cameras.json", format!("renders/{id}/cameras.json")),
+        (
+            "render_ring_01.png",
+            format!("renders/{id}/render_ring_01.png"),
+        ),
+        (
+            "render_random_00.png",
+            format!("renders/{id}/render_random_00.png"),
+        ),
+        ("depth_front.png", format!("renders/{id}/depth_front.png")),
+        ("mask_ring_00.png", format!("renders/{id}/mask_ring_00.png")),
+        (
+            "segmentation_labels.json",
+            format!("renders/{id}/segmentation_labels.json"),
+        ),
         ("points.ply", format!("points/{id}/points.ply")),
         ("scan.ply", format!("points/{id}/scan.ply")),
     ];

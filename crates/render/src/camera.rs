@@ -65,6 +65,40 @@ impl Camera {
         }
     }
 
+    /// A camera looking horizontally along −z turned up by `elevation_deg` (it looks down from
+    /// above) and then by `azimuth_deg` about the vertical axis (0: in front of the body, which
+    /// faces +z; 90: at +x, the body's left), standing at the origin: place it with
+    /// [`Camera::fitted`] or [`Camera::framing`].
+    pub fn orbit(azimuth_deg: f32, elevation_deg: f32, yfov_deg: f32) -> Self {
+        let rotation = Rotation3::from_axis_angle(&Vector3::y_axis(), azimuth_deg.to_radians())
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), -elevation_deg.to_radians());
+        Self {
+            eye: [0.0; 3],
+            rotation,
+            yfov_deg,
+            near: 0.05,
+            far: 100.0,
+        }
+    }
+
+    /// [`Camera::fitted`], then `scale` times as far from `centre` (at least 1 keeps the whole
+    /// sphere in view).
+    pub fn framing(&self, centre: [f32; 3], radius: f32, aspect: f32, scale: f32) -> Self {
+        let fit = self.fitted(centre, radius, aspect);
+        let f = fit.forward();
+        let distance = scale
+            * (0..3)
+                .map(|k| (centre[k] - fit.eye[k]).powi(2))
+                .sum::<f32>()
+                .sqrt();
+        Self {
+            eye: std::array::from_fn(|k| centre[k] - distance * f[k]),
+            near: (distance - 1.5 * radius).max(0.01),
+            far: distance + 2.0 * radius + 1.0,
+            ..fit
+        }
+    }
+
     /// The same camera moved along its axis (its direction and field of view kept) to look at
     /// `centre` from the distance where a sphere of `radius` around it just fits the view of an
     /// image of aspect `aspect` (width / height), in both directions.
@@ -301,6 +335,43 @@ mod tests {
                 assert!((col - px[0]).abs() < 1e-2 && (row - px[1]).abs() < 1e-2);
             }
         }
+    }
+
+    #[test]
+    fn orbit_cameras_look_at_the_centre_from_their_azimuth_and_elevation() {
+        let (centre, radius) = ([0.05f32, 0.9, -0.02], 0.95f32);
+        for (az, el) in [
+            (0.0f32, 0.0f32),
+            (90.0, 15.0),
+            (200.0, -10.0),
+            (315.0, 40.0),
+        ] {
+            for scale in [1.0f32, 1.4] {
+                let c = Camera::orbit(az, el, 30.0).framing(centre, radius, 1.0, scale);
+                // the centre in the middle of the image
+                let q = c.project(centre, 400, 400).unwrap();
+                assert!((q[0] - 200.0).abs() < 0.01 && (q[1] - 200.0).abs() < 0.01);
+                // seen from above by the elevation, from the azimuth's side
+                let d: [f32; 3] = std::array::from_fn(|k| c.eye[k] - centre[k]);
+                let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                assert!(
+                    ((d[1] / len).asin().to_degrees() - el).abs() < 1e-3,
+                    "{d:?}"
+                );
+                let a = d[0].atan2(d[2]).to_degrees().rem_euclid(360.0);
+                assert!((a - az).abs() < 1e-2 || el.abs() > 89.0, "azimuth {a}");
+                // the framing distance, scaled
+                let fit = c.fitted(centre, radius, 1.0);
+                let fit_d: f32 = (0..3)
+                    .map(|k| (fit.eye[k] - centre[k]).powi(2))
+                    .sum::<f32>()
+                    .sqrt();
+                assert!((len / fit_d - scale).abs() < 1e-4);
+            }
+        }
+        // 90° is at +x (the body's left arm): the eye is there
+        let right = Camera::orbit(90.0, 0.0, 30.0).framing(centre, radius, 1.0, 1.0);
+        assert!(right.eye[0] > centre[0] + 1.0);
     }
 
     #[test]

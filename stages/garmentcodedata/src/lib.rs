@@ -158,22 +158,9 @@ fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
     std::fs::read(path).with_context(|| path.display().to_string())
 }
 
-/// The files of the renders stage the layout links when they are there: the renders, their
-/// cameras, and the maps `[stages.renders] maps` asks for.
-const RENDERS_FILES: [&str; 12] = [
-    "render_front.png",
-    "render_back.png",
-    "cameras.json",
-    "depth_front.png",
-    "depth_back.png",
-    "normals_front.png",
-    "normals_back.png",
-    "segmentation_front.png",
-    "segmentation_back.png",
-    "mask_front.png",
-    "mask_back.png",
-    "segmentation_labels.json",
-];
+/// The files of the renders stage the layout links besides its images and maps (which its
+/// row lists): the cameras, and the label maps' legend where there is one.
+const RENDERS_FILES: [&str; 2] = ["cameras.json", "segmentation_labels.json"];
 
 impl Stage for GarmentCodeDataStage {
     fn name(&self) -> &'static str {
@@ -224,6 +211,7 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_render_front.png", "the front render (renders/)"),
             f("<name>_render_back.png", "the back render"),
             f("<name>_cameras.json", "the renders' cameras (renders/: OpenCV's K, R, t and OpenGL's matrices per view)"),
+            f("<name>_render_<view>.png", "with `[stages.renders] ring_views` or `random_views`: the render of view `ring_00`, ..., `random_00`, ... (and its maps, named as the front's)"),
             f("<name>_depth_front.png", "the front view's depth map (renders/, with `[stages.renders] maps` naming depth: 16-bit, mm along the camera's axis, 0 background); `_back` the same from behind"),
             f("<name>_normals_front.png", "the front view's normal map (renders/, `maps` naming normals: RGBA, camera frame, (n + 1) / 2 × 255, alpha 0 background); `_back` likewise"),
             f("<name>_segmentation_front.png", "the front view's label map (renders/, `maps` naming segmentation: 16-bit, 0 background, panels from 1, body parts from 1000); `_back` likewise"),
@@ -336,7 +324,26 @@ impl Stage for GarmentCodeDataStage {
             "vertex_labels.yaml",
             vertex_labels_yaml(&str_column(&vertices, "labels")?).into_bytes(),
         );
-        // the renders, their cameras and the maps `[stages.renders] maps` asks for
+        // the renders and the maps of every view (renders.parquet's `images` and `maps`, as
+        // `[stages.renders]` asks), their cameras and the labels' legend
+        let mut rendered_files = Vec::new();
+        let render_row = ctx.input_row(render)?;
+        for column in ["images", "maps"] {
+            match render_row.get(column) {
+                Some(Value::Str(list)) => rendered_files.extend(
+                    list.split(',')
+                        .filter(|f| !f.is_empty())
+                        .filter_map(|f| f.rsplit('/').next())
+                        .map(str::to_string),
+                ),
+                // renders made before the maps have no `maps` column
+                None if column == "maps" => {}
+                other => bail!("renders/{}: `{column}` is {other:?}", sample.id),
+            }
+        }
+        for file in rendered_files {
+            link(&file, ctx.input_file(render, &file));
+        }
         for file in RENDERS_FILES {
             let path = ctx.input_file(render, file);
             if path.exists() {

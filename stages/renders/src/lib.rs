@@ -7,7 +7,7 @@
 //! cameras (docs/renders.md).
 
 use anyhow::{bail, Context};
-use garmentgen_core::stage::{box_mesh_body_files, drapes_with_verdicts};
+use garmentgen_core::stage::{box_mesh_body_files, drapes_with_verdicts, sample_seed};
 use garmentgen_core::stage::{
     FileSpec, OutputFile, PlanContext, SampleContext, SampleOutput, SamplePlan, SampleRef, Stage,
     TableSpec,
@@ -48,6 +48,22 @@ pub struct RendersParams {
     pub camera_turn_deg: f32,
     /// Which views: "front", "back".
     pub sides: Vec<String>,
+    /// Cameras on a ring around the figure besides the sides: this many, evenly spaced in
+    /// azimuth from the front (0: none); views `ring_00`, `ring_01`, ...
+    pub ring_views: u32,
+    /// The ring's elevation (degrees above the horizontal: its cameras look down at the
+    /// figure's centre).
+    pub ring_elevation_deg: f32,
+    /// The ring's distance from the figure's centre: this times the distance that frames the
+    /// figure (at least 1 keeps it whole in view).
+    pub ring_distance_scale: f32,
+    /// Cameras drawn per data point from its seed (0: none): azimuth anywhere, elevation and
+    /// distance scale uniform within the ranges below; views `random_00`, `random_01`, ...
+    pub random_views: u32,
+    /// The random cameras' elevation range (degrees).
+    pub random_elevation_deg: [f32; 2],
+    /// The random cameras' distance range, in times the framing distance.
+    pub random_distance_scale: [f32; 2],
     /// Intensity of each of GarmentCode's five point lights, and the ambient term.
     pub light_intensity: f32,
     pub ambient: f32,
@@ -114,6 +130,12 @@ impl Default for RendersParams {
             camera_tilt_deg: 15.0,
             camera_turn_deg: 20.0,
             sides: vec!["front".into(), "back".into()],
+            ring_views: 0,
+            ring_elevation_deg: 15.0,
+            ring_distance_scale: 1.0,
+            random_views: 0,
+            random_elevation_deg: [-10.0, 45.0],
+            random_distance_scale: [1.0, 1.5],
             light_intensity: 0.3,
             ambient: 0.2,
             body_colour: [0.62, 0.62, 0.62],
@@ -275,8 +297,42 @@ impl RendersStage {
             }
             sides.push(side);
         }
-        if sides.is_empty() {
-            bail!("stages.renders.sides: name at least one of front, back");
+        if sides.is_empty() && params.ring_views == 0 && params.random_views == 0 {
+            bail!("stages.renders.sides: name at least one of front, back (or ask for ring_views or random_views)");
+        }
+        check_range(
+            "stages.renders.ring_views",
+            params.ring_views as f64,
+            0.0..=360.0,
+            "cameras",
+        )?;
+        check_range(
+            "stages.renders.random_views",
+            params.random_views as f64,
+            0.0..=360.0,
+            "cameras",
+        )?;
+        check_range(
+            "stages.renders.ring_elevation_deg",
+            params.ring_elevation_deg as f64,
+            -89.0..=89.0,
+            "degrees",
+        )?;
+        check_range(
+            "stages.renders.ring_distance_scale",
+            params.ring_distance_scale as f64,
+            0.1..=100.0,
+            "times the framing distance",
+        )?;
+        let [e0, e1] = params.random_elevation_deg;
+        let [d0, d1] = params.random_distance_scale;
+        if !(-89.0..=89.0).contains(&e0) || !(-89.0..=89.0).contains(&e1) || e0 > e1 {
+            bail!("stages.renders.random_elevation_deg: [{e0}, {e1}] is not a range within -89..89 degrees");
+        }
+        if !(0.1..=100.0).contains(&d0) || !(0.1..=100.0).contains(&d1) || d0 > d1 {
+            bail!(
+                "stages.renders.random_distance_scale: [{d0}, {d1}] is not a range within 0.1..100"
+            );
         }
         let maps = MapSet::parse(&params.maps)?;
         Ok(Self {
@@ -340,31 +396,80 @@ impl RendersStage {
         )
     }
 
-    /// The rendered views' cameras for a scene of these points (m): GarmentCode's, or with
-    /// `camera = "fit"` the same moved to frame the sphere around the points' bounding box.
-    pub fn cameras_for(&self, scene: &[&[[f32; 3]]]) -> Vec<(Side, Camera)> {
-        let fixed = self.sides.iter().map(|&s| (s, self.camera(s)));
-        if self.params.camera == CameraPlacement::Garmentcode {
-            return fixed.collect();
-        }
+    /// The rendered views for a scene of these points (m): the sides, GarmentCode's cameras or
+    /// with `camera = "fit"` the same moved to frame the sphere around the points' bounding box;
+    /// then the ring's cameras and those drawn from `seed` (the sample's; needed only for random
+    /// views), each framing that sphere.
+    pub fn cameras_for(
+        &self,
+        scene: &[&[[f32; 3]]],
+        seed: Option<u64>,
+    ) -> anyhow::Result<Vec<View>> {
+        let p = &self.params;
+        let view = |name: String, camera: Camera| View { name, camera };
+        let fixed = self
+            .sides
+            .iter()
+            .map(|&s| view(s.name().to_string(), self.camera(s)));
         let mut lo = [f32::INFINITY; 3];
         let mut hi = [f32::NEG_INFINITY; 3];
-        for p in scene.iter().flat_map(|s| s.iter()) {
+        for q in scene.iter().flat_map(|s| s.iter()) {
             for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
             }
         }
         if !lo.iter().chain(&hi).all(|x| x.is_finite()) {
-            return fixed.collect();
+            if p.ring_views + p.random_views > 0 {
+                bail!("the scene has no finite bounding box to place the ring and random cameras around");
+            }
+            return Ok(fixed.collect());
         }
         let centre = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
         let radius = 0.5 * (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum::<f32>().sqrt();
-        let aspect = self.params.width as f32 / self.params.height as f32;
-        fixed
-            .map(|(s, cam)| (s, cam.fitted(centre, radius, aspect)))
-            .collect()
+        let aspect = p.width as f32 / p.height as f32;
+        let mut views: Vec<View> = if p.camera == CameraPlacement::Garmentcode {
+            fixed.collect()
+        } else {
+            fixed
+                .map(|v| view(v.name, v.camera.fitted(centre, radius, aspect)))
+                .collect()
+        };
+        for i in 0..p.ring_views {
+            let azimuth = 360.0 * i as f32 / p.ring_views as f32;
+            let cam = Camera::orbit(azimuth, p.ring_elevation_deg, p.yfov_deg);
+            views.push(view(
+                format!("ring_{i:02}"),
+                cam.framing(centre, radius, aspect, p.ring_distance_scale),
+            ));
+        }
+        if p.random_views > 0 {
+            use rand::{Rng, SeedableRng};
+            let seed = seed.context("random views need the sample's seed")?;
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let [e0, e1] = p.random_elevation_deg;
+            let [d0, d1] = p.random_distance_scale;
+            for i in 0..p.random_views {
+                let azimuth = rng.random_range(0.0..360.0f32);
+                let elevation = e0 + (e1 - e0) * rng.random::<f32>();
+                let scale = d0 + (d1 - d0) * rng.random::<f32>();
+                let cam = Camera::orbit(azimuth, elevation, p.yfov_deg);
+                views.push(view(
+                    format!("random_{i:02}"),
+                    cam.framing(centre, radius, aspect, scale),
+                ));
+            }
+        }
+        Ok(views)
     }
+}
+
+/// A rendered view: its name (in its files' names and cameras.json) and its camera.
+pub struct View {
+    /// "front", "back", "ring_00", ..., "random_00", ...
+    pub name: String,
+    /// Its camera.
+    pub camera: Camera,
 }
 
 /// The cameras' file name in a sample folder.
@@ -372,21 +477,16 @@ pub const CAMERAS_FILE: &str = "cameras.json";
 
 /// The cameras of the rendered views as `cameras.json` holds them (the file's doc in
 /// [`Stage::files`]).
-fn cameras_json(
-    views: &[(Side, Camera)],
-    maps: MapSet,
-    width: u32,
-    height: u32,
-) -> serde_json::Value {
+fn cameras_json(views: &[View], maps: MapSet, width: u32, height: u32) -> serde_json::Value {
     let mut out = serde_json::Map::new();
-    for (side, cam) in views {
-        let c = cam.conventions(width, height);
+    for View { name, camera } in views {
+        let c = camera.conventions(width, height);
         let mut view = json!({
             "K": c.k, "R": c.r, "t": c.t, "eye": c.eye,
             "view": c.view, "projection": c.projection,
         });
         if maps.rgb {
-            view["image"] = json!(image_file(*side));
+            view["image"] = json!(image_file(name));
         }
         for (kind, on) in [
             ("depth", maps.depth),
@@ -395,10 +495,10 @@ fn cameras_json(
             ("mask", maps.segmentation),
         ] {
             if on {
-                view[kind] = json!(map_file(kind, *side));
+                view[kind] = json!(map_file(kind, name));
             }
         }
-        out.insert(side.name().into(), view);
+        out.insert(name.clone(), view);
     }
     json!({
         "convention": "world: metres, the body's frame (y up, the body faces +z; drapes and point clouds are in cm: divide by 100). OpenCV: x_cam = R X + t (x right, y down, z forward), pixel = K x_cam / z_cam, (0, 0) the centre of the top-left pixel. OpenGL: clip = projection view X (looks down -z, y up, depth 0 at near and 1 at far), matrices as rows",
@@ -420,14 +520,14 @@ fn out_of_view(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32)
         .count()
 }
 
-/// The image file of one side.
-pub fn image_file(side: Side) -> String {
-    format!("render_{}.png", side.name())
+/// The image file of one view.
+pub fn image_file(view: &str) -> String {
+    format!("render_{view}.png")
 }
 
-/// The file of one map (depth, normals, segmentation, mask) of one side.
-pub fn map_file(kind: &str, side: Side) -> String {
-    format!("{kind}_{}.png", side.name())
+/// The file of one map (depth, normals, segmentation, mask) of one view.
+pub fn map_file(kind: &str, view: &str) -> String {
+    format!("{kind}_{view}.png")
 }
 
 /// The segmentation maps' legend file in a sample folder.
@@ -494,11 +594,11 @@ impl Segmentation {
 
 impl RendersStage {
     /// The files of one view's maps, as the configuration asks.
-    fn map_files(&self, side: Side, m: &Maps) -> anyhow::Result<Vec<OutputFile>> {
+    fn map_files(&self, view: &str, m: &Maps) -> anyhow::Result<Vec<OutputFile>> {
         let mut out = Vec::new();
         let mut push = |kind: &str, bytes: Vec<u8>| {
             out.push(OutputFile {
-                name: map_file(kind, side),
+                name: map_file(kind, view),
                 bytes,
             })
         };
@@ -574,6 +674,10 @@ impl Stage for RendersStage {
                 doc: "the same from behind",
             },
             FileSpec {
+                name: "render_ring_00.png",
+                doc: "with `ring_views` or `random_views`: each further view's render, `render_ring_00.png`, `render_ring_01.png`, ..., `render_random_00.png`, ..., and its maps named as the front's (`depth_ring_00.png`, ...); cameras.json has each view's camera under its name",
+            },
+            FileSpec {
                 name: "depth_front.png",
                 doc: "with `maps` naming \"depth\": per pixel the depth of the surface seen along the front camera's axis (OpenCV's z), 16-bit greyscale in millimetres, 0 where nothing is seen; the same camera as render_front.png (cameras.json)",
             },
@@ -616,12 +720,18 @@ impl Stage for RendersStage {
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
+        // random views are drawn from the sample's seed (only then in its parameters)
+        let random = self.params.random_views > 0;
         Ok(drapes_with_verdicts(ctx)
             .into_iter()
             .map(|(id, inputs)| SamplePlan {
+                params: if random {
+                    json!({"seed": sample_seed(ctx.seed, "renders", &id)})
+                } else {
+                    json!({})
+                },
                 inputs,
                 id,
-                params: json!({}),
             })
             .collect())
     }
@@ -669,11 +779,12 @@ impl Stage for RendersStage {
         let mut files = Vec::new();
         let mut names = Vec::new();
         let mut share_front = Value::Null;
-        let views = self.cameras_for(&[&body.positions, &garment_m]);
+        let seed = sample.params.get("seed").and_then(|s| s.as_u64());
+        let views = self.cameras_for(&[&body.positions, &garment_m], seed)?;
         let segmentation = Segmentation::of(&panels, &body);
         let mut map_names = Vec::new();
         let mut maps_time_s = 0.0;
-        for &(side, ref camera) in &views {
+        for View { name: view, camera } in &views {
             ctx.check_cancelled()?;
             if self.maps.rgb {
                 let img = renderer.render(
@@ -695,14 +806,14 @@ impl Stage for RendersStage {
                     p.width,
                     p.height,
                 )?;
-                let name = image_file(side);
+                let name = image_file(view);
                 names.push(format!("renders/{}/{name}", sample.id));
                 files.push(OutputFile {
                     name,
                     bytes: img.to_png(),
                 });
             }
-            if side == Side::Front {
+            if view == "front" {
                 // the garment alone, to count the pixels it covers
                 let alone = renderer.render(
                     &[Mesh {
@@ -738,7 +849,7 @@ impl Stage for RendersStage {
                     p.width,
                     p.height,
                 )?;
-                for file in self.map_files(side, &m)? {
+                for file in self.map_files(view, &m)? {
                     map_names.push(format!("renders/{}/{}", sample.id, file.name));
                     files.push(file);
                 }
@@ -751,16 +862,21 @@ impl Stage for RendersStage {
                 bytes: serde_json::to_vec_pretty(&segmentation.json())?,
             });
         }
-        let cut: Vec<(Side, usize)> = views
+        let cut: Vec<(&str, usize)> = views
             .iter()
-            .map(|(s, c)| (*s, out_of_view(c, &garment_m, p.width, p.height)))
+            .map(|v| {
+                (
+                    v.name.as_str(),
+                    out_of_view(&v.camera, &garment_m, p.width, p.height),
+                )
+            })
             .filter(|(_, n)| *n > 0)
             .collect();
         row.insert(
             "garment_out_of_view".into(),
             Value::I64(cut.iter().map(|(_, n)| *n).max().unwrap_or(0) as i64),
         );
-        let sides: Vec<&str> = cut.iter().map(|(s, _)| s.name()).collect();
+        let sides: Vec<&str> = cut.iter().map(|(s, _)| *s).collect();
         row.insert(
             "garment_out_of_view_sides".into(),
             Value::Str(sides.join(",")),
@@ -798,6 +914,89 @@ impl Stage for RendersStage {
 mod tests {
     use super::*;
 
+    /// The ring's cameras are evenly spaced at its elevation; the random ones are the same for
+    /// one seed, others for another, within their ranges; every camera sees the whole figure.
+    #[test]
+    fn ring_and_random_views_frame_the_figure() {
+        let stage = RendersStage::new(RendersParams {
+            ring_views: 4,
+            ring_elevation_deg: 20.0,
+            random_views: 3,
+            random_elevation_deg: [0.0, 30.0],
+            random_distance_scale: [1.0, 1.2],
+            ..Default::default()
+        })
+        .unwrap();
+        let figure: Vec<[f32; 3]> = (0..200)
+            .map(|i| {
+                let t = i as f32 * 0.7;
+                [
+                    0.4 * t.sin(),
+                    0.85 + 0.85 * (t * 0.31).cos(),
+                    0.15 * t.cos(),
+                ]
+            })
+            .collect();
+        let views = stage.cameras_for(&[&figure], Some(7)).unwrap();
+        let names: Vec<&str> = views.iter().map(|v| v.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "front",
+                "back",
+                "ring_00",
+                "ring_01",
+                "ring_02",
+                "ring_03",
+                "random_00",
+                "random_01",
+                "random_02"
+            ]
+        );
+        let (lo, hi) = figure.iter().fold(
+            ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]),
+            |(lo, hi), p| {
+                (
+                    std::array::from_fn(|k| lo[k].min(p[k])),
+                    std::array::from_fn(|k| hi[k].max(p[k])),
+                )
+            },
+        );
+        let centre: [f32; 3] = std::array::from_fn(|k| 0.5 * (lo[k] + hi[k]));
+        let angles = |v: &View| {
+            let d: [f32; 3] = std::array::from_fn(|k| v.camera.eye[k] - centre[k]);
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            (
+                d[0].atan2(d[2]).to_degrees().rem_euclid(360.0),
+                (d[1] / len).asin().to_degrees(),
+            )
+        };
+        for (i, v) in views[2..6].iter().enumerate() {
+            let (az, el) = angles(v);
+            assert!(
+                (az - 90.0 * i as f32).abs() < 0.01 && (el - 20.0).abs() < 0.01,
+                "{az} {el}"
+            );
+        }
+        for v in &views[6..] {
+            let (_, el) = angles(v);
+            assert!((-0.01..=30.01).contains(&el), "{el}");
+        }
+        for v in &views {
+            assert_eq!(out_of_view(&v.camera, &figure, 800, 800), 0, "{}", v.name);
+        }
+        let again = stage.cameras_for(&[&figure], Some(7)).unwrap();
+        let other = stage.cameras_for(&[&figure], Some(8)).unwrap();
+        for i in 6..9 {
+            assert_eq!(views[i].camera, again[i].camera);
+            assert_ne!(views[i].camera, other[i].camera);
+        }
+        assert!(
+            stage.cameras_for(&[&figure], None).is_err(),
+            "random views without a seed"
+        );
+    }
+
     #[test]
     fn params_are_checked() {
         assert!(RendersStage::new(RendersParams::default()).is_ok());
@@ -820,6 +1019,22 @@ mod tests {
             },
             RendersParams {
                 body_colour: [2.0, 0.0, 0.0],
+                ..Default::default()
+            },
+            RendersParams {
+                random_elevation_deg: [30.0, 10.0],
+                ..Default::default()
+            },
+            RendersParams {
+                ring_distance_scale: 0.0,
+                ..Default::default()
+            },
+            RendersParams {
+                maps: vec!["depth".into(), "depth".into()],
+                ..Default::default()
+            },
+            RendersParams {
+                maps: vec!["infrared".into()],
                 ..Default::default()
             },
         ] {
