@@ -784,10 +784,31 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
     let names = str_column(&index, "name").unwrap();
     let ids = str_column(&index, "sample_id").unwrap();
     let linked = index.column("files_linked").unwrap().i64().unwrap().clone();
+    let images = str_column(&index, "images").unwrap();
+    let maps = str_column(&index, "maps").unwrap();
     for (i, (folder, name)) in folders.iter().zip(&names).enumerate() {
         let (folder, name) = (folder.as_deref().unwrap(), name.as_deref().unwrap());
         let id = ids[i].as_deref().unwrap();
         check_links(p, folder, name, id, linked.get(i).unwrap());
+        // the index lists the data point's renders (every view) and maps (four per view), there
+        let listed = |column: &[Option<String>]| -> Vec<String> {
+            let list = column[i].as_deref().unwrap();
+            list.split(',').map(str::to_string).collect()
+        };
+        let (images, maps) = (listed(&images), listed(&maps));
+        assert_eq!(
+            (images.len(), maps.len()),
+            (VIEWS.len(), 4 * VIEWS.len()),
+            "{folder}"
+        );
+        for f in images.iter().chain(&maps) {
+            assert!(f.starts_with(&format!("{folder}/{name}_")), "{f}");
+            assert!(p.root.join(f).is_file(), "{f}");
+        }
+        for view in VIEWS {
+            assert!(images.contains(&format!("{folder}/{name}_render_{view}.png")));
+            assert!(maps.contains(&format!("{folder}/{name}_depth_{view}.png")));
+        }
         assert!(
             folder.starts_with("garmentcodedata/default_body/")
                 || folder.starts_with("garmentcodedata/random_body/"),

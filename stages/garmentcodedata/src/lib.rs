@@ -167,7 +167,7 @@ impl Stage for GarmentCodeDataStage {
         "garmentcodedata"
     }
     fn code_version(&self) -> &'static str {
-        "garmentcodedata-4"
+        "garmentcodedata-5"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["patterns", "meshes", "drapes", "qc", "renders", "points"]
@@ -192,6 +192,8 @@ impl Stage for GarmentCodeDataStage {
                 ColumnSpec::new("folder", T::Str, "", "the data point's folder, relative to the dataset root"),
                 ColumnSpec::new("garment_type", T::Str, "", "the design's garment type (patterns); null for a garment from a specification folder"),
                 ColumnSpec::new("body_sample", T::Str, "", "the body: mean, or the sampled body's id (bodies/)"),
+                ColumnSpec::new("images", T::Str, "", "the renders in the folder (`<name>_render_<view>.png`), comma-separated, relative to the dataset root"),
+                ColumnSpec::new("maps", T::Str, "", "the depth, normal, segmentation and mask maps in the folder (`[stages.renders] maps`), comma-separated, relative to the dataset root (empty: none)"),
                 ColumnSpec::new("files", T::I64, "", "files in the folder"),
                 ColumnSpec::new(FILES_LINKED_COLUMN, T::I64, "", "of them, how many are hard links to the file they are the same as in meshes, drapes, renders or patterns (one file on disk, two names; never edit one in place); the others are copies (the file system allows no link between the two folders) or written in GarmentCodeData's formats"),
             ],
@@ -341,8 +343,20 @@ impl Stage for GarmentCodeDataStage {
                 other => bail!("renders/{}: `{column}` is {other:?}", sample.id),
             }
         }
-        for file in rendered_files {
-            link(&file, ctx.input_file(render, &file));
+        let folder = format!("garmentcodedata/{body_kind}/{name}");
+        let in_folder = |files: &[&String]| {
+            let paths: Vec<String> = files
+                .iter()
+                .map(|f| format!("{folder}/{name}_{f}"))
+                .collect();
+            Value::Str(paths.join(","))
+        };
+        let (image_files, map_files): (Vec<&String>, Vec<&String>) = rendered_files
+            .iter()
+            .partition(|f| f.starts_with("render_"));
+        let (images_column, maps_column) = (in_folder(&image_files), in_folder(&map_files));
+        for file in &rendered_files {
+            link(file, ctx.input_file(render, file));
         }
         for file in RENDERS_FILES {
             let path = ctx.input_file(render, file);
@@ -390,10 +404,9 @@ impl Stage for GarmentCodeDataStage {
         row.insert("sample_id".into(), Value::Str(sample.id.clone()));
         row.insert("body".into(), Value::Str(body_kind.into()));
         row.insert("name".into(), Value::Str(name.into()));
-        row.insert(
-            "folder".into(),
-            Value::Str(format!("garmentcodedata/{body_kind}/{name}")),
-        );
+        row.insert("folder".into(), Value::Str(folder));
+        row.insert("images".into(), images_column);
+        row.insert("maps".into(), maps_column);
         row.insert("garment_type".into(), garment_type);
         row.insert(
             "body_sample".into(),
