@@ -726,6 +726,27 @@ fn check_maps(p: &Pipeline, drapes: usize) {
                 })
             })
             .count();
+        // every vertex the front view sees (the depth map's depth at its pixel within 3 mm of
+        // its own) lands, by K, R, t, on a pixel of one of its own faces' panels: the pixel
+        // containing its projection (within half a pixel of its centre)
+        let (mut visible, mut on_panel) = (0usize, 0usize);
+        for (v, x) in drape.positions.iter().enumerate() {
+            let (col, row, z) = project_by_json(cam, x.map(|c| c / 100.0));
+            let (c, r) = (col.round() as i64, row.round() as i64);
+            if !(0..240).contains(&c) || !(0..240).contains(&r) {
+                continue;
+            }
+            let k = px(c, r);
+            if depth_mm(k) == 0 || (depth_mm(k) as f64 / 1000.0 - z).abs() > 0.003 {
+                continue;
+            }
+            visible += 1;
+            on_panel += vertex_labels[v].contains(&label(k)) as usize;
+        }
+        assert!(
+            visible > 200 && on_panel * 100 >= visible * 99,
+            "{id}: {on_panel} of the {visible} vertices the front view sees on their own panels"
+        );
         assert!(
             on_own_panel * 10 > order.len() * 8,
             "{id}: {on_own_panel} of the {} vertices nearest the camera on their own panels",
