@@ -497,6 +497,12 @@ fn check_images(p: &Pipeline, drapes: usize) {
         .unwrap()
         .clone();
     let out_of_view_sides = str_column(&df, "garment_out_of_view_sides").unwrap();
+    let on_border = df
+        .column("garment_touches_border")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .clone();
     let share = df
         .column("garment_share_front")
         .unwrap()
@@ -570,6 +576,15 @@ fn check_images(p: &Pipeline, drapes: usize) {
         );
         // the default cameras frame the body and the garment
         assert_eq!(most, 0, "{id}: {most} garment vertices out of view");
+        // nor does any garment vertex reach a border pixel's centre (OpenCV's pixel 0 or the
+        // last) in any view, counted by cameras.json
+        let reaches = VIEWS.iter().any(|view| {
+            drape.positions.iter().any(|v| {
+                let (col, row, z) = project_by_json(&cams["views"][view], v.map(|x| x / 100.0));
+                z <= 0.0 || col <= 0.0 || row <= 0.0 || col >= 239.0 || row >= 239.0
+            })
+        });
+        assert_eq!(on_border.get(i), Some(reaches), "{id}");
         if recorded.abs_diff(most) == 0 {
             assert_eq!(
                 out_of_view_sides[i].as_deref(),

@@ -510,10 +510,25 @@ fn cameras_json(views: &[View], maps: MapSet, width: u32, height: u32) -> serde_
 
 /// Garment vertices (m) that land outside a `width` × `height` view of `camera`, or behind it.
 fn out_of_view(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32) -> usize {
+    outside(camera, garment_m, width, height, 0.0)
+}
+
+/// Whether the garment reaches a pixel of the image's border in the view of `camera`: a vertex
+/// lands on or beyond the centre of a border pixel (half a pixel in from the edge), or behind
+/// the camera.
+fn touches_border(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32) -> bool {
+    outside(camera, garment_m, width, height, 0.5) > 0
+}
+
+/// Vertices (m) that land `inset` pixels or less from the image's edge, or beyond it, or behind
+/// the camera.
+fn outside(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32, inset: f32) -> usize {
     let (w, h) = (width as f32, height as f32);
+    let strictly_in = |q: f32, size: f32| q > inset && q < size - inset;
     garment_m
         .iter()
         .filter(|&&v| match camera.project(v, width, height) {
+            Some([c, r, _]) if inset > 0.0 => !(strictly_in(c, w) && strictly_in(r, h)),
             Some([c, r, _]) => !((0.0..=w).contains(&c) && (0.0..=h).contains(&r)),
             None => true,
         })
@@ -656,6 +671,7 @@ impl Stage for RendersStage {
                 ColumnSpec::new("garment_share_front", T::F64, "", "share of the front image's pixels that show the garment (0 when it is out of view); null without a front view"),
                 ColumnSpec::new("garment_out_of_view", T::I64, "", "garment vertices outside the image or behind the camera, in the rendered view that cuts off most (0: the whole garment is in every view; GarmentCode's camera cuts off the hems of floor-length garments on tall bodies)"),
                 ColumnSpec::new("garment_out_of_view_sides", T::Str, "", "the rendered views that cut some of the garment off, comma-separated (empty: none)"),
+                ColumnSpec::new("garment_touches_border", T::Bool, "", "whether the garment reaches a border pixel of any rendered view (a vertex on or beyond the centre of a pixel of the image's edge, or behind the camera): cut off, or just touching the edge"),
                 ColumnSpec::new("render_time_s", T::F64, "s", "wall time of the renders, reading excluded"),
                 ColumnSpec::new("maps", T::Str, "", "the depth, normal, segmentation and mask files (`[stages.renders] maps`), comma-separated, relative to the dataset root (empty: none asked)"),
                 ColumnSpec::new("maps_time_s", T::F64, "s", "wall time of the maps' passes and their PNGs, among render_time_s; null when no map but rgb is asked"),
@@ -881,6 +897,10 @@ impl Stage for RendersStage {
             "garment_out_of_view_sides".into(),
             Value::Str(sides.join(",")),
         );
+        let on_border = views
+            .iter()
+            .any(|v| touches_border(&v.camera, &garment_m, p.width, p.height));
+        row.insert("garment_touches_border".into(), Value::Bool(on_border));
         files.push(OutputFile {
             name: CAMERAS_FILE.into(),
             bytes: serde_json::to_vec_pretty(&cameras_json(&views, self.maps, p.width, p.height))?,
@@ -995,6 +1015,36 @@ mod tests {
             stage.cameras_for(&[&figure], None).is_err(),
             "random views without a seed"
         );
+    }
+
+    /// A garment reaches the border when a vertex lands on or beyond the centre of an edge
+    /// pixel; half a pixel further in, it does not; behind the camera counts as cut off.
+    #[test]
+    fn the_border_is_the_centres_of_the_edge_pixels() {
+        let cam = Camera::garmentcode([0.0, 0.97, 4.15], 15.0, 20.0, 30.0, Side::Front);
+        let (w, h) = (100u32, 80u32);
+        let c = cam.conventions(w, h);
+        // the world point at OpenCV pixel (u, v), 3 m in front of the camera
+        let at = |u: f64, v: f64| -> [f32; 3] {
+            let x = [
+                (u - c.k[0][2]) / c.k[0][0] * 3.0,
+                (v - c.k[1][2]) / c.k[1][1] * 3.0,
+                3.0,
+            ];
+            std::array::from_fn(|j| {
+                ((0..3).map(|i| c.r[i][j] * (x[i] - c.t[i])).sum::<f64>()) as f32
+            })
+        };
+        let inside = at(50.0, 40.0);
+        assert!(!touches_border(&cam, &[inside], w, h));
+        // OpenCV's pixel (0, 0) is the centre of the top-left pixel
+        assert!(touches_border(&cam, &[inside, at(-0.1, 40.0)], w, h));
+        assert!(!touches_border(&cam, &[inside, at(0.1, 40.0)], w, h));
+        assert!(touches_border(&cam, &[at(50.0, 79.1)], w, h));
+        assert!(!touches_border(&cam, &[at(50.0, 78.9)], w, h));
+        assert_eq!(out_of_view(&cam, &[at(-0.1, 40.0)], w, h), 0);
+        let behind: [f32; 3] = std::array::from_fn(|k| 2.0 * cam.eye[k]);
+        assert!(touches_border(&cam, &[behind], w, h));
     }
 
     #[test]
