@@ -645,6 +645,148 @@ fn f32s(m: &garmentgen_mesh::TriMesh, scale: f64) -> Vec<[f32; 3]> {
         .collect()
 }
 
+/// What a data point's views draw: the body, the garment (m) with its panel colours and
+/// labels.
+struct DrawnScene<'a> {
+    body: &'a Body,
+    garment_m: &'a [[f32; 3]],
+    garment_faces: &'a [[u32; 3]],
+    colours: Vec<[f32; 3]>,
+    segmentation: Segmentation,
+}
+
+/// The files of a data point's views and what its row says of them.
+struct RenderedViews {
+    files: Vec<OutputFile>,
+    /// The renders, relative to the dataset root.
+    images: Vec<String>,
+    /// The maps, relative to the dataset root.
+    maps: Vec<String>,
+    maps_time_s: f64,
+    /// The share of the front image the garment covers (null without a front view).
+    share_front: Value,
+}
+
+impl RendersStage {
+    /// Every view's render (where `maps` has rgb), the front's garment coverage, and its maps.
+    fn render_views(
+        &self,
+        renderer: &Renderer,
+        scene: &DrawnScene,
+        views: &[View],
+        sample_id: &str,
+        ctx: &SampleContext,
+    ) -> anyhow::Result<RenderedViews> {
+        let p = &self.params;
+        let lights = garmentcode_lights(p.light_intensity);
+        let mut out = RenderedViews {
+            files: Vec::new(),
+            images: Vec::new(),
+            maps: Vec::new(),
+            maps_time_s: 0.0,
+            share_front: Value::Null,
+        };
+        let (body, garment_m) = (scene.body, scene.garment_m);
+        for View { name: view, camera } in views {
+            ctx.check_cancelled()?;
+            if self.maps.rgb {
+                let img = renderer.render(
+                    &[
+                        Mesh {
+                            positions: &body.positions,
+                            faces: &body.faces,
+                            colours: Colours::Uniform(p.body_colour),
+                        },
+                        Mesh {
+                            positions: garment_m,
+                            faces: scene.garment_faces,
+                            colours: Colours::PerFace(&scene.colours),
+                        },
+                    ],
+                    camera,
+                    &lights,
+                    p.ambient,
+                    p.width,
+                    p.height,
+                )?;
+                let name = image_file(view);
+                out.images.push(format!("renders/{sample_id}/{name}"));
+                out.files.push(OutputFile {
+                    name,
+                    bytes: img.to_png(),
+                });
+            }
+            if view == "front" {
+                // the garment alone, to count the pixels it covers
+                let alone = renderer.render(
+                    &[Mesh {
+                        positions: garment_m,
+                        faces: scene.garment_faces,
+                        colours: Colours::Uniform([1.0; 3]),
+                    }],
+                    camera,
+                    &[],
+                    1.0,
+                    p.width,
+                    p.height,
+                )?;
+                out.share_front =
+                    Value::F64(alone.covered() as f64 / (p.width as f64 * p.height as f64));
+            }
+            if self.maps.any_label_pass() {
+                let t = Instant::now();
+                let m = renderer.render_maps(
+                    &[
+                        LabelledMesh {
+                            positions: &body.positions,
+                            faces: &body.faces,
+                            labels: Labels::PerFace(&body.face_labels),
+                        },
+                        LabelledMesh {
+                            positions: garment_m,
+                            faces: scene.garment_faces,
+                            labels: Labels::PerFace(&scene.segmentation.garment_labels),
+                        },
+                    ],
+                    camera,
+                    p.width,
+                    p.height,
+                )?;
+                for file in self.map_files(view, &m)? {
+                    out.maps.push(format!("renders/{sample_id}/{}", file.name));
+                    out.files.push(file);
+                }
+                out.maps_time_s += t.elapsed().as_secs_f64();
+            }
+        }
+        Ok(out)
+    }
+
+    /// The row's columns of what the views leave out: the garment vertices out of view (the
+    /// most over the views, and which views), and whether it reaches a border pixel.
+    fn framing_columns(&self, views: &[View], garment_m: &[[f32; 3]], row: &mut Row) {
+        let (w, h) = (self.params.width, self.params.height);
+        let cut: Vec<(&str, usize)> = views
+            .iter()
+            .map(|v| (v.name.as_str(), out_of_view(&v.camera, garment_m, w, h)))
+            .filter(|(_, n)| *n > 0)
+            .collect();
+        row.insert(
+            "garment_out_of_view".into(),
+            Value::I64(cut.iter().map(|(_, n)| *n).max().unwrap_or(0) as i64),
+        );
+        let sides: Vec<&str> = cut.iter().map(|(s, _)| *s).collect();
+        row.insert(
+            "garment_out_of_view_sides".into(),
+            Value::Str(sides.join(",")),
+        );
+        let on_border = views
+            .iter()
+            .any(|v| touches_border(&v.camera, garment_m, w, h));
+        row.insert("garment_touches_border".into(), Value::Bool(on_border));
+    }
+}
+
 impl Stage for RendersStage {
     fn name(&self) -> &'static str {
         "renders"
@@ -788,120 +930,26 @@ impl Stage for RendersStage {
         let body = self.body(ctx, mesh)?;
         // drapes are in cm, bodies in m
         let garment_m = f32s(&garment, 0.01);
-        let colours = panel_colours(&panels);
+        let scene = DrawnScene {
+            body: &body,
+            garment_m: &garment_m,
+            garment_faces: &garment.faces,
+            colours: panel_colours(&panels),
+            segmentation: Segmentation::of(&panels, &body),
+        };
         let renderer = self.renderer()?;
-        let lights = garmentcode_lights(p.light_intensity);
         let t0 = Instant::now();
-        let mut files = Vec::new();
-        let mut names = Vec::new();
-        let mut share_front = Value::Null;
         let seed = sample.params.get("seed").and_then(|s| s.as_u64());
         let views = self.cameras_for(&[&body.positions, &garment_m], seed)?;
-        let segmentation = Segmentation::of(&panels, &body);
-        let mut map_names = Vec::new();
-        let mut maps_time_s = 0.0;
-        for View { name: view, camera } in &views {
-            ctx.check_cancelled()?;
-            if self.maps.rgb {
-                let img = renderer.render(
-                    &[
-                        Mesh {
-                            positions: &body.positions,
-                            faces: &body.faces,
-                            colours: Colours::Uniform(p.body_colour),
-                        },
-                        Mesh {
-                            positions: &garment_m,
-                            faces: &garment.faces,
-                            colours: Colours::PerFace(&colours),
-                        },
-                    ],
-                    camera,
-                    &lights,
-                    p.ambient,
-                    p.width,
-                    p.height,
-                )?;
-                let name = image_file(view);
-                names.push(format!("renders/{}/{name}", sample.id));
-                files.push(OutputFile {
-                    name,
-                    bytes: img.to_png(),
-                });
-            }
-            if view == "front" {
-                // the garment alone, to count the pixels it covers
-                let alone = renderer.render(
-                    &[Mesh {
-                        positions: &garment_m,
-                        faces: &garment.faces,
-                        colours: Colours::Uniform([1.0; 3]),
-                    }],
-                    camera,
-                    &[],
-                    1.0,
-                    p.width,
-                    p.height,
-                )?;
-                share_front =
-                    Value::F64(alone.covered() as f64 / (p.width as f64 * p.height as f64));
-            }
-            if self.maps.any_label_pass() {
-                let t = Instant::now();
-                let m = renderer.render_maps(
-                    &[
-                        LabelledMesh {
-                            positions: &body.positions,
-                            faces: &body.faces,
-                            labels: Labels::PerFace(&body.face_labels),
-                        },
-                        LabelledMesh {
-                            positions: &garment_m,
-                            faces: &garment.faces,
-                            labels: Labels::PerFace(&segmentation.garment_labels),
-                        },
-                    ],
-                    camera,
-                    p.width,
-                    p.height,
-                )?;
-                for file in self.map_files(view, &m)? {
-                    map_names.push(format!("renders/{}/{}", sample.id, file.name));
-                    files.push(file);
-                }
-                maps_time_s += t.elapsed().as_secs_f64();
-            }
-        }
+        let mut out = self.render_views(renderer, &scene, &views, &sample.id, ctx)?;
         if self.maps.segmentation {
-            files.push(OutputFile {
+            out.files.push(OutputFile {
                 name: SEGMENTATION_FILE.into(),
-                bytes: serde_json::to_vec_pretty(&segmentation.json())?,
+                bytes: serde_json::to_vec_pretty(&scene.segmentation.json())?,
             });
         }
-        let cut: Vec<(&str, usize)> = views
-            .iter()
-            .map(|v| {
-                (
-                    v.name.as_str(),
-                    out_of_view(&v.camera, &garment_m, p.width, p.height),
-                )
-            })
-            .filter(|(_, n)| *n > 0)
-            .collect();
-        row.insert(
-            "garment_out_of_view".into(),
-            Value::I64(cut.iter().map(|(_, n)| *n).max().unwrap_or(0) as i64),
-        );
-        let sides: Vec<&str> = cut.iter().map(|(s, _)| *s).collect();
-        row.insert(
-            "garment_out_of_view_sides".into(),
-            Value::Str(sides.join(",")),
-        );
-        let on_border = views
-            .iter()
-            .any(|v| touches_border(&v.camera, &garment_m, p.width, p.height));
-        row.insert("garment_touches_border".into(), Value::Bool(on_border));
-        files.push(OutputFile {
+        self.framing_columns(&views, &garment_m, &mut row);
+        out.files.push(OutputFile {
             name: CAMERAS_FILE.into(),
             bytes: serde_json::to_vec_pretty(&cameras_json(&views, self.maps, p.width, p.height))?,
         });
@@ -910,18 +958,19 @@ impl Stage for RendersStage {
             Value::F64(t0.elapsed().as_secs_f64()),
         );
         row.insert("rendered".into(), Value::Bool(true));
-        row.insert("images".into(), Value::Str(names.join(",")));
-        row.insert("maps".into(), Value::Str(map_names.join(",")));
+        row.insert("images".into(), Value::Str(out.images.join(",")));
+        row.insert("maps".into(), Value::Str(out.maps.join(",")));
         row.insert(
             "maps_time_s".into(),
             if self.maps.any_label_pass() {
-                Value::F64(maps_time_s)
+                Value::F64(out.maps_time_s)
             } else {
                 Value::Null
             },
         );
-        row.insert("garment_share_front".into(), share_front);
+        row.insert("garment_share_front".into(), out.share_front);
         row.insert("adapter".into(), Value::Str(renderer.adapter().into()));
+        let files = out.files;
         Ok(SampleOutput {
             files,
             row,
