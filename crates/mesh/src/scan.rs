@@ -16,8 +16,9 @@
 //!    scanner loses them; each other point is lost with probability `dropout`; `holes` balls of
 //!    radius `hole_radius_cm` around points drawn at random empty the cloud there (occlusion by
 //!    hair, a hand, specular patches); each point that stays moves along its view ray by a
-//!    Gaussian error of standard deviation `depth_noise_cm` (a time-of-flight sensor's error,
-//!    in the depth only).
+//!    Gaussian error ([`DepthNoise`]): of standard deviation `depth_noise_cm` everywhere, or as
+//!    a structured-light sensor's grows with the depth and the angle of incidence (Nguyen,
+//!    Izadi and Lovell's model of the Kinect's axial noise, 3DIMPVT 2012).
 //!
 //! Units are the meshes' (the stages use centimetres). The rays' nearest faces come from a
 //! bounding-volume hierarchy (the `bvh` crate) and a two-sided Möller–Trumbore test.
@@ -42,11 +43,50 @@ pub struct ScanRig {
     pub resolution: usize,
 }
 
+/// How the error along a view ray is spread.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DepthNoise {
+    /// The same standard deviation everywhere: `depth_noise_cm`.
+    Constant,
+    /// A structured-light sensor's (Nguyen, Izadi and Lovell 2012, the Kinect's axial noise):
+    /// with z the depth along the camera's axis in metres and θ the angle between the ray and
+    /// the surface's normal, σ = 0.0012 + 0.0019 (z − 0.4)² m, plus 0.0001 / √z · θ² / (π/2 − θ)²
+    /// m past θ = 60°; `depth_noise_cm` is then unused. `units_per_metre`: the mesh's units in
+    /// a metre (100 for centimetres).
+    Kinect {
+        /// Mesh units per metre.
+        units_per_metre: f64,
+    },
+}
+
+impl DepthNoise {
+    /// The standard deviation (mesh units) for a point at `depth_along_axis` (mesh units) seen
+    /// at `incidence` (radians) from its normal, the constant model's being `constant`.
+    pub fn sigma(self, constant: f64, depth_along_axis: f64, incidence: f64) -> f64 {
+        match self {
+            DepthNoise::Constant => constant,
+            DepthNoise::Kinect { units_per_metre } => {
+                let z = (depth_along_axis / units_per_metre).max(1e-3);
+                let mut sigma_m = 0.0012 + 0.0019 * (z - 0.4).powi(2);
+                let theta = incidence.clamp(0.0, std::f64::consts::FRAC_PI_2 - 1e-3);
+                if theta > 60f64.to_radians() {
+                    let rest = std::f64::consts::FRAC_PI_2 - theta;
+                    sigma_m += 0.0001 / z.sqrt() * theta * theta / (rest * rest);
+                }
+                sigma_m * units_per_metre
+            }
+        }
+    }
+}
+
 /// The scanner's artefacts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScanArtefacts {
-    /// Standard deviation of the error along the view ray (mesh units, ≥ 0).
+    /// Standard deviation of the error along the view ray (mesh units, ≥ 0), with
+    /// `DepthNoise::Constant`.
     pub depth_noise_cm: f64,
+    /// How the error along the ray is spread.
+    pub depth_noise: DepthNoise,
     /// Points seen at more than this angle from their surface's normal are lost (degrees,
     /// 0..=90; 90: none lost for the angle).
     pub grazing_deg: f64,
@@ -120,6 +160,7 @@ impl ScanArtefacts {
     /// No artefacts: every point seen, where it is.
     pub const NONE: Self = Self {
         depth_noise_cm: 0.0,
+        depth_noise: DepthNoise::Constant,
         grazing_deg: 90.0,
         dropout: 0.0,
         holes: 0,
@@ -130,6 +171,11 @@ impl ScanArtefacts {
     pub fn checked(self) -> Result<Self, ScanError> {
         if !(self.depth_noise_cm >= 0.0 && self.depth_noise_cm.is_finite()) {
             return out_of_range("depth_noise_cm", self.depth_noise_cm, "finite, ≥ 0");
+        }
+        if let DepthNoise::Kinect { units_per_metre } = self.depth_noise {
+            if !(units_per_metre > 0.0 && units_per_metre.is_finite()) {
+                return out_of_range("units_per_metre", units_per_metre, "finite, > 0");
+            }
         }
         if !(0.0..=90.0).contains(&self.grazing_deg) {
             return out_of_range("grazing_deg", self.grazing_deg, "0..=90 degrees");
@@ -488,13 +534,17 @@ pub fn corrupt(
             seen.keep(&keep);
         }
     }
-    if a.depth_noise_cm > 0.0 {
+    if a.depth_noise_cm > 0.0 || a.depth_noise != DepthNoise::Constant {
         for i in 0..seen.positions.len() {
             let ray = ray_of(i, &seen)?;
+            let cam = &cameras[seen.views[i] as usize];
+            let along_axis = dot(sub(seen.positions[i], cam.eye), cam.forward);
+            let incidence = dot(ray, seen.normals[i]).abs().min(1.0).acos();
+            let sigma = a.depth_noise.sigma(a.depth_noise_cm, along_axis, incidence);
             // Box–Muller: a standard normal from two uniforms
             let (u1, u2) = (1.0 - uniform(), uniform());
             let z = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-            let e = a.depth_noise_cm * z;
+            let e = sigma * z;
             seen.positions[i] = add(seen.positions[i], scale(ray, e));
             seen.depths[i] += e;
         }
@@ -699,6 +749,63 @@ mod tests {
         // the mean within 4 standard errors, the deviation within 5 %
         assert!(mean.abs() < 4.0 * sigma / n.sqrt(), "mean {mean}");
         assert!((sd / sigma - 1.0).abs() < 0.05, "standard deviation {sd}");
+    }
+
+    /// The Kinect model's spread at two distances and past 60° of incidence, against its
+    /// formula evaluated here by hand, over many points of a wall facing one camera.
+    #[test]
+    fn structured_light_noise_grows_with_depth_and_incidence() {
+        // Nguyen et al.'s σ (m) at z = 1 and 2 m, head-on: 0.0012 + 0.0019 (z − 0.4)²
+        let by_hand = [
+            (100.0, 0.0012 + 0.0019 * 0.36),
+            (200.0, 0.0012 + 0.0019 * 2.56),
+        ];
+        let noise = DepthNoise::Kinect {
+            units_per_metre: 100.0,
+        };
+        for (depth_cm, sigma_m) in by_hand {
+            assert!((noise.sigma(0.0, depth_cm, 0.0) - 100.0 * sigma_m).abs() < 1e-9);
+        }
+        // past 60°, the angle's term: at 70° and 2 m
+        let t = 70f64.to_radians();
+        let extra = 0.0001 / 2f64.sqrt() * t * t / (std::f64::consts::FRAC_PI_2 - t).powi(2);
+        let want = 100.0 * (0.0012 + 0.0019 * 2.56 + extra);
+        assert!((noise.sigma(0.0, 200.0, t) - want).abs() < 1e-9);
+        assert_eq!(
+            noise.sigma(0.0, 200.0, 50f64.to_radians()),
+            noise.sigma(0.0, 200.0, 0.0)
+        );
+        // sampled: points of a wall 1 and 2 m in front of a camera, seen head-on
+        let cam = ScanCamera {
+            eye: [0.0, 0.0, 0.0],
+            forward: [0.0, 0.0, -1.0],
+            right: [1.0, 0.0, 0.0],
+            up: [0.0, 1.0, 0.0],
+            tan_half_fov: 0.01,
+            resolution: 1,
+        };
+        for (depth_cm, sigma_m) in by_hand {
+            let n = 20_000;
+            let seen = ScanPoints {
+                positions: vec![[0.0, 0.0, -depth_cm]; n],
+                normals: vec![[0.0, 0.0, 1.0]; n],
+                faces: vec![0; n],
+                barycentric: vec![[1.0, 0.0, 0.0]; n],
+                views: vec![0; n],
+                depths: vec![depth_cm; n],
+            };
+            let a = ScanArtefacts {
+                depth_noise: noise,
+                ..ScanArtefacts::NONE
+            };
+            let (noisy, _) = corrupt(seen, &[cam], a, splitmix(11)).unwrap();
+            let e: Vec<f64> = noisy.depths.iter().map(|d| d - depth_cm).collect();
+            let sd = (e.iter().map(|x| x * x).sum::<f64>() / n as f64).sqrt();
+            assert!(
+                (sd / (100.0 * sigma_m) - 1.0).abs() < 0.03,
+                "{depth_cm} cm: {sd}"
+            );
+        }
     }
 
     #[test]

@@ -16,7 +16,9 @@ use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as
 use garmentgen_mesh::labels::GARMENTCODE_BODY_PARTS;
 use garmentgen_mesh::obj::read_obj_file;
 use garmentgen_mesh::ply::{write_point_cloud, PointLabels};
-use garmentgen_mesh::scan::{cast, corrupt, scanner_views, ScanArtefacts, ScanLosses, ScanRig};
+use garmentgen_mesh::scan::{
+    cast, corrupt, scanner_views, DepthNoise, ScanArtefacts, ScanLosses, ScanRig,
+};
 use garmentgen_mesh::surface::sample_surface;
 use garmentgen_mesh::TriMesh;
 use rand::{Rng, SeedableRng};
@@ -40,8 +42,15 @@ pub struct PointsParams {
     pub scan_fov_deg: f64,
     /// Their pixels along each side.
     pub scan_resolution: usize,
-    /// The standard deviation of the depth error along each ray (cm).
+    /// The standard deviation of the depth error along each ray (cm), with
+    /// `scan_depth_noise_model = "constant"`.
     pub scan_depth_noise_cm: f64,
+    /// How the depth error is spread: "constant" (`scan_depth_noise_cm` everywhere) or
+    /// "kinect" (a structured-light sensor's, growing with the depth and the angle of
+    /// incidence: Nguyen, Izadi and Lovell 2012). Left out of the parameters' hash at
+    /// "constant", so clouds made before the option stay up to date.
+    #[serde(skip_serializing_if = "is_constant")]
+    pub scan_depth_noise_model: String,
     /// Points seen at more than this angle from their surface's normal are lost (degrees).
     pub scan_grazing_deg: f64,
     /// The chance that a point is lost at random.
@@ -62,6 +71,7 @@ impl Default for PointsParams {
             scan_fov_deg: 40.0,
             scan_resolution: 256,
             scan_depth_noise_cm: 0.2,
+            scan_depth_noise_model: "constant".into(),
             scan_grazing_deg: 80.0,
             scan_dropout: 0.02,
             scan_holes: 2,
@@ -81,16 +91,35 @@ impl PointsParams {
         }
     }
 
+    /// The depth error's model (an error for an unknown name).
+    fn depth_noise(&self) -> anyhow::Result<DepthNoise> {
+        Ok(match self.scan_depth_noise_model.as_str() {
+            "constant" => DepthNoise::Constant,
+            // the stage's meshes are in centimetres
+            "kinect" => DepthNoise::Kinect {
+                units_per_metre: 100.0,
+            },
+            other => bail!(
+                "stages.points.scan_depth_noise_model: {other:?} is not \"constant\" or \"kinect\""
+            ),
+        })
+    }
+
     /// The scanner's artefacts as the scan module takes them.
-    fn artefacts(&self) -> ScanArtefacts {
-        ScanArtefacts {
+    fn artefacts(&self) -> anyhow::Result<ScanArtefacts> {
+        Ok(ScanArtefacts {
             depth_noise_cm: self.scan_depth_noise_cm,
+            depth_noise: self.depth_noise()?,
             grazing_deg: self.scan_grazing_deg,
             dropout: self.scan_dropout,
             holes: self.scan_holes,
             hole_radius_cm: self.scan_hole_radius_cm,
-        }
+        })
     }
+}
+
+fn is_constant(model: &str) -> bool {
+    model == "constant"
 }
 
 /// The stage.
@@ -116,13 +145,14 @@ impl PointsStage {
                 params.points
             );
         }
+        params.depth_noise()?;
         if params.scan_views > 0 {
             params
                 .rig()
                 .checked()
                 .map_err(|e| anyhow::anyhow!("stages.points.scan_{e}"))?;
             params
-                .artefacts()
+                .artefacts()?
                 .checked()
                 .map_err(|e| anyhow::anyhow!("stages.points.scan_{e}"))?;
         }
@@ -508,7 +538,7 @@ fn scan_cloud(
     let n_seen = seen.positions.len();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(1);
-    let (kept, losses) = corrupt(seen, &cameras, p.artefacts(), || rng.random::<f64>())?;
+    let (kept, losses) = corrupt(seen, &cameras, p.artefacts()?, || rng.random::<f64>())?;
     let view: Vec<i32> = kept.views.iter().map(|&v| v as i32).collect();
     let mut comments = d.comments("scan", seed);
     let fmt = |v: [f64; 3]| format!("{:.4} {:.4} {:.4}", v[0], v[1], v[2]);
@@ -545,4 +575,30 @@ fn scan_cloud(
         points: kept.positions.len(),
         losses,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The depth error's model is one of two names, checked when the stage is made; at its
+    /// default it is not in the parameters a cloud's fingerprint hashes.
+    #[test]
+    fn the_depth_noise_model_is_checked_and_hashed_only_when_set() {
+        let with = |model: &str| PointsParams {
+            scan_views: 2,
+            scan_depth_noise_model: model.into(),
+            ..PointsParams::default()
+        };
+        assert!(PointsStage::new(with("constant")).is_ok());
+        assert!(PointsStage::new(with("kinect")).is_ok());
+        let e = PointsStage::new(with("lidar")).err().unwrap().to_string();
+        assert!(e.contains("stages.points.scan_depth_noise_model"), "{e}");
+        let hashed = serde_json::to_value(PointsParams::default()).unwrap();
+        assert!(hashed.get("scan_depth_noise_model").is_none(), "{hashed}");
+        assert_eq!(
+            serde_json::to_value(with("kinect")).unwrap()["scan_depth_noise_model"],
+            "kinect"
+        );
+    }
 }
