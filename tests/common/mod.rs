@@ -16,18 +16,35 @@ pub fn headless_dom(address: &str) -> String {
                 .is_ok_and(|o| o.status.success())
         })
         .expect("headless Chromium is needed (Debian: apt install chromium; .ci/run installs it)");
-    let out = std::process::Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--virtual-time-budget=5000",
-            "--dump-dom",
-        ])
-        .arg(address)
-        .output()
-        .unwrap();
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    // Chromium now and then prints no DOM at all when it starts under load (seen once in a full
+    // suite run: an empty output, the same page fine on its own): up to three tries, each with
+    // a profile of its own, and what it said on stderr if none gives a DOM
+    let mut said = String::new();
+    for _ in 0..3 {
+        let profile = tempfile::tempdir().unwrap();
+        let out = std::process::Command::new(browser)
+            .args([
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--virtual-time-budget=5000",
+                "--dump-dom",
+            ])
+            .arg(format!("--user-data-dir={}", profile.path().display()))
+            .arg(address)
+            .output()
+            .unwrap();
+        let dom = String::from_utf8_lossy(&out.stdout).into_owned();
+        if dom.contains("<html") {
+            return dom;
+        }
+        said = format!(
+            "{}; stderr: {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    panic!("{browser} gave no DOM for {address} in three tries ({said})")
 }
 
 /// The value of the attribute `name` where it first appears in `dom` (None: it does not).
