@@ -914,14 +914,15 @@ pub fn thumbnails(p: &Pipeline, max: usize) -> anyhow::Result<Vec<(String, Vec<u
 pub const MAP_ROWS: usize = 4;
 
 /// One data point's front view in the report: its id and, each a PNG of at most 200 px, its
-/// render, depth, normals and labels (as [`garmentgen_render::gpu::depth_preview`] and
-/// [`garmentgen_render::gpu::labels_preview`] picture them), with their names.
+/// render, depth, normals, labels and mask (as [`garmentgen_render::gpu::depth_preview`],
+/// [`garmentgen_render::gpu::labels_preview`] and [`garmentgen_render::gpu::mask_preview`]
+/// picture them), with their names.
 pub type MapRow = (String, Vec<(&'static str, Vec<u8>)>);
 
 /// The front views' maps of the first `max` accepted data points whose renders include the
 /// depth, normal and segmentation maps (`[stages.renders] maps`); none without them.
 pub fn map_rows(p: &Pipeline, max: usize) -> anyhow::Result<Vec<MapRow>> {
-    use garmentgen_render::gpu::{depth_preview, labels_preview, Image};
+    use garmentgen_render::gpu::{depth_preview, labels_preview, mask_preview, Image};
     let Some(df) = read_if_present(&p.root.join("renders/renders.parquet"))? else {
         return Ok(vec![]);
     };
@@ -951,6 +952,7 @@ pub fn map_rows(p: &Pipeline, max: usize) -> anyhow::Result<Vec<MapRow>> {
             ("depth", "depth_front.png"),
             ("normals", "normals_front.png"),
             ("segmentation", "segmentation_front.png"),
+            ("mask", "mask_front.png"),
         ];
         let Some(paths) = wanted
             .iter()
@@ -967,6 +969,7 @@ pub fn map_rows(p: &Pipeline, max: usize) -> anyhow::Result<Vec<MapRow>> {
             let img = match *kind {
                 "depth" => depth_preview(&bytes),
                 "segmentation" => labels_preview(&bytes, garmentgen_stage_renders::BODY_LABEL_BASE),
+                "mask" => mask_preview(&bytes),
                 _ => Image::from_png(&bytes),
             }
             .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
@@ -1025,7 +1028,7 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
     let map_rows = map_rows(p, MAP_ROWS)?;
     if !map_rows.is_empty() {
         s += &format!(
-            "<h2>maps</h2>\n<p>front views of the first {} accepted data points with maps: render, depth (near dark), normals (camera frame), segmentation (panels in the renders' colours, body parts grey)</p>\n",
+            "<h2>maps</h2>\n<p>front views of the first {} accepted data points with maps: render, depth (near dark), normals (camera frame), segmentation (panels in the renders' colours, body parts grey), mask (garment orange, body grey)</p>\n",
             map_rows.len()
         );
         for (id, row) in map_rows {

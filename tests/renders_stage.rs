@@ -793,10 +793,11 @@ fn check_stats_and_report(p: &Pipeline, dir: &Path, drapes: usize) -> usize {
         page.matches("<figure").count(),
         accepted.min(garmentgen::stats::THUMBNAILS)
     );
-    // the maps of the first accepted data points' front views: render, depth, normals, labels
+    // the maps of the first accepted data points' front views: render, depth, normals,
+    // labels, mask
     assert_eq!(
         page.matches("class=\"map\"").count(),
-        4 * accepted.min(garmentgen::stats::MAP_ROWS)
+        5 * accepted.min(garmentgen::stats::MAP_ROWS)
     );
     // the thumbnails and maps decode in a browser, with the charts
     let html = dir.join("report.html");

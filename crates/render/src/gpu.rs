@@ -14,7 +14,8 @@ use wgpu::util::DeviceExt;
 
 mod maps;
 pub use maps::{
-    depth_preview, labels_preview, LabelledMesh, Labels, Maps, BACKGROUND, MAPS_SHADER,
+    depth_preview, labels_preview, mask_preview, LabelledMesh, Labels, Maps, BACKGROUND,
+    MAPS_SHADER,
 };
 
 /// The shader (shaders/render.wgsl).

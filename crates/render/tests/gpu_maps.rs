@@ -357,6 +357,16 @@ fn the_maps_encode_as_documented() {
     // darkest, labels under the first grey in the panel palette
     let dp = garmentgen_render::gpu::depth_preview(&m.depth_png_mm().unwrap()).unwrap();
     let lp = garmentgen_render::gpu::labels_preview(&m.labels_png().unwrap(), WALL).unwrap();
+    let mask = m.classes_png(|l| {
+        if l == BACKGROUND {
+            0
+        } else if l == WALL {
+            1
+        } else {
+            2
+        }
+    });
+    let mp = garmentgen_render::gpu::mask_preview(&mask.unwrap()).unwrap();
     let nearest = (0..m.depth_m.len())
         .filter(|&i| m.labels[i] != BACKGROUND)
         .min_by(|&a, &b| m.depth_m[a].total_cmp(&m.depth_m[b]))
@@ -365,6 +375,12 @@ fn the_maps_encode_as_documented() {
         let (col, row) = (i as u32 % w, i as u32 / w);
         assert_eq!(dp.pixel(col, row)[3] == 0, m.labels[i] == BACKGROUND);
         assert_eq!(lp.pixel(col, row)[3] == 0, m.labels[i] == BACKGROUND);
+        let want = match m.labels[i] {
+            BACKGROUND => [255, 255, 255, 0],
+            WALL => [150, 150, 150, 255],
+            _ => [230, 120, 30, 255],
+        };
+        assert_eq!(mp.pixel(col, row), want);
         if m.labels[i] != BACKGROUND {
             let (c, r) = (nearest as u32 % w, nearest as u32 / w);
             assert!(dp.pixel(col, row)[0] >= dp.pixel(c, r)[0]);

@@ -185,6 +185,37 @@ pub fn labels_preview(png_bytes: &[u8], first_grey: u32) -> Result<Image, String
     })
 }
 
+/// A picture of a class PNG ([`Maps::classes_png`], 8-bit greyscale: the renders stage's
+/// mask, 0 background, 1 body, 2 garment) to look at: the background transparent, class 1
+/// grey, class 2 orange, any other magenta.
+pub fn mask_preview(png_bytes: &[u8]) -> Result<Image, String> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(png_bytes))
+        .read_info()
+        .map_err(|e| e.to_string())?;
+    let mut buf = vec![0; reader.output_buffer_size().ok_or("png too large")?];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    if (info.color_type, info.bit_depth) != (png::ColorType::Grayscale, png::BitDepth::Eight) {
+        return Err(format!(
+            "{:?} {:?}, not 8-bit greyscale",
+            info.color_type, info.bit_depth
+        ));
+    }
+    let rgba = buf[..info.buffer_size()]
+        .iter()
+        .flat_map(|&c| match c {
+            0 => [255, 255, 255, 0],
+            1 => [150, 150, 150, 255],
+            2 => [230, 120, 30, 255],
+            _ => [230, 0, 230, 255],
+        })
+        .collect();
+    Ok(Image {
+        width: info.width,
+        height: info.height,
+        rgba,
+    })
+}
+
 fn grey16_png(width: u32, height: u32, values: &[u16]) -> Result<Vec<u8>, RenderError> {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
     encode_png(
