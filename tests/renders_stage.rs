@@ -846,6 +846,16 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
             assert!(images.contains(&format!("{folder}/{name}_render_{view}.png")));
             assert!(maps.contains(&format!("{folder}/{name}_depth_{view}.png")));
         }
+        // and its cameras and clouds
+        for (column, suffix) in [
+            ("camera", "camera.json"),
+            ("points", "points.ply"),
+            ("scan", "scan.ply"),
+        ] {
+            let path = str_column(&index, column).unwrap()[i].clone().unwrap();
+            assert_eq!(path, format!("{folder}/{name}_{suffix}"));
+            assert!(p.root.join(&path).is_file(), "{path}");
+        }
         assert!(
             folder.starts_with("garmentcodedata/default_body/")
                 || folder.starts_with("garmentcodedata/random_body/"),
@@ -865,7 +875,7 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
             "vertex_labels.yaml",
             "points.ply",
             "scan.ply",
-            "cameras.json",
+            "camera.json",
         ] {
             assert!(f(suffix).is_file(), "{folder}: no {name}_{suffix}");
         }
@@ -930,7 +940,7 @@ fn check_links(p: &Pipeline, folder: &str, name: &str, id: &str, files_linked: i
             "design_params.yaml",
             format!("patterns/{design}/design_params.yaml"),
         ),
-        ("cameras.json", format!("renders/{id}/cameras.json")),
+        ("camera.json", format!("renders/{id}/cameras.json")),
         (
             "render_ring_01.png",
             format!("renders/{id}/render_ring_01.png"),

@@ -159,8 +159,12 @@ fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
 }
 
 /// The files of the renders stage the layout links besides its images and maps (which its
-/// row lists): the cameras, and the label maps' legend where there is one.
-const RENDERS_FILES: [&str; 2] = ["cameras.json", "segmentation_labels.json"];
+/// row lists), with their names there: the cameras (`<name>_camera.json`, as issue 26 names
+/// it), and the label maps' legend where there is one.
+const RENDERS_FILES: [(&str, &str); 2] = [
+    ("cameras.json", "camera.json"),
+    ("segmentation_labels.json", "segmentation_labels.json"),
+];
 
 impl Stage for GarmentCodeDataStage {
     fn name(&self) -> &'static str {
@@ -194,6 +198,9 @@ impl Stage for GarmentCodeDataStage {
                 ColumnSpec::new("body_sample", T::Str, "", "the body: mean, or the sampled body's id (bodies/)"),
                 ColumnSpec::new("images", T::Str, "", "the renders in the folder (`<name>_render_<view>.png`), comma-separated, relative to the dataset root"),
                 ColumnSpec::new("maps", T::Str, "", "the depth, normal, segmentation and mask maps in the folder (`[stages.renders] maps`), comma-separated, relative to the dataset root (empty: none)"),
+                ColumnSpec::new("camera", T::Str, "", "the renders' cameras in the folder (`<name>_camera.json`), relative to the dataset root"),
+                ColumnSpec::new("points", T::Str, "", "the point cloud in the folder (`<name>_points.ply`), relative to the dataset root; null without one"),
+                ColumnSpec::new("scan", T::Str, "", "the scan-like cloud in the folder (`<name>_scan.ply`, `scan_views`), relative to the dataset root; null without one"),
                 ColumnSpec::new("files", T::I64, "", "files in the folder"),
                 ColumnSpec::new(FILES_LINKED_COLUMN, T::I64, "", "of them, how many are hard links to the file they are the same as in meshes, drapes, renders or patterns (one file on disk, two names; never edit one in place); the others are copies (the file system allows no link between the two folders) or written in GarmentCodeData's formats"),
             ],
@@ -212,7 +219,7 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_vertex_labels.yaml", "each edge label (lower_interface, left_collar, …) and its vertex ids, 0-based"),
             f("<name>_render_front.png", "the front render (renders/)"),
             f("<name>_render_back.png", "the back render"),
-            f("<name>_cameras.json", "the renders' cameras (renders/: OpenCV's K, R, t and OpenGL's matrices per view)"),
+            f("<name>_camera.json", "the renders' cameras (renders/cameras.json: OpenCV's K, R, t and OpenGL's matrices per view)"),
             f("<name>_render_<view>.png", "with `[stages.renders] ring_views` or `random_views`: the render of view `ring_00`, ..., `random_00`, ... (and its maps, named as the front's)"),
             f("<name>_depth_front.png", "the front view's depth map (renders/, with `[stages.renders] maps` naming depth: 16-bit, mm along the camera's axis, 0 background); `_back` the same from behind"),
             f("<name>_normals_front.png", "the front view's normal map (renders/, `maps` naming normals: RGBA, camera frame, (n + 1) / 2 × 255, alpha 0 background); `_back` likewise"),
@@ -358,17 +365,23 @@ impl Stage for GarmentCodeDataStage {
         for file in &rendered_files {
             link(file, ctx.input_file(render, file));
         }
-        for file in RENDERS_FILES {
+        let mut camera_column = Value::Null;
+        for (file, suffix) in RENDERS_FILES {
             let path = ctx.input_file(render, file);
             if path.exists() {
-                link(file, path);
+                if file == "cameras.json" {
+                    camera_column = Value::Str(format!("{folder}/{name}_{suffix}"));
+                }
+                link(suffix, path);
             }
         }
         let input = |stage: &str| rest.iter().find(|r| r.stage == stage);
+        let mut cloud_columns = [Value::Null, Value::Null];
         if let Some(points) = input("points") {
-            for cloud in ["points.ply", "scan.ply"] {
+            for (cloud, column) in ["points.ply", "scan.ply"].iter().zip(&mut cloud_columns) {
                 let path = ctx.input_file(points, cloud);
                 if path.exists() {
+                    *column = Value::Str(format!("{folder}/{name}_{cloud}"));
                     link(cloud, path);
                 }
             }
@@ -407,6 +420,10 @@ impl Stage for GarmentCodeDataStage {
         row.insert("folder".into(), Value::Str(folder));
         row.insert("images".into(), images_column);
         row.insert("maps".into(), maps_column);
+        row.insert("camera".into(), camera_column);
+        let [points_column, scan_column] = cloud_columns;
+        row.insert("points".into(), points_column);
+        row.insert("scan".into(), scan_column);
         row.insert("garment_type".into(), garment_type);
         row.insert(
             "body_sample".into(),

@@ -46,7 +46,9 @@ pub struct RendersParams {
     /// by `camera_turn_deg` about y; the back view turns a further 180°.
     pub camera_tilt_deg: f32,
     pub camera_turn_deg: f32,
-    /// Which views: "front", "back".
+    /// Which of GarmentCode's views: "front", "back" (`views` is another name for it, as
+    /// issue 26 calls it; the ring and random views are counted apart).
+    #[serde(alias = "views")]
     pub sides: Vec<String>,
     /// Cameras on a ring around the figure besides the sides: this many, evenly spaced in
     /// azimuth from the front (0: none); views `ring_00`, `ring_01`, ...
@@ -1099,6 +1101,9 @@ mod tests {
     #[test]
     fn params_are_checked() {
         assert!(RendersStage::new(RendersParams::default()).is_ok());
+        // `views` names the sides too
+        let p: RendersParams = serde_json::from_str(r#"{"views": ["back"]}"#).unwrap();
+        assert_eq!(p.sides, ["back"]);
         for bad in [
             RendersParams {
                 width: 0,
