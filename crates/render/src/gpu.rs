@@ -108,16 +108,13 @@ impl Image {
 
     /// Reads an 8-bit RGBA or RGB PNG.
     pub fn from_png(bytes: &[u8]) -> Result<Self, String> {
-        let dec = png::Decoder::new(std::io::Cursor::new(bytes));
-        let mut reader = dec.read_info().map_err(|e| e.to_string())?;
-        let mut buf = vec![0; reader.output_buffer_size().ok_or("png too large")?];
-        let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+        let (info, buf) = decode_png(bytes)?;
         if info.bit_depth != png::BitDepth::Eight {
             return Err(format!("{:?} bits per channel, not 8", info.bit_depth));
         }
         let rgba = match info.color_type {
-            png::ColorType::Rgba => buf[..info.buffer_size()].to_vec(),
-            png::ColorType::Rgb => buf[..info.buffer_size()]
+            png::ColorType::Rgba => buf,
+            png::ColorType::Rgb => buf
                 .chunks(3)
                 .flat_map(|c| [c[0], c[1], c[2], 255])
                 .collect(),
@@ -537,28 +534,7 @@ impl Targets {
     /// The image's RGBA bytes, rows packed, once the submitted copy is done.
     fn read_back(&self, dev: &wgpu::Device) -> Result<Vec<u8>, RenderError> {
         let (width, height) = (self.size.width as usize, self.size.height as usize);
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let mut rgba = Vec::with_capacity(4 * width * height);
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-            for r in 0..height {
-                let start = r * self.row as usize;
-                rgba.extend_from_slice(&data[start..start + 4 * width]);
-            }
-        }
-        self.readback.unmap();
-        Ok(rgba)
+        read_rows(dev, &self.readback, self.row, 4 * width, height)
     }
 }
 
@@ -616,19 +592,7 @@ impl Renderer {
             label: Some("render.wgsl"),
             source: wgpu::ShaderSource::Wgsl(SHADER.into()),
         });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("scene"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
+        let layout = uniform_layout(&device, "scene");
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("render"),
             bind_group_layouts: &[Some(&layout)],
@@ -653,13 +617,7 @@ impl Renderer {
                 cull_mode: None,
                 ..Default::default()
             },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: Some(depth_test()),
             multisample: wgpu::MultisampleState {
                 count: samples,
                 mask: !0,
@@ -725,19 +683,7 @@ impl Renderer {
         let vertices = vertices(meshes);
         let dev = &self.device;
         let uniform = SceneUniform::new(camera, lights, ambient, width as f32 / height as f32);
-        let scene = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("scene"),
-            contents: bytemuck::bytes_of(&uniform),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("scene"),
-            layout: &self.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: scene.as_entire_binding(),
-            }],
-        });
+        let bind = uniform_bind_group(dev, &self.layout, "scene", bytemuck::bytes_of(&uniform));
         let targets = Targets::new(dev, width, height, self.samples);
         let vbuf = (!vertices.is_empty()).then(|| {
             dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -765,6 +711,101 @@ impl Renderer {
             rgba,
         })
     }
+}
+
+/// The bind group layout of a pass's scene: one uniform buffer at binding 0, read by both
+/// shader stages.
+fn uniform_layout(device: &wgpu::Device, label: &str) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    })
+}
+
+/// A uniform buffer holding `bytes`, bound on `layout` (see [`uniform_layout`]).
+fn uniform_bind_group(
+    dev: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    label: &str,
+    bytes: &[u8],
+) -> wgpu::BindGroup {
+    let buffer = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: bytes,
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    dev.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
+    })
+}
+
+/// The depth test of every pass: the nearer surface wins, and is written.
+fn depth_test() -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
+/// `height` rows of `packed` bytes from `buffer`, whose rows are `row` bytes apart (aligned for
+/// the copy), once the submitted copy into it is done.
+fn read_rows(
+    dev: &wgpu::Device,
+    buffer: &wgpu::Buffer,
+    row: u32,
+    packed: usize,
+    height: usize,
+) -> Result<Vec<u8>, RenderError> {
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    dev.poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut out = Vec::with_capacity(packed * height);
+    {
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        for r in 0..height {
+            let start = r * row as usize;
+            out.extend_from_slice(&data[start..start + packed]);
+        }
+    }
+    buffer.unmap();
+    Ok(out)
+}
+
+/// A PNG's frame (size, colour type, bit depth) and its samples, rows packed.
+fn decode_png(bytes: &[u8]) -> Result<(png::OutputInfo, Vec<u8>), String> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .map_err(|e| e.to_string())?;
+    let mut buf = vec![0; reader.output_buffer_size().ok_or("png too large")?];
+    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    buf.truncate(info.buffer_size());
+    Ok((info, buf))
 }
 
 /// The unwelded vertex list of `meshes`: three vertices per face, with the mesh's smooth

@@ -5,7 +5,10 @@
 //! `cameras.json`'s R and t; rows top to bottom, pixel (0, 0) the top-left one. No
 //! multisampling: a pixel is one surface, never a blend of two.
 
-use super::{smooth_normals, Image, RenderError, Renderer, DEPTH_FORMAT};
+use super::{
+    decode_png, depth_test, read_rows, smooth_normals, uniform_bind_group, uniform_layout, Image,
+    RenderError, Renderer, DEPTH_FORMAT,
+};
 use crate::camera::Camera;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
@@ -111,30 +114,30 @@ impl Maps {
     }
 }
 
-/// The width, height and samples of a 16-bit greyscale PNG (the depth and label maps).
-fn decode_grey16(bytes: &[u8]) -> Result<(u32, u32, Vec<u16>), String> {
-    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
-        .read_info()
-        .map_err(|e| e.to_string())?;
-    let mut buf = vec![0; reader.output_buffer_size().ok_or("png too large")?];
-    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
-    if (info.color_type, info.bit_depth) != (png::ColorType::Grayscale, png::BitDepth::Sixteen) {
+/// The width, height and samples of a greyscale PNG of `depth` bits (8: the mask; 16: the
+/// depth and label maps).
+fn decode_grey(bytes: &[u8], depth: png::BitDepth) -> Result<(u32, u32, Vec<u16>), String> {
+    let (info, buf) = decode_png(bytes)?;
+    if (info.color_type, info.bit_depth) != (png::ColorType::Grayscale, depth) {
         return Err(format!(
-            "{:?} {:?}, not 16-bit greyscale",
+            "{:?} {:?}, not {depth:?}-bit greyscale",
             info.color_type, info.bit_depth
         ));
     }
-    let samples = buf[..info.buffer_size()]
-        .chunks_exact(2)
-        .map(|b| u16::from_be_bytes([b[0], b[1]]))
-        .collect();
+    let samples = match depth {
+        png::BitDepth::Sixteen => buf
+            .chunks_exact(2)
+            .map(|b| u16::from_be_bytes([b[0], b[1]]))
+            .collect(),
+        _ => buf.iter().map(|&b| b as u16).collect(),
+    };
     Ok((info.width, info.height, samples))
 }
 
 /// A picture of a depth map PNG ([`Maps::depth_png_mm`]) to look at: the nearest depth it
 /// holds dark, the farthest light, transparent where nothing is seen.
 pub fn depth_preview(png_bytes: &[u8]) -> Result<Image, String> {
-    let (width, height, mm) = decode_grey16(png_bytes)?;
+    let (width, height, mm) = decode_grey(png_bytes, png::BitDepth::Sixteen)?;
     let seen = mm.iter().copied().filter(|&d| d > 0);
     let (near, far) = seen.fold((u16::MAX, 0), |(a, b), d| (a.min(d), b.max(d)));
     let span = far.saturating_sub(near).max(1) as f32;
@@ -160,7 +163,7 @@ pub fn depth_preview(png_bytes: &[u8]) -> Result<Image, String> {
 /// `first_grey` in the panel palette (the renders' colours of panels 1, 2, ...), the others
 /// (body parts) in greys, transparent where nothing is seen.
 pub fn labels_preview(png_bytes: &[u8], first_grey: u32) -> Result<Image, String> {
-    let (width, height, labels) = decode_grey16(png_bytes)?;
+    let (width, height, labels) = decode_grey(png_bytes, png::BitDepth::Sixteen)?;
     let palette = crate::PANEL_PALETTE;
     let rgba = labels
         .iter()
@@ -189,18 +192,8 @@ pub fn labels_preview(png_bytes: &[u8], first_grey: u32) -> Result<Image, String
 /// mask, 0 background, 1 body, 2 garment) to look at: the background transparent, class 1
 /// grey, class 2 orange, any other magenta.
 pub fn mask_preview(png_bytes: &[u8]) -> Result<Image, String> {
-    let mut reader = png::Decoder::new(std::io::Cursor::new(png_bytes))
-        .read_info()
-        .map_err(|e| e.to_string())?;
-    let mut buf = vec![0; reader.output_buffer_size().ok_or("png too large")?];
-    let info = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
-    if (info.color_type, info.bit_depth) != (png::ColorType::Grayscale, png::BitDepth::Eight) {
-        return Err(format!(
-            "{:?} {:?}, not 8-bit greyscale",
-            info.color_type, info.bit_depth
-        ));
-    }
-    let rgba = buf[..info.buffer_size()]
+    let (width, height, classes) = decode_grey(png_bytes, png::BitDepth::Eight)?;
+    let rgba = classes
         .iter()
         .flat_map(|&c| match c {
             0 => [255, 255, 255, 0],
@@ -210,8 +203,8 @@ pub fn mask_preview(png_bytes: &[u8]) -> Result<Image, String> {
         })
         .collect();
     Ok(Image {
-        width: info.width,
-        height: info.height,
+        width,
+        height,
         rgba,
     })
 }
@@ -280,19 +273,7 @@ impl MapsPipeline {
             label: Some("maps.wgsl"),
             source: wgpu::ShaderSource::Wgsl(MAPS_SHADER.into()),
         });
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("maps scene"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
+        let layout = uniform_layout(device, "maps scene");
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("maps"),
             bind_group_layouts: &[Some(&layout)],
@@ -324,13 +305,7 @@ impl MapsPipeline {
                 cull_mode: None,
                 ..Default::default()
             },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: Some(depth_test()),
             multisample: wgpu::MultisampleState::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &module,
@@ -465,29 +440,8 @@ impl MapTarget {
 
     /// The texels' bytes, rows packed, once the submitted copy is done.
     fn read(&self, dev: &wgpu::Device, size: wgpu::Extent3d) -> Result<Vec<u8>, RenderError> {
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        dev.poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Readback(e.to_string()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
         let packed = (self.texel * size.width) as usize;
-        let mut out = Vec::with_capacity(packed * size.height as usize);
-        {
-            let data = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-            for r in 0..size.height as usize {
-                let start = r * self.row as usize;
-                out.extend_from_slice(&data[start..start + packed]);
-            }
-        }
-        self.readback.unmap();
-        Ok(out)
+        read_rows(dev, &self.readback, self.row, packed, size.height as usize)
     }
 }
 
@@ -510,19 +464,12 @@ impl Renderer {
             view_proj: camera.view_proj(width as f32 / height as f32),
             view: columns(camera.conventions(width, height).view),
         };
-        let scene = dev.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("maps scene"),
-            contents: bytemuck::bytes_of(&uniform),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let bind = dev.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("maps scene"),
-            layout: &self.maps.layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: scene.as_entire_binding(),
-            }],
-        });
+        let bind = uniform_bind_group(
+            dev,
+            &self.maps.layout,
+            "maps scene",
+            bytemuck::bytes_of(&uniform),
+        );
         let size = wgpu::Extent3d {
             width,
             height,
