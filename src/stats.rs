@@ -877,37 +877,69 @@ pub(crate) fn html_table(df: &DataFrame) -> String {
 /// Render thumbnails in the report.
 pub const THUMBNAILS: usize = 48;
 
-/// Thumbnails (PNG, at most 200 px) of the front renders of the first `max` accepted data
-/// points in renders.parquet, with their sample ids; none before the renders stage ran.
-pub fn thumbnails(p: &Pipeline, max: usize) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
+/// Each accepted data point in renders.parquet with its render and map files (relative to the
+/// dataset root, `images` then `maps`), in the table's order; none before the renders stage ran.
+pub fn accepted_renders(p: &Pipeline) -> anyhow::Result<Vec<(String, Vec<String>)>> {
     let Some(df) = read_if_present(&p.root.join("renders/renders.parquet"))? else {
         return Ok(vec![]);
     };
     let ids = str_column(&df, "sample_id")?;
     let images = str_column(&df, "images")?;
+    // renders made before the maps have no `maps` column
+    let maps = match df.column("maps") {
+        Ok(_) => str_column(&df, "maps")?,
+        Err(_) => vec![None; df.height()],
+    };
     let accepted = df.column("accepted")?.bool()?.clone();
-    let mut out = Vec::new();
-    for (i, id) in ids.iter().enumerate() {
-        if out.len() >= max {
-            break;
-        }
-        let (Some(id), Some(images)) = (id, &images[i]) else {
-            continue;
-        };
-        if accepted.get(i) != Some(true) {
-            continue;
-        }
-        let Some(front) = images.split(',').find(|f| f.ends_with("render_front.png")) else {
-            continue;
-        };
-        let path = garmentgen_core::artifact::path_in_dataset(&p.root, front)
-            .map_err(|e| anyhow::anyhow!("renders/renders.parquet: `images` of {id}: {e}"))?;
-        let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
-        let img = garmentgen_render::gpu::Image::from_png(&bytes)
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-        out.push((id.clone(), img.thumbnail(200).to_png()));
-    }
-    Ok(out)
+    Ok(ids
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| accepted.get(*i) == Some(true))
+        .filter_map(|(i, id)| {
+            let files = [&images[i], &maps[i]]
+                .into_iter()
+                .flat_map(|f| f.as_deref().unwrap_or("").split(','))
+                .filter(|f| !f.is_empty())
+                .map(str::to_string)
+                .collect();
+            Some((id?, files))
+        })
+        .collect())
+}
+
+/// A data point's image `rel` (relative to the dataset root), decoded by `decode`, as a
+/// thumbnail PNG of at most 200 px.
+fn thumbnail_of(
+    p: &Pipeline,
+    id: &str,
+    rel: &str,
+    decode: impl Fn(&[u8]) -> Result<garmentgen_render::gpu::Image, String>,
+) -> anyhow::Result<Vec<u8>> {
+    let path = garmentgen_core::artifact::path_in_dataset(&p.root, rel)
+        .map_err(|e| anyhow::anyhow!("renders/renders.parquet: {rel} of {id}: {e}"))?;
+    let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
+    let img = decode(&bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(img.thumbnail(200).to_png())
+}
+
+/// Thumbnails (PNG, at most 200 px) of the front renders of the first `max` of `renders`
+/// ([`accepted_renders`]), with their sample ids.
+pub fn thumbnails(
+    p: &Pipeline,
+    renders: &[(String, Vec<String>)],
+    max: usize,
+) -> anyhow::Result<Vec<(String, Vec<u8>)>> {
+    let fronts = renders.iter().filter_map(|(id, files)| {
+        let front = files.iter().find(|f| f.ends_with("render_front.png"))?;
+        Some((id, front))
+    });
+    fronts
+        .take(max)
+        .map(|(id, front)| {
+            let png = thumbnail_of(p, id, front, garmentgen_render::gpu::Image::from_png)?;
+            Ok((id.clone(), png))
+        })
+        .collect()
 }
 
 /// Data points whose front maps the report shows.
@@ -919,65 +951,47 @@ pub const MAP_ROWS: usize = 4;
 /// picture them), with their names.
 pub type MapRow = (String, Vec<(&'static str, Vec<u8>)>);
 
-/// The front views' maps of the first `max` accepted data points whose renders include the
-/// depth, normal and segmentation maps (`[stages.renders] maps`); none without them.
-pub fn map_rows(p: &Pipeline, max: usize) -> anyhow::Result<Vec<MapRow>> {
+/// The front views' maps of the first `max` of `renders` ([`accepted_renders`]) that have the
+/// depth, normal and segmentation maps (`[stages.renders] maps`).
+pub fn map_rows(
+    p: &Pipeline,
+    renders: &[(String, Vec<String>)],
+    max: usize,
+) -> anyhow::Result<Vec<MapRow>> {
     use garmentgen_render::gpu::{depth_preview, labels_preview, mask_preview, Image};
-    let Some(df) = read_if_present(&p.root.join("renders/renders.parquet"))? else {
-        return Ok(vec![]);
-    };
-    if df.column("maps").is_err() {
-        return Ok(vec![]); // renders made before the maps
-    }
-    let ids = str_column(&df, "sample_id")?;
-    let images = str_column(&df, "images")?;
-    let maps = str_column(&df, "maps")?;
-    let accepted = df.column("accepted")?.bool()?.clone();
-    let mut out = Vec::new();
-    for (i, id) in ids.iter().enumerate() {
-        if out.len() >= max {
-            break;
-        }
-        let Some(id) = id else { continue };
-        if accepted.get(i) != Some(true) {
-            continue;
-        }
-        let files: Vec<&str> = [&images[i], &maps[i]]
-            .into_iter()
-            .flat_map(|f| f.as_deref().unwrap_or("").split(','))
-            .collect();
-        let find = |name: &str| files.iter().find(|f| f.ends_with(name)).copied();
-        let wanted = [
-            ("render", "render_front.png"),
-            ("depth", "depth_front.png"),
-            ("normals", "normals_front.png"),
-            ("segmentation", "segmentation_front.png"),
-            ("mask", "mask_front.png"),
-        ];
-        let Some(paths) = wanted
-            .iter()
-            .map(|(_, name)| find(name))
-            .collect::<Option<Vec<&str>>>()
-        else {
-            continue;
-        };
-        let mut row = Vec::new();
-        for ((kind, _), rel) in wanted.iter().zip(paths) {
-            let path = garmentgen_core::artifact::path_in_dataset(&p.root, rel)
-                .map_err(|e| anyhow::anyhow!("renders/renders.parquet: {kind} of {id}: {e}"))?;
-            let bytes = std::fs::read(&path).with_context(|| path.display().to_string())?;
-            let img = match *kind {
-                "depth" => depth_preview(&bytes),
-                "segmentation" => labels_preview(&bytes, garmentgen_stage_renders::BODY_LABEL_BASE),
-                "mask" => mask_preview(&bytes),
-                _ => Image::from_png(&bytes),
-            }
-            .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
-            row.push((*kind, img.thumbnail(200).to_png()));
-        }
-        out.push((id.clone(), row));
-    }
-    Ok(out)
+    const WANTED: [(&str, &str); 5] = [
+        ("render", "render_front.png"),
+        ("depth", "depth_front.png"),
+        ("normals", "normals_front.png"),
+        ("segmentation", "segmentation_front.png"),
+        ("mask", "mask_front.png"),
+    ];
+    let with_maps = renders.iter().filter_map(|(id, files)| {
+        let find = |name: &str| files.iter().find(|f| f.ends_with(name));
+        let paths: Option<Vec<&String>> = WANTED.iter().map(|(_, name)| find(name)).collect();
+        Some((id, paths?))
+    });
+    with_maps
+        .take(max)
+        .map(|(id, paths)| {
+            let row = WANTED
+                .iter()
+                .zip(paths)
+                .map(|(&(kind, _), rel)| {
+                    let png = match kind {
+                        "depth" => thumbnail_of(p, id, rel, depth_preview),
+                        "segmentation" => thumbnail_of(p, id, rel, |b| {
+                            labels_preview(b, garmentgen_stage_renders::BODY_LABEL_BASE)
+                        }),
+                        "mask" => thumbnail_of(p, id, rel, mask_preview),
+                        _ => thumbnail_of(p, id, rel, Image::from_png),
+                    }?;
+                    Ok((kind, png))
+                })
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            Ok((id.clone(), row))
+        })
+        .collect()
 }
 
 /// `stats --html FILE`: one self-contained page (the tables, and the charts embedded as PNG data
@@ -1010,7 +1024,8 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
             escape_html(&plot.file)
         );
     }
-    let thumbs = thumbnails(p, THUMBNAILS)?;
+    let renders = accepted_renders(p)?;
+    let thumbs = thumbnails(p, &renders, THUMBNAILS)?;
     if !thumbs.is_empty() {
         s += &format!(
             "<h2>renders</h2>\n<p>front views of the first {} accepted data points</p>\n<div style=\"display:flex;flex-wrap:wrap\">\n",
@@ -1025,7 +1040,7 @@ pub fn html_report(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<String
         }
         s += "</div>\n";
     }
-    let map_rows = map_rows(p, MAP_ROWS)?;
+    let map_rows = map_rows(p, &renders, MAP_ROWS)?;
     if !map_rows.is_empty() {
         s += &format!(
             "<h2>maps</h2>\n<p>front views of the first {} accepted data points with maps: render, depth (near dark), normals (camera frame), segmentation (panels in the renders' colours, body parts grey), mask (garment orange, body grey)</p>\n",
