@@ -335,35 +335,32 @@ impl Stage for GarmentCodeDataStage {
         );
         // the renders and the maps of every view (renders.parquet's `images` and `maps`, as
         // `[stages.renders]` asks), their cameras and the labels' legend
-        let mut rendered_files = Vec::new();
         let render_row = ctx.input_row(render)?;
-        for column in ["images", "maps"] {
-            match render_row.get(column) {
-                Some(Value::Str(list)) => rendered_files.extend(
-                    list.split(',')
-                        .filter(|f| !f.is_empty())
-                        .filter_map(|f| f.rsplit('/').next())
-                        .map(str::to_string),
-                ),
-                // renders made before the maps have no `maps` column
-                None if column == "maps" => {}
+        // the file names a column lists (renders made before the maps have no `maps` column)
+        let listed = |column: &str| -> anyhow::Result<Vec<String>> {
+            Ok(match render_row.get(column) {
+                Some(Value::Str(list)) => list
+                    .split(',')
+                    .filter(|f| !f.is_empty())
+                    .filter_map(|f| f.rsplit('/').next())
+                    .map(str::to_string)
+                    .collect(),
+                None if column == "maps" => Vec::new(),
                 other => bail!("renders/{}: `{column}` is {other:?}", sample.id),
-            }
-        }
+            })
+        };
         let folder = format!("garmentcodedata/{body_kind}/{name}");
-        let in_folder = |files: &[&String]| {
+        let mut columns = Vec::new();
+        for column in ["images", "maps"] {
+            let files = listed(column)?;
             let paths: Vec<String> = files
                 .iter()
                 .map(|f| format!("{folder}/{name}_{f}"))
                 .collect();
-            Value::Str(paths.join(","))
-        };
-        let (image_files, map_files): (Vec<&String>, Vec<&String>) = rendered_files
-            .iter()
-            .partition(|f| f.starts_with("render_"));
-        let (images_column, maps_column) = (in_folder(&image_files), in_folder(&map_files));
-        for file in &rendered_files {
-            link(file, ctx.input_file(render, file));
+            columns.push((column, Value::Str(paths.join(","))));
+            for file in &files {
+                link(file, ctx.input_file(render, file));
+            }
         }
         let mut camera_column = Value::Null;
         for (file, suffix) in RENDERS_FILES {
@@ -418,8 +415,9 @@ impl Stage for GarmentCodeDataStage {
         row.insert("body".into(), Value::Str(body_kind.into()));
         row.insert("name".into(), Value::Str(name.into()));
         row.insert("folder".into(), Value::Str(folder));
-        row.insert("images".into(), images_column);
-        row.insert("maps".into(), maps_column);
+        for (column, value) in columns {
+            row.insert(column.into(), value);
+        }
         row.insert("camera".into(), camera_column);
         let [points_column, scan_column] = cloud_columns;
         row.insert("points".into(), points_column);
