@@ -161,10 +161,16 @@ pub fn vertex_body_parts(mesh: &BoxMesh, body: Option<&LabelledBody>) -> Vec<u8>
 
 /// The body part of every face: the part most of its vertices have (the first vertex's on a tie).
 pub fn face_body_parts(mesh: &BoxMesh, vertex_parts: &[u8]) -> Vec<u8> {
-    mesh.faces
+    face_majority(&mesh.faces, vertex_parts)
+}
+
+/// Per face, the value most of its corners have in `vertex_values` (the first corner's on a
+/// tie); every corner must index `vertex_values`.
+pub fn face_majority(faces: &[[u32; 3]], vertex_values: &[u8]) -> Vec<u8> {
+    faces
         .iter()
         .map(|f| {
-            let p = f.map(|v| vertex_parts[v as usize]);
+            let p = f.map(|v| vertex_values[v as usize]);
             if p[1] == p[2] {
                 p[1]
             } else {

@@ -177,9 +177,9 @@ struct Body {
 }
 
 /// Per face of a body, the index of its part among `parts` (sorted names), from a GarmentCode
-/// segmentation (`{part: [vertex, ...]}`): the part most of its corners are in (ties: its first
-/// corner's); a vertex in no part, or in several, is in the first part that lists it, else in
-/// "unlabelled". Without a segmentation every face is "body".
+/// segmentation (`{part: [vertex, ...]}`, read by crates/boxmesh): the part most of its corners
+/// are in (ties: its first corner's); a vertex in several parts is in the first that lists it,
+/// one in none in "unlabelled". Without a segmentation every face is "body".
 fn body_face_parts(
     vertices: usize,
     faces: &[[u32; 3]],
@@ -188,43 +188,32 @@ fn body_face_parts(
     let Some((text, path)) = segmentation else {
         return Ok((vec![0; faces.len()], vec!["body".into()]));
     };
-    let parsed: std::collections::BTreeMap<String, Vec<usize>> = serde_json::from_str(text)
-        .with_context(|| {
-            format!(
-                "{}: not a segmentation (part: [vertex, ...])",
-                path.display()
-            )
-        })?;
+    let parsed = garmentgen_boxmesh::parts::parse_segmentation(text, vertices)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    if parsed.len() >= u8::MAX as usize {
+        bail!("{}: {} parts, more than 254", path.display(), parsed.len());
+    }
+    if let Some(f) = faces
+        .iter()
+        .find(|f| f.iter().any(|&v| v as usize >= vertices))
+    {
+        bail!("a body face {f:?} beyond its {vertices} vertices");
+    }
     let mut parts: Vec<String> = parsed.keys().cloned().collect();
-    let unlabelled = parts.len() as u32;
-    let mut vertex_part = vec![u32::MAX; vertices];
+    let unlabelled = parts.len() as u8;
+    let mut vertex_part = vec![unlabelled; vertices];
     for (index, ids) in parsed.values().enumerate() {
         for &v in ids {
-            let slot = vertex_part.get_mut(v).with_context(|| {
-                format!("{}: vertex {v} of the body's {vertices}", path.display())
-            })?;
-            if *slot == u32::MAX {
-                *slot = index as u32;
+            if vertex_part[v] == unlabelled {
+                vertex_part[v] = index as u8;
             }
         }
     }
-    let mut any_unlabelled = false;
-    let labels = faces
-        .iter()
-        .map(|f| {
-            let p = f.map(|v| match vertex_part.get(v as usize) {
-                Some(&i) if i != u32::MAX => i,
-                _ => unlabelled,
-            });
-            let part = if p[1] == p[2] { p[1] } else { p[0] };
-            any_unlabelled |= part == unlabelled;
-            part
-        })
-        .collect();
-    if any_unlabelled {
+    let labels = garmentgen_boxmesh::parts::face_majority(faces, &vertex_part);
+    if labels.contains(&unlabelled) {
         parts.push("unlabelled".into());
     }
-    Ok((labels, parts))
+    Ok((labels.into_iter().map(u32::from).collect(), parts))
 }
 
 /// Bodies kept in memory at most (a full cache would hold every random body).
