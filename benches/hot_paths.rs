@@ -37,8 +37,17 @@ fn model() -> BodyModel {
     BodyModel::from_bytes(garmentgen_stage_bodies::EMBEDDED_MODEL).expect("the embedded model")
 }
 
-/// The garment prepared with the pipeline's default settings on one thread.
+/// A long tiered skirt under a fitted top, 46,518 vertices on its random body: layers a few
+/// centimetres apart, the tail's kind of self-contact search.
+const TIERED: &str = "design_00141_random";
+
+/// The shirt prepared with the pipeline's default settings on one thread.
 fn prepared() -> PreparedGarment {
+    prepared_garment(GARMENT)
+}
+
+/// A garment of the set prepared with the pipeline's default settings on one thread.
+fn prepared_garment(name: &str) -> PreparedGarment {
     let opts = DrapeOptions {
         threads: 1,
         time_limit_s: 600.0,
@@ -49,13 +58,18 @@ fn prepared() -> PreparedGarment {
         meshes: BoxMeshParams::default(),
         qc: garmentgen_quality::Thresholds::default(),
     };
-    prepare_garment(&model(), set(), GARMENT, &opts).expect("the bench garment")
+    prepare_garment(&model(), set(), name, &opts).expect("the bench garment")
+}
+
+/// Runs `f` on a solver of the shirt's own (fine) mesh that has draped `SETTLE_FRAMES` frames.
+fn with_settled_solver(f: impl FnOnce(&mut Solver)) {
+    with_settled_solver_of(GARMENT, f)
 }
 
 /// Runs `f` on a solver of the garment's own (fine) mesh that has draped `SETTLE_FRAMES`
 /// frames.
-fn with_settled_solver(f: impl FnOnce(&mut Solver)) {
-    let g = prepared();
+fn with_settled_solver_of(name: &str, f: impl FnOnce(&mut Solver)) {
+    let g = prepared_garment(name);
     let s = &g.setup;
     let mut solver = Solver::new(&s.scene, &s.body, s.no_arms.as_ref(), s.sim.clone());
     for _ in 0..SETTLE_FRAMES {
@@ -92,6 +106,12 @@ fn one_frame_of_the_shirt(b: Bencher) {
 #[divan::bench(sample_count = 30)]
 fn self_contact_search_of_the_shirt(b: Bencher) {
     with_settled_solver(|solver| b.bench_local(|| solver.collide_self()));
+}
+
+/// The self-contact search of one frame of the tiered dress, on the same positions every time.
+#[divan::bench(sample_count = 20)]
+fn self_contact_search_of_a_tiered_dress(b: Bencher) {
+    with_settled_solver_of(TIERED, |solver| b.bench_local(|| solver.collide_self()));
 }
 
 /// The body-contact search of one frame, on the same positions every time (a particle farther
