@@ -13,7 +13,7 @@ use anyhow::Context;
 use garmentgen_core::artifact::write_atomic;
 use garmentgen_core::table::str_column;
 use garmentgen_quality::{judge, DrapeMeasures, Reason, Thresholds};
-use garmentgen_render::chart::{bar_chart, histogram, Bar};
+use garmentgen_render::chart::{bar_chart, histogram, Bar, ChartError, ChartImage};
 use garmentgen_render::png_bytes;
 use polars::prelude::*;
 use std::collections::{BTreeMap, HashMap};
@@ -760,10 +760,11 @@ pub struct Plot {
 /// body measurements.
 pub fn plots(p: &Pipeline, tables: &[StatsTable]) -> anyhow::Result<Vec<Plot>> {
     let mut out = Vec::new();
-    let mut add = |file: &str, (w, h, rgb): (usize, usize, Vec<u8>)| -> anyhow::Result<()> {
+    let mut add = |file: &str, chart: Result<ChartImage, ChartError>| -> anyhow::Result<()> {
+        let c = chart.with_context(|| file.to_string())?;
         out.push(Plot {
             file: file.to_string(),
-            png: png_bytes(w, h, &rgb).map_err(anyhow::Error::msg)?,
+            png: png_bytes(c.width, c.height, &c.rgb).map_err(anyhow::Error::msg)?,
         });
         Ok(())
     };
