@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod bench_accuracy;
+pub mod bench_browse;
 pub mod bench_garments;
 pub mod browse;
 pub mod config;

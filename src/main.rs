@@ -144,6 +144,24 @@ enum BenchTarget {
     /// the same batch (the builds' order alternating), and the summary gives the ratios and the
     /// mean vertex distance between the two drapes.
     Garments(GarmentsArgs),
+    /// How the browse site grows with the dataset: datasets of --garments garments made from
+    /// the configured dataset's stage tables (its designs repeated under new ids, tables only),
+    /// the site written over each and, where headless Chromium is found, its garment table
+    /// opened with --filter; each figure also as a ratio to the first dataset's. Writes
+    /// summary.md under --out.
+    Browse {
+        /// Garments of each dataset (at least; whole copies of the dataset's designs).
+        #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 10000, 100000])]
+        garments: Vec<usize>,
+        /// The part of the table's address after `#` (filters, sort, page).
+        #[arg(long, default_value = "f.qc.accepted=false&sort=drapes.time_s&desc=1")]
+        filter: String,
+        /// Write the sites only; do not open them in a browser.
+        #[arg(long)]
+        no_browser: bool,
+        #[arg(long, default_value = "bench-results/browse")]
+        out: PathBuf,
+    },
     /// Time per garment of box meshing at the default resolution, with the outline-only
     /// triangulation of the same garment as the baseline; best of --repeats runs.
     Meshes {
@@ -480,6 +498,50 @@ fn bench(cli: &Cli, what: &BenchTarget) -> anyhow::Result<()> {
         BenchTarget::Garments(args) => {
             let cfg = load_config(cli.config.as_deref())?;
             bench_garments(cli, &cfg, args)?;
+        }
+        BenchTarget::Browse {
+            garments,
+            filter,
+            no_browser,
+            out,
+        } => {
+            use garmentgen::bench_browse as bb;
+            let cfg = load_config(cli.config.as_deref())?;
+            // the configured dataset: `--out` here names where the bench writes
+            let source = build_pipeline(&cfg, None)?;
+            let browser = if *no_browser {
+                None
+            } else {
+                let b = bb::find_chromium();
+                if b.is_none() {
+                    eprintln!("bench browse: no headless Chromium found (chromium, chromium-browser, google-chrome): the sites are written, not opened");
+                }
+                b
+            };
+            std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
+            let out = out
+                .canonicalize()
+                .with_context(|| out.display().to_string())?;
+            let rows = bb::bench_browse(
+                &source,
+                |root| build_pipeline(&cfg, Some(root)),
+                garments,
+                &out,
+                browser,
+                filter,
+            )?;
+            let md = bb::summary(garments, &source.root, &rows, filter);
+            garmentgen_core::artifact::write_atomic(&out.join("summary.md"), md.as_bytes())?;
+            garmentgen_core::artifact::write_atomic(
+                &out.join("rows.json"),
+                &serde_json::to_vec_pretty(&rows)?,
+            )?;
+            print!("{md}");
+            println!(
+                "wrote {} and {} (the figures themselves)",
+                out.join("summary.md").display(),
+                out.join("rows.json").display()
+            );
         }
     }
     Ok(())

@@ -67,6 +67,51 @@ fn a_small_dataset_is_rendered_front_and_back() {
     p.run(&opts).unwrap();
     check_the_index_follows_qc(&p, &folders);
     check_the_browser_pages(&p);
+    check_the_browse_bench(&p, &dir);
+}
+
+/// `bench browse`: datasets of whole copies of the small one hold exactly their copies (the
+/// garments, the columns), and the page's filter leaves each copy's rejected garments.
+fn check_the_browse_bench(p: &Pipeline, dir: &Path) {
+    let qc = read_parquet(&p.root.join("qc/qc.parquet")).unwrap();
+    let garments = qc.height();
+    let rejected = qc
+        .column("accepted")
+        .unwrap()
+        .bool()
+        .unwrap()
+        .iter()
+        .filter(|a| *a == Some(false))
+        .count();
+    let config = dir.join("pipeline.toml");
+    let out = dir.join("bench-browse");
+    let rows = garmentgen::bench_browse::bench_browse(
+        p,
+        |root| build_pipeline(&load_config(Some(&config))?, Some(root)),
+        &[garments, 3 * garments],
+        &out,
+        garmentgen::bench_browse::find_chromium(),
+        "f.qc.accepted=false",
+    )
+    .unwrap();
+    assert_eq!(
+        rows.iter().map(|r| r.garments).collect::<Vec<_>>(),
+        [garments, 3 * garments]
+    );
+    assert_eq!(rows[0].columns, rows[1].columns);
+    for (r, copies) in rows.iter().zip([1, 3]) {
+        let page = r
+            .page
+            .as_ref()
+            .expect("headless Chromium (.ci/run installs it)");
+        assert_eq!(
+            (page.count, page.rows),
+            (Some(copies * rejected), Some(copies * garments))
+        );
+        assert!(page.wall_s > 0.0 && page.blank_s > 0.0);
+    }
+    let table = garmentgen::bench_browse::report(&rows, "f.qc.accepted=false");
+    assert_eq!(table.lines().filter(|l| l.starts_with("| ")).count(), 3);
 }
 
 /// `garmentgen browse`: the garment table's filters count what a polars query of the stage
