@@ -7,14 +7,7 @@ use std::path::Path;
 /// page, not the wall clock).
 #[allow(dead_code)] // not every test file that includes this module uses it
 pub fn headless_dom(address: &str) -> String {
-    let browser = ["chromium", "chromium-browser", "google-chrome"]
-        .into_iter()
-        .find(|b| {
-            std::process::Command::new(b)
-                .arg("--version")
-                .output()
-                .is_ok_and(|o| o.status.success())
-        })
+    let browser = garmentgen::bench_browse::find_chromium()
         .expect("headless Chromium is needed (Debian: apt install chromium; .ci/run installs it)");
     // Chromium now and then prints no DOM at all when it starts under load (seen once in a full
     // suite run: an empty output, the same page fine on its own): up to three tries, each with
