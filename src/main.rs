@@ -55,9 +55,10 @@ enum Command {
     /// Write a static site over the dataset, opened from the file system: the garment table
     /// with filters and sorting, a page per garment, the stats tables and charts.
     Browse {
-        /// The site's folder (default: <dataset>/browse).
+        /// The site's folder (default: <dataset>/browse). Not `--out`: that is the dataset
+        /// root, for every command.
         #[arg(long)]
-        out: Option<PathBuf>,
+        site: Option<PathBuf>,
     },
     /// Print statistics of the dataset: samples and failures per stage, garment types and
     /// materials, drape times and frames, qc verdicts and reasons, body measurements.
@@ -148,7 +149,7 @@ enum BenchTarget {
     /// the configured dataset's stage tables (its designs repeated under new ids, tables only),
     /// the site written over each and, where headless Chromium is found, its garment table
     /// opened with --filter; each figure also as a ratio to the first dataset's. Writes
-    /// summary.md under --out.
+    /// summary.md and rows.json under --results.
     Browse {
         /// Garments of each dataset (at least; whole copies of the dataset's designs).
         #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 10000, 100000])]
@@ -159,8 +160,10 @@ enum BenchTarget {
         /// Write the sites only; do not open them in a browser.
         #[arg(long)]
         no_browser: bool,
+        /// Where the datasets, their sites and the summary go (not `--out`: that is the
+        /// dataset root the copies are made from).
         #[arg(long, default_value = "bench-results/browse")]
-        out: PathBuf,
+        results: PathBuf,
     },
     /// Time per garment of box meshing at the default resolution, with the outline-only
     /// triangulation of the same garment as the baseline; best of --repeats runs.
@@ -411,9 +414,9 @@ fn real_main() -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Browse { out } => {
+        Command::Browse { site } => {
             let (_, pipeline) = open()?;
-            let out = out.clone().unwrap_or_else(|| pipeline.root.join("browse"));
+            let out = site.clone().unwrap_or_else(|| pipeline.root.join("browse"));
             let s = garmentgen::browse::write_site(&pipeline, &out)?;
             println!(
                 "{} garments, {} columns in {} data files; thumbnails: {} made, {} up to date",
@@ -503,12 +506,11 @@ fn bench(cli: &Cli, what: &BenchTarget) -> anyhow::Result<()> {
             garments,
             filter,
             no_browser,
-            out,
+            results: out,
         } => {
             use garmentgen::bench_browse as bb;
             let cfg = load_config(cli.config.as_deref())?;
-            // the configured dataset: `--out` here names where the bench writes
-            let source = build_pipeline(&cfg, None)?;
+            let source = build_pipeline(&cfg, cli.out.clone())?;
             let browser = if *no_browser {
                 None
             } else {
@@ -1094,4 +1096,51 @@ fn bench_garments_header(
         configurations,
         elapsed.as_secs_f64()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use std::path::Path;
+
+    /// `browse --site` and `bench browse --results` name their folders and the global `--out`
+    /// the dataset root, each on its own (a subcommand's `--out` would be the global one again).
+    #[test]
+    fn the_site_and_the_dataset_root_are_separate_options() {
+        let cli = Cli::try_parse_from([
+            "garmentgen",
+            "--out",
+            "/data/ds",
+            "browse",
+            "--site",
+            "/tmp/site",
+        ])
+        .unwrap();
+        assert_eq!(cli.out.as_deref(), Some(Path::new("/data/ds")));
+        match &cli.command {
+            Command::Browse { site } => assert_eq!(site.as_deref(), Some(Path::new("/tmp/site"))),
+            _ => panic!("not browse"),
+        }
+        let cli = Cli::try_parse_from(["garmentgen", "browse", "--site", "/tmp/site"]).unwrap();
+        assert_eq!(cli.out, None);
+        // bench browse reads the dataset at --out and writes under --results
+        let cli = Cli::try_parse_from([
+            "garmentgen",
+            "--out",
+            "/data/ds",
+            "bench",
+            "browse",
+            "--results",
+            "/tmp/r",
+        ])
+        .unwrap();
+        assert_eq!(cli.out.as_deref(), Some(Path::new("/data/ds")));
+        match &cli.command {
+            Command::Bench {
+                what: BenchTarget::Browse { results, .. },
+            } => assert_eq!(results, Path::new("/tmp/r")),
+            _ => panic!("not bench browse"),
+        }
+    }
 }
