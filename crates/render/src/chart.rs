@@ -233,7 +233,9 @@ pub fn histogram(
         (lo - 0.5, lo + 0.5)
     };
     let step = (x1 - x0) / counts.len() as f64;
-    let top = counts.iter().copied().max().unwrap_or(0).max(1) as f64 * 1.15;
+    // counts are whole: an integer axis has whole ticks, with room above for the counts
+    let max_count = counts.iter().copied().max().unwrap_or(0).max(1) as u64;
+    let top = max_count + max_count.div_ceil(8);
     draw_image(width, height, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(
@@ -243,7 +245,7 @@ pub fn histogram(
             .margin(10)
             .x_label_area_size(45)
             .y_label_area_size(55)
-            .build_cartesian_2d(x0..x1, 0.0..top)
+            .build_cartesian_2d(x0..x1, 0u64..top)
             .map_err(chart_error)?;
         chart
             .configure_mesh()
@@ -256,7 +258,7 @@ pub fn histogram(
             .y_desc("count")
             .axis_desc_style((FAMILY, LABEL_PX).into_font().color(&INK))
             .x_label_formatter(&|v| short_number(*v))
-            .y_label_formatter(&|v| short_number(*v))
+            .y_label_formatter(&|v| v.to_string())
             .draw()
             .map_err(chart_error)?;
         let count_font = (FAMILY, LABEL_PX - 2)
@@ -265,7 +267,7 @@ pub fn histogram(
             .pos(Pos::new(HPos::Center, VPos::Bottom));
         for (k, &c) in counts.iter().enumerate() {
             let (a, b) = (x0 + k as f64 * step, x0 + (k + 1) as f64 * step);
-            let mut column = Rectangle::new([(a, 0.0), (b, c as f64)], BAR_COLOR.filled());
+            let mut column = Rectangle::new([(a, 0), (b, c as u64)], BAR_COLOR.filled());
             column.set_margin(0, 0, 1, 1);
             chart
                 .draw_series(std::iter::once(column))
@@ -274,7 +276,7 @@ pub fn histogram(
                 chart
                     .draw_series(std::iter::once(Text::new(
                         c.to_string(),
-                        ((a + b) / 2.0, c as f64),
+                        ((a + b) / 2.0, c as u64),
                         count_font.clone(),
                     )))
                     .map_err(chart_error)?;
