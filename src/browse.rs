@@ -17,7 +17,9 @@
 use crate::runner::Pipeline;
 use crate::stats::{self, StatsTable};
 use anyhow::Context;
-use garmentgen_core::artifact::{hash_bytes, path_in_dataset, write_atomic};
+use garmentgen_core::artifact::{
+    hash_bytes, path_in_dataset, write_atomic, write_atomic_if_changed,
+};
 use garmentgen_core::table::read_stage_table;
 use garmentgen_quality::Reason;
 use polars::prelude::{AnyValue, DataFrame, DataType};
@@ -610,7 +612,9 @@ fn write_data(table: &GarmentTable, dir: &Path) -> anyhow::Result<usize> {
             let name = format!("c{ci}_{k}.js");
             let text = format!("GG.chunk({ci},{k},{});\n", encode_chunk(col.kind, chunk));
             let path = dir.join(&name);
-            write_atomic(&path, text.as_bytes()).with_context(|| path.display().to_string())?;
+            // a file that holds the same data already stays as it is
+            write_atomic_if_changed(&path, text.as_bytes())
+                .with_context(|| path.display().to_string())?;
             written.insert(name);
         }
     }

@@ -73,6 +73,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     result.map_err(|e| with_path(e, path))
 }
 
+/// As [`write_atomic`], but leaves a file that already holds `bytes` as it is (its time
+/// stamps too: a copy with rsync or a web server sees it unchanged). Returns whether it wrote.
+pub fn write_atomic_if_changed(path: &Path, bytes: &[u8]) -> io::Result<bool> {
+    let same = fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() == bytes.len() as u64)
+        && fs::read(path).is_ok_and(|old| old == bytes);
+    if same {
+        return Ok(false);
+    }
+    write_atomic(path, bytes).map(|()| true)
+}
+
 /// How [`place_atomic`] placed a file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Placement {
@@ -177,6 +188,24 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         assert_eq!(hash_file(&p).unwrap(), hash_bytes(b"two"));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_file_that_holds_the_bytes_already_is_left_as_it_is() {
+        use std::os::unix::fs::MetadataExt;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("d/c0_0.js");
+        assert!(write_atomic_if_changed(&p, b"GG.chunk(0,0,[1]);").unwrap());
+        let ino = fs::metadata(&p).unwrap().ino();
+        // the same bytes: not written (the rename of a new file would change the inode)
+        assert!(!write_atomic_if_changed(&p, b"GG.chunk(0,0,[1]);").unwrap());
+        assert_eq!(fs::metadata(&p).unwrap().ino(), ino);
+        // other bytes of the same length, and of another length: written
+        assert!(write_atomic_if_changed(&p, b"GG.chunk(0,0,[2]);").unwrap());
+        assert_eq!(fs::read(&p).unwrap(), b"GG.chunk(0,0,[2]);");
+        assert!(write_atomic_if_changed(&p, b"GG.chunk(0,0,[2,3]);").unwrap());
+        assert_eq!(fs::read(&p).unwrap(), b"GG.chunk(0,0,[2,3]);");
     }
 
     #[cfg(unix)]
