@@ -150,3 +150,43 @@ fn a_retry_out_of_time_keeps_the_first_attempt() {
     // the speed limit of the setup is restored for whoever drapes it next
     assert_eq!(g.setup.sim.max_velocity_cm_s, 25.0);
 }
+
+/// With `retry_without_coarse` the second attempt drapes the garment's own mesh from the start
+/// (no coarse frames), bit for bit as the same garment started alone without a coarse drape
+/// under the retry's speed limit; the setup keeps its coarse cloth for the next drape.
+#[test]
+fn a_retry_without_the_coarse_drape_drapes_the_garment_alone() {
+    let set = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/bench/garments");
+    let mut opts = options();
+    opts.drapes.retry_without_coarse = true;
+    let settings = &opts.drapes;
+    let mut g = prepare_garment(&model(), &set, "design_00252_random", &opts).unwrap();
+    let d = drape(settings, &mut g.setup, &Unlimited).unwrap();
+    assert_eq!(
+        d.attempts(),
+        2,
+        "90 frames are too few: the drape is retried"
+    );
+    // the retry is the attempt under its speed limit, kept or not
+    let other = d.other.as_ref().expect("both attempts");
+    let (first, second) = if d.kept.max_velocity_cm_s == settings.retry_max_velocity_cm_s {
+        (other, &d.kept)
+    } else {
+        (&d.kept, other)
+    };
+    assert!(
+        first.coarse_frames.is_some(),
+        "the first attempt drapes coarse first"
+    );
+    assert_eq!(
+        second.coarse_frames, None,
+        "the retry drapes the garment alone"
+    );
+    assert_eq!(first.max_velocity_cm_s, 25.0);
+    assert!(g.setup.coarse.is_some(), "the setup keeps its coarse cloth");
+    let mut fresh = prepare_garment(&model(), &set, "design_00252_random", &opts).unwrap();
+    fresh.setup.coarse = None;
+    fresh.setup.sim.max_velocity_cm_s = settings.retry_max_velocity_cm_s;
+    let alone = attempt(settings, &fresh.setup, &Unlimited).unwrap();
+    assert_eq!(bits(second), bits(&alone));
+}

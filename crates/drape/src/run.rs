@@ -198,10 +198,18 @@ pub fn drape(
     }
     let first_speed = setup.sim.max_velocity_cm_s;
     setup.sim.max_velocity_cm_s = retry;
+    let coarse = if settings.retry_without_coarse {
+        setup.coarse.take()
+    } else {
+        None
+    };
     let retry_control = RetryControl::new(control);
     let started = Instant::now();
     let second = attempt_numbered(settings, setup, &retry_control, 2);
     setup.sim.max_velocity_cm_s = first_speed;
+    if coarse.is_some() {
+        setup.coarse = coarse;
+    }
     let retry_error = match &second {
         Err(DrapeError::Cancelled) if !control.is_cancelled() && retry_control.out_of_time() => {
             Some(format!(

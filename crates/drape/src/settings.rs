@@ -160,10 +160,21 @@ pub struct DrapeSettings {
     /// before the option keep their fingerprints.
     #[serde(skip_serializing_if = "is_zero")]
     pub coarse_substeps: u32,
+    /// The second attempt (see `retry_max_velocity_cm_s`) drapes the garment's own mesh from
+    /// the start, without the coarse drape, where the first had one: a coarse mesh's tangles
+    /// are inherited by the garment, and a retry through the same coarse mesh meets them again.
+    /// Left out of the parameters' hash when false (the default), so that drapes made before
+    /// the option keep their fingerprints.
+    #[serde(skip_serializing_if = "is_false")]
+    pub retry_without_coarse: bool,
 }
 
 fn is_zero(n: &u32) -> bool {
     *n == 0
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 impl Default for DrapeSettings {
@@ -189,6 +200,7 @@ impl Default for DrapeSettings {
             coarse_rest_window_frames: 0,
             coarse_rest_cm: 0.5,
             coarse_substeps: 0,
+            retry_without_coarse: false,
         }
     }
 }
