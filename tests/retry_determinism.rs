@@ -189,4 +189,12 @@ fn a_retry_without_the_coarse_drape_drapes_the_garment_alone() {
     fresh.setup.sim.max_velocity_cm_s = settings.retry_max_velocity_cm_s;
     let alone = attempt(settings, &fresh.setup, &Unlimited).unwrap();
     assert_eq!(bits(second), bits(&alone));
+    // off (the default), the option is not in the parameters a drape's fingerprint hashes:
+    // drapes made before it stay up to date
+    let hashed = serde_json::to_value(DrapeSettings::default()).unwrap();
+    assert!(hashed.get("retry_without_coarse").is_none(), "{hashed}");
+    assert_eq!(
+        serde_json::to_value(settings).unwrap()["retry_without_coarse"],
+        true
+    );
 }
