@@ -8,18 +8,21 @@
 use crate::browse;
 use crate::runner::Pipeline;
 use anyhow::Context;
-use garmentgen_core::artifact::write_atomic;
+use garmentgen_core::artifact::{place_atomic, write_atomic};
 use garmentgen_core::table::{dataframe_to_parquet, read_stage_table, str_column};
 use polars::prelude::{DataFrame, NamedFrom, Series};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The stages whose rows are repeated, each row once per copy under its new id (a garment's
-/// or a design's); the renders only in the first copy, so that thumbnails are made once per
-/// render; the bodies and their measurements as they are (the copies share the bodies).
+/// or a design's).
 const REPEATED: &[&str] = &["patterns", "meshes", "drapes", "qc", "points"];
-const FIRST_COPY_ONLY: &[&str] = &["renders"];
-const AS_THEY_ARE: &[&str] = &["bodies", "measurements"];
+/// The stages whose tables are taken as they are: the renders stand for the first copy only
+/// (thumbnails are made once per render, from its files, linked), the bodies and their
+/// measurements are shared by the copies.
+const AS_THEY_ARE: &[&str] = &["renders", "bodies", "measurements"];
+/// Of [`AS_THEY_ARE`], the stages whose files (not their tables) the copies link.
+const LINKED_FILES: &[&str] = &["renders"];
 
 /// One dataset of the batch, as the site and the page measured it.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -59,24 +62,26 @@ pub fn copy_id(id: &str, k: usize, stride: usize) -> String {
     if k == 0 {
         return id.to_string();
     }
-    let design = id.strip_prefix("design_").and_then(|rest| {
-        let (digits, tail) = rest.split_at(rest.find('_').unwrap_or(rest.len()));
-        digits.parse::<usize>().ok().map(|n| (n, tail))
-    });
-    match design {
+    match design_number(id) {
         Some((n, tail)) => format!("design_{:06}{tail}", n + k * stride),
         None => format!("{id}_copy{k}"),
     }
+}
+
+/// The design number of `design_<n>` or `design_<n>_<body>`, and what follows it (`""`,
+/// `"_<body>"`).
+fn design_number(id: &str) -> Option<(usize, &str)> {
+    let rest = id.strip_prefix("design_")?;
+    let (digits, tail) = rest.split_at(rest.find('_').unwrap_or(rest.len()));
+    Some((digits.parse().ok()?, tail))
 }
 
 /// The largest design number among `ids`, plus one.
 fn design_stride(ids: &[Option<String>]) -> usize {
     ids.iter()
         .flatten()
-        .filter_map(|id| {
-            let rest = id.strip_prefix("design_")?;
-            rest.split('_').next()?.parse::<usize>().ok()
-        })
+        .filter_map(|id| design_number(id))
+        .map(|(n, _)| n)
         .max()
         .map_or(1, |n| n + 1)
 }
@@ -105,14 +110,14 @@ fn repeated(df: &DataFrame, copies: usize, stride: usize, what: &str) -> anyhow:
     Ok(out)
 }
 
-/// Writes into `root` a dataset of `copies` copies of `source`'s stage tables (see
-/// [`REPEATED`]), with the configuration of `like`.
+/// Writes into `root` a dataset of `copies` copies of the stage tables of `like`'s dataset (see
+/// [`REPEATED`] and [`AS_THEY_ARE`]).
 fn write_copies(like: &Pipeline, root: &Path, copies: usize) -> anyhow::Result<()> {
-    let table_path = |p: &Pipeline, stage: &str| -> Option<PathBuf> {
-        p.stage(stage)
-            .map(|s| p.root.join(stage).join(s.table().file))
+    let table_path = |stage: &str| -> Option<PathBuf> {
+        like.stage(stage)
+            .map(|s| like.root.join(stage).join(s.table().file))
     };
-    let patterns = table_path(like, "patterns").context("the pipeline has no patterns stage")?;
+    let patterns = table_path("patterns").context("the pipeline has no patterns stage")?;
     let designs = read_stage_table(&patterns)?.with_context(|| {
         format!(
             "{}: no designs yet: run the pipeline first",
@@ -120,35 +125,30 @@ fn write_copies(like: &Pipeline, root: &Path, copies: usize) -> anyhow::Result<(
         )
     })?;
     let stride = design_stride(&str_column(&designs, "sample_id")?);
-    for (stages, n) in [(REPEATED, copies), (FIRST_COPY_ONLY, 1), (AS_THEY_ARE, 1)] {
-        for &stage in stages {
-            let Some(path) = table_path(like, stage) else {
-                continue;
-            };
-            let Some(df) = read_stage_table(&path)? else {
-                continue;
-            };
-            let what = path.display().to_string();
-            let mut df = if AS_THEY_ARE.contains(&stage) {
-                df
-            } else {
-                repeated(&df, n, stride, &what)?
-            };
-            let rel = path.strip_prefix(&like.root).unwrap_or(&path);
-            let to = root.join(rel);
-            write_atomic(&to, &dataframe_to_parquet(&mut df)?)
-                .with_context(|| to.display().to_string())?;
-        }
+    for &stage in REPEATED.iter().chain(AS_THEY_ARE) {
+        let Some(path) = table_path(stage) else {
+            continue;
+        };
+        let Some(df) = read_stage_table(&path)? else {
+            continue;
+        };
+        let mut df = if REPEATED.contains(&stage) {
+            repeated(&df, copies, stride, &path.display().to_string())?
+        } else {
+            df
+        };
+        let to = root.join(path.strip_prefix(&like.root).unwrap_or(&path));
+        write_atomic(&to, &dataframe_to_parquet(&mut df)?)
+            .with_context(|| to.display().to_string())?;
     }
-    // the first copy's renders, for its thumbnails: hard links (copies where refused)
-    for &stage in FIRST_COPY_ONLY {
+    for &stage in LINKED_FILES {
         link_files(&like.root.join(stage), &root.join(stage))?;
     }
     Ok(())
 }
 
-/// Every file under `from` but its Parquet tables, linked (or copied) to the same place under
-/// `to`.
+/// Every file under `from` but its Parquet tables, placed at the same place under `to` by
+/// [`place_atomic`] (a hard link, a copy where refused).
 fn link_files(from: &Path, to: &Path) -> anyhow::Result<()> {
     let Ok(entries) = std::fs::read_dir(from) else {
         return Ok(());
@@ -162,32 +162,10 @@ fn link_files(from: &Path, to: &Path) -> anyhow::Result<()> {
         {
             link_files(&src, &dst)?;
         } else if src.extension().is_none_or(|x| x != "parquet") {
-            std::fs::create_dir_all(to).with_context(|| to.display().to_string())?;
-            if std::fs::hard_link(&src, &dst).is_err() {
-                std::fs::copy(&src, &dst)
-                    .with_context(|| format!("{} -> {}", src.display(), dst.display()))?;
-            }
+            place_atomic(&src, &dst)?;
         }
     }
     Ok(())
-}
-
-/// Bytes and count of the files under `dir`.
-fn tree_size(dir: &Path) -> anyhow::Result<(usize, u64)> {
-    let mut out = (0, 0);
-    for e in std::fs::read_dir(dir).with_context(|| dir.display().to_string())? {
-        let e = e.with_context(|| dir.display().to_string())?;
-        let m = e
-            .metadata()
-            .with_context(|| e.path().display().to_string())?;
-        if m.is_dir() {
-            let (n, b) = tree_size(&e.path())?;
-            out = (out.0 + n, out.1 + b);
-        } else {
-            out = (out.0 + 1, out.1 + m.len());
-        }
-    }
-    Ok(out)
 }
 
 /// The first of Chromium's names on the PATH that runs.
@@ -202,31 +180,39 @@ pub fn find_chromium() -> Option<&'static str> {
         })
 }
 
-/// The value of the attribute `name` where it first appears in `dom`.
-fn dom_attr(dom: &str, name: &str) -> Option<String> {
+/// The value of the attribute `name` where it first appears in `dom` (None: it does not).
+pub fn dom_attr(dom: &str, name: &str) -> Option<String> {
     let key = format!("{name}=\"");
     let at = dom.find(&key)?;
     dom[at + key.len()..].split('"').next().map(str::to_string)
 }
 
-/// Opens `page` (with its `#` part) in headless Chromium until its scripts are done (a virtual
-/// time budget of 10 minutes: the page's loads and timers, not the wall clock) and reads what
-/// it recorded.
-fn open_page(browser: &str, page: &str, profile: &Path) -> anyhow::Result<PageLoad> {
-    let start = Instant::now();
-    let out = std::process::Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--virtual-time-budget=600000",
-            "--dump-dom",
-        ])
+/// Headless `browser` on `address` with the profile folder `profile`, its DOM dumped once the
+/// page's scripts are done or `virtual_time_ms` of the page's virtual time (its loads and
+/// timers, not the wall clock) have passed.
+pub fn headless_chromium(
+    browser: &str,
+    address: &str,
+    profile: &Path,
+    virtual_time_ms: u64,
+) -> std::io::Result<std::process::Output> {
+    std::process::Command::new(browser)
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--dump-dom"])
+        .arg(format!("--virtual-time-budget={virtual_time_ms}"))
         .arg(format!("--user-data-dir={}", profile.display()))
-        .arg(page)
+        .arg(address)
         .output()
-        .with_context(|| format!("{browser} {page}"))?;
+}
+
+/// Opens `page` (with its `#` part) in headless Chromium, a profile of its own at `profile`
+/// (removed after), until its scripts are done (10 minutes of virtual time at most), and reads
+/// what it recorded; `blank_s`: the browser's own start, as measured apart.
+fn open_page(browser: &str, page: &str, profile: &Path, blank_s: f64) -> anyhow::Result<PageLoad> {
+    let start = Instant::now();
+    let out = headless_chromium(browser, page, profile, 600_000);
     let wall_s = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(profile);
+    let out = out.with_context(|| format!("{browser} {page}"))?;
     let dom = String::from_utf8_lossy(&out.stdout);
     if dom_attr(&dom, "data-ready").as_deref() != Some("1") {
         anyhow::bail!(
@@ -242,7 +228,7 @@ fn open_page(browser: &str, page: &str, profile: &Path) -> anyhow::Result<PageLo
     let num = |name: &str| dom_attr(&dom, name).and_then(|v| v.parse::<f64>().ok());
     Ok(PageLoad {
         wall_s,
-        blank_s: 0.0,
+        blank_s,
         ready_ms: num("data-ready-ms"),
         count: num("data-count").map(|v| v as usize),
         rows: num("data-rows").map(|v| v as usize),
@@ -273,14 +259,13 @@ pub fn bench_browse(
             let mut times = Vec::new();
             for k in 0..3 {
                 let profile = out.join(format!("profile_blank_{k}"));
-                let load = open_page(b, &format!("file://{}", blank.display()), &profile);
-                let _ = std::fs::remove_dir_all(&profile);
-                times.push(load?.wall_s);
+                let address = format!("file://{}", blank.display());
+                times.push(open_page(b, &address, &profile, 0.0)?.wall_s);
             }
             times.sort_by(f64::total_cmp);
-            Some(times[1])
+            times[1]
         }
-        None => None,
+        None => 0.0,
     };
     let mut rows = Vec::new();
     for &g in garments {
@@ -295,24 +280,20 @@ pub fn bench_browse(
         let start = Instant::now();
         let summary = browse::write_site(&p, &site)?;
         let site_s = start.elapsed().as_secs_f64();
-        let (data_files, data_bytes) = tree_size(&site.join("data"))?;
+        let data = crate::stats::disk_use(&site.join("data"))?;
         let page = match browser {
             Some(b) => {
                 let profile = out.join(format!("profile_{n}"));
                 let address = format!("file://{}#{filter}", summary.index.display());
-                let load = open_page(b, &address, &profile);
-                let _ = std::fs::remove_dir_all(&profile);
-                let mut load = load?;
-                load.blank_s = blank_s.unwrap_or(0.0);
-                Some(load)
+                Some(open_page(b, &address, &profile, blank_s)?)
             }
             None => None,
         };
         rows.push(ScaleRow {
             garments: summary.garments,
             columns: summary.columns,
-            data_files,
-            data_bytes,
+            data_files: data.files as usize,
+            data_bytes: data.bytes,
             site_s,
             page,
         });

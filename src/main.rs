@@ -521,9 +521,7 @@ fn bench(cli: &Cli, what: &BenchTarget) -> anyhow::Result<()> {
                 b
             };
             std::fs::create_dir_all(out).with_context(|| out.display().to_string())?;
-            let out = out
-                .canonicalize()
-                .with_context(|| out.display().to_string())?;
+            let out = absolute_path(out)?;
             let rows = bb::bench_browse(
                 &source,
                 |root| build_pipeline(&cfg, Some(root)),

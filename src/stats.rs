@@ -564,9 +564,23 @@ pub const DISK_TABLE_TITLE: &str =
 
 /// One file kind's share of the dataset's disk: its files and their bytes.
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
-struct DiskUse {
-    files: u64,
-    bytes: u64,
+pub struct DiskUse {
+    /// Files (each once, however many names it has).
+    pub files: u64,
+    /// Their bytes.
+    pub bytes: u64,
+}
+
+/// The files under `dir` and their bytes, each file once ([`walk_disk_use`]).
+pub fn disk_use(dir: &Path) -> anyhow::Result<DiskUse> {
+    let mut uses = BTreeMap::new();
+    walk_disk_use(
+        dir,
+        &|_| String::new(),
+        &mut std::collections::HashSet::new(),
+        &mut uses,
+    )?;
+    Ok(uses.into_values().next().unwrap_or_default())
 }
 
 /// The kind of a dataset file, for [`disk_table`]: its name, less the `<folder>_` prefix that

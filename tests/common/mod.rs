@@ -15,18 +15,9 @@ pub fn headless_dom(address: &str) -> String {
     let mut said = String::new();
     for _ in 0..3 {
         let profile = tempfile::tempdir().unwrap();
-        let out = std::process::Command::new(browser)
-            .args([
-                "--headless",
-                "--no-sandbox",
-                "--disable-gpu",
-                "--virtual-time-budget=5000",
-                "--dump-dom",
-            ])
-            .arg(format!("--user-data-dir={}", profile.path().display()))
-            .arg(address)
-            .output()
-            .unwrap();
+        let out =
+            garmentgen::bench_browse::headless_chromium(browser, address, profile.path(), 5000)
+                .unwrap();
         let dom = String::from_utf8_lossy(&out.stdout).into_owned();
         if dom.contains("<html") {
             return dom;
@@ -40,13 +31,8 @@ pub fn headless_dom(address: &str) -> String {
     panic!("{browser} gave no DOM for {address} in three tries ({said})")
 }
 
-/// The value of the attribute `name` where it first appears in `dom` (None: it does not).
-#[allow(dead_code)] // not every test file that includes this module uses it
-pub fn dom_attr(dom: &str, name: &str) -> Option<String> {
-    let key = format!("{name}=\"");
-    let at = dom.find(&key)?;
-    dom[at + key.len()..].split('"').next().map(str::to_string)
-}
+#[allow(unused_imports)] // not every test file that includes this module uses it
+pub use garmentgen::bench_browse::dom_attr;
 
 /// Loads a page in headless Chromium and reads what its script recorded: how many images
 /// decoded, of how many.

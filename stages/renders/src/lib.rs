@@ -961,9 +961,8 @@ impl Stage for RendersStage {
         );
         row.insert("garment_share_front".into(), out.share_front);
         row.insert("adapter".into(), Value::Str(renderer.adapter().into()));
-        let files = out.files;
         Ok(SampleOutput {
-            files,
+            files: out.files,
             row,
             ..Default::default()
         })
