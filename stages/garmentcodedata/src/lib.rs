@@ -158,13 +158,11 @@ fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
     std::fs::read(path).with_context(|| path.display().to_string())
 }
 
-/// The files of the renders stage the layout links besides its images and maps (which its
-/// row lists), with their names there: the cameras (`<name>_camera.json`, as issue 26 names
-/// it), and the label maps' legend where there is one.
-const RENDERS_FILES: [(&str, &str); 2] = [
-    ("cameras.json", "camera.json"),
-    ("segmentation_labels.json", "segmentation_labels.json"),
-];
+/// The renders stage's cameras file, and its name in the layout (`<name>_camera.json`, as
+/// issue 26 names it); the layout links it besides the images and maps its row lists.
+const CAMERAS: (&str, &str) = ("cameras.json", "camera.json");
+/// The label maps' legend of the renders stage, linked under its own name where there is one.
+const LABELS_LEGEND: &str = "segmentation_labels.json";
 
 impl Stage for GarmentCodeDataStage {
     fn name(&self) -> &'static str {
@@ -362,15 +360,16 @@ impl Stage for GarmentCodeDataStage {
                 link(file, ctx.input_file(render, file));
             }
         }
-        let mut camera_column = Value::Null;
-        for (file, suffix) in RENDERS_FILES {
-            let path = ctx.input_file(render, file);
-            if path.exists() {
-                if file == "cameras.json" {
-                    camera_column = Value::Str(format!("{folder}/{name}_{suffix}"));
-                }
-                link(suffix, path);
-            }
+        let cameras = ctx.input_file(render, CAMERAS.0);
+        let camera_column = if cameras.exists() {
+            link(CAMERAS.1, cameras);
+            Value::Str(format!("{folder}/{name}_{}", CAMERAS.1))
+        } else {
+            Value::Null
+        };
+        let legend = ctx.input_file(render, LABELS_LEGEND);
+        if legend.exists() {
+            link(LABELS_LEGEND, legend);
         }
         let input = |stage: &str| rest.iter().find(|r| r.stage == stage);
         let mut cloud_columns = [Value::Null, Value::Null];

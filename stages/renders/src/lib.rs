@@ -501,26 +501,35 @@ fn cameras_json(views: &[View], maps: MapSet, width: u32, height: u32) -> serde_
 
 /// Garment vertices (m) that land outside a `width` × `height` view of `camera`, or behind it.
 fn out_of_view(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32) -> usize {
-    outside(camera, garment_m, width, height, 0.0)
+    let (w, h) = (width as f32, height as f32);
+    not_in_frame(camera, garment_m, width, height, |c, r| {
+        (0.0..=w).contains(&c) && (0.0..=h).contains(&r)
+    })
 }
 
 /// Whether the garment reaches a pixel of the image's border in the view of `camera`: a vertex
 /// lands on or beyond the centre of a border pixel (half a pixel in from the edge), or behind
 /// the camera.
 fn touches_border(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32) -> bool {
-    outside(camera, garment_m, width, height, 0.5) > 0
+    let (w, h) = (width as f32, height as f32);
+    let strictly_in = |q: f32, size: f32| q > 0.5 && q < size - 0.5;
+    not_in_frame(camera, garment_m, width, height, |c, r| {
+        strictly_in(c, w) && strictly_in(r, h)
+    }) > 0
 }
 
-/// Vertices (m) that land `inset` pixels or less from the image's edge, or beyond it, or behind
-/// the camera.
-fn outside(camera: &Camera, garment_m: &[[f32; 3]], width: u32, height: u32, inset: f32) -> usize {
-    let (w, h) = (width as f32, height as f32);
-    let strictly_in = |q: f32, size: f32| q > inset && q < size - inset;
+/// Vertices (m) behind the camera or whose pixel (column, row) `in_frame` refuses.
+fn not_in_frame(
+    camera: &Camera,
+    garment_m: &[[f32; 3]],
+    width: u32,
+    height: u32,
+    in_frame: impl Fn(f32, f32) -> bool,
+) -> usize {
     garment_m
         .iter()
         .filter(|&&v| match camera.project(v, width, height) {
-            Some([c, r, _]) if inset > 0.0 => !(strictly_in(c, w) && strictly_in(r, h)),
-            Some([c, r, _]) => !((0.0..=w).contains(&c) && (0.0..=h).contains(&r)),
+            Some([c, r, _]) => !in_frame(c, r),
             None => true,
         })
         .count()
