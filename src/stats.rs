@@ -571,7 +571,7 @@ pub struct DiskUse {
     pub bytes: u64,
 }
 
-/// The files under `dir` and their bytes, each file once ([`walk_disk_use`]).
+/// The files under `dir` and their bytes, each file once (the walk of the disk table).
 pub fn disk_use(dir: &Path) -> anyhow::Result<DiskUse> {
     let mut uses = BTreeMap::new();
     walk_disk_use(
