@@ -365,13 +365,16 @@ fn garment_files(
     let meshes = folder("meshes", id);
     for name in [
         "specification.json",
+        "box_mesh.ply",
         "box_mesh.obj",
         "pattern.svg",
         "pattern.png",
     ] {
         add(format!("{meshes}/{name}"));
     }
-    add(format!("{}/drape.obj", folder("drapes", id)));
+    for name in ["drape.ply", "drape.obj"] {
+        add(format!("{}/{name}", folder("drapes", id)));
+    }
     if let Some(f) = frames.iter().find(|f| f.stage == "renders") {
         if let Some(&row) = f.rows.get(id) {
             if let Some(images) = f.df.column("images")?.str()?.get(row) {

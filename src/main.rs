@@ -80,7 +80,7 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         columns: Vec<String>,
     },
-    /// Measure body meshes (OBJ, metres, y up, A-pose): print GarmentCode's body YAML for each.
+    /// Measure body meshes (OBJ or binary PLY, metres, y up, A-pose): print GarmentCode's body YAML for each.
     Measure {
         objs: Vec<PathBuf>,
         /// Which thigh leg_circ reports.
@@ -90,7 +90,7 @@ enum Command {
         #[arg(long)]
         landmarks: bool,
     },
-    /// Render a garment (OBJ, cm) on its body (OBJ, metres) from the front, the side and the
+    /// Render a garment (OBJ or PLY, cm) on its body (OBJ or PLY, metres) from the front, the side and the
     /// back into one PNG.
     Preview {
         garment: PathBuf,
@@ -820,7 +820,7 @@ fn measure(objs: &[PathBuf], leg_circ: LegCirc, landmarks: bool) -> anyhow::Resu
     };
     let mut failed = 0;
     for obj in objs {
-        let result = garmentgen_mesh::obj::read_obj_file(obj)
+        let result = garmentgen_mesh::mesh_file::read_mesh_file(obj)
             .map_err(anyhow::Error::from)
             .and_then(|mesh| Ok(garmentgen_measure::measure_body_with(&mesh, &options)?));
         match result {
@@ -859,8 +859,8 @@ fn preview(
     height: usize,
 ) -> anyhow::Result<()> {
     use garmentgen_render::{png_bytes, render, side_by_side, Drawable, View};
-    let g = garmentgen_mesh::obj::read_obj_file(garment)?;
-    let b = garmentgen_mesh::obj::read_obj_file(body)?;
+    let g = garmentgen_mesh::mesh_file::read_mesh_file(garment)?;
+    let b = garmentgen_mesh::mesh_file::read_mesh_file(body)?;
     let gp: Vec<[f32; 3]> = g.positions.iter().map(|p| p.map(|c| c as f32)).collect();
     let bp: Vec<[f32; 3]> = b
         .positions

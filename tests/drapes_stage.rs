@@ -1,5 +1,6 @@
-//! The drapes stage end to end on a short drape: a draped OBJ with the box mesh's UVs and a row
-//! of drapes.parquet with its numbers.
+//! The drapes stage end to end on a short drape: a draped mesh in the box mesh's format and
+//! order (PLY; OBJ with the box mesh's UVs for `mesh_format = "obj"`) and a row of
+//! drapes.parquet with its numbers.
 
 use garmentgen::config::load_config;
 use garmentgen::registry::build_pipeline;
@@ -24,7 +25,8 @@ fn a_shirt_is_draped_on_the_gpu_backend() {
     drape_shirt("gpu", true);
 }
 
-/// With `retry_max_velocity_cm_s = 0` a failed drape is kept as it is.
+/// With `retry_max_velocity_cm_s = 0` a failed drape is kept as it is; with OBJ box meshes
+/// (`mesh_format = "obj"`) the drape is their OBJ with new positions.
 #[test]
 #[ignore = "needs ../shared (GarmentCode's reference data beside the checkout): cargo test -- --include-ignored"]
 fn no_second_attempt_when_the_retry_is_off() {
@@ -41,11 +43,14 @@ fn drape_shirt(backend: &str, retry: bool) {
         specs.join("shirt_specification.json"),
     )
     .unwrap();
+    // the retry-off run also covers the OBJ format
+    let obj = !retry;
     let text = format!(
-        "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n\
+        "[dataset]\nsize = 0\nseed = 3\nout = \"ds\"\n[stages.meshes]\nsources = [{{ folder = \"specs\", body_obj = \"{}\", body_segmentation = \"{}\" }}]\n{}\
          [stages.drapes]\nmax_frames = 40\nmaterials = [\"mid_bending\"]\nbackend = \"{backend}\"\n{}",
         shared.join("bodies/mean_all.obj").display(),
         shared.join("bodies/ggg_body_segmentation.json").display(),
+        if obj { "mesh_format = \"obj\"\n" } else { "" },
         if retry {
             ""
         } else {
@@ -126,19 +131,53 @@ fn drape_shirt(backend: &str, retry: bool) {
             i(count)
         );
     }
-    // the drape keeps the box mesh's UVs and faces; only positions change
-    let boxm = std::fs::read_to_string(p.root.join("meshes/shirt/box_mesh.obj")).unwrap();
-    let drape = std::fs::read_to_string(p.root.join("drapes/shirt/drape.obj")).unwrap();
-    let lines = |t: &str, pre: &str| {
-        t.lines()
-            .filter(|l| l.starts_with(pre))
-            .map(str::to_string)
-            .collect::<Vec<_>>()
-    };
-    assert_eq!(lines(&boxm, "vt "), lines(&drape, "vt "));
-    assert_eq!(lines(&boxm, "f "), lines(&drape, "f "));
-    assert_eq!(lines(&boxm, "v ").len(), lines(&drape, "v ").len());
-    assert_ne!(lines(&boxm, "v "), lines(&drape, "v "));
+    if obj {
+        // the drape is the box mesh's OBJ: its UVs and faces kept; only positions change
+        let boxm = std::fs::read_to_string(p.root.join("meshes/shirt/box_mesh.obj")).unwrap();
+        let drape = std::fs::read_to_string(p.root.join("drapes/shirt/drape.obj")).unwrap();
+        let lines = |t: &str, pre: &str| {
+            t.lines()
+                .filter(|l| l.starts_with(pre))
+                .map(str::to_string)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(lines(&boxm, "vt "), lines(&drape, "vt "));
+        assert_eq!(lines(&boxm, "f "), lines(&drape, "f "));
+        assert_eq!(lines(&boxm, "v ").len(), lines(&drape, "v ").len());
+        assert_ne!(lines(&boxm, "v "), lines(&drape, "v "));
+        assert!(!p.root.join("drapes/shirt/drape.ply").exists());
+    } else {
+        // the drape (PLY, as the box mesh) keeps the box mesh's vertex and face order; only
+        // positions change, all finite
+        let read = |rel: &str| {
+            let bytes = std::fs::read(p.root.join(rel)).unwrap();
+            garmentgen_mesh::ply_mesh::read_ply_mesh(&bytes).unwrap()
+        };
+        let (boxm, drape) = (
+            read("meshes/shirt/box_mesh.ply"),
+            read("drapes/shirt/drape.ply"),
+        );
+        assert_eq!(boxm.faces, drape.faces);
+        assert_eq!(boxm.positions.len(), drape.positions.len());
+        assert_ne!(boxm.positions, drape.positions);
+        assert!(drape.positions.iter().flatten().all(|c| c.is_finite()));
+        assert!(boxm.corner_uvs.is_some() && drape.corner_uvs.is_none());
+        assert!(drape
+            .comments
+            .iter()
+            .any(|c| c.contains("vertex and face order of the box mesh")));
+    }
+    let drape_path = read_parquet(&p.root.join("drapes/drapes.parquet"))
+        .unwrap()
+        .column("drape_path")
+        .unwrap()
+        .str()
+        .unwrap()
+        .get(0)
+        .unwrap()
+        .to_string();
+    let ext = if obj { "obj" } else { "ply" };
+    assert_eq!(drape_path, format!("drapes/shirt/drape.{ext}"));
     let frames = read_parquet(&p.root.join("drapes/shirt/frames.parquet")).unwrap();
     assert_eq!(frames.height(), 40);
 }

@@ -223,6 +223,80 @@ proptest! {
     }
 }
 
+/// The OBJ corpus as the binary PLY the meshes stage writes (per-corner UVs), and where its
+/// header ends.
+fn ply_corpus() -> (Vec<u8>, usize) {
+    let path = Path::new("corpus.obj");
+    let mesh = garmentgen_mesh::obj::parse_obj(OBJ, path).unwrap();
+    let uvs = garmentgen_mesh::obj::parse_obj_uvs(OBJ, path).unwrap();
+    let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
+    let corners: Vec<[[f32; 2]; 3]> = uvs
+        .face_uvs
+        .iter()
+        .map(|t| t.map(|i| uvs.uvs[i as usize].map(|c| c as f32)))
+        .collect();
+    let bytes = garmentgen_mesh::ply_mesh::write_ply_mesh(
+        &positions,
+        &mesh.faces,
+        Some(&corners),
+        &["fuzz corpus"],
+    )
+    .unwrap();
+    let end = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .unwrap()
+        + 11;
+    (bytes, end)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A damaged PLY (its header edited as text, bytes of its body overwritten, cut short) is
+    /// an error or a mesh whose faces point at its vertices, never a panic.
+    #[test]
+    fn a_ply_mesh_gives_an_error_or_a_checked_mesh(
+        m in mutations(),
+        writes in proptest::collection::vec((any::<usize>(), any::<u8>()), 0..8),
+        cut in proptest::option::of(any::<usize>()),
+    ) {
+        let (ply, end) = ply_corpus();
+        let mut bytes = mutate(std::str::from_utf8(&ply[..end]).unwrap(), &m).into_bytes();
+        bytes.extend_from_slice(&ply[end..]);
+        for (at, b) in writes {
+            let n = bytes.len();
+            bytes[at % n] = b;
+        }
+        if let Some(c) = cut {
+            bytes.truncate(c % (bytes.len() + 1));
+        }
+        let shown = String::from_utf8_lossy(&bytes[..bytes.len().min(1500)]).into_owned();
+        let mut checked = Ok(());
+        no_panic("PLY mesh", &shown, || {
+            if let Ok(mesh) = garmentgen_mesh::ply_mesh::read_ply_mesh(&bytes) {
+                let n = mesh.positions.len();
+                if mesh.faces.iter().flatten().any(|&v| v as usize >= n) {
+                    checked = Err(TestCaseError::fail("a face points past the vertices"));
+                }
+                if mesh.corner_uvs.as_ref().is_some_and(|u| u.len() != mesh.faces.len()) {
+                    checked = Err(TestCaseError::fail("UVs for other faces"));
+                }
+            }
+        })?;
+        checked?;
+    }
+}
+
+#[test]
+fn the_ply_corpus_reads_back_as_the_obj() {
+    let (ply, _) = ply_corpus();
+    let mesh = garmentgen_mesh::ply_mesh::read_ply_mesh(&ply).unwrap();
+    let obj = garmentgen_mesh::obj::parse_obj(OBJ, Path::new("corpus.obj")).unwrap();
+    assert_eq!(mesh.faces, obj.faces);
+    assert_eq!(mesh.positions.len(), obj.positions.len());
+}
+
 #[test]
 fn the_mutations_damage_what_they_are_given() {
     // each kind changes the text (so the cases are not the corpus unchanged)

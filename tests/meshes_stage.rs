@@ -12,8 +12,13 @@ use std::time::Duration;
 /// The pipeline of a pipeline.toml in `dir` with no sampled bodies or designs and these
 /// `[stages.meshes]` sources (TOML inline tables, comma-separated).
 fn meshes_pipeline(dir: &Path, sources: &str) -> Pipeline {
+    meshes_pipeline_with(dir, sources, "")
+}
+
+/// [`meshes_pipeline`] with more `[stages.meshes]` lines.
+fn meshes_pipeline_with(dir: &Path, sources: &str, more: &str) -> Pipeline {
     let text = format!(
-        "[dataset]\nsize = 0\nseed = 1\nout = \"ds\"\n[stages.meshes]\nsources = [{sources}]\n"
+        "[dataset]\nsize = 0\nseed = 1\nout = \"ds\"\n[stages.meshes]\nsources = [{sources}]\n{more}"
     );
     std::fs::write(dir.join("pipeline.toml"), text).unwrap();
     let cfg = load_config(Some(&dir.join("pipeline.toml"))).unwrap();
@@ -91,19 +96,34 @@ fn sample_patterns_become_labelled_box_meshes() {
     assert_eq!(int("non_manifold_edges"), 0);
     assert_eq!(int("components"), 1);
     assert!(int("faces") > 10_000 && int("open_edges") > 100);
-    // the OBJ: v, vt with more texture vertices than vertices (seams have one per panel), f v/vt
-    let obj = std::fs::read_to_string(p.root.join("meshes/shirt_mean/box_mesh.obj")).unwrap();
-    let count = |prefix: &str| obj.lines().filter(|l| l.starts_with(prefix)).count() as i64;
-    assert_eq!(count("v "), int("vertices"));
-    assert_eq!(count("f "), int("faces"));
-    assert!(count("vt ") > count("v "));
-    assert!(obj
-        .lines()
-        .find(|l| l.starts_with("f "))
-        .unwrap()
-        .contains('/'));
-    let mesh = garmentgen_mesh::obj::read_obj_file(&p.root.join("meshes/shirt_mean/box_mesh.obj"))
-        .unwrap();
+    // the PLY (the default format): the counts of the table, a UV per face corner, and seam
+    // vertices with a UV per side (more distinct vertex-UV pairs than vertices)
+    let ply_path = p.root.join("meshes/shirt_mean/box_mesh.ply");
+    let ply_file = std::fs::read(&ply_path).unwrap();
+    let ply_bytes = ply_file.len();
+    let ply = garmentgen_mesh::ply_mesh::read_ply_mesh(&ply_file).unwrap();
+    assert_eq!(ply.positions.len() as i64, int("vertices"));
+    assert_eq!(ply.faces.len() as i64, int("faces"));
+    let corners = ply.corner_uvs.clone().expect("texcoord per face");
+    let mut pairs = std::collections::HashSet::new();
+    for (f, uv) in ply.faces.iter().zip(&corners) {
+        for k in 0..3 {
+            assert!(uv[k].iter().all(|c| (0.0..=1.0).contains(c)), "{uv:?}");
+            pairs.insert((f[k], uv[k].map(f32::to_bits)));
+        }
+    }
+    assert!(pairs.len() > ply.positions.len());
+    let path_of = |df: &polars::prelude::DataFrame| {
+        df.column("mesh_path")
+            .unwrap()
+            .str()
+            .unwrap()
+            .get(row)
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(path_of(&df), "meshes/shirt_mean/box_mesh.ply");
+    let mesh = garmentgen_mesh::mesh_file::read_mesh_file(&ply_path).unwrap();
     assert_eq!(mesh.topology().non_manifold_edges, 0);
     // per-vertex labels: one row per vertex; sleeves on the arms, the torso on the body
     let verts = read_parquet(&p.root.join("meshes/shirt_mean/vertices.parquet")).unwrap();
@@ -147,6 +167,51 @@ fn sample_patterns_become_labelled_box_meshes() {
     assert!(std::fs::read(p.root.join("meshes/shirt_mean/pattern.png"))
         .unwrap()
         .starts_with(b"\x89PNG"));
+
+    // mesh_format = "obj": the same mesh as OBJ text (v, vt with more texture vertices than
+    // vertices, f v/vt), the PLY removed as a stale output, the table naming the OBJ
+    let sources = format!(
+        "{{ folder = \"{}\", body_obj = \"{}\", body_segmentation = \"{}\" }}",
+        shared.join("patterns").display(),
+        shared.join("bodies/mean_all.obj").display(),
+        shared.join("bodies/ggg_body_segmentation.json").display()
+    );
+    let p = meshes_pipeline_with(dir.path(), &sources, "mesh_format = \"obj\"\n");
+    p.run(&meshes_only()).unwrap();
+    let obj_path = p.root.join("meshes/shirt_mean/box_mesh.obj");
+    assert!(!ply_path.exists(), "the PLY is left beside the OBJ");
+    let obj = std::fs::read_to_string(&obj_path).unwrap();
+    let count = |prefix: &str| obj.lines().filter(|l| l.starts_with(prefix)).count();
+    assert!(count("vt ") > count("v "));
+    assert!(obj
+        .lines()
+        .find(|l| l.starts_with("f "))
+        .unwrap()
+        .contains('/'));
+    let df = read_parquet(&p.root.join("meshes/meshes.parquet")).unwrap();
+    assert_eq!(path_of(&df), "meshes/shirt_mean/box_mesh.obj");
+    let from_obj = garmentgen_mesh::mesh_file::read_textured_mesh_file(&obj_path).unwrap();
+    assert_eq!(from_obj.mesh.faces, ply.faces);
+    // OBJ keeps 5 decimals (cm, 5e-6 off at most), PLY single precision (half a step at 130 cm:
+    // 7.6e-6): the same vertices within 2e-5 cm
+    for (a, b) in from_obj.mesh.positions.iter().zip(&ply.positions) {
+        assert!(
+            (0..3).all(|k| (a[k] - b[k] as f64).abs() < 2e-5),
+            "{a:?} {b:?}"
+        );
+    }
+    for (t, uv) in from_obj.face_uvs.iter().zip(&corners) {
+        for k in 0..3 {
+            let o = from_obj.uvs[t[k] as usize];
+            assert!((0..2).all(|j| (o[j] - uv[k][j] as f64).abs() < 1e-6));
+        }
+    }
+    // the reason for the PLY: the OBJ text is larger (about 1.4x with the per-corner UVs)
+    let obj_bytes = std::fs::metadata(&obj_path).unwrap().len() as f64;
+    assert!(
+        obj_bytes > 1.25 * ply_bytes as f64,
+        "{obj_bytes} against {ply_bytes}"
+    );
 }
 
 /// A folder in GarmentCodeData's published layout: one folder per data point (the same design

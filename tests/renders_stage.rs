@@ -7,7 +7,7 @@ use garmentgen::config::load_config;
 use garmentgen::registry::build_pipeline;
 use garmentgen::runner::{Pipeline, RunOptions};
 use garmentgen_core::table::{read_parquet, str_column};
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::mesh_file::read_mesh_file;
 use garmentgen_render::gpu::Image;
 use garmentgen_render::PANEL_PALETTE;
 use polars::prelude::ChunkAgg;
@@ -335,7 +335,7 @@ fn check_point_clouds(p: &Pipeline) {
         let bytes = std::fs::read(p.root.join(path)).unwrap();
         let cloud = garmentgen_mesh::ply::read_point_cloud(&bytes).unwrap();
         assert_eq!(cloud.positions.len(), 300, "{id}");
-        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let drape = read_mesh_file(&p.root.join(format!("drapes/{id}/drape.ply"))).unwrap();
         let longest = longest_edge(&drape);
         for x in &cloud.positions {
             let x = x.map(f64::from);
@@ -407,7 +407,7 @@ fn check_scans(
             .map(|c| c.split(' ').skip(1).map(|x| x.parse().unwrap()).collect())
             .collect();
         assert_eq!(cameras.len(), 3, "{id}: {:?}", cloud.comments);
-        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let drape = read_mesh_file(&p.root.join(format!("drapes/{id}/drape.ply"))).unwrap();
         let longest = longest_edge(&drape);
         let view = &cloud.labels.iter().find(|(n, _)| n == "view").unwrap().1;
         for (k, x) in cloud.positions.iter().enumerate() {
@@ -577,7 +577,7 @@ fn check_images(p: &Pipeline, drapes: usize) {
         // the garment is in front of the body: where the garment's vertices nearest to the
         // front camera land by cameras.json's K, R, t, the image mostly shows panel colours,
         // not the grey body (a hand may cover a cuff)
-        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let drape = read_mesh_file(&p.root.join(format!("drapes/{id}/drape.ply"))).unwrap();
         let cams: serde_json::Value = serde_json::from_slice(
             &std::fs::read(p.root.join(format!("renders/{id}/cameras.json"))).unwrap(),
         )
@@ -755,7 +755,7 @@ fn check_maps(p: &Pipeline, drapes: usize) {
             "{id}: {legend}"
         );
         // the vertices nearest the camera land on their own panels at their own depth
-        let drape = read_obj_file(&p.root.join(format!("drapes/{id}/drape.obj"))).unwrap();
+        let drape = read_mesh_file(&p.root.join(format!("drapes/{id}/drape.ply"))).unwrap();
         let faces_df = read_parquet(&p.root.join(format!("meshes/{id}/faces.parquet"))).unwrap();
         let face_panels = str_column(&faces_df, "panel").unwrap();
         let mut vertex_labels: Vec<Vec<u64>> = vec![Vec::new(); drape.positions.len()];
@@ -910,8 +910,8 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
         for suffix in [
             "specification.json",
             "pattern.png",
-            "boxmesh.obj",
-            "sim.obj",
+            "boxmesh.ply",
+            "sim.ply",
             "render_front.png",
             "render_back.png",
             "texture.png",
@@ -943,7 +943,7 @@ fn check_the_garmentcodedata_layout(p: &Pipeline, accepted: usize) -> Vec<Option
             "{folder}: no fill"
         );
         // one segmentation line per vertex of the draped mesh
-        let sim = read_obj_file(&f("sim.obj")).unwrap();
+        let sim = read_mesh_file(&f("sim.ply")).unwrap();
         let seg = std::fs::read_to_string(f("sim_segmentation.txt")).unwrap();
         assert_eq!(seg.lines().count(), sim.positions.len(), "{folder}");
         assert!(seg.lines().any(|l| l == "stitch") && seg.lines().any(|l| l != "stitch"));
@@ -977,8 +977,8 @@ fn check_links(p: &Pipeline, folder: &str, name: &str, id: &str, files_linked: i
             "specification.json",
             format!("meshes/{id}/specification.json"),
         ),
-        ("boxmesh.obj", format!("meshes/{id}/box_mesh.obj")),
-        ("sim.obj", format!("drapes/{id}/drape.obj")),
+        ("boxmesh.ply", format!("meshes/{id}/box_mesh.ply")),
+        ("sim.ply", format!("drapes/{id}/drape.ply")),
         ("render_front.png", format!("renders/{id}/render_front.png")),
         ("render_back.png", format!("renders/{id}/render_back.png")),
         (
@@ -1053,15 +1053,15 @@ fn check_disk_use(p: &Pipeline, accepted: usize) {
     };
     let drape_bytes: u64 = std::fs::read_dir(p.root.join("drapes"))
         .unwrap()
-        .map(|e| e.unwrap().path().join("drape.obj"))
+        .map(|e| e.unwrap().path().join("drape.ply"))
         .filter(|f| f.is_file())
         .map(|f| std::fs::metadata(f).unwrap().len())
         .sum();
-    let i = row("drapes", "drape.obj").expect("drapes' drape.obj");
+    let i = row("drapes", "drape.ply").expect("drapes' drape.ply");
     assert_eq!(bytes.get(i), Some(drape_bytes));
     for linked in [
-        "sim.obj",
-        "boxmesh.obj",
+        "sim.ply",
+        "boxmesh.ply",
         "render_front.png",
         "specification.json",
     ] {

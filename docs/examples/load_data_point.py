@@ -4,7 +4,9 @@ Needs only numpy and pillow. Usage:
 
     python3 docs/examples/load_data_point.py <dataset> <sample_id> [overlay.png]
 
-Reads renders/<id>/render_front.png and cameras.json, points/<id>/points.ply (and scan.ply where
+Reads the draped mesh drapes/<id>/drape.ply and its box mesh meshes/<id>/box_mesh.ply (binary
+PLY: the drape has the box mesh's vertex and face order, the box mesh a UV per face corner) and
+checks that they line up. Reads renders/<id>/render_front.png and cameras.json, points/<id>/points.ply (and scan.ply where
 the points stage made one), projects every point with the front camera's K, R, t (OpenCV's
 convention, world in metres; the clouds are in cm), and prints where the points land: inside
 the image, and on the figure (a pixel that is not transparent). Where the renders stage made the
@@ -42,6 +44,24 @@ def read_ply(path):
     return np.frombuffer(data, dtype=np.dtype(fields), count=count, offset=end), comments
 
 
+def read_ply_mesh(path):
+    """A binary little-endian PLY triangle mesh as garmentgen writes it: vertices (n, 3) and
+    faces (m, 3), and each face corner's UV (m, 3, 2) where the file has `texcoord`."""
+    data = Path(path).read_bytes()
+    end = data.index(b"end_header\n") + len(b"end_header\n")
+    header = data[:end].decode("ascii").splitlines()
+    assert header[1] == "format binary_little_endian 1.0", header[1]
+    counts = {w[1]: int(w[2]) for w in (l.split() for l in header) if w[0] == "element"}
+    face = [("n", "u1"), ("v", "<i4", (3,))]
+    if "property list uchar float texcoord" in header:
+        face += [("nt", "u1"), ("uv", "<f4", (3, 2))]
+    vertices = np.frombuffer(data, dtype="<f4", count=3 * counts["vertex"], offset=end)
+    faces = np.frombuffer(data, dtype=np.dtype(face), count=counts["face"], offset=end + vertices.nbytes)
+    assert (faces["n"] == 3).all(), "triangles only"
+    uv = faces["uv"] if "uv" in faces.dtype.names else None
+    return vertices.reshape(-1, 3), faces["v"], uv
+
+
 def project(camera, points_cm):
     """Pixels (column, row; (0, 0) the centre of the top-left pixel) and depths (m)."""
     K, R, t = (np.array(camera[k]) for k in ("K", "R", "t"))
@@ -52,6 +72,17 @@ def project(camera, points_cm):
 
 def main(root, sample, overlay=None):
     root = Path(root)
+    drape_path, box_path = root / "drapes" / sample / "drape.ply", root / "meshes" / sample / "box_mesh.ply"
+    if drape_path.exists() and box_path.exists():
+        drape, faces, _ = read_ply_mesh(drape_path)
+        box, box_faces, uv = read_ply_mesh(box_path)
+        moved = np.linalg.norm(drape - box, axis=1)
+        print(
+            f"drape.ply: {len(drape)} vertices, {len(faces)} faces, the box mesh's: "
+            f"{len(box) == len(drape) and bool((faces == box_faces).all())}; vertices moved "
+            f"{np.median(moved):.1f} cm (median) from the box mesh; its UVs in [0, 1]: "
+            f"{bool(((uv >= 0) & (uv <= 1)).all())}"
+        )
     cameras = json.loads((root / "renders" / sample / "cameras.json").read_text())
     front = cameras["views"]["front"]
     image = np.asarray(Image.open(root / "renders" / sample / front["image"]).convert("RGBA"))

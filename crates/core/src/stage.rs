@@ -294,6 +294,24 @@ impl<'a> SampleContext<'a> {
         self.root.join(&input.stage).join(&input.sample).join(name)
     }
 
+    /// The mesh file `<stem>.ply` or `<stem>.obj` of an upstream sample, whichever it has (a
+    /// stage writes its meshes in one of the two: `[stages.meshes] mesh_format`); an error naming
+    /// both when it has neither.
+    pub fn input_mesh_file(&self, input: &SampleRef, stem: &str) -> anyhow::Result<PathBuf> {
+        let [ply, obj] = ["ply", "obj"].map(|ext| self.input_file(input, &format!("{stem}.{ext}")));
+        if ply.exists() {
+            Ok(ply)
+        } else if obj.exists() {
+            Ok(obj)
+        } else {
+            anyhow::bail!(
+                "{}/{}: neither {stem}.ply nor {stem}.obj",
+                input.stage,
+                input.sample
+            )
+        }
+    }
+
     /// Whether the runner has given up on this sample (its time limit passed). Long loops in
     /// domain code should poll this through [`SampleContext::check_cancelled`].
     pub fn is_cancelled(&self) -> bool {

@@ -6,13 +6,17 @@
 //! - [`labels`]: label vocabularies shared by stages (GarmentCode's body parts);
 //! - [`surface`]: points drawn on a surface uniformly by area;
 //! - [`scan`]: what a depth scanner sees of a garment, with its artefacts;
-//! - [`ply`]: point clouds as binary PLY.
+//! - [`ply`]: point clouds as binary PLY;
+//! - [`ply_mesh`]: triangle meshes (with per-corner UVs) as binary PLY;
+//! - [`mesh_file`]: OBJ or PLY by the file's extension, read the same way.
 
 #![warn(missing_docs)]
 
 pub mod labels;
+pub mod mesh_file;
 pub mod obj;
 pub mod ply;
+pub mod ply_mesh;
 pub mod scan;
 pub mod surface;
 mod trimesh;

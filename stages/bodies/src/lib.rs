@@ -16,7 +16,8 @@ use garmentgen_core::stage::{
     SampleOutput, SamplePlan, Stage, TableSpec,
 };
 use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
-use garmentgen_mesh::obj::{read_obj_file, write_obj};
+use garmentgen_mesh::mesh_file::read_mesh_file;
+use garmentgen_mesh::obj::write_obj;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -280,7 +281,7 @@ impl BodiesStage {
     }
 
     fn run_import(&self, imp: &ResolvedImport, kind: &str) -> anyhow::Result<SampleOutput> {
-        let mesh = read_obj_file(&imp.obj)?;
+        let mesh = read_mesh_file(&imp.obj)?;
         let seg: Option<BTreeMap<String, Vec<u32>>> = match &imp.segmentation {
             Some(p) => {
                 let text = std::fs::read_to_string(p)

@@ -6,7 +6,7 @@
 
 use anyhow::Context;
 use garmentgen_core::table::read_parquet;
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::mesh_file::read_mesh_file;
 use garmentgen_sim::BodyBvh;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,9 +30,18 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `<stem>.ply` or `<stem>.obj` in `dir`, whichever there is.
+fn mesh_file(dir: &Path, stem: &str) -> anyhow::Result<std::path::PathBuf> {
+    ["ply", "obj"]
+        .map(|ext| dir.join(format!("{stem}.{ext}")))
+        .into_iter()
+        .find(|p| p.exists())
+        .with_context(|| format!("{}: no {stem}.ply or {stem}.obj", dir.display()))
+}
+
 fn report(root: &Path, id: &str) -> anyhow::Result<()> {
     let mesh_dir = root.join("meshes").join(id);
-    let drape = read_obj_file(&root.join("drapes").join(id).join("drape.obj"))?;
+    let drape = read_mesh_file(&mesh_file(&root.join("drapes").join(id), "drape")?)?;
     let x: Vec<[f32; 3]> = drape
         .positions
         .iter()
@@ -52,7 +61,7 @@ fn report(root: &Path, id: &str) -> anyhow::Result<()> {
         .collect();
     let info: serde_json::Value =
         serde_json::from_slice(&std::fs::read(mesh_dir.join("body.json"))?)?;
-    let body = read_obj_file(&root.join(info["obj"].as_str().unwrap()))?;
+    let body = read_mesh_file(&root.join(info["obj"].as_str().unwrap()))?;
     let seg: BTreeMap<String, Vec<usize>> = serde_json::from_str(&std::fs::read_to_string(
         root.join(info["segmentation"].as_str().unwrap()),
     )?)?;

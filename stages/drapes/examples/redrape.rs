@@ -4,12 +4,12 @@
 //! failing drape can be studied without touching the dataset.
 //!
 //! cargo run --release -p garmentgen-stage-drapes --example redrape -- <dataset> <sample> \
-//!     [--seed N] [--every N] [--obj out.obj] [self_thickness=0.3 ...]
+//!     [--seed N] [--every N] [--obj out.obj (.ply for a PLY box mesh)] [self_thickness=0.3 ...]
 
 use anyhow::{bail, Context};
 use garmentgen_core::stage::{sample_seed, SampleContext, SamplePlan, SampleRef};
 use garmentgen_stage_drapes::{DrapesParams, DrapesStage};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -110,10 +110,10 @@ fn main() -> anyhow::Result<()> {
         body_ms / 1e3
     );
     if let Some(path) = obj {
-        std::fs::write(
-            &path,
-            loaded.drape_obj(&solver.x, &format!("redrape of {id}"))?,
-        )?;
+        let file = loaded.drape_file(&solver.x, &format!("redrape of {id}"))?;
+        // the box mesh's format: out.obj becomes out.ply for a PLY box mesh
+        let ext = Path::new(file.name).extension().unwrap_or_default();
+        std::fs::write(path.with_extension(ext), file.bytes)?;
     }
     Ok(())
 }

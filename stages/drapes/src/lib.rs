@@ -16,7 +16,9 @@ use garmentgen_drape::{
     coarse_cloth, drape, prepare, BoxMeshCloth, Drape, DrapeBody, DrapeControl, DrapeError,
 };
 pub use garmentgen_drape::{DrapeSettings as DrapesParams, DrapeSetup};
-use garmentgen_mesh::obj::{parse_obj, read_obj_file, replace_obj_positions};
+use garmentgen_mesh::mesh_file::{read_mesh_file, MeshFormat};
+use garmentgen_mesh::obj::{parse_obj, replace_obj_positions};
+use garmentgen_mesh::ply_mesh::write_ply_mesh;
 use garmentgen_sim::Outcome;
 use serde_json::json;
 use std::time::Duration;
@@ -44,23 +46,54 @@ impl DrapeControl for RunnerControl<'_> {
     }
 }
 
-/// A drape ready to run, with the box mesh's OBJ text its result is written with.
+/// A drape ready to run, with the box mesh file its result is written like.
 pub struct LoadedDrape {
-    pub obj_path: std::path::PathBuf,
-    pub obj_text: String,
+    /// The box mesh's file (`box_mesh.ply` or `box_mesh.obj`).
+    pub box_mesh_path: std::path::PathBuf,
+    /// The box mesh's OBJ text, when it is an OBJ: the drape keeps its UVs and comments.
+    pub box_mesh_obj_text: Option<String>,
+    /// The box mesh's faces, which a PLY drape is written with.
+    pub box_mesh_faces: Vec<[u32; 3]>,
     pub setup: DrapeSetup,
 }
 
+/// A drape's file: its name and bytes.
+pub struct DrapeFile {
+    /// `drape.ply` or `drape.obj`, as the box mesh.
+    pub name: &'static str,
+    pub bytes: Vec<u8>,
+}
+
 impl LoadedDrape {
-    /// The drape as OBJ: the box mesh's OBJ with its `v` records replaced by `x` (cm), after a
-    /// comment line.
-    pub fn drape_obj(&self, x: &[[f32; 3]], comment: &str) -> anyhow::Result<String> {
-        Ok(replace_obj_positions(
-            &self.obj_text,
-            x,
-            comment,
-            &self.obj_path,
-        )?)
+    /// The drape at `x` (cm) in its box mesh's format: for an OBJ box mesh, its OBJ with the `v`
+    /// records replaced after a comment line (`drape.obj`, with the box mesh's UVs); for a PLY
+    /// one, a binary PLY of the positions and the box mesh's faces, in its vertex and face order
+    /// (`drape.ply`: the UVs are the box mesh's, not repeated).
+    pub fn drape_file(&self, x: &[[f32; 3]], comment: &str) -> anyhow::Result<DrapeFile> {
+        Ok(match &self.box_mesh_obj_text {
+            Some(text) => DrapeFile {
+                name: "drape.obj",
+                bytes: replace_obj_positions(text, x, comment, &self.box_mesh_path)?.into_bytes(),
+            },
+            None => {
+                let faces = &self.box_mesh_faces;
+                if faces.iter().flatten().any(|&v| v as usize >= x.len()) {
+                    bail!(
+                        "{}: {} positions for the box mesh's faces",
+                        self.box_mesh_path.display(),
+                        x.len()
+                    );
+                }
+                let comments = [
+                    comment,
+                    "cm, y up; the vertex and face order of the box mesh (its UVs, segmentation and labels apply)",
+                ];
+                DrapeFile {
+                    name: "drape.ply",
+                    bytes: write_ply_mesh(x, faces, None, &comments)?,
+                }
+            }
+        })
     }
 }
 
@@ -70,10 +103,15 @@ impl DrapesStage {
     /// segmentation, the material drawn by the sample's seed.
     pub fn load(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<LoadedDrape> {
         let input = sample.inputs.first().context("no box mesh")?;
-        let obj_path = ctx.input_file(input, "box_mesh.obj");
-        let obj_text =
-            std::fs::read_to_string(&obj_path).with_context(|| obj_path.display().to_string())?;
-        let mesh = parse_obj(&obj_text, &obj_path)?;
+        let box_mesh_path = ctx.input_mesh_file(input, "box_mesh")?;
+        let (mesh, box_mesh_obj_text) = match MeshFormat::of_path(&box_mesh_path) {
+            Some(MeshFormat::Obj) => {
+                let text = std::fs::read_to_string(&box_mesh_path)
+                    .with_context(|| box_mesh_path.display().to_string())?;
+                (parse_obj(&text, &box_mesh_path)?, Some(text))
+            }
+            _ => (read_mesh_file(&box_mesh_path)?, None),
+        };
         let edges_path = ctx.input_file(input, "edges.parquet");
         let edges = read_parquet(&edges_path)?;
         let column = |name: &str| {
@@ -92,7 +130,7 @@ impl DrapesStage {
             .collect::<anyhow::Result<Vec<_>>>()?;
         let verts = read_parquet(&ctx.input_file(input, "vertices.parquet"))?;
         let (body_obj, body_segmentation) = box_mesh_body_files(ctx, input)?;
-        let body_mesh = read_obj_file(&body_obj)?;
+        let body_mesh = read_mesh_file(&body_obj)?;
         let measurements = garmentgen_measure::measure_body(&body_mesh)
             .with_context(|| format!("measuring the body {}", body_obj.display()))?;
         let segmentation = match &body_segmentation {
@@ -136,10 +174,11 @@ impl DrapesStage {
             None
         };
         let setup = prepare(&self.params, cloth, &body, material, coarse)
-            .with_context(|| format!("{}", obj_path.display()))?;
+            .with_context(|| format!("{}", box_mesh_path.display()))?;
         Ok(LoadedDrape {
-            obj_path,
-            obj_text,
+            box_mesh_path,
+            box_mesh_obj_text,
+            box_mesh_faces: mesh.faces,
             setup,
         })
     }
@@ -184,7 +223,7 @@ impl Stage for DrapesStage {
                 ColumnSpec::new("start_self_intersections", T::I64, "", "garment edges through the garment at the first self-contact search: the box mesh's own tangles (more than 50: GarmentCodeData's self contacts); null without self-collision"),
                 ColumnSpec::new("moving_fraction", T::F64, "", "fraction of vertices that moved more than the static threshold in the last frame"),
                 ColumnSpec::new("attachments", T::Str, "", "attachment labels used, comma-separated; null when none"),
-                ColumnSpec::new("drape_path", T::Str, "", "drape.obj, relative to the dataset root"),
+                ColumnSpec::new("drape_path", T::Str, "", "drape.ply (drape.obj for an OBJ box mesh), relative to the dataset root"),
                 ColumnSpec::new("max_velocity_cm_s", T::F64, "cm/s", "the speed limit the kept drape ran under"),
                 ColumnSpec::new("coarse_frames", T::I64, "", "frames of the coarse drape the garment started from, among `frames` (null without one: coarse_resolution_factor = 1)"),
                 ColumnSpec::new("attachments_released_frame", T::I64, "", "the frame the attachments were released at because the garment was static under them; null when they held to attachment_frames, or there are none"),
@@ -196,7 +235,8 @@ impl Stage for DrapesStage {
     }
     fn files(&self) -> Vec<FileSpec> {
         vec![
-            FileSpec { name: "drape.obj", doc: "the draped garment, centimetres, y up, with the box mesh's vertex order, UVs and faces" },
+            FileSpec { name: "drape.ply", doc: "the draped garment (for a box_mesh.ply), centimetres, y up: binary little-endian PLY, float `x y z`, faces `vertex_indices`, in the box mesh's vertex and face order (its UVs, segmentation and labels apply; not repeated here)" },
+            FileSpec { name: "drape.obj", doc: "the draped garment as OBJ (for a box_mesh.obj): the box mesh's OBJ with final positions, its vertex order, UVs and faces" },
             FileSpec { name: "frames.parquet", doc: "per frame: frame, moving_fraction, contacts, searched, contact_search_ms, crossing_edges, point_triangle, edge_edge, dragged, untangling, self_search_ms, frame_ms" },
         ]
     }
@@ -236,8 +276,8 @@ impl Stage for DrapesStage {
             other => other?,
         };
         let a = &drape.kept;
-        // the drape: the box mesh's OBJ with its v records replaced
-        let obj = loaded.drape_obj(
+        // the drape, in the box mesh's format
+        let drape_file = loaded.drape_file(
             &a.x,
             &format!(
                 "garmentgen drape of {} ({}, {} frames, {:?}, speed limit {} cm/s)",
@@ -245,12 +285,13 @@ impl Stage for DrapesStage {
             ),
         )?;
         let frames = frames_parquet(&a.history)?;
-        let row = DrapeRow::of(&sample.id, self.params.substeps, &loaded.setup, drape).into_row();
+        let row = DrapeRow::of(&sample.id, self.params.substeps, &loaded.setup, drape)
+            .into_row(drape_file.name);
         Ok(SampleOutput {
             files: vec![
                 OutputFile {
-                    name: "drape.obj".into(),
-                    bytes: obj.into_bytes(),
+                    name: drape_file.name.into(),
+                    bytes: drape_file.bytes,
                 },
                 OutputFile {
                     name: "frames.parquet".into(),
@@ -474,7 +515,8 @@ impl DrapeRow {
         }
     }
 
-    fn into_row(self) -> Row {
+    /// The drapes.parquet row, the drape written as `drape_file`.
+    fn into_row(self, drape_file: &str) -> Row {
         let int = |n: i64| Value::I64(n);
         let opt_int = |n: Option<i64>| n.map_or(Value::Null, Value::I64);
         let opt_str = |s: Option<String>| s.map_or(Value::Null, Value::Str);
@@ -483,7 +525,7 @@ impl DrapeRow {
         } else {
             "not_static"
         };
-        let drape_path = format!("drapes/{}/drape.obj", self.sample_id);
+        let drape_path = format!("drapes/{}/{drape_file}", self.sample_id);
         Row::from([
             ("sample_id".into(), Value::Str(self.sample_id)),
             ("status".into(), Value::Str(status.into())),
@@ -618,7 +660,7 @@ mod tests {
             first_attempt: None,
             retry_error: None,
         }
-        .into_row();
+        .into_row("drape.ply");
         let stage = DrapesStage::new(DrapesParams::default()).unwrap();
         let table = stage.table();
         let declared: Vec<&str> = table.columns.iter().map(|c| c.name).collect();
@@ -631,7 +673,7 @@ mod tests {
         assert_eq!(df.height(), 1);
         assert_eq!(
             row_value(&df, "drape_path"),
-            "drapes/design_00001_mean/drape.obj"
+            "drapes/design_00001_mean/drape.ply"
         );
         assert_eq!(row_value(&df, "status"), "static");
     }

@@ -17,7 +17,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{
     bool_column, read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value,
 };
-use garmentgen_mesh::obj::{parse_obj, parse_obj_uvs};
+use garmentgen_mesh::mesh_file::{read_textured_mesh_file, TexturedMesh};
 use garmentgen_render::panel_colours;
 use garmentgen_render::texture::uv_texture;
 use serde::{Deserialize, Serialize};
@@ -110,17 +110,20 @@ impl GarmentCodeDataStage {
     }
 }
 
-/// The UV texture of a box mesh (OBJ text, cm, with `vt`), each panel's island in its colour:
-/// the image side covers the UV square at `px_per_cm` of pattern, the scale found from the
-/// areas of the flat box mesh and of its UV faces.
+/// The UV texture of a box mesh (cm, with UVs; `path` names it in errors), each panel's island
+/// in its colour: the image side covers the UV square at `px_per_cm` of pattern, the scale found
+/// from the areas of the flat box mesh and of its UV faces.
 pub fn box_mesh_texture(
-    obj: &str,
+    textured: &TexturedMesh,
     face_panels: &[Option<String>],
     px_per_cm: f64,
     path: &std::path::Path,
 ) -> anyhow::Result<Vec<u8>> {
-    let mesh = parse_obj(obj, path)?;
-    let garmentgen_mesh::obj::ObjUvs { uvs, face_uvs } = parse_obj_uvs(obj, path)?;
+    let TexturedMesh {
+        mesh,
+        uvs,
+        face_uvs,
+    } = textured;
     if face_uvs.len() != mesh.faces.len() || face_panels.len() != mesh.faces.len() {
         bail!(
             "{}: {} faces, {} with UVs, {} panel labels",
@@ -131,7 +134,7 @@ pub fn box_mesh_texture(
         );
     }
     let (mut area, mut uv_area) = (0.0, 0.0);
-    for (f, t) in mesh.faces.iter().zip(&face_uvs) {
+    for (f, t) in mesh.faces.iter().zip(face_uvs) {
         let [a, b, c] = f.map(|i| mesh.positions[i as usize]);
         let (u, v) = (
             [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
@@ -151,7 +154,7 @@ pub fn box_mesh_texture(
     }
     let cm_per_uv = (area / uv_area).sqrt();
     let size = ((cm_per_uv * px_per_cm).ceil() as u32).clamp(16, MAX_TEXTURE_PX);
-    Ok(uv_texture(&uvs, &face_uvs, &panel_colours(face_panels), size).to_png())
+    Ok(uv_texture(uvs, face_uvs, &panel_colours(face_panels), size).to_png())
 }
 
 fn read(path: &std::path::Path) -> anyhow::Result<Vec<u8>> {
@@ -210,9 +213,9 @@ impl Stage for GarmentCodeDataStage {
             f("<name>_specification.json", "the sewing pattern (GarmentCode's format), as fitted to the body (meshes/)"),
             f("<name>_pattern.svg", "the flat pattern drawing"),
             f("<name>_pattern.png", "the flat pattern as an image"),
-            f("<name>_boxmesh.obj", "the box mesh before draping: cm, with UVs"),
+            f("<name>_boxmesh.ply", "the box mesh before draping (meshes/box_mesh.ply): cm, binary PLY with each face corner's UV (`texcoord`); `<name>_boxmesh.obj` for `[stages.meshes] mesh_format = \"obj\"`"),
             f("<name>_texture.png", "the UV texture: each panel's island in its colour (the renders' colours) at 65 % opacity, island borders black, transparent background (GarmentCodeData's texture_utils), texture_px_per_cm of pattern"),
-            f("<name>_sim.obj", "the draped garment: the box mesh's faces and UVs, final positions (cm); OBJ, vertex order as the segmentation (GarmentCodeData ships PLY, whose export splits vertices at UV seams)"),
+            f("<name>_sim.ply", "the draped garment (drapes/drape.ply): final positions (cm) and the box mesh's faces, binary PLY, in the box mesh's vertex and face order, so the segmentation, labels and the box mesh's UVs apply (GarmentCodeData's own PLY export splits vertices at UV seams); `<name>_sim.obj`, with UVs, for `mesh_format = \"obj\"`"),
             f("<name>_sim_segmentation.txt", "one line per vertex: its panel, or `stitch` on a seam"),
             f("<name>_vertex_labels.yaml", "each edge label (lower_interface, left_collar, …) and its vertex ids, 0-based"),
             f("<name>_render_front.png", "the front render (renders/)"),
@@ -303,8 +306,8 @@ impl Stage for GarmentCodeDataStage {
                 link(&f, path);
             }
         }
-        let box_path = ctx.input_file(mesh, "box_mesh.obj");
-        let box_mesh = read(&box_path)?;
+        let box_path = ctx.input_mesh_file(mesh, "box_mesh")?;
+        let box_mesh = read_textured_mesh_file(&box_path)?;
         let face_panels = str_column(
             &read_parquet(&ctx.input_file(mesh, "faces.parquet"))?,
             "panel",
@@ -312,15 +315,24 @@ impl Stage for GarmentCodeDataStage {
         put(
             "texture.png",
             box_mesh_texture(
-                std::str::from_utf8(&box_mesh)
-                    .with_context(|| format!("{}: not UTF-8", box_path.display()))?,
+                &box_mesh,
                 &face_panels,
                 self.params.texture_px_per_cm,
                 &box_path,
             )?,
         );
-        link("boxmesh.obj", box_path);
-        link("sim.obj", ctx.input_file(drape, "drape.obj"));
+        // PLY or OBJ, as the stages wrote them: `_boxmesh.ply` and `_sim.ply` are the names of
+        // GarmentCodeData's own storage-optimised export
+        let ext = |p: &std::path::Path| p.extension().map(|e| e.to_string_lossy().into_owned());
+        let drape_path = ctx.input_mesh_file(drape, "drape")?;
+        link(
+            &format!("boxmesh.{}", ext(&box_path).unwrap_or_default()),
+            box_path,
+        );
+        link(
+            &format!("sim.{}", ext(&drape_path).unwrap_or_default()),
+            drape_path,
+        );
         let vertices = read_parquet(&ctx.input_file(mesh, "vertices.parquet"))?;
         let panels = str_column(&vertices, "panel")?;
         put(

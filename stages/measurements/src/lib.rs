@@ -12,7 +12,7 @@ use garmentgen_measure::docs::{measurement_doc, LANDMARK_DOCS};
 use garmentgen_measure::{
     measure_body_with, LegCircRule, MeasureOptions, EXTRA_KEYS, GARMENTCODE_KEYS,
 };
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::mesh_file::read_mesh_file;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
@@ -136,7 +136,7 @@ impl Stage for MeasurementsStage {
             .first()
             .context("measurements sample without a body")?;
         let obj = ctx.input_file(body, "body.obj");
-        let mesh = read_obj_file(&obj)?;
+        let mesh = read_mesh_file(&obj)?;
         let m = measure_body_with(&mesh, &self.options)
             .with_context(|| format!("body {}", obj.display()))?;
         let yaml = m.garmentcode_yaml(&format!(

@@ -14,7 +14,9 @@ use garmentgen_core::table::{
     dataframe_to_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use garmentgen_design::BodyParams;
-use garmentgen_mesh::obj::{read_obj_file, write_obj_with_uvs};
+use garmentgen_mesh::mesh_file::read_mesh_file;
+use garmentgen_mesh::obj::write_obj_with_uvs;
+use garmentgen_mesh::ply_mesh::write_ply_mesh;
 use garmentgen_pattern::Specification;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -36,6 +38,20 @@ pub struct MeshesParams {
     pub layer_gap_cm: f64,
     /// Folders of specification JSON files to mesh.
     pub sources: Vec<SpecSource>,
+    /// The box mesh's file format, which the drapes stage keeps for the drape: binary PLY
+    /// (`box_mesh.ply`, per-corner UVs; about 3× smaller) or OBJ text (`box_mesh.obj`).
+    pub mesh_format: MeshFileFormat,
+}
+
+/// `[stages.meshes] mesh_format`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MeshFileFormat {
+    /// Binary little-endian PLY.
+    #[default]
+    Ply,
+    /// Wavefront OBJ text.
+    Obj,
 }
 
 impl Default for MeshesParams {
@@ -46,6 +62,7 @@ impl Default for MeshesParams {
             png_px_per_cm: 3.0,
             layer_gap_cm: 2.0,
             sources: Vec::new(),
+            mesh_format: MeshFileFormat::Ply,
         }
     }
 }
@@ -389,7 +406,7 @@ fn data_point_body(
 }
 
 fn load_body(obj: &Path, seg: Option<&Path>) -> anyhow::Result<LabelledBody> {
-    let mesh = read_obj_file(obj)?;
+    let mesh = read_mesh_file(obj)?;
     // the bodies stage's checks: a body in millimetres must not size the grids below
     garmentgen_body::import::check_body_units(&obj.display().to_string(), &mesh)?;
     match seg {
@@ -420,7 +437,7 @@ fn parquet(columns: &[ColumnSpec], rows: &[Row]) -> anyhow::Result<Vec<u8>> {
 
 const VERTEX_COLUMNS: fn() -> Vec<ColumnSpec> = || {
     vec![
-        ColumnSpec::new("vertex", T::I64, "", "0-based index into box_mesh.obj's v records"),
+        ColumnSpec::new("vertex", T::I64, "", "0-based index into the box mesh's vertices"),
         ColumnSpec::new("panel", T::Str, "", "the panel the vertex lies on (a seam vertex: the first of its panels in panel order)"),
         ColumnSpec::new("on_seam", T::Bool, "", "whether the vertex joins panels along a stitch"),
         ColumnSpec::new("body_part", T::Str, "", "body, left_arm, right_arm, left_leg, right_leg: from the panel's label, else the nearest body vertex"),
@@ -434,7 +451,7 @@ const FACE_COLUMNS: fn() -> Vec<ColumnSpec> = || {
             "face",
             T::I64,
             "",
-            "0-based index into box_mesh.obj's f records",
+            "0-based index into the box mesh's faces",
         ),
         ColumnSpec::new("panel", T::Str, "", "the panel the triangle belongs to"),
         ColumnSpec::new(
@@ -616,6 +633,42 @@ fn vertex_and_face_rows(mesh: &BoxMesh, body: &LabelledBody) -> (Vec<Row>, Vec<R
     (vrows, frows)
 }
 
+/// The box mesh's file, `box_mesh.ply` or `box_mesh.obj`, with `header` as its comments: the
+/// positions (cm), the faces and each face corner's UV.
+fn box_mesh_file(
+    mesh: &BoxMesh,
+    format: MeshFileFormat,
+    header: &[String],
+) -> anyhow::Result<OutputFile> {
+    Ok(match format {
+        MeshFileFormat::Obj => OutputFile {
+            name: "box_mesh.obj".into(),
+            bytes: write_obj_with_uvs(
+                &mesh.positions,
+                &mesh.uvs,
+                &mesh.faces,
+                &mesh.face_uvs,
+                header,
+            )
+            .into_bytes(),
+        },
+        MeshFileFormat::Ply => {
+            let positions: Vec<[f32; 3]> =
+                mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
+            let corners: Vec<[[f32; 2]; 3]> = mesh
+                .face_uvs
+                .iter()
+                .map(|t| t.map(|i| mesh.uvs[i as usize].map(|c| c as f32)))
+                .collect();
+            let comments: Vec<&str> = header.iter().map(String::as_str).collect();
+            OutputFile {
+                name: "box_mesh.ply".into(),
+                bytes: write_ply_mesh(&positions, &mesh.faces, Some(&corners), &comments)?,
+            }
+        }
+    })
+}
+
 /// The rows of edges.parquet: every edge with its rest length.
 fn edge_rows(mesh: &BoxMesh) -> Vec<Row> {
     mesh.rest_lengths
@@ -630,14 +683,15 @@ fn edge_rows(mesh: &BoxMesh) -> Vec<Row> {
         .collect()
 }
 
-/// The meshes.parquet row of a box mesh: its counts and topology, panels, labels and the
-/// parameters it was made with.
+/// The meshes.parquet row of a box mesh (written as `mesh_file`): its counts and topology,
+/// panels, labels and the parameters it was made with.
 fn mesh_row(
     sample_id: &str,
     spec_path: &str,
     body_name: String,
     mesh: &BoxMesh,
     params: &BoxMeshParams,
+    mesh_file: &str,
 ) -> Row {
     let names: Vec<&str> = mesh.panels.iter().map(|p| p.name.as_str()).collect();
     let topo = garmentgen_mesh::TriMesh::new(mesh.positions.clone(), mesh.faces.clone()).topology();
@@ -692,7 +746,7 @@ fn mesh_row(
     }
     row.insert(
         "mesh_path".into(),
-        Value::Str(format!("meshes/{sample_id}/box_mesh.obj")),
+        Value::Str(format!("meshes/{sample_id}/{mesh_file}")),
     );
     row.insert("resolution_cm".into(), Value::F64(params.resolution_cm));
     row.insert(
@@ -714,12 +768,18 @@ impl Stage for MeshesStage {
         &["bodies", "patterns"]
     }
     fn params(&self) -> serde_json::Value {
-        json!({
+        let mut params = json!({
             "resolution_cm": self.params.resolution_cm,
             "min_angle_deg": self.params.min_angle_deg,
             "png_px_per_cm": self.params.png_px_per_cm,
             "layer_gap_cm": self.params.layer_gap_cm,
-        })
+        });
+        // OBJ box meshes are what this stage wrote before the format could be chosen: out of the
+        // hash, so that such a dataset stays up to date with `mesh_format = "obj"`
+        if self.params.mesh_format != MeshFileFormat::Obj {
+            params["mesh_format"] = json!(self.params.mesh_format);
+        }
+        params
     }
     fn table(&self) -> TableSpec {
         TableSpec {
@@ -728,7 +788,7 @@ impl Stage for MeshesStage {
                 ColumnSpec::new("sample_id", T::Str, "", "garment id: the source's id_prefix and the spec file's name without _specification.json (a garmentcodedata source: its data point's folder, . for /)"),
                 ColumnSpec::new("spec_file", T::Str, "", "the specification the mesh was made from"),
                 ColumnSpec::new("body", T::Str, "", "the body the pattern was made for: an OBJ file, or bodies/mean"),
-                ColumnSpec::new("vertices", T::I64, "", "vertex count of box_mesh.obj"),
+                ColumnSpec::new("vertices", T::I64, "", "vertex count of the box mesh"),
                 ColumnSpec::new("edges", T::I64, "", "edge count"),
                 ColumnSpec::new("faces", T::I64, "", "triangle count"),
                 ColumnSpec::new("open_edges", T::I64, "", "edges with one triangle: the unstitched pattern edges (hems, necklines, cuffs)"),
@@ -744,7 +804,7 @@ impl Stage for MeshesStage {
                 ColumnSpec::new("left_collar_vertices", T::I64, "", "vertices labelled left_collar"),
                 ColumnSpec::new("right_collar_vertices", T::I64, "", "vertices labelled right_collar"),
                 ColumnSpec::new("strapless_top_vertices", T::I64, "", "vertices labelled strapless_top"),
-                ColumnSpec::new("mesh_path", T::Str, "", "box_mesh.obj, relative to the dataset root"),
+                ColumnSpec::new("mesh_path", T::Str, "", "box_mesh.ply (or box_mesh.obj: mesh_format), relative to the dataset root"),
                 ColumnSpec::new("resolution_cm", T::F64, "cm", "the edge length the mesh was made at (stages.meshes.resolution_cm)"),
                 ColumnSpec::new("target_min_angle_deg", T::F64, "deg", "the smallest angle the refinement aimed for (stages.meshes.min_angle_deg)"),
                 ColumnSpec::new("layer_gap_cm", T::F64, "cm", "the gap between layered panels (stages.meshes.layer_gap_cm)"),
@@ -753,7 +813,8 @@ impl Stage for MeshesStage {
     }
     fn files(&self) -> Vec<FileSpec> {
         vec![
-            FileSpec { name: "box_mesh.obj", doc: "the box mesh, centimetres, y up: seam vertices first, then each panel's own in panel order; one `vt` per panel-local vertex (UV islands per panel in [0,1]²), faces `f v/vt`" },
+            FileSpec { name: "box_mesh.ply", doc: "the box mesh (`mesh_format = \"ply\"`, the default), centimetres, y up: binary little-endian PLY, float `x y z`, seam vertices first, then each panel's own in panel order; faces `vertex_indices` with each corner's UV in `texcoord` (UV islands per panel in [0,1]²; a seam vertex keeps one vertex and a UV per side)" },
+            FileSpec { name: "box_mesh.obj", doc: "the box mesh as OBJ text instead (`mesh_format = \"obj\"`): the same vertices and faces; one `vt` per panel-local vertex, faces `f v/vt`" },
             FileSpec { name: "vertices.parquet", doc: "per vertex: panel, on_seam, body_part, labels" },
             FileSpec { name: "faces.parquet", doc: "per triangle: panel, body_part" },
             FileSpec { name: "edges.parquet", doc: "every edge (v0 < v1) with its rest length in the flat pattern (cm)" },
@@ -829,23 +890,21 @@ impl Stage for MeshesStage {
             format!("garmentgen box mesh of {spec_path} (cm, y up)"),
             format!("{} panels: {}", names.len(), names.join(", ")),
         ];
-        let obj = write_obj_with_uvs(
-            &mesh.positions,
-            &mesh.uvs,
-            &mesh.faces,
-            &mesh.face_uvs,
-            &header,
-        );
+        let box_mesh_file = box_mesh_file(&mesh, self.params.mesh_format, &header)?;
         let (vrows, frows) = vertex_and_face_rows(&mesh, &body.mesh);
-        let row = mesh_row(&sample.id, spec_path, body.name, &mesh, &params);
+        let row = mesh_row(
+            &sample.id,
+            spec_path,
+            body.name,
+            &mesh,
+            &params,
+            &box_mesh_file.name,
+        );
         let svg = garmentgen_pattern::draw::svg(&spec)?;
         let png = garmentgen_pattern::draw::png(&spec, self.params.png_px_per_cm)?;
         Ok(SampleOutput {
             files: vec![
-                OutputFile {
-                    name: "box_mesh.obj".into(),
-                    bytes: obj.into_bytes(),
-                },
+                box_mesh_file,
                 OutputFile {
                     name: "vertices.parquet".into(),
                     bytes: parquet(&VERTEX_COLUMNS(), &vrows)?,

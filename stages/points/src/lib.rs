@@ -14,7 +14,7 @@ use garmentgen_core::stage::{
 };
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_mesh::labels::GARMENTCODE_BODY_PARTS;
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::mesh_file::read_mesh_file;
 use garmentgen_mesh::ply::{write_point_cloud, PointLabels};
 use garmentgen_mesh::scan::{
     cast, corrupt, scanner_views, DepthNoise, ScanArtefacts, ScanLosses, ScanRig,
@@ -332,7 +332,7 @@ impl Stage for PointsStage {
         if p.scan_views > 0 {
             ctx.check_cancelled()?;
             let (body_path, _) = box_mesh_body_files(ctx, mesh)?;
-            let body_m = read_obj_file(&body_path)
+            let body_m = read_mesh_file(&body_path)
                 .with_context(|| format!("the body of {}", mesh.sample))?;
             // drapes are in cm, bodies in m
             let body = TriMesh {
@@ -376,6 +376,8 @@ impl Stage for PointsStage {
 /// vertex's body part as indices into their vocabularies (-1: none or unknown).
 struct LabelledDrape {
     sample: String,
+    /// The drape's file name (drape.ply or drape.obj).
+    file: String,
     draped: TriMesh,
     face_panel: Vec<i32>,
     vertex_part: Vec<i32>,
@@ -383,11 +385,11 @@ struct LabelledDrape {
 }
 
 impl LabelledDrape {
-    /// Reads drape.obj and the box mesh's face panels and vertex body parts, checked against
+    /// Reads the drape and the box mesh's face panels and vertex body parts, checked against
     /// each other.
     fn read(ctx: &SampleContext, mesh: &SampleRef, drape: &SampleRef) -> anyhow::Result<Self> {
-        let drape_path = ctx.input_file(drape, "drape.obj");
-        let draped = read_obj_file(&drape_path)?;
+        let drape_path = ctx.input_mesh_file(drape, "drape")?;
+        let draped = read_mesh_file(&drape_path)?;
         let faces_path = ctx.input_file(mesh, "faces.parquet");
         let face_panels = str_column(&read_parquet(&faces_path)?, "panel")
             .with_context(|| faces_path.display().to_string())?;
@@ -421,6 +423,10 @@ impl LabelledDrape {
             .collect();
         Ok(Self {
             sample: drape.sample.clone(),
+            file: drape_path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default(),
             draped,
             face_panel,
             vertex_part,
@@ -433,8 +439,8 @@ impl LabelledDrape {
     fn comments(&self, what: &str, seed: u64) -> Vec<String> {
         vec![
             format!(
-                "garmentgen {what} of drapes/{}/drape.obj (cm), seed {seed}",
-                self.sample
+                "garmentgen {what} of drapes/{}/{} (cm), seed {seed}",
+                self.sample, self.file
             ),
             format!("panels {}", self.panels.join(" ")),
             format!("body_parts {}", GARMENTCODE_BODY_PARTS.join(" ")),
@@ -495,7 +501,7 @@ struct Cloud {
 fn draw_cloud(d: &LabelledDrape, n: usize, seed: u64) -> anyhow::Result<Cloud> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let drawn = sample_surface(&d.draped, n, || rng.random::<f64>())
-        .with_context(|| format!("drapes/{}/drape.obj", d.sample))?;
+        .with_context(|| format!("drapes/{}/{}", d.sample, d.file))?;
     let mut hit = vec![false; d.panels.len()];
     for &f in &drawn.faces {
         if let Ok(p) = usize::try_from(d.face_panel[f as usize]) {

@@ -13,7 +13,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_drape::{held_slide, labelled, HOLDING_LABELS};
 use garmentgen_measure::BodyMeasurements;
-use garmentgen_mesh::obj::{read_obj_file, read_obj_positions};
+use garmentgen_mesh::mesh_file::{read_mesh_file, read_mesh_positions};
 use garmentgen_quality::{judge, DrapeMeasures, Reason, Thresholds};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -90,7 +90,7 @@ impl QcStage {
         if let Some(m) = self.measured.lock().ok().and_then(|c| c.get(&obj).cloned()) {
             return Ok(m);
         }
-        let body = read_obj_file(&obj)?;
+        let body = read_mesh_file(&obj)?;
         let m = garmentgen_measure::measure_body(&body)
             .with_context(|| format!("measuring the body {}", obj.display()))?;
         let entry = Arc::new((m, body.bounds().0[1] as f32 * 100.0));
@@ -100,7 +100,7 @@ impl QcStage {
         Ok(entry)
     }
 
-    /// The measures of a finished drape: its row in drapes.parquet and its drape.obj.
+    /// The measures of a finished drape: its row in drapes.parquet and its drape (PLY or OBJ).
     fn measure(
         &self,
         ctx: &SampleContext,
@@ -119,9 +119,9 @@ impl QcStage {
             Some(Value::Str(s)) => s == "static",
             other => bail!("drapes/{}: status is {other:?}", drape.sample),
         };
-        let path = ctx.input_file(drape, "drape.obj");
+        let path = ctx.input_mesh_file(drape, "drape")?;
         let (heights, non_finite) = vertex_heights(&path)?;
-        let start_path = ctx.input_file(mesh, "box_mesh.obj");
+        let start_path = ctx.input_mesh_file(mesh, "box_mesh")?;
         let (start, _) = vertex_heights(&start_path)?;
         let labels = str_column(
             &read_parquet(&ctx.input_file(mesh, "vertices.parquet"))?,
@@ -171,7 +171,7 @@ fn reason_of_drape_failure(kind: FailureKind) -> Reason {
 
 /// The heights (y, cm) of an OBJ's vertices and how many have a non-finite coordinate.
 fn vertex_heights(path: &std::path::Path) -> anyhow::Result<(Vec<f64>, usize)> {
-    let v = read_obj_positions(path)?;
+    let v = read_mesh_positions(path)?;
     Ok((v.positions.iter().map(|p| p[1]).collect(), v.non_finite))
 }
 

@@ -13,7 +13,7 @@ use garmentgen_core::stage::{
     TableSpec,
 };
 use garmentgen_core::table::{read_parquet, str_column, ColumnSpec, ColumnType as T, Row, Value};
-use garmentgen_mesh::obj::read_obj_file;
+use garmentgen_mesh::mesh_file::read_mesh_file;
 use garmentgen_render::camera::{Camera, Side};
 use garmentgen_render::gpu::{
     garmentcode_lights, Colours, LabelledMesh, Labels, Maps, Mesh, Renderer, BACKGROUND,
@@ -348,7 +348,7 @@ impl RendersStage {
         if let Some(b) = self.bodies.lock().ok().and_then(|c| c.get(&path).cloned()) {
             return Ok(b);
         }
-        let m = read_obj_file(&path).with_context(|| format!("the body of {}", mesh.sample))?;
+        let m = read_mesh_file(&path).with_context(|| format!("the body of {}", mesh.sample))?;
         let seg_text = match &segmentation {
             Some(p) if self.maps.segmentation => {
                 Some(std::fs::read_to_string(p).with_context(|| p.display().to_string())?)
@@ -914,14 +914,14 @@ impl Stage for RendersStage {
                 ..Default::default()
             });
         }
-        let garment = read_obj_file(&ctx.input_file(drape, "drape.obj"))?;
+        let garment = read_mesh_file(&ctx.input_mesh_file(drape, "drape")?)?;
         let panels = str_column(
             &read_parquet(&ctx.input_file(mesh, "faces.parquet"))?,
             "panel",
         )?;
         if panels.len() != garment.faces.len() {
             bail!(
-                "meshes/{}: faces.parquet has {} rows, drape.obj {} faces",
+                "meshes/{}: faces.parquet has {} rows, the drape {} faces",
                 mesh.sample,
                 panels.len(),
                 garment.faces.len()
