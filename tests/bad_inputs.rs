@@ -38,20 +38,13 @@ fn a_millimetre_body_and_a_huge_translation_fail_as_samples() {
             .join("patterns/design_00000/specification_mean.json"),
     )
     .unwrap();
-    let body = std::fs::read_to_string(made.root.join("bodies/mean/body.obj")).unwrap();
-    let in_mm: String = body
-        .lines()
-        .map(|l| match l.strip_prefix("v ") {
-            Some(rest) => {
-                let c: Vec<f64> = rest
-                    .split_whitespace()
-                    .map(|x| x.parse().unwrap())
-                    .collect();
-                format!("v {} {} {}\n", c[0] * 1000.0, c[1] * 1000.0, c[2] * 1000.0)
-            }
-            None => format!("{l}\n"),
-        })
-        .collect();
+    let mut body =
+        garmentgen_mesh::mesh_file::read_mesh_file(&made.root.join("bodies/mean/body.ply"))
+            .unwrap();
+    for p in &mut body.positions {
+        *p = p.map(|c| c * 1000.0);
+    }
+    let in_mm = garmentgen_mesh::obj::write_obj(&body, &[]);
     let src = dir.path().join("src");
     std::fs::create_dir_all(src.join("mm")).unwrap();
     std::fs::create_dir_all(src.join("far")).unwrap();

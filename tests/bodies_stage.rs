@@ -53,7 +53,7 @@ fn sampled_bodies_never_cross_themselves_and_a_crossing_import_is_flagged() {
     let mean = sampled.root.join("bodies/mean");
     let seg_text = std::fs::read_to_string(mean.join("segmentation_ggg.json")).unwrap();
     let seg: BTreeMap<String, Vec<u32>> = serde_json::from_str(&seg_text).unwrap();
-    let mut mesh = garmentgen_mesh::obj::read_obj_file(&mean.join("body.obj")).unwrap();
+    let mut mesh = garmentgen_mesh::mesh_file::read_mesh_file(&mean.join("body.ply")).unwrap();
     let centre = |ids: &[u32], m: &garmentgen_mesh::TriMesh| {
         ids.iter().map(|&i| m.positions[i as usize][0]).sum::<f64>() / ids.len() as f64
     };
@@ -118,8 +118,8 @@ fn an_upside_down_import_fails_at_import_and_one_without_segmentation_is_segment
     let dir = tempfile::tempdir().unwrap();
     let made = pipeline(dir.path(), 0, "");
     run(&made);
-    let mesh =
-        garmentgen_mesh::obj::read_obj_file(&made.root.join("bodies/mean/body.obj")).unwrap();
+    let mesh = garmentgen_mesh::mesh_file::read_mesh_file(&made.root.join("bodies/mean/body.ply"))
+        .unwrap();
     let write = |name: &str, m: &garmentgen_mesh::TriMesh| {
         std::fs::write(
             dir.path().join(name),
@@ -214,4 +214,34 @@ fn an_upside_down_import_fails_at_import_and_one_without_segmentation_is_segment
         ),
         other => panic!("{other:?}"),
     }
+}
+
+/// `mesh_format = "obj"` writes the same bodies as OBJ text: the same faces, the same vertices
+/// within the PLY's single precision (0.12 µm at 2 m) and the OBJ's 7 decimals, the table naming
+/// the file, the PLY gone; the PLY is about half the OBJ's bytes.
+#[test]
+fn a_body_is_the_same_in_ply_and_in_obj() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = pipeline(dir.path(), 1, "");
+    run(&p);
+    let ply_path = p.root.join("bodies/00000/body.ply");
+    let ply = garmentgen_mesh::mesh_file::read_mesh_file(&ply_path).unwrap();
+    let ply_bytes = std::fs::metadata(&ply_path).unwrap().len();
+    let p = pipeline(dir.path(), 1, "mesh_format = \"obj\"\n");
+    run(&p);
+    let obj_path = p.root.join("bodies/00000/body.obj");
+    let obj = garmentgen_mesh::mesh_file::read_mesh_file(&obj_path).unwrap();
+    assert!(!ply_path.exists(), "the PLY is left beside the OBJ");
+    assert_eq!(obj.faces, ply.faces);
+    for (a, b) in obj.positions.iter().zip(&ply.positions) {
+        assert!((0..3).all(|k| (a[k] - b[k]).abs() < 2e-7), "{a:?} {b:?}");
+    }
+    let df = read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap();
+    let paths = df.column("mesh_path").unwrap().str().unwrap().clone();
+    assert!((0..paths.len()).all(|i| paths.get(i).is_some_and(|s| s.ends_with("/body.obj"))));
+    let obj_bytes = std::fs::metadata(&obj_path).unwrap().len();
+    assert!(
+        obj_bytes as f64 > 1.5 * ply_bytes as f64,
+        "{obj_bytes} against {ply_bytes}"
+    );
 }

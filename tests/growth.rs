@@ -94,7 +94,7 @@ fn failed_bodies_move_no_other_design() {
         "the test needs some failed bodies and some made: {failed} of 12 failed"
     );
     let root = dir.path().join("ds");
-    let made = |b: &str| root.join("bodies").join(b).join("body.obj").exists();
+    let made = |b: &str| root.join("bodies").join(b).join("body.ply").exists();
     let mut moved = 0;
     for i in 0..12 {
         let design = format!("design_{i:05}");

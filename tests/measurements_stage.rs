@@ -56,7 +56,7 @@ fn every_body_is_measured_and_a_t_pose_fails_alone() {
     assert_eq!(ledger.entries["tpose"].status, Status::Failed);
     let reason = ledger.entries["tpose"].reason.clone().unwrap_or_default();
     assert!(
-        reason.contains("A-pose") && reason.contains("bodies/tpose/body.obj"),
+        reason.contains("A-pose") && reason.contains("bodies/tpose/body.ply"),
         "{reason}"
     );
 

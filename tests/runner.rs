@@ -116,8 +116,11 @@ impl Stage for CountVertices {
             }
             anyhow::bail!("cancelled");
         }
-        let text = std::fs::read_to_string(ctx.input_file(&s.inputs[0], "body.obj"))?;
-        let n = text.lines().filter(|l| l.starts_with("v ")).count() as i64 + self.offset;
+        let body = ctx.input_mesh_file(&s.inputs[0], "body")?;
+        let n = garmentgen_mesh::mesh_file::read_mesh_file(&body)?
+            .positions
+            .len() as i64
+            + self.offset;
         let mut row = Row::new();
         row.insert("sample_id".into(), Value::Str(s.id.clone()));
         row.insert("count".into(), Value::I64(n));
@@ -169,7 +172,7 @@ fn reruns_only_what_changed() {
     assert_eq!(get(&s, "counts").done, 0);
     let table = read_parquet(&p.root.join("bodies/bodies.parquet")).unwrap();
     assert_eq!(table.height(), 5);
-    let before = std::fs::read(p.root.join("bodies/00002/body.obj")).unwrap();
+    let before = std::fs::read(p.root.join("bodies/00002/body.ply")).unwrap();
 
     // a downstream parameter: bodies untouched
     let p = pipeline(&cfg, counts(1));
@@ -184,7 +187,7 @@ fn reruns_only_what_changed() {
     assert_eq!(get(&s, "bodies").done, 3);
     assert_eq!(get(&s, "counts").done, 3);
     assert_eq!(
-        std::fs::read(p.root.join("bodies/00002/body.obj")).unwrap(),
+        std::fs::read(p.root.join("bodies/00002/body.ply")).unwrap(),
         before,
         "old bodies unchanged"
     );
@@ -202,7 +205,7 @@ fn reruns_only_what_changed() {
     );
 
     // a truncated artifact is detected by its hash and recomputed, with its downstream kept
-    let obj = p.root.join("bodies/00004/body.obj");
+    let obj = p.root.join("bodies/00004/body.ply");
     let full = std::fs::read(&obj).unwrap();
     std::fs::write(&obj, &full[..full.len() / 2]).unwrap();
     let dry = RunOptions {
@@ -848,7 +851,8 @@ fn imported_bodies_stand_in_for_sampled_and_mean_bodies() {
     )
     .unwrap();
     assert!(seg["left_arm"].as_array().unwrap().len() >= 3094);
-    let mesh = garmentgen_mesh::obj::read_obj_file(&p.root.join("bodies/mean/body.obj")).unwrap();
+    let mesh =
+        garmentgen_mesh::mesh_file::read_mesh_file(&p.root.join("bodies/mean/body.ply")).unwrap();
     assert_eq!(mesh.bounds().0[1], 0.0, "feet on the floor");
 }
 

@@ -18,6 +18,7 @@ use garmentgen_core::stage::{
 use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
 use garmentgen_mesh::mesh_file::read_mesh_file;
 use garmentgen_mesh::obj::write_obj;
+use garmentgen_mesh::ply_mesh::write_ply_mesh;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -59,6 +60,30 @@ pub struct BodiesParams {
     /// (GarmentCode's own SMPL bodies cross slightly at the armpit and the groin); "reject"
     /// fails the sample. Sampled bodies are always redrawn instead.
     pub on_self_intersection: String,
+    /// The body mesh's file format: binary PLY (`body.ply`, single precision: 0.12 µm at 2 m;
+    /// about half the bytes) or OBJ text (`body.obj`, 7 decimals).
+    pub mesh_format: BodyMeshFormat,
+}
+
+/// `[stages.bodies] mesh_format`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum BodyMeshFormat {
+    /// Binary little-endian PLY.
+    #[default]
+    Ply,
+    /// Wavefront OBJ text.
+    Obj,
+}
+
+impl BodyMeshFormat {
+    /// The body mesh's file name.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Self::Ply => "body.ply",
+            Self::Obj => "body.obj",
+        }
+    }
 }
 
 impl Default for BodiesParams {
@@ -75,6 +100,7 @@ impl Default for BodiesParams {
             import: Vec::new(),
             mean: None,
             on_self_intersection: "warn".into(),
+            mesh_format: BodyMeshFormat::Ply,
         }
     }
 }
@@ -260,10 +286,19 @@ impl BodiesStage {
         header: Vec<String>,
         meta: serde_json::Value,
     ) -> anyhow::Result<Vec<OutputFile>> {
+        let body_file = match self.params.mesh_format {
+            BodyMeshFormat::Obj => write_obj(mesh, &header).into_bytes(),
+            BodyMeshFormat::Ply => {
+                let positions: Vec<[f32; 3]> =
+                    mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
+                let comments: Vec<&str> = header.iter().map(String::as_str).collect();
+                write_ply_mesh(&positions, &mesh.faces, None, &comments)?
+            }
+        };
         Ok(vec![
             OutputFile {
-                name: "body.obj".into(),
-                bytes: write_obj(mesh, &header).into_bytes(),
+                name: self.params.mesh_format.file_name().into(),
+                bytes: body_file,
             },
             OutputFile {
                 name: "segmentation.json".into(),
@@ -327,7 +362,7 @@ impl BodiesStage {
             "boundary_edges": body.topology.boundary_edges, "unlabelled_vertices": body.unlabelled_vertices,
         });
         let files = self.outputs(&body.mesh, &body.parts, header, meta)?;
-        let mut row = base_row(&imp.id, kind);
+        let mut row = base_row(&imp.id, kind, self.params.mesh_format);
         row.insert("height_m".into(), Value::F64(body.height_m));
         row.insert(
             "vertices".into(),
@@ -388,7 +423,7 @@ impl BodiesStage {
             "height_m": body.height_m, "rejected_draws": body.rejected,
         });
         let files = self.outputs(&body.mesh, self.model.parts(), header, meta)?;
-        let mut row = base_row(id, kind);
+        let mut row = base_row(id, kind, self.params.mesh_format);
         if let Some(s) = seed {
             row.insert("seed".into(), Value::I64(s as i64));
         }
@@ -444,13 +479,13 @@ fn insert_crossings(row: &mut Row, crossings: &SelfIntersections) {
     }
 }
 
-fn base_row(id: &str, kind: &str) -> Row {
+fn base_row(id: &str, kind: &str, format: BodyMeshFormat) -> Row {
     let mut row = Row::new();
     row.insert("sample_id".into(), Value::Str(id.into()));
     row.insert("kind".into(), Value::Str(kind.into()));
     row.insert(
         "mesh_path".into(),
-        Value::Str(format!("bodies/{id}/body.obj")),
+        Value::Str(format!("bodies/{id}/{}", format.file_name())),
     );
     row.insert(
         "segmentation_path".into(),
@@ -471,7 +506,7 @@ impl Stage for BodiesStage {
     }
     fn params(&self) -> serde_json::Value {
         // imports enter per sample (with their content hash), not here
-        json!({
+        let mut params = json!({
             "model_hash": self.model_hash,
             "distribution": self.params.distribution,
             "bandwidth": self.params.bandwidth,
@@ -479,7 +514,13 @@ impl Stage for BodiesStage {
             "arm_angle_range_deg": self.params.arm_angle_range_deg,
             "height_range_m": self.params.height_range_m,
             "max_draws": self.params.max_draws,
-        })
+        });
+        // OBJ bodies are what this stage wrote before the format could be chosen: out of the
+        // hash, so that such a dataset stays up to date with `mesh_format = "obj"`
+        if self.params.mesh_format != BodyMeshFormat::Obj {
+            params["mesh_format"] = json!(self.params.mesh_format);
+        }
+        params
     }
     fn table(&self) -> TableSpec {
         TableSpec {
@@ -493,8 +534,8 @@ impl Stage for BodiesStage {
                 ColumnSpec::new("arm_angle_left_deg", T::F64, "deg", "the same on the left arm (the pose is symmetric)"),
                 ColumnSpec::new("arm_offset_deg", T::F64, "deg", "sampled offset from the model's default arm angle, uniform in ±arm_angle_range_deg"),
                 ColumnSpec::new("height_m", T::F64, "m", "bounding-box height (feet on y = 0)"),
-                ColumnSpec::new("vertices", T::I64, "", "vertex count of body.obj"),
-                ColumnSpec::new("faces", T::I64, "", "triangle count of body.obj"),
+                ColumnSpec::new("vertices", T::I64, "", "vertex count of the body mesh"),
+                ColumnSpec::new("faces", T::I64, "", "triangle count of the body mesh"),
                 ColumnSpec::new("closed", T::Bool, "", "whether the mesh is a closed, consistently oriented 2-manifold"),
                 ColumnSpec::new("draws", T::I64, "", "shape draws needed (draws after the first were rejected: height range, the body through itself)"),
                 ColumnSpec::new("rejected_draws", T::Str, "", "why earlier draws were rejected, `; `-separated; null when none"),
@@ -502,15 +543,16 @@ impl Stage for BodiesStage {
                 ColumnSpec::new("self_intersection_regions", T::Str, "", "where: `left_leg/right_leg: 12 face pairs at y 0.712` per pair of regions, `, `-separated (y in metres); null when none"),
                 ColumnSpec::new("segmentation_source", T::Str, "", "where the body parts come from: `model`, `file <path>` (an import's segmentation), `geometric: ...` (an import without one, cut at its measurement's landmarks: docs/measurements.md), or `none: ...` (an import that could not be cut so: all trunk, and why)"),
                 ColumnSpec::new("source_obj", T::Str, "", "the imported OBJ file; null for model bodies"),
-                ColumnSpec::new("mesh_path", T::Str, "", "body.obj, relative to the dataset root"),
+                ColumnSpec::new("mesh_path", T::Str, "", "body.ply (body.obj with mesh_format = \"obj\"), relative to the dataset root"),
                 ColumnSpec::new("segmentation_path", T::Str, "", "segmentation.json, relative to the dataset root"),
             ],
         }
     }
     fn files(&self) -> Vec<FileSpec> {
         vec![
-            FileSpec { name: "body.obj", doc: "triangle mesh, metres, y up, feet on y = 0, facing +z, body's left = +x" },
-            FileSpec { name: "segmentation.json", doc: "`{part: [vertex index, ...]}` with parts trunk, head, left/right_arm, left/right_hand, left/right_leg, left/right_foot, internal (0-based indices into body.obj)" },
+            FileSpec { name: "body.ply", doc: "triangle mesh (`mesh_format = \"ply\"`, the default), metres, y up, feet on y = 0, facing +z, body's left = +x: binary little-endian PLY, float `x y z`, faces `vertex_indices`" },
+            FileSpec { name: "body.obj", doc: "the same mesh as OBJ text (`mesh_format = \"obj\"`), 7 decimals" },
+            FileSpec { name: "segmentation.json", doc: "`{part: [vertex index, ...]}` with parts trunk, head, left/right_arm, left/right_hand, left/right_leg, left/right_foot, internal (0-based indices into the body mesh's vertices)" },
             FileSpec { name: "segmentation_ggg.json", doc: "the same with GarmentCode's labels (body, left_arm, right_arm, left_leg, right_leg, face_internal), the layout of GarmentCode's ggg_body_segmentation.json" },
             FileSpec { name: "meta.json", doc: "seed, pca_weights, arm_inclination (as GarmentCodeData's NNNNN_meta.json) and the draw history" },
         ]

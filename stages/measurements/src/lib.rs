@@ -112,7 +112,7 @@ impl Stage for MeasurementsStage {
     fn files(&self) -> Vec<FileSpec> {
         vec![
             FileSpec { name: YAML_FILE, doc: "GarmentCode's body YAML: a `body:` map of its 26 keys, cm and degrees, 6 significant digits" },
-            FileSpec { name: LANDMARKS_FILE, doc: "`{landmark: [x, y, z]}` in metres in body.obj's frame, and `{landmark: method}` under `methods`" },
+            FileSpec { name: LANDMARKS_FILE, doc: "`{landmark: [x, y, z]}` in metres in the body mesh's frame, and `{landmark: method}` under `methods`" },
         ]
     }
     fn plan(&self, ctx: &PlanContext) -> anyhow::Result<Vec<SamplePlan>> {
@@ -135,12 +135,13 @@ impl Stage for MeasurementsStage {
             .inputs
             .first()
             .context("measurements sample without a body")?;
-        let obj = ctx.input_file(body, "body.obj");
+        let obj = ctx.input_mesh_file(body, "body")?;
         let mesh = read_mesh_file(&obj)?;
         let m = measure_body_with(&mesh, &self.options)
             .with_context(|| format!("body {}", obj.display()))?;
+        let file = obj.file_name().unwrap_or_default().to_string_lossy();
         let yaml = m.garmentcode_yaml(&format!(
-            "garmentgen measurements of bodies/{}/body.obj (cm, degrees)\nleg_circ: {} thigh",
+            "garmentgen measurements of bodies/{}/{file} (cm, degrees)\nleg_circ: {} thigh",
             body.sample, self.params.leg_circ
         ));
         let landmarks = json!({

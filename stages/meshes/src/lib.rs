@@ -550,7 +550,12 @@ impl MeshesStage {
     /// folder's body (the dataset's mean body when it has none).
     fn garment_body(&self, ctx: &SampleContext, source: BodySource) -> anyhow::Result<GarmentBody> {
         let in_dataset = |id: &str| -> anyhow::Result<GarmentBody> {
-            let obj = ctx.root.join("bodies").join(id).join("body.obj");
+            let body_ref = SampleRef {
+                stage: "bodies".into(),
+                sample: id.into(),
+            };
+            let obj = ctx.input_mesh_file(&body_ref, "body")?;
+            let file = obj.file_name().unwrap_or_default().to_string_lossy();
             let seg = ctx
                 .root
                 .join("bodies")
@@ -559,7 +564,7 @@ impl MeshesStage {
             Ok(GarmentBody {
                 mesh: load_body(&obj, Some(&seg))?,
                 name: format!("bodies/{id}"),
-                json: json!({"obj": format!("bodies/{id}/body.obj"), "segmentation": format!("bodies/{id}/segmentation_ggg.json"), "in_dataset": true}),
+                json: json!({"obj": format!("bodies/{id}/{file}"), "segmentation": format!("bodies/{id}/segmentation_ggg.json"), "in_dataset": true}),
             })
         };
         match source {
