@@ -6,6 +6,7 @@ use crate::obj::{parse_obj, parse_obj_uvs, read_obj_positions, ObjError, ObjUvs}
 use crate::ply::PlyError;
 use crate::ply_mesh::read_ply_mesh;
 use crate::TriMesh;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The file formats a mesh is written in.
@@ -84,7 +85,7 @@ pub enum MeshFileError {
 }
 
 /// A mesh with its texture coordinates: `uvs` and, per face, the index into `uvs` of each corner
-/// (for a PLY, each corner has its own entry).
+/// (for a PLY, the corners of a vertex with the same UV share one entry, as in an OBJ).
 #[derive(Clone, Debug, PartialEq)]
 pub struct TexturedMesh {
     /// The mesh.
@@ -194,15 +195,8 @@ pub fn read_textured_mesh_file(path: &Path) -> Result<TexturedMesh, MeshFileErro
         MeshFormat::Ply => {
             let m = read_ply(path)?;
             let corners = m.corner_uvs.ok_or_else(no_uvs)?;
+            let (uvs, face_uvs) = shared_uvs(&m.faces, &corners);
             let mesh = finite_trimesh(path, &m.positions, m.faces)?;
-            let uvs = corners
-                .iter()
-                .flatten()
-                .map(|uv| uv.map(f64::from))
-                .collect();
-            let face_uvs = (0..corners.len() as u32)
-                .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
-                .collect();
             Ok(TexturedMesh {
                 mesh,
                 uvs,
@@ -210,6 +204,30 @@ pub fn read_textured_mesh_file(path: &Path) -> Result<TexturedMesh, MeshFileErro
             })
         }
     }
+}
+
+/// Per-corner UVs as shared texture vertices, as an OBJ's `vt` records are: the corners of one
+/// vertex with the same (u, v) are one texture vertex, so faces of one UV island share their
+/// corners' texture vertices and only a seam (a vertex with a UV per side) has two. Numbered in
+/// the order of first use.
+fn shared_uvs(faces: &[[u32; 3]], corners: &[[[f32; 2]; 3]]) -> (Vec<[f64; 2]>, Vec<[u32; 3]>) {
+    let mut index: HashMap<(u32, [u32; 2]), u32> = HashMap::new();
+    let mut uvs = Vec::new();
+    let face_uvs = faces
+        .iter()
+        .zip(corners)
+        .map(|(f, c)| {
+            [0, 1, 2].map(|k| {
+                *index
+                    .entry((f[k], c[k].map(f32::to_bits)))
+                    .or_insert_with(|| {
+                        uvs.push(c[k].map(f64::from));
+                        uvs.len() as u32 - 1
+                    })
+            })
+        })
+        .collect();
+    (uvs, face_uvs)
 }
 
 /// Reads the vertex positions of an OBJ or PLY file, counting the non-finite ones.
@@ -281,6 +299,10 @@ mod tests {
                 assert_eq!(a.uvs[fa[k] as usize], b.uvs[fb[k] as usize]);
             }
         }
+        // the PLY's corners share texture vertices as the OBJ's do: the seam vertex 0 has two,
+        // the corners of vertex 2 (one UV on both faces) one
+        assert_eq!(b.uvs.len(), a.uvs.len());
+        assert_eq!(b.face_uvs, vec![[0, 1, 2], [3, 2, 4]]);
         assert_eq!(read_mesh_positions(&ply).unwrap().positions, p);
         let plain = dir.join("plain.ply");
         std::fs::write(&plain, write_ply_mesh(&p32, &f, None, &[]).unwrap()).unwrap();

@@ -172,7 +172,7 @@ impl Stage for GarmentCodeDataStage {
         "garmentcodedata"
     }
     fn code_version(&self) -> &'static str {
-        "garmentcodedata-5"
+        "garmentcodedata-6"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["patterns", "meshes", "drapes", "qc", "renders", "points"]
@@ -450,6 +450,79 @@ impl Stage for GarmentCodeDataStage {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two 8×8 panels sewn along a column (seam vertices with a UV per side), as OBJ and as PLY
+    /// text of one mesh: the texture is the same image from either (the PLY's per-corner UVs
+    /// shared again, so only the islands' outlines are borders).
+    #[test]
+    fn a_texture_is_the_same_from_a_ply_and_an_obj_box_mesh() {
+        let n = 8u32;
+        let (mut positions, mut uvs, mut faces, mut face_uvs) = (vec![], vec![], vec![], vec![]);
+        // vertices: panel A's columns 0..=n, then panel B's columns n+1..=2n (column n shared)
+        for i in 0..=2 * n {
+            for j in 0..=n {
+                positions.push([5.0 * i as f64, 5.0 * j as f64, 0.0]);
+            }
+        }
+        let vertex = |i: u32, j: u32| i * (n + 1) + j;
+        // texture vertices: A's (i, j) for i in 0..=n, then B's for i in n..=2n
+        for panel in 0..2u32 {
+            for i in 0..=n {
+                for j in 0..=n {
+                    let u = panel as f64 * 0.5 + i as f64 / n as f64 * 0.4375;
+                    uvs.push([u, j as f64 / n as f64 * 0.875]);
+                }
+            }
+        }
+        let tex = |panel: u32, i: u32, j: u32| (panel * (n + 1) + i) * (n + 1) + j;
+        for panel in 0..2u32 {
+            for i in 0..n {
+                for j in 0..n {
+                    let v = |di: u32, dj: u32| vertex(panel * n + i + di, j + dj);
+                    let t = |di: u32, dj: u32| tex(panel, i + di, j + dj);
+                    faces.extend([[v(0, 0), v(1, 0), v(1, 1)], [v(0, 0), v(1, 1), v(0, 1)]]);
+                    face_uvs.extend([[t(0, 0), t(1, 0), t(1, 1)], [t(0, 0), t(1, 1), t(0, 1)]]);
+                }
+            }
+        }
+        let panels: Vec<Option<String>> = (0..faces.len())
+            .map(|f| Some(if f < faces.len() / 2 { "a" } else { "b" }.to_string()))
+            .collect();
+        let dir = std::env::temp_dir().join(format!("gg-gcd-texture-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let obj = dir.join("box_mesh.obj");
+        let text =
+            garmentgen_mesh::obj::write_obj_with_uvs(&positions, &uvs, &faces, &face_uvs, &[]);
+        std::fs::write(&obj, text).unwrap();
+        let ply = dir.join("box_mesh.ply");
+        let p32: Vec<[f32; 3]> = positions.iter().map(|p| p.map(|c| c as f32)).collect();
+        let corners: Vec<[[f32; 2]; 3]> = face_uvs
+            .iter()
+            .map(|t| t.map(|i| uvs[i as usize].map(|c| c as f32)))
+            .collect();
+        let bytes =
+            garmentgen_mesh::ply_mesh::write_ply_mesh(&p32, &faces, Some(&corners), &[]).unwrap();
+        std::fs::write(&ply, bytes).unwrap();
+        let texture = |path: &std::path::Path| {
+            let mesh = read_textured_mesh_file(path).unwrap();
+            box_mesh_texture(&mesh, &panels, 5.0, path).unwrap()
+        };
+        let (from_obj, from_ply) = (texture(&obj), texture(&ply));
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(
+            from_obj, from_ply,
+            "the PLY's texture differs from the OBJ's"
+        );
+        // and the borders are the outlines: few black pixels against the filled ones
+        let image = garmentgen_render::gpu::Image::from_png(&from_ply).unwrap();
+        let black = image
+            .rgba
+            .chunks(4)
+            .filter(|p| *p == [0, 0, 0, 255])
+            .count();
+        let filled = image.rgba.chunks(4).filter(|p| p[3] > 0).count();
+        assert!(black * 4 < filled, "{black} border pixels of {filled}");
+    }
 
     #[test]
     fn garments_go_under_their_body_by_design_name() {
