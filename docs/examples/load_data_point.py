@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-PLY_TYPES = {"float": "<f4", "int": "<i4", "uchar": "u1", "double": "<f8"}
+PLY_TYPES = {"float": "<f4", "int": "<i4", "short": "<i2", "char": "i1", "uchar": "u1", "double": "<f8"}
 
 
 def read_ply(path):

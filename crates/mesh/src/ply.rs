@@ -1,6 +1,7 @@
 //! Point clouds as binary PLY (little endian), as trimesh, Open3D, MeshLab and Blender read them:
 //! one `vertex` element with float `x y z`, optional float `nx ny nz`, and any number of integer
-//! properties per point (a label index), with comments (what the labels' indices mean).
+//! properties per point (a label index) in the smallest of PLY's `char`, `short` and `int` that
+//! holds every value of that label, with comments (what the labels' indices mean).
 
 /// An integer property of every point of a cloud.
 #[derive(Clone, Debug, PartialEq)]
@@ -90,11 +91,16 @@ pub fn write_point_cloud(
             header += &format!("property float {p}\n");
         }
     }
-    for l in labels {
-        header += &format!("property int {}\n", l.name);
+    let types: Vec<LabelType> = labels
+        .iter()
+        .map(|l| LabelType::holding(l.values))
+        .collect();
+    for (l, t) in labels.iter().zip(&types) {
+        header += &format!("property {} {}\n", t.name(), l.name);
     }
     header += "end_header\n";
-    let per_point = 12 + if normals.is_some() { 12 } else { 0 } + 4 * labels.len();
+    let label_bytes: usize = types.iter().map(|t| t.size()).sum();
+    let per_point = 12 + if normals.is_some() { 12 } else { 0 } + label_bytes;
     let mut out = Vec::with_capacity(header.len() + n * per_point);
     out.extend_from_slice(header.as_bytes());
     for i in 0..n {
@@ -106,15 +112,70 @@ pub fn write_point_cloud(
                 out.extend_from_slice(&x.to_le_bytes());
             }
         }
-        for l in labels {
-            out.extend_from_slice(&l.values[i].to_le_bytes());
+        for (l, t) in labels.iter().zip(&types) {
+            let v = l.values[i];
+            // each value fits its label's type: the type was chosen to hold them all
+            match t {
+                LabelType::Char => out.push(v as i8 as u8),
+                LabelType::Short => out.extend_from_slice(&(v as i16).to_le_bytes()),
+                LabelType::Int => out.extend_from_slice(&v.to_le_bytes()),
+            }
         }
     }
     Ok(out)
 }
 
+/// The PLY integer type a label is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LabelType {
+    Char,
+    Short,
+    Int,
+}
+
+impl LabelType {
+    /// The smallest type that holds all of `values`.
+    fn holding(values: &[i32]) -> Self {
+        let (lo, hi) = values
+            .iter()
+            .fold((0, 0), |(lo, hi), &v| (v.min(lo), v.max(hi)));
+        if lo >= i8::MIN as i32 && hi <= i8::MAX as i32 {
+            Self::Char
+        } else if lo >= i16::MIN as i32 && hi <= i16::MAX as i32 {
+            Self::Short
+        } else {
+            Self::Int
+        }
+    }
+
+    fn parse(name: &str) -> Option<Self> {
+        match name {
+            "char" | "int8" => Some(Self::Char),
+            "short" | "int16" => Some(Self::Short),
+            "int" | "int32" => Some(Self::Int),
+            _ => None,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Char => "char",
+            Self::Short => "short",
+            Self::Int => "int",
+        }
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Self::Char => 1,
+            Self::Short => 2,
+            Self::Int => 4,
+        }
+    }
+}
+
 /// Reads a cloud as [`write_point_cloud`] writes it (float positions, optional float normals,
-/// int properties), for tests and for users' checks.
+/// char, short or int properties), for tests and for users' checks.
 pub fn read_point_cloud(bytes: &[u8]) -> Result<PointCloud, PlyError> {
     let bad = |why: &str| PlyError::Format(why.into());
     // the header's last line (a comment line starts with "comment", so it cannot match)
@@ -148,32 +209,49 @@ pub fn read_point_cloud(bytes: &[u8]) -> Result<PointCloud, PlyError> {
     let names: Vec<&str> = props.iter().map(|(_, n)| n.as_str()).collect();
     let has_normals = names.len() >= 6 && names[3..6] == ["nx", "ny", "nz"];
     let floats = if has_normals { 6 } else { 3 };
+    let label_types: Vec<Option<LabelType>> = props[floats.min(props.len())..]
+        .iter()
+        .map(|(t, _)| LabelType::parse(t))
+        .collect();
     if names.len() < 3
         || names[..3] != ["x", "y", "z"]
         || props[..floats].iter().any(|(t, _)| t != "float")
-        || props[floats..].iter().any(|(t, _)| t != "int")
+        || label_types.iter().any(Option::is_none)
     {
-        return Err(bad("properties are not float x y z [nx ny nz] then ints"));
+        return Err(bad(
+            "properties are not float x y z [nx ny nz] then char, short or int labels",
+        ));
     }
-    let per_point = 4 * props.len();
+    let label_types: Vec<LabelType> = label_types.into_iter().flatten().collect();
+    let per_point = 4 * floats + label_types.iter().map(|t| t.size()).sum::<usize>();
     let data = &bytes[at + end.len()..];
-    if data.len() != n * per_point {
+    if Some(data.len()) != n.checked_mul(per_point) {
         return Err(bad(&format!(
             "{} data bytes for {n} points of {per_point} bytes",
             data.len()
         )));
     }
-    let word = |i: usize, k: usize| -> [u8; 4] {
-        let o = i * per_point + 4 * k;
-        [data[o], data[o + 1], data[o + 2], data[o + 3]]
-    };
-    let vec3 = |i: usize, k: usize| [0, 1, 2].map(|j| f32::from_le_bytes(word(i, k + j)));
+    let float = |o: usize| f32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]]);
+    let vec3 = |i: usize, k: usize| [0, 1, 2].map(|j| float(i * per_point + 4 * (k + j)));
     cloud.positions = (0..n).map(|i| vec3(i, 0)).collect();
     if has_normals {
         cloud.normals = Some((0..n).map(|i| vec3(i, 3)).collect());
     }
-    for (k, (_, name)) in props.iter().enumerate().skip(floats) {
-        let values = (0..n).map(|i| i32::from_le_bytes(word(i, k))).collect();
+    let mut offset = 4 * floats;
+    for ((_, name), t) in props[floats..].iter().zip(&label_types) {
+        let values = (0..n)
+            .map(|i| {
+                let o = i * per_point + offset;
+                match t {
+                    LabelType::Char => data[o] as i8 as i32,
+                    LabelType::Short => i16::from_le_bytes([data[o], data[o + 1]]) as i32,
+                    LabelType::Int => {
+                        i32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]])
+                    }
+                }
+            })
+            .collect();
+        offset += t.size();
         cloud.labels.push((name.clone(), values));
     }
     Ok(cloud)
@@ -219,10 +297,41 @@ mod tests {
             ]
         );
         assert_eq!(cloud.comments, vec!["panel 3: front", "body_part 0: body"]);
-        // 2 points of 3 + 3 floats and 2 ints
+        // 2 points of 3 + 3 floats and 2 labels that fit a char each
+        assert!(text.contains("property char panel\nproperty char body_part\n"));
         assert_eq!(
             bytes.len() - text.find("end_header\n").unwrap() - 11,
-            2 * 32
+            2 * 26
+        );
+    }
+
+    #[test]
+    fn each_label_takes_the_smallest_type_that_holds_it() {
+        let positions = [[0.0f32; 3]; 3];
+        let (small, mid, big) = ([-128, 0, 127], [-1, 300, -32768], [0, 40_000, -7]);
+        let labels = [
+            PointLabels {
+                name: "small",
+                values: &small,
+            },
+            PointLabels {
+                name: "mid",
+                values: &mid,
+            },
+            PointLabels {
+                name: "big",
+                values: &big,
+            },
+        ];
+        let bytes = write_point_cloud(&positions, None, &labels, &[]).unwrap();
+        let text = String::from_utf8_lossy(&bytes);
+        assert!(text.contains("property char small\nproperty short mid\nproperty int big\n"));
+        let cloud = read_point_cloud(&bytes).unwrap();
+        let got: Vec<Vec<i32>> = cloud.labels.into_iter().map(|(_, v)| v).collect();
+        assert_eq!(got, vec![small.to_vec(), mid.to_vec(), big.to_vec()]);
+        assert_eq!(
+            bytes.len() - text.find("end_header\n").unwrap() - 11,
+            3 * (12 + 7)
         );
     }
 

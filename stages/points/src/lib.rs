@@ -172,7 +172,7 @@ impl Stage for PointsStage {
         "points"
     }
     fn code_version(&self) -> &'static str {
-        "points-2"
+        "points-3"
     }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes", "drapes", "qc"]
@@ -259,11 +259,11 @@ impl Stage for PointsStage {
         vec![
             FileSpec {
                 name: CLOUD_FILE,
-                doc: "binary little-endian PLY: float x y z (cm, the drape's frame) and nx ny nz (the face's unit normal), int panel (index into the comment `panels`, the box mesh's panel order) and int body_part (index into the comment `body_parts`; -1: none)",
+                doc: "binary little-endian PLY: float x y z (cm, the drape's frame) and nx ny nz (the face's unit normal), panel (index into the comment `panels`, the box mesh's panel order) and body_part (index into the comment `body_parts`; -1: none), each in the smallest of PLY's char, short and int that holds its values",
             },
             FileSpec {
                 name: SCAN_FILE,
-                doc: "with `scan_views`: what a depth scanner sees of the drape on its body (docs/points.md), binary little-endian PLY as points.ply (x y z with the depth noise, the face's normal, panel, body_part) and int view (the camera, 0: the front; the comment `cameras` lists each one's eye, forward, right and up, and tan of half its field of view)",
+                doc: "with `scan_views`: what a depth scanner sees of the drape on its body (docs/points.md), binary little-endian PLY as points.ply (x y z with the depth noise, the face's normal, panel, body_part) and view (the camera, 0: the front; an integer as the labels; the comment `cameras` lists each one's eye, forward, right and up, and tan of half its field of view)",
             },
         ]
     }
