@@ -261,8 +261,11 @@ mod tests {
     use crate::obj::write_obj_with_uvs;
     use crate::ply_mesh::write_ply_mesh;
 
+    /// Positions, texture coordinates, faces and the faces' texture indices.
+    type Textured = (Vec<[f64; 3]>, Vec<[f64; 2]>, Vec<[u32; 3]>, Vec<[u32; 3]>);
+
     /// A textured strip with a seam vertex that has two texture coordinates.
-    fn strip() -> (Vec<[f64; 3]>, Vec<[f64; 2]>, Vec<[u32; 3]>, Vec<[u32; 3]>) {
+    fn strip() -> Textured {
         let p = vec![
             [0.0, 0.0, 0.0],
             [10.0, 0.0, 0.0],

@@ -411,7 +411,10 @@ fn read_record(
 mod tests {
     use super::*;
 
-    fn square() -> (Vec<[f32; 3]>, Vec<[u32; 3]>, Vec<[[f32; 2]; 3]>) {
+    /// Positions, faces and each face's corner UVs.
+    type CornerTextured = (Vec<[f32; 3]>, Vec<[u32; 3]>, Vec<[[f32; 2]; 3]>);
+
+    fn square() -> CornerTextured {
         let p = vec![
             [0.0, 0.0, 0.0],
             [1.5, 0.0, 0.0],
