@@ -230,11 +230,7 @@ fn ply_corpus() -> (Vec<u8>, usize) {
     let mesh = garmentgen_mesh::obj::parse_obj(OBJ, path).unwrap();
     let uvs = garmentgen_mesh::obj::parse_obj_uvs(OBJ, path).unwrap();
     let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
-    let corners: Vec<[[f32; 2]; 3]> = uvs
-        .face_uvs
-        .iter()
-        .map(|t| t.map(|i| uvs.uvs[i as usize].map(|c| c as f32)))
-        .collect();
+    let corners = garmentgen_mesh::ply_mesh::corner_uvs(&uvs.uvs, &uvs.face_uvs);
     let bytes = garmentgen_mesh::ply_mesh::write_ply_mesh(
         &positions,
         &mesh.faces,

@@ -259,7 +259,7 @@ pub fn read_mesh_positions(path: &Path) -> Result<MeshPositions, MeshFileError> 
 mod tests {
     use super::*;
     use crate::obj::write_obj_with_uvs;
-    use crate::ply_mesh::write_ply_mesh;
+    use crate::ply_mesh::{corner_uvs, write_ply_mesh};
 
     /// Positions, texture coordinates, faces and the faces' texture indices.
     type Textured = (Vec<[f64; 3]>, Vec<[f64; 2]>, Vec<[u32; 3]>, Vec<[u32; 3]>);
@@ -287,10 +287,7 @@ mod tests {
         std::fs::write(&obj, write_obj_with_uvs(&p, &uv, &f, &fuv, &[])).unwrap();
         let ply = dir.join("m.PLY");
         let p32: Vec<[f32; 3]> = p.iter().map(|v| v.map(|c| c as f32)).collect();
-        let corners: Vec<[[f32; 2]; 3]> = fuv
-            .iter()
-            .map(|t| t.map(|i| uv[i as usize].map(|c| c as f32)))
-            .collect();
+        let corners = corner_uvs(&uv, &fuv);
         std::fs::write(&ply, write_ply_mesh(&p32, &f, Some(&corners), &[]).unwrap()).unwrap();
         assert_eq!(read_mesh_file(&obj).unwrap(), read_mesh_file(&ply).unwrap());
         let (a, b) = (

@@ -94,6 +94,15 @@ pub fn write_ply_mesh(
     Ok(out)
 }
 
+/// Indexed texture coordinates (`uvs`, and per face the index into them of each corner, as an
+/// OBJ's `vt` records) as the per-corner UVs [`write_ply_mesh`] writes, in single precision.
+pub fn corner_uvs(uvs: &[[f64; 2]], face_uvs: &[[u32; 3]]) -> Vec<[[f32; 2]; 3]> {
+    face_uvs
+        .iter()
+        .map(|t| t.map(|i| uvs[i as usize].map(|c| c as f32)))
+        .collect()
+}
+
 /// A PLY scalar type.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Scalar {

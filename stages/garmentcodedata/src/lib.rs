@@ -496,10 +496,7 @@ mod tests {
         std::fs::write(&obj, text).unwrap();
         let ply = dir.join("box_mesh.ply");
         let p32: Vec<[f32; 3]> = positions.iter().map(|p| p.map(|c| c as f32)).collect();
-        let corners: Vec<[[f32; 2]; 3]> = face_uvs
-            .iter()
-            .map(|t| t.map(|i| uvs[i as usize].map(|c| c as f32)))
-            .collect();
+        let corners = garmentgen_mesh::ply_mesh::corner_uvs(&uvs, &face_uvs);
         let bytes =
             garmentgen_mesh::ply_mesh::write_ply_mesh(&p32, &faces, Some(&corners), &[]).unwrap();
         std::fs::write(&ply, bytes).unwrap();

@@ -16,7 +16,7 @@ use garmentgen_core::table::{
 use garmentgen_design::BodyParams;
 use garmentgen_mesh::mesh_file::read_mesh_file;
 use garmentgen_mesh::obj::write_obj_with_uvs;
-use garmentgen_mesh::ply_mesh::write_ply_mesh;
+use garmentgen_mesh::ply_mesh::{corner_uvs, write_ply_mesh};
 use garmentgen_pattern::Specification;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -660,11 +660,7 @@ fn box_mesh_file(
         MeshFileFormat::Ply => {
             let positions: Vec<[f32; 3]> =
                 mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
-            let corners: Vec<[[f32; 2]; 3]> = mesh
-                .face_uvs
-                .iter()
-                .map(|t| t.map(|i| mesh.uvs[i as usize].map(|c| c as f32)))
-                .collect();
+            let corners = corner_uvs(&mesh.uvs, &mesh.face_uvs);
             let comments: Vec<&str> = header.iter().map(String::as_str).collect();
             OutputFile {
                 name: "box_mesh.ply".into(),
