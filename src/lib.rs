@@ -10,6 +10,7 @@ pub mod bench_garments;
 pub mod browse;
 pub mod config;
 pub mod docs;
+pub mod export;
 pub mod registry;
 pub mod runner;
 pub mod slurm;

@@ -73,6 +73,18 @@ enum Command {
         #[arg(long)]
         markdown: bool,
     },
+    /// Write the dataset's PLY meshes (box meshes, drapes with their box mesh's UVs, bodies) as
+    /// OBJ text under --dest, laid out as the dataset (meshes/<id>/box_mesh.obj,
+    /// drapes/<id>/drape.obj, bodies/<id>/body.obj): what `mesh_format = "obj"` writes, without
+    /// draping again.
+    ExportObj {
+        /// The folder to write into (outside the dataset, or under <dataset>/export).
+        #[arg(long)]
+        dest: PathBuf,
+        /// Only these samples (garment ids for box meshes and drapes, body ids for bodies).
+        #[arg(long, value_delimiter = ',')]
+        samples: Vec<String>,
+    },
     /// Print a stage's table (all rows; columns as they fit).
     Show {
         stage: String,
@@ -411,6 +423,27 @@ fn real_main() -> anyhow::Result<()> {
             let (_, pipeline) = open()?;
             for p in pipeline.clean(stages)? {
                 println!("removed {}", p.display());
+            }
+            Ok(())
+        }
+        Command::ExportObj { dest, samples } => {
+            let (_, pipeline) = open()?;
+            let only: Option<std::collections::BTreeSet<String>> =
+                (!samples.is_empty()).then(|| samples.iter().cloned().collect());
+            let s = garmentgen::export::export_obj(&pipeline.root, dest, only.as_ref())?;
+            println!(
+                "export-obj: {} box meshes, {} drapes, {} bodies written under {}; {} OBJ already",
+                s.box_meshes,
+                s.drapes,
+                s.bodies,
+                dest.display(),
+                s.already_obj
+            );
+            for f in &s.failures {
+                eprintln!("export-obj: {f}");
+            }
+            if !s.failures.is_empty() {
+                anyhow::bail!("export-obj: {} samples failed", s.failures.len());
             }
             Ok(())
         }

@@ -166,6 +166,28 @@ fn drape_shirt(backend: &str, retry: bool) {
             .comments
             .iter()
             .any(|c| c.contains("vertex and face order of the box mesh")));
+        // `export-obj`: the drape as OBJ with its box mesh's UVs, positions to 5 decimals
+        let out = dir.path().join("ds/export/obj");
+        let s = garmentgen::export::export_obj(&p.root, &out, None).unwrap();
+        assert_eq!((s.box_meshes, s.drapes, s.failures.len()), (1, 1, 0));
+        let obj = |rel: &str| {
+            garmentgen_mesh::mesh_file::read_textured_mesh_file(&out.join(rel)).unwrap()
+        };
+        let (drape_obj, box_obj) = (
+            obj("drapes/shirt/drape.obj"),
+            obj("meshes/shirt/box_mesh.obj"),
+        );
+        assert_eq!(drape_obj.mesh.faces, boxm.faces);
+        assert_eq!(
+            (&drape_obj.uvs, &drape_obj.face_uvs),
+            (&box_obj.uvs, &box_obj.face_uvs)
+        );
+        for (a, b) in drape_obj.mesh.positions.iter().zip(&drape.positions) {
+            assert!(
+                (0..3).all(|k| (a[k] - b[k] as f64).abs() <= 5.1e-6),
+                "{a:?} {b:?}"
+            );
+        }
     }
     let drape_path = read_parquet(&p.root.join("drapes/drapes.parquet"))
         .unwrap()

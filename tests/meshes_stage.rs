@@ -168,6 +168,15 @@ fn sample_patterns_become_labelled_box_meshes() {
         .unwrap()
         .starts_with(b"\x89PNG"));
 
+    // `export-obj` of the PLY dataset: the OBJ text the stage writes with mesh_format = "obj",
+    // compared with that below
+    let exported = dir.path().join("exported");
+    let summary = garmentgen::export::export_obj(&p.root, &exported, None).unwrap();
+    assert_eq!((summary.box_meshes, summary.failures.len()), (5, 0));
+    let exported_obj = exported.join("meshes/shirt_mean/box_mesh.obj");
+    let e = garmentgen::export::export_obj(&p.root, &p.root.join("meshes/x"), None).unwrap_err();
+    assert!(e.to_string().contains("inside the dataset"), "{e}");
+
     // mesh_format = "obj": the same mesh as OBJ text (v, vt with more texture vertices than
     // vertices, f v/vt), the PLY removed as a stale output, the table naming the OBJ
     let sources = format!(
@@ -204,6 +213,20 @@ fn sample_patterns_become_labelled_box_meshes() {
         for k in 0..3 {
             let o = from_obj.uvs[t[k] as usize];
             assert!((0..2).all(|j| (o[j] - uv[k][j] as f64).abs() < 1e-6));
+        }
+    }
+    // the exported OBJ is the stage's OBJ: the same faces and texture vertices, positions within
+    // the two roundings, corner UVs within the OBJ's 6 decimals
+    let export = garmentgen_mesh::mesh_file::read_textured_mesh_file(&exported_obj).unwrap();
+    assert_eq!(export.mesh.faces, from_obj.mesh.faces);
+    assert_eq!(export.uvs.len(), from_obj.uvs.len());
+    for (a, b) in export.mesh.positions.iter().zip(&from_obj.mesh.positions) {
+        assert!((0..3).all(|k| (a[k] - b[k]).abs() < 2e-5), "{a:?} {b:?}");
+    }
+    for (s, o) in export.face_uvs.iter().zip(&from_obj.face_uvs) {
+        for k in 0..3 {
+            let (a, b) = (export.uvs[s[k] as usize], from_obj.uvs[o[k] as usize]);
+            assert!((0..2).all(|j| (a[j] - b[j]).abs() < 2e-6), "{a:?} {b:?}");
         }
     }
     // the reason for the PLY: the OBJ text is larger (about 1.4x with the per-corner UVs)
