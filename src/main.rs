@@ -48,6 +48,10 @@ enum Command {
     },
     /// Remove the outputs and ledgers of the named stages (all when none is named).
     Clean { stages: Vec<String> },
+    /// Remove what `run` makes again byte for byte (box meshes, their edge tables, point clouds,
+    /// and the layout's links to them) from a finished dataset, to archive or share it; the
+    /// next `run` brings them back without draping again.
+    Compact,
     /// Print the embedded default pipeline.toml.
     DefaultConfig,
     /// Print the dataset's files and columns as Markdown.
@@ -424,6 +428,19 @@ fn real_main() -> anyhow::Result<()> {
             for p in pipeline.clean(stages)? {
                 println!("removed {}", p.display());
             }
+            Ok(())
+        }
+        Command::Compact => {
+            let (_, pipeline) = open()?;
+            let s = pipeline.compact()?;
+            for (stage, (files, bytes)) in &s.per_stage {
+                println!("{stage}: {files} files removed, {bytes} bytes");
+            }
+            println!(
+                "compact: {} files, {:.1} MB freed; `garmentgen run` makes them again",
+                s.files(),
+                s.bytes() as f64 / 1e6
+            );
             Ok(())
         }
         Command::ExportObj { dest, samples } => {

@@ -62,12 +62,101 @@ fn a_small_dataset_is_rendered_front_and_back() {
     assert_eq!(accepted, drapes);
     let folders = check_the_garmentcodedata_layout(&p, accepted);
     check_disk_use(&p, accepted);
+    check_compact(&p, &opts);
     // a stricter qc rejects the unsettled drapes: they leave the index and its folders
     let p = small_pipeline(&dir, "require_static = true");
     p.run(&opts).unwrap();
     check_the_index_follows_qc(&p, &folders);
     check_the_browser_pages(&p);
     check_the_browse_bench(&p, &dir);
+}
+
+/// Every file under the dataset root but the runner's own, with its bytes.
+fn dataset_files(root: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
+    fn walk(dir: &Path, out: &mut std::collections::BTreeMap<std::path::PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.is_dir() {
+                if path.file_name() != Some(std::ffi::OsStr::new(".garmentgen")) {
+                    walk(&path, out);
+                }
+            } else {
+                out.insert(path.clone(), std::fs::read(&path).unwrap());
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(root, &mut out);
+    out
+}
+
+/// `compact` removes the box meshes, edge tables and clouds and the layout's links to them,
+/// freeing their bytes; the next `run` makes every one again byte for byte, links included,
+/// without draping, rendering or judging again.
+fn check_compact(p: &Pipeline, opts: &RunOptions) {
+    use std::os::unix::fs::MetadataExt;
+    let before = dataset_files(&p.root);
+    let links_before = before
+        .keys()
+        .filter(|f| std::fs::metadata(f).unwrap().nlink() > 1)
+        .count();
+    let s = p.compact().unwrap();
+    let after = dataset_files(&p.root);
+    let gone: Vec<String> = before
+        .keys()
+        .filter(|f| !after.contains_key(*f))
+        .map(|f| f.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(gone.len(), s.files());
+    // every box mesh and cloud goes
+    let named = |m: &std::collections::BTreeMap<std::path::PathBuf, Vec<u8>>, n: &str| {
+        m.keys()
+            .filter(|f| f.file_name() == Some(std::ffi::OsStr::new(n)))
+            .count()
+    };
+    assert!(named(&before, "box_mesh.ply") > 0 && named(&before, "points.ply") > 0);
+    for n in ["box_mesh.ply", "edges.parquet", "points.ply"] {
+        assert_eq!(named(&after, n), 0, "{n} left");
+    }
+    let rebuildable = ["box_mesh.ply", "edges.parquet", "points.ply", "scan.ply"];
+    assert!(
+        gone.iter().all(|f| rebuildable.contains(&f.as_str())
+            || f.ends_with("_boxmesh.ply")
+            || f.ends_with("_points.ply")
+            || f.ends_with("_scan.ply")),
+        "{gone:?}"
+    );
+    let freed: u64 = before
+        .iter()
+        .filter(|(f, _)| !after.contains_key(*f))
+        .map(|(f, b)| {
+            // a layout link's bytes are its source's
+            if f.to_string_lossy().contains("garmentcodedata") {
+                0
+            } else {
+                b.len() as u64
+            }
+        })
+        .sum();
+    assert_eq!(s.bytes(), freed);
+    let summary = p.run(opts).unwrap();
+    let get = |stage: &str| summary.iter().find(|x| x.stage == stage).unwrap().done;
+    assert!(get("meshes") > 0 && get("points") > 0);
+    assert_eq!((get("drapes"), get("qc"), get("renders")), (0, 0, 0));
+    let restored = dataset_files(&p.root);
+    assert_eq!(restored.len(), before.len());
+    for (f, bytes) in &before {
+        assert!(
+            restored.get(f) == Some(bytes),
+            "{} is not as it was",
+            f.display()
+        );
+    }
+    let links_after = restored
+        .keys()
+        .filter(|f| std::fs::metadata(f).unwrap().nlink() > 1)
+        .count();
+    assert_eq!(links_after, links_before);
 }
 
 /// `bench browse`: datasets of whole copies of the small one hold exactly their copies (the

@@ -5,6 +5,7 @@
 //! fingerprints of the upstream samples it reads) matches, and every output file still has its
 //! recorded content hash. Everything else runs, and nothing else does.
 
+pub mod compact;
 pub mod ledger;
 pub mod lock;
 pub mod pool;

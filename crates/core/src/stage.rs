@@ -360,6 +360,12 @@ pub trait Stage: Send + Sync {
     fn sample_folder_pattern(&self) -> &'static str {
         "<sample_id>"
     }
+    /// The output files (by name) that `garmentgen compact` may remove from a finished sample:
+    /// a re-run of the sample writes them again byte for byte from its inputs (the stage is
+    /// deterministic), and no stage's up-to-date outputs change without them. Default: none.
+    fn rebuildable_files(&self) -> &'static [&'static str] {
+        &[]
+    }
     /// Produces one sample.
     fn run_sample(&self, sample: &SamplePlan, ctx: &SampleContext) -> anyhow::Result<SampleOutput>;
 }

@@ -765,6 +765,10 @@ impl Stage for MeshesStage {
     fn code_version(&self) -> &'static str {
         "meshes-4"
     }
+    /// The box mesh and its edge table: made again from the specification, byte for byte.
+    fn rebuildable_files(&self) -> &'static [&'static str] {
+        &["box_mesh.ply", "box_mesh.obj", "edges.parquet"]
+    }
     fn inputs(&self) -> &'static [&'static str] {
         &["bodies", "patterns"]
     }

@@ -174,6 +174,10 @@ impl Stage for PointsStage {
     fn code_version(&self) -> &'static str {
         "points-3"
     }
+    /// The clouds: drawn again from the drape by the sample's seed, byte for byte.
+    fn rebuildable_files(&self) -> &'static [&'static str] {
+        &["points.ply", "scan.ply"]
+    }
     fn inputs(&self) -> &'static [&'static str] {
         &["meshes", "drapes", "qc"]
     }
