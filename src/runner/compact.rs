@@ -1,11 +1,10 @@
 //! `garmentgen compact`: removes from finished samples the output files their stage declares
 //! rebuildable ([`garmentgen_core::stage::Stage::rebuildable_files`]), and every other output
 //! that is a hard link to one of them (another stage's view of the same file, which would keep
-//! its bytes on disk). The
-//! ledgers are left as they are: the next `run` finds those outputs missing and runs their
-//! samples again, which writes the same bytes (the stages are deterministic); their downstream
-//! samples stay up to date, for a fingerprint is made of parameters and upstream fingerprints,
-//! not of files.
+//! its bytes on disk). The ledgers are left as they are: the next `run` finds those outputs
+//! missing and runs their samples again, which writes the same bytes (the stages are
+//! deterministic); their downstream samples stay up to date, for a fingerprint is made of
+//! parameters and upstream fingerprints, not of files.
 
 use super::ledger::{Ledger, Status};
 use super::{lock, Pipeline};
