@@ -49,8 +49,8 @@ enum Command {
     /// Remove the outputs and ledgers of the named stages (all when none is named).
     Clean { stages: Vec<String> },
     /// Remove what `run` makes again byte for byte (box meshes, their edge tables, point clouds,
-    /// and the layout's links to them) from a finished dataset, to archive or share it; the
-    /// next `run` brings them back without draping again.
+    /// the model's bodies, and the layout's links to them) from a finished dataset, to archive
+    /// or share it; the next `run` brings them back without draping again.
     Compact,
     /// Print the embedded default pipeline.toml.
     DefaultConfig,

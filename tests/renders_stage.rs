@@ -90,8 +90,8 @@ fn dataset_files(root: &Path) -> std::collections::BTreeMap<std::path::PathBuf, 
     out
 }
 
-/// `compact` removes the box meshes, edge tables and clouds and the layout's links to them,
-/// freeing their bytes; the next `run` makes every one again byte for byte, links included,
+/// `compact` removes the box meshes, edge tables, clouds, the model's bodies and the layout's
+/// links to them, freeing their bytes; the next `run` makes every one again byte for byte, links included,
 /// without draping, rendering or judging again.
 fn check_compact(p: &Pipeline, opts: &RunOptions) {
     use std::os::unix::fs::MetadataExt;
@@ -115,10 +115,19 @@ fn check_compact(p: &Pipeline, opts: &RunOptions) {
             .count()
     };
     assert!(named(&before, "box_mesh.ply") > 0 && named(&before, "points.ply") > 0);
-    for n in ["box_mesh.ply", "edges.parquet", "points.ply"] {
+    // (and, the bodies all sampled from the model, their meshes and segmentations)
+    for n in ["box_mesh.ply", "edges.parquet", "points.ply", "body.ply"] {
         assert_eq!(named(&after, n), 0, "{n} left");
     }
-    let rebuildable = ["box_mesh.ply", "edges.parquet", "points.ply", "scan.ply"];
+    let rebuildable = [
+        "box_mesh.ply",
+        "edges.parquet",
+        "points.ply",
+        "scan.ply",
+        "body.ply",
+        "segmentation.json",
+        "segmentation_ggg.json",
+    ];
     assert!(
         gone.iter().all(|f| rebuildable.contains(&f.as_str())
             || f.ends_with("_boxmesh.ply")
@@ -141,8 +150,16 @@ fn check_compact(p: &Pipeline, opts: &RunOptions) {
     assert_eq!(s.bytes(), freed);
     let summary = p.run(opts).unwrap();
     let get = |stage: &str| summary.iter().find(|x| x.stage == stage).unwrap().done;
-    assert!(get("meshes") > 0 && get("points") > 0);
-    assert_eq!((get("drapes"), get("qc"), get("renders")), (0, 0, 0));
+    assert!(get("bodies") > 0 && get("meshes") > 0 && get("points") > 0);
+    assert_eq!(
+        (
+            get("measurements"),
+            get("drapes"),
+            get("qc"),
+            get("renders")
+        ),
+        (0, 0, 0, 0)
+    );
     let restored = dataset_files(&p.root);
     assert_eq!(restored.len(), before.len());
     for (f, bytes) in &before {

@@ -501,6 +501,21 @@ impl Stage for BodiesStage {
     fn code_version(&self) -> &'static str {
         "bodies-2"
     }
+    /// The meshes and segmentations, when every body comes from the body model (it makes them
+    /// again byte for byte from the sample's seed); none when a body is imported, whose file
+    /// may be gone by the time a run would need it again.
+    fn rebuildable_files(&self) -> &'static [&'static str] {
+        if self.params.source == "model" && self.mean_import.is_none() {
+            &[
+                "body.ply",
+                "body.obj",
+                "segmentation.json",
+                "segmentation_ggg.json",
+            ]
+        } else {
+            &[]
+        }
+    }
     fn inputs(&self) -> &'static [&'static str] {
         &[]
     }
