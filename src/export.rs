@@ -9,7 +9,7 @@
 use anyhow::{bail, Context};
 use garmentgen_core::artifact::write_atomic;
 use garmentgen_core::table::{read_stage_table, str_column};
-use garmentgen_mesh::mesh_file::{read_mesh_file, read_mesh_positions, read_textured_mesh_file};
+use garmentgen_mesh::mesh_file::{read_mesh_file, read_textured_mesh_file};
 use garmentgen_mesh::obj::{write_obj, write_obj_with_uvs};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -150,10 +150,8 @@ fn export_drape(root: &Path, dest: &Path, rel: &str, box_rel: &str) -> anyhow::R
             drape_path.display()
         );
     }
-    // the drape's own positions as written (f32), not its box mesh's
-    let positions = read_mesh_positions(&drape_path)?.positions;
     let text = write_obj_with_uvs(
-        &positions,
+        &drape.positions,
         &box_mesh.uvs,
         &drape.faces,
         &box_mesh.face_uvs,
