@@ -9,12 +9,14 @@ use crate::TriMesh;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-/// The file formats a mesh is written in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The file formats a mesh is written in (`"ply"`, `"obj"` in a settings file; PLY by default).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum MeshFormat {
     /// Wavefront OBJ text.
     Obj,
     /// Binary little-endian PLY.
+    #[default]
     Ply,
 }
 
@@ -35,6 +37,11 @@ impl MeshFormat {
             Self::Obj => "obj",
             Self::Ply => "ply",
         }
+    }
+
+    /// The file name `<stem>.<extension>`.
+    pub fn file_name(self, stem: &str) -> String {
+        format!("{stem}.{}", self.extension())
     }
 }
 

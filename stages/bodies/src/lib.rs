@@ -16,7 +16,7 @@ use garmentgen_core::stage::{
     SampleOutput, SamplePlan, Stage, TableSpec,
 };
 use garmentgen_core::table::{ColumnSpec, ColumnType as T, Row, Value};
-use garmentgen_mesh::mesh_file::read_mesh_file;
+use garmentgen_mesh::mesh_file::{read_mesh_file, MeshFormat};
 use garmentgen_mesh::obj::write_obj;
 use garmentgen_mesh::ply_mesh::write_ply_mesh;
 use serde::{Deserialize, Serialize};
@@ -62,28 +62,7 @@ pub struct BodiesParams {
     pub on_self_intersection: String,
     /// The body mesh's file format: binary PLY (`body.ply`, single precision: 0.12 µm at 2 m;
     /// about half the bytes) or OBJ text (`body.obj`, 7 decimals).
-    pub mesh_format: BodyMeshFormat,
-}
-
-/// `[stages.bodies] mesh_format`.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum BodyMeshFormat {
-    /// Binary little-endian PLY.
-    #[default]
-    Ply,
-    /// Wavefront OBJ text.
-    Obj,
-}
-
-impl BodyMeshFormat {
-    /// The body mesh's file name.
-    pub fn file_name(self) -> &'static str {
-        match self {
-            Self::Ply => "body.ply",
-            Self::Obj => "body.obj",
-        }
-    }
+    pub mesh_format: MeshFormat,
 }
 
 impl Default for BodiesParams {
@@ -100,7 +79,7 @@ impl Default for BodiesParams {
             import: Vec::new(),
             mean: None,
             on_self_intersection: "warn".into(),
-            mesh_format: BodyMeshFormat::Ply,
+            mesh_format: MeshFormat::Ply,
         }
     }
 }
@@ -287,8 +266,8 @@ impl BodiesStage {
         meta: serde_json::Value,
     ) -> anyhow::Result<Vec<OutputFile>> {
         let body_file = match self.params.mesh_format {
-            BodyMeshFormat::Obj => write_obj(mesh, &header).into_bytes(),
-            BodyMeshFormat::Ply => {
+            MeshFormat::Obj => write_obj(mesh, &header).into_bytes(),
+            MeshFormat::Ply => {
                 let positions: Vec<[f32; 3]> =
                     mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
                 let comments: Vec<&str> = header.iter().map(String::as_str).collect();
@@ -297,7 +276,7 @@ impl BodiesStage {
         };
         Ok(vec![
             OutputFile {
-                name: self.params.mesh_format.file_name().into(),
+                name: self.params.mesh_format.file_name("body"),
                 bytes: body_file,
             },
             OutputFile {
@@ -479,13 +458,13 @@ fn insert_crossings(row: &mut Row, crossings: &SelfIntersections) {
     }
 }
 
-fn base_row(id: &str, kind: &str, format: BodyMeshFormat) -> Row {
+fn base_row(id: &str, kind: &str, format: MeshFormat) -> Row {
     let mut row = Row::new();
     row.insert("sample_id".into(), Value::Str(id.into()));
     row.insert("kind".into(), Value::Str(kind.into()));
     row.insert(
         "mesh_path".into(),
-        Value::Str(format!("bodies/{id}/{}", format.file_name())),
+        Value::Str(format!("bodies/{id}/{}", format.file_name("body"))),
     );
     row.insert(
         "segmentation_path".into(),
@@ -532,7 +511,7 @@ impl Stage for BodiesStage {
         });
         // OBJ bodies are what this stage wrote before the format could be chosen: out of the
         // hash, so that such a dataset stays up to date with `mesh_format = "obj"`
-        if self.params.mesh_format != BodyMeshFormat::Obj {
+        if self.params.mesh_format != MeshFormat::Obj {
             params["mesh_format"] = json!(self.params.mesh_format);
         }
         params

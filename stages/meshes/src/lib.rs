@@ -14,7 +14,7 @@ use garmentgen_core::table::{
     dataframe_to_parquet, rows_to_dataframe, ColumnSpec, ColumnType as T, Row, Value,
 };
 use garmentgen_design::BodyParams;
-use garmentgen_mesh::mesh_file::read_mesh_file;
+use garmentgen_mesh::mesh_file::{read_mesh_file, MeshFormat};
 use garmentgen_mesh::obj::write_obj_with_uvs;
 use garmentgen_mesh::ply_mesh::{corner_uvs, write_ply_mesh};
 use garmentgen_pattern::Specification;
@@ -39,19 +39,9 @@ pub struct MeshesParams {
     /// Folders of specification JSON files to mesh.
     pub sources: Vec<SpecSource>,
     /// The box mesh's file format, which the drapes stage keeps for the drape: binary PLY
-    /// (`box_mesh.ply`, per-corner UVs; about 3× smaller) or OBJ text (`box_mesh.obj`).
-    pub mesh_format: MeshFileFormat,
-}
-
-/// `[stages.meshes] mesh_format`.
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum MeshFileFormat {
-    /// Binary little-endian PLY.
-    #[default]
-    Ply,
-    /// Wavefront OBJ text.
-    Obj,
+    /// (`box_mesh.ply`, per-corner UVs; 1.4× smaller than the OBJ, the drape 3.1×) or OBJ text
+    /// (`box_mesh.obj`).
+    pub mesh_format: MeshFormat,
 }
 
 impl Default for MeshesParams {
@@ -62,7 +52,7 @@ impl Default for MeshesParams {
             png_px_per_cm: 3.0,
             layer_gap_cm: 2.0,
             sources: Vec::new(),
-            mesh_format: MeshFileFormat::Ply,
+            mesh_format: MeshFormat::Ply,
         }
     }
 }
@@ -642,31 +632,29 @@ fn vertex_and_face_rows(mesh: &BoxMesh, body: &LabelledBody) -> (Vec<Row>, Vec<R
 /// positions (cm), the faces and each face corner's UV.
 fn box_mesh_file(
     mesh: &BoxMesh,
-    format: MeshFileFormat,
+    format: MeshFormat,
     header: &[String],
 ) -> anyhow::Result<OutputFile> {
-    Ok(match format {
-        MeshFileFormat::Obj => OutputFile {
-            name: "box_mesh.obj".into(),
-            bytes: write_obj_with_uvs(
-                &mesh.positions,
-                &mesh.uvs,
-                &mesh.faces,
-                &mesh.face_uvs,
-                header,
-            )
-            .into_bytes(),
-        },
-        MeshFileFormat::Ply => {
+    let bytes = match format {
+        MeshFormat::Obj => write_obj_with_uvs(
+            &mesh.positions,
+            &mesh.uvs,
+            &mesh.faces,
+            &mesh.face_uvs,
+            header,
+        )
+        .into_bytes(),
+        MeshFormat::Ply => {
             let positions: Vec<[f32; 3]> =
                 mesh.positions.iter().map(|p| p.map(|c| c as f32)).collect();
             let corners = corner_uvs(&mesh.uvs, &mesh.face_uvs);
             let comments: Vec<&str> = header.iter().map(String::as_str).collect();
-            OutputFile {
-                name: "box_mesh.ply".into(),
-                bytes: write_ply_mesh(&positions, &mesh.faces, Some(&corners), &comments)?,
-            }
+            write_ply_mesh(&positions, &mesh.faces, Some(&corners), &comments)?
         }
+    };
+    Ok(OutputFile {
+        name: format.file_name("box_mesh"),
+        bytes,
     })
 }
 
@@ -781,7 +769,7 @@ impl Stage for MeshesStage {
         });
         // OBJ box meshes are what this stage wrote before the format could be chosen: out of the
         // hash, so that such a dataset stays up to date with `mesh_format = "obj"`
-        if self.params.mesh_format != MeshFileFormat::Obj {
+        if self.params.mesh_format != MeshFormat::Obj {
             params["mesh_format"] = json!(self.params.mesh_format);
         }
         params
