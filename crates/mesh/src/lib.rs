@@ -16,6 +16,7 @@ pub mod labels;
 pub mod mesh_file;
 pub mod obj;
 pub mod ply;
+mod ply_format;
 pub mod ply_mesh;
 pub mod scan;
 pub mod surface;

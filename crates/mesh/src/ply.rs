@@ -3,6 +3,8 @@
 //! properties per point (a label index) in the smallest of PLY's `char`, `short` and `int` that
 //! holds every value of that label, with comments (what the labels' indices mean).
 
+use crate::ply_format::{parse_header, read_record, Cursor, Property, Scalar};
+
 /// An integer property of every point of a cloud.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PointLabels<'a> {
@@ -148,15 +150,6 @@ impl LabelType {
         }
     }
 
-    fn parse(name: &str) -> Option<Self> {
-        match name {
-            "char" | "int8" => Some(Self::Char),
-            "short" | "int16" => Some(Self::Short),
-            "int" | "int32" => Some(Self::Int),
-            _ => None,
-        }
-    }
-
     fn name(self) -> &'static str {
         match self {
             Self::Char => "char",
@@ -178,81 +171,61 @@ impl LabelType {
 /// char, short or int properties), for tests and for users' checks.
 pub fn read_point_cloud(bytes: &[u8]) -> Result<PointCloud, PlyError> {
     let bad = |why: &str| PlyError::Format(why.into());
-    // the header's last line (a comment line starts with "comment", so it cannot match)
-    let end = b"\nend_header\n";
-    let at = bytes
-        .windows(end.len())
-        .position(|w| w == end)
-        .ok_or_else(|| bad("no end_header"))?;
-    let header = std::str::from_utf8(&bytes[..at + 1]).map_err(|_| bad("header not UTF-8"))?;
-    let mut lines = header.lines();
-    if lines.next() != Some("ply") || lines.next() != Some("format binary_little_endian 1.0") {
-        return Err(bad("not ply, binary_little_endian 1.0"));
-    }
-    let mut cloud = PointCloud::default();
-    let mut n = None;
-    let mut props: Vec<(String, String)> = Vec::new();
-    for line in lines {
-        let words: Vec<&str> = line.split_whitespace().collect();
-        match words.as_slice() {
-            ["comment", ..] => cloud
-                .comments
-                .push(line["comment ".len().min(line.len())..].into()),
-            ["element", "vertex", count] => {
-                n = Some(count.parse::<usize>().map_err(|_| bad("vertex count"))?)
-            }
-            ["property", ty, name] => props.push((ty.to_string(), name.to_string())),
-            _ => return Err(bad(&format!("header line {line:?}"))),
-        }
-    }
-    let n = n.ok_or_else(|| bad("no vertex element"))?;
-    let names: Vec<&str> = props.iter().map(|(_, n)| n.as_str()).collect();
+    let (elements, comments, body) = parse_header(bytes)?;
+    let [vertex] = elements.as_slice() else {
+        return Err(bad("a cloud has one element, vertex"));
+    };
+    let props = &vertex.properties;
+    let names: Vec<&str> = props.iter().map(|p| p.name.as_str()).collect();
     let has_normals = names.len() >= 6 && names[3..6] == ["nx", "ny", "nz"];
     let floats = if has_normals { 6 } else { 3 };
-    let label_types: Vec<Option<LabelType>> = props[floats.min(props.len())..]
-        .iter()
-        .map(|(t, _)| LabelType::parse(t))
-        .collect();
-    if names.len() < 3
+    let is_float = |p: &Property| p.count.is_none() && p.item == Scalar::F32;
+    let is_label = |p: &Property| {
+        p.count.is_none() && matches!(p.item, Scalar::I8 | Scalar::I16 | Scalar::I32)
+    };
+    if vertex.name != "vertex"
+        || names.len() < 3
         || names[..3] != ["x", "y", "z"]
-        || props[..floats].iter().any(|(t, _)| t != "float")
-        || label_types.iter().any(Option::is_none)
+        || !props[..floats].iter().all(is_float)
+        || !props[floats..].iter().all(is_label)
     {
         return Err(bad(
             "properties are not float x y z [nx ny nz] then char, short or int labels",
         ));
     }
-    let label_types: Vec<LabelType> = label_types.into_iter().flatten().collect();
-    let per_point = 4 * floats + label_types.iter().map(|t| t.size()).sum::<usize>();
-    let data = &bytes[at + end.len()..];
-    if Some(data.len()) != n.checked_mul(per_point) {
+    let mut data = Cursor {
+        data: &bytes[body..],
+        at: 0,
+    };
+    // a count from the header is not trusted with memory: at most one per byte left
+    let capacity = vertex.count.min(data.data.len());
+    let mut cloud = PointCloud {
+        positions: Vec::with_capacity(capacity),
+        normals: has_normals.then(|| Vec::with_capacity(capacity)),
+        labels: names[floats..]
+            .iter()
+            .map(|n| (n.to_string(), Vec::with_capacity(capacity)))
+            .collect(),
+        comments,
+    };
+    let mut values = vec![0.0f64; props.len()];
+    for _ in 0..vertex.count {
+        read_record(&mut data, vertex, &mut values, |_, _| Ok(()))?;
+        // f32 and the integer types round-trip through f64 exactly
+        cloud.positions.push([0, 1, 2].map(|k| values[k] as f32));
+        if let Some(normals) = cloud.normals.as_mut() {
+            normals.push([3, 4, 5].map(|k| values[k] as f32));
+        }
+        for ((_, label), v) in cloud.labels.iter_mut().zip(&values[floats..]) {
+            label.push(*v as i32);
+        }
+    }
+    if data.at != data.data.len() {
         return Err(bad(&format!(
-            "{} data bytes for {n} points of {per_point} bytes",
-            data.len()
+            "{} data bytes after the {} points",
+            data.data.len() - data.at,
+            vertex.count
         )));
-    }
-    let float = |o: usize| f32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]]);
-    let vec3 = |i: usize, k: usize| [0, 1, 2].map(|j| float(i * per_point + 4 * (k + j)));
-    cloud.positions = (0..n).map(|i| vec3(i, 0)).collect();
-    if has_normals {
-        cloud.normals = Some((0..n).map(|i| vec3(i, 3)).collect());
-    }
-    let mut offset = 4 * floats;
-    for ((_, name), t) in props[floats..].iter().zip(&label_types) {
-        let values = (0..n)
-            .map(|i| {
-                let o = i * per_point + offset;
-                match t {
-                    LabelType::Char => data[o] as i8 as i32,
-                    LabelType::Short => i16::from_le_bytes([data[o], data[o + 1]]) as i32,
-                    LabelType::Int => {
-                        i32::from_le_bytes([data[o], data[o + 1], data[o + 2], data[o + 3]])
-                    }
-                }
-            })
-            .collect();
-        offset += t.size();
-        cloud.labels.push((name.clone(), values));
     }
     Ok(cloud)
 }

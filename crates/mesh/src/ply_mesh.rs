@@ -7,10 +7,12 @@
 //!
 //! The reader takes any binary little-endian PLY with float or double `x y z`, triangle faces
 //! (`vertex_indices` or `vertex_index`, any integer types) and optional per-corner `texcoord`;
-//! other scalar properties and elements are skipped. About 3× smaller than garmentgen's OBJ text
-//! of the same mesh, and exact in single precision (the precision the simulation works in).
+//! other properties and elements are skipped. Smaller than garmentgen's OBJ text of the same mesh
+//! (3.1× for a drape without UVs, 1.4× for a box mesh with them: docs/garmentcodedata.md), and
+//! exact in single precision (the precision the simulation works in).
 
 use crate::ply::PlyError;
+use crate::ply_format::{parse_header, read_record, Cursor};
 
 /// A triangle mesh read from PLY by [`read_ply_mesh`].
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -101,173 +103,6 @@ pub fn corner_uvs(uvs: &[[f64; 2]], face_uvs: &[[u32; 3]]) -> Vec<[[f32; 2]; 3]>
         .iter()
         .map(|t| t.map(|i| uvs[i as usize].map(|c| c as f32)))
         .collect()
-}
-
-/// A PLY scalar type.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(name: &str) -> Option<Self> {
-        Some(match name {
-            "char" | "int8" => Self::I8,
-            "uchar" | "uint8" => Self::U8,
-            "short" | "int16" => Self::I16,
-            "ushort" | "uint16" => Self::U16,
-            "int" | "int32" => Self::I32,
-            "uint" | "uint32" => Self::U32,
-            "float" | "float32" => Self::F32,
-            "double" | "float64" => Self::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Self::I8 | Self::U8 => 1,
-            Self::I16 | Self::U16 => 2,
-            Self::I32 | Self::U32 | Self::F32 => 4,
-            Self::F64 => 8,
-        }
-    }
-}
-
-/// A property of an element: a scalar, or a list with its count and item types.
-#[derive(Clone, Debug)]
-struct Property {
-    name: String,
-    count: Option<Scalar>,
-    item: Scalar,
-}
-
-#[derive(Clone, Debug)]
-struct Element {
-    name: String,
-    count: usize,
-    properties: Vec<Property>,
-}
-
-/// Bytes read in order, every read checked against the end.
-struct Cursor<'a> {
-    data: &'a [u8],
-    at: usize,
-}
-
-impl Cursor<'_> {
-    fn take(&mut self, n: usize) -> Result<&[u8], PlyError> {
-        let end = self.at.checked_add(n).filter(|&e| e <= self.data.len());
-        let end = end.ok_or_else(|| {
-            PlyError::Format(format!("data ends at byte {} of the body", self.data.len()))
-        })?;
-        let s = &self.data[self.at..end];
-        self.at = end;
-        Ok(s)
-    }
-
-    fn scalar(&mut self, t: Scalar) -> Result<f64, PlyError> {
-        let b = self.take(t.size())?;
-        Ok(match t {
-            Scalar::I8 => b[0] as i8 as f64,
-            Scalar::U8 => b[0] as f64,
-            Scalar::I16 => i16::from_le_bytes([b[0], b[1]]) as f64,
-            Scalar::U16 => u16::from_le_bytes([b[0], b[1]]) as f64,
-            Scalar::I32 => i32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
-            Scalar::F64 => f64::from_le_bytes(b.try_into().expect("8 bytes taken")),
-        })
-    }
-}
-
-/// The header's elements and comments, and where the body starts.
-fn parse_header(bytes: &[u8]) -> Result<(Vec<Element>, Vec<String>, usize), PlyError> {
-    let bad = |why: String| PlyError::Format(why);
-    let end = b"end_header";
-    let mut at = None;
-    let mut line_start = 0;
-    for (i, &b) in bytes.iter().enumerate() {
-        if b == b'\n' {
-            let line = &bytes[line_start..i];
-            let line = line.strip_suffix(b"\r").unwrap_or(line);
-            if line == end {
-                at = Some(i + 1);
-                break;
-            }
-            line_start = i + 1;
-        }
-    }
-    let body = at.ok_or_else(|| bad("no end_header line".into()))?;
-    let header = std::str::from_utf8(&bytes[..body]).map_err(|_| bad("header not UTF-8".into()))?;
-    let mut lines = header.lines();
-    if lines.next().map(str::trim) != Some("ply") {
-        return Err(bad("does not start with \"ply\"".into()));
-    }
-    let (mut elements, mut comments) = (Vec::<Element>::new(), Vec::new());
-    for line in lines {
-        let words: Vec<&str> = line.split_whitespace().collect();
-        match words.as_slice() {
-            ["format", "binary_little_endian", _] => {}
-            ["format", other, _] => {
-                return Err(bad(format!(
-                    "format {other}: only binary_little_endian is read (convert it, e.g. with \
-                     trimesh or MeshLab)"
-                )))
-            }
-            ["comment", ..] | ["obj_info", ..] => comments.push(
-                line.trim_start()
-                    .split_once(' ')
-                    .map_or("", |(_, rest)| rest)
-                    .to_string(),
-            ),
-            ["element", name, count] => elements.push(Element {
-                name: name.to_string(),
-                count: count
-                    .parse()
-                    .map_err(|_| bad(format!("element {name}: count {count:?}")))?,
-                properties: Vec::new(),
-            }),
-            ["property", "list", count, item, name] => {
-                let e = elements
-                    .last_mut()
-                    .ok_or_else(|| bad(format!("property {name} before any element")))?;
-                let (c, i) = (Scalar::parse(count), Scalar::parse(item));
-                let (Some(c), Some(i)) = (c, i) else {
-                    return Err(bad(format!("property list {count} {item} {name}: types")));
-                };
-                e.properties.push(Property {
-                    name: name.to_string(),
-                    count: Some(c),
-                    item: i,
-                });
-            }
-            ["property", ty, name] => {
-                let e = elements
-                    .last_mut()
-                    .ok_or_else(|| bad(format!("property {name} before any element")))?;
-                let t = Scalar::parse(ty).ok_or_else(|| bad(format!("property type {ty:?}")))?;
-                e.properties.push(Property {
-                    name: name.to_string(),
-                    count: None,
-                    item: t,
-                });
-            }
-            ["end_header"] | [] => {}
-            _ => return Err(bad(format!("header line {line:?}"))),
-        }
-    }
-    if !header.lines().any(|l| l.starts_with("format ")) {
-        return Err(bad("no format line".into()));
-    }
-    Ok((elements, comments, body))
 }
 
 /// Reads a binary little-endian PLY triangle mesh (see the module's text for what it takes).
@@ -383,37 +218,6 @@ pub fn read_ply_mesh(bytes: &[u8]) -> Result<PlyMesh, PlyError> {
         )));
     }
     Ok(mesh)
-}
-
-/// Reads one record of `e`: scalars into `values`, each list handed to `list` with its
-/// property's index.
-fn read_record(
-    data: &mut Cursor,
-    e: &Element,
-    values: &mut [f64],
-    mut list: impl FnMut(usize, &[f64]) -> Result<(), PlyError>,
-) -> Result<(), PlyError> {
-    let mut items = Vec::new();
-    for (k, p) in e.properties.iter().enumerate() {
-        match p.count {
-            None => values[k] = data.scalar(p.item)?,
-            Some(count) => {
-                let n = data.scalar(count)?;
-                if !(0.0..=1e6).contains(&n) {
-                    return Err(PlyError::Format(format!(
-                        "{} {}: list of {n} items",
-                        e.name, p.name
-                    )));
-                }
-                items.clear();
-                for _ in 0..n as usize {
-                    items.push(data.scalar(p.item)?);
-                }
-                list(k, &items)?;
-            }
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
